@@ -1,0 +1,239 @@
+"""Current-iteration iterative learning control of the coupling term, Eqs. (22)-(24).
+
+In epoch ``i`` the coupling fed to the DMP at phase ``x`` is (Eq. 22)::
+
+    C_i = c e_i + F_c,i(x),          e_i = F_i - F_d,i            (N; Eq. 24, sign below)
+
+the first term being feedback within the epoch, the second the feed-forward learned from the
+previous epochs. Sign: the paper prints ``e = F_d - F``; here ``e = F - F_d`` so that ``c e`` pushes
+away from the contact as Eq. (9) does (a positive force pushes the tool back, and ``C`` is added
+to ``tau y'``). ``C`` and ``F_c`` are in the unit of the velocity-level coupling, i.e. of ``y``
+(m for tool positions); ``c`` is in m/N.
+
+After an epoch ``update`` refits ``F_c`` from that epoch's samples ``(x_k, e_k)``:
+
+- ``update="error"`` (default): Bristow's P-type learning with a one-sample-ahead error,
+  ``F_c,i(x_k) = Q (F_c,i-1(x_k) + L c e_i-1(k+1))``. ``C`` held over step ``k`` first shows in
+  the error of sample ``k + 1``, hence the shift. This is the variant that converges: the
+  sustained contact force at the end of an approach (the DMP's attractor lies beyond the surface)
+  is itself learned away.
+- ``update="derivative"``: Eq. (23) taken literally, ``F_c,i = Q (F_c,i-1 + L c de_i-1/dt)``.
+  The derivative of a sustained force integrates to zero over the contact, so the steady part of
+  the force is never learned, and ``c de/dt`` (m/s) is added to a term in m. Kept for comparison.
+
+Encoding: ``F_c`` is stored as kernel weights over the phase, ``weights_`` (n_dofs, N), on the
+same radial basis as ``f(x)`` (``PhaseBasis``, same centres and widths), refitted by ridge least
+squares. The fit acts as the low-pass Q-filter and removes sensor noise. The basis is used with
+``multiply_by_phase=False``: ``f(x)`` carries a factor ``x`` so that it vanishes at the end of
+the motion, but a contact force that persists to the end of the motion (and beyond, while the
+phase keeps decaying) must stay representable. Without the factor the normalised kernels form a
+partition of unity: a constant is encoded exactly, and the value at the last kernel holds
+as ``x -> 0``. With the factor the encoded coupling would fade like ``x`` exactly when the force
+is largest.
+
+The same memory serves one DMP against the environment (``n_dofs`` DOFs of one DMP) and the
+cooperative pair, where one memory learns ``C_i``, passed to DMP 1 as ``l_f1 C_i`` and to DMP 2 as
+``-l_f2 C_i``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from controllers._validation import (
+    as_dof_vector,
+    as_finite_array,
+    require_finite,
+    require_in_half_open_unit,
+    require_int_at_least,
+    require_increasing,
+    require_non_negative,
+    require_positive,
+)
+from controllers.basis import PhaseBasis
+
+UPDATES = ("error", "derivative")
+
+
+class IlcMemory:
+    """Learned coupling ``F_c(x)`` with the current-iteration ILC law of Eqs. (22)-(24).
+
+    Args:
+        n_dofs: number of coupled DOFs (>= 1).
+        n_kernels: kernels N of the phase basis (>= 2).
+        alpha_x: phase decay constant of the DMP whose phase is used (as in ``Dmp``).
+        q: Q of Eq. (23), in (0, 1]; Q < 1 forgets a little each epoch (robustness).
+        l: learning gain L of Eq. (23), > 0 (unitless).
+        c: force gain of Eq. (22), > 0 (m/N).
+        update: ``"error"`` (P-type, converges) or ``"derivative"`` (Eq. 23 as printed).
+        ridge: Tikhonov term of the refit, relative to the mean diagonal of the Gram matrix, >= 0.
+
+    Attributes:
+        weights_: (n_dofs, N) weights of ``F_c`` (m), zero before the first update.
+        history_: list of weights, ``history_[i]`` being the weights used in epoch ``i + 1``
+            (``history_[0]`` the initial zeros); ``update`` appends the new weights.
+        basis: the ``PhaseBasis`` (``multiply_by_phase=False``).
+    """
+
+    def __init__(
+        self,
+        n_dofs: int,
+        n_kernels: int = 30,
+        alpha_x: float = 2.0,
+        q: float = 0.99,
+        l: float = 1.0,  # noqa: E741 - the paper's symbol L
+        c: float = 0.5,
+        update: str = "error",
+        ridge: float = 1e-6,
+    ):
+        self.n_dofs = require_int_at_least("n_dofs", n_dofs, 1)
+        self.q = require_in_half_open_unit("q", q)
+        self.l = require_positive("l", l)
+        self.c = require_positive("c", c)
+        if update not in UPDATES:
+            raise ValueError(f"update must be one of {list(UPDATES)}, got {update!r}")
+        self.update_rule = update
+        self.ridge = require_non_negative("ridge", ridge)
+        self.basis = PhaseBasis(n_kernels, alpha_x, multiply_by_phase=False)
+        self.n_kernels = self.basis.n_kernels
+        self.alpha_x = self.basis.alpha_x
+        self.weights_ = np.zeros((self.n_dofs, self.n_kernels))
+        self.history_: list[np.ndarray] = [self.weights_.copy()]
+        self._x: list[float] = []
+        self._errors: list[np.ndarray] = []
+        self._times: list[float] = []
+
+    # ------------------------------------------------------------------ during an epoch
+    @property
+    def n_epochs(self) -> int:
+        """Number of updates done so far."""
+        return len(self.history_) - 1
+
+    def learned(self, x: np.ndarray | float) -> np.ndarray:
+        """``F_c`` (m) at phase ``x``: shape (n_dofs,) for a scalar, ``x.shape + (n_dofs,)``."""
+        x = np.asarray(x, dtype=float)
+        if not np.all(np.isfinite(x)) or np.any(x < 0.0):
+            raise ValueError(f"x must be finite phase values >= 0, got {x!r}")
+        return self.basis.evaluate(self.weights_, x)
+
+    def coupling(self, error: np.ndarray | float, x: float) -> np.ndarray:
+        """Eq. (22): ``C = c e + F_c(x)`` (m), shape (n_dofs,).
+
+        Args:
+            error: force error ``e = F - F_d`` (N) per DOF (a scalar is broadcast).
+            x: phase at which the coupling is applied (unitless, >= 0).
+        """
+        error = as_dof_vector("error", error, self.n_dofs)
+        x = require_finite("x", x)
+        if x < 0.0:
+            raise ValueError(f"x must be >= 0, got {x!r}")
+        return self.c * error + self.basis.evaluate(self.weights_, x)
+
+    def record(self, x: float, error: np.ndarray | float, t: float | None = None) -> None:
+        """Store one sample of this epoch: the phase ``x`` the coupling was applied at and the
+        error ``e = F - F_d`` (N) measured there; ``t`` (s) is needed by ``update="derivative"``.
+        """
+        x = require_finite("x", x)
+        error = as_dof_vector("error", error, self.n_dofs)
+        if t is not None:
+            self._times.append(require_finite("t", t))
+        elif self._times:
+            raise ValueError("t must be given for every sample once it was given for one, got None")
+        self._x.append(x)
+        self._errors.append(error)
+
+    def clear_samples(self) -> None:
+        """Forget the samples recorded in this epoch."""
+        self._x, self._errors, self._times = [], [], []
+
+    # ------------------------------------------------------------------ between epochs
+    def update(
+        self,
+        x_samples: np.ndarray | None = None,
+        error_samples: np.ndarray | None = None,
+        times: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """End an epoch: refit ``F_c`` from its samples and return the new ``weights_``.
+
+        Args:
+            x_samples: phase of each sample, shape (n,), n >= 2, in the order they were taken.
+                Omit together with ``error_samples`` to use what ``record`` stored.
+            error_samples: ``e = F - F_d`` (N), shape (n, n_dofs) (or (n,) for one DOF).
+            times: sample times (s), shape (n,), strictly increasing; required by
+                ``update="derivative"``.
+        """
+        if (x_samples is None) != (error_samples is None):
+            raise ValueError(
+                "x_samples and error_samples must be given together, got "
+                f"x_samples={'None' if x_samples is None else 'array'}, "
+                f"error_samples={'None' if error_samples is None else 'array'}"
+            )
+        if x_samples is None:
+            x_samples = np.asarray(self._x, dtype=float)
+            error_samples = np.asarray(self._errors, dtype=float).reshape(-1, self.n_dofs)
+            if times is None and self._times:
+                times = np.asarray(self._times, dtype=float)
+        x = as_finite_array("x_samples", x_samples, (None,))
+        if x.size < 2:
+            raise ValueError(f"x_samples must hold at least 2 samples, got {x.size}")
+        if np.any(x < 0.0):
+            raise ValueError(f"x_samples must be >= 0, got minimum {x.min()!r}")
+        errors = np.asarray(error_samples, dtype=float)
+        if errors.ndim == 1 and self.n_dofs == 1:
+            errors = errors[:, None]
+        errors = as_finite_array("error_samples", errors, (x.size, self.n_dofs))
+        if times is not None:
+            times = as_finite_array("times", times, (x.size,))
+            require_increasing("times", times)
+        if self.update_rule == "error":
+            # e(k + 1) drives F_c(k); the last sample has no successor and keeps its own error.
+            innovation = np.vstack([errors[1:], errors[-1:]])
+        else:
+            if times is None:
+                raise ValueError("times must be given for update='derivative', got None")
+            innovation = np.gradient(errors, times, axis=0)
+        targets = self.q * (self.basis.evaluate(self.weights_, x) + self.l * self.c * innovation)
+        self.weights_ = self.basis.fit(x, targets, ridge=self.ridge)
+        self.history_.append(self.weights_.copy())
+        self.clear_samples()
+        return self.weights_.copy()
+
+    # ------------------------------------------------------------------ persistence
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        """Everything needed to rebuild the memory, as numpy arrays (for ``np.savez``)."""
+        return {
+            "n_dofs": np.array(self.n_dofs),
+            "n_kernels": np.array(self.n_kernels),
+            "alpha_x": np.array(self.alpha_x),
+            "q": np.array(self.q),
+            "l": np.array(self.l),
+            "c": np.array(self.c),
+            "update": np.array(self.update_rule),
+            "ridge": np.array(self.ridge),
+            "weights": self.weights_.copy(),
+            "history": np.stack(self.history_),
+        }
+
+    @classmethod
+    def from_arrays(cls, arrays: dict[str, np.ndarray]) -> "IlcMemory":
+        """Rebuild a memory from ``to_arrays()`` output (or an opened ``.npz``)."""
+        required = ("n_dofs", "n_kernels", "alpha_x", "q", "l", "c", "update", "ridge",
+                    "weights", "history")
+        missing = [key for key in required if key not in arrays]
+        if missing:
+            raise ValueError(f"arrays is missing {missing}, got keys {sorted(arrays)}")
+        memory = cls(
+            n_dofs=int(np.asarray(arrays["n_dofs"])),
+            n_kernels=int(np.asarray(arrays["n_kernels"])),
+            alpha_x=float(np.asarray(arrays["alpha_x"])),
+            q=float(np.asarray(arrays["q"])),
+            l=float(np.asarray(arrays["l"])),
+            c=float(np.asarray(arrays["c"])),
+            update=str(np.asarray(arrays["update"])),
+            ridge=float(np.asarray(arrays["ridge"])),
+        )
+        shape = (memory.n_dofs, memory.n_kernels)
+        memory.weights_ = as_finite_array("weights", arrays["weights"], shape).copy()
+        history = as_finite_array("history", arrays["history"], (None,) + shape)
+        memory.history_ = [entry.copy() for entry in history]
+        return memory

@@ -1,0 +1,476 @@
+"""Stability of force-coupled DMPs: the Appendix of Gams et al. (IROS 2013), Eqs. (25)-(31).
+
+The model
+---------
+Two one-DOF DMPs with the forcing terms left out (they are bounded and vanish with the phase),
+joined by the virtual spring of Eq. (14) and tracked perfectly (``p_i = y_i``)::
+
+    tau z1' = alpha_z (beta_z (g1 - y1) - z1) + c2 C12'       tau y1' = z1 + C12
+    tau z2' = alpha_z (beta_z (g2 - y2) - z2) + c2 C21'       tau y2' = z2 + C21
+    C12 = c k (d_d - e) = -C21,   e = y1 - y2,   l_f1 = l_f2 = 1.
+
+Subtracting the two DMPs, with ``w = z1 - z2``, gives ``tau e' = w + 2 C12`` and
+``tau w' = alpha_z (beta_z (g1 - g2 - e) - w) - 2 c2 c k e'``. Eliminating ``w`` (differentiate
+the first line, substitute the second and then ``w = tau e' - 2 C12``)::
+
+    tau^2 e'' + (alpha_z tau + 2 c k (c2 + tau)) e' + alpha_z (beta_z + 2 c k) e = const,
+
+so the characteristic polynomial is ``s^2 + a1 s + a0`` with
+
+    velocity + acceleration:  a1 = (alpha_z tau + 2 c k (c2 + tau)) / tau^2
+                              a0 = (alpha_z beta_z + 2 alpha_z c k) / tau^2
+    acceleration only:        a1 = alpha_z / tau
+      (C12 = c F added to tau z' alone, Eq. 6)
+                              a0 = (alpha_z beta_z + 2 c k) / tau^2
+    velocity only:            the first pair with c2 = 0.
+
+``F = k (d_d - e)`` is linear in ``e``, so the force has the same poles (the Appendix writes the
+state in ``F``). ``A = [[-a1, 1], [-a0, 0]]`` is the controllable canonical form of Eq. (27).
+One DMP pressing on an environment of stiffness ``k`` (Eq. 10) is the same loop with ``c k``
+in place of ``2 c k`` (``coupled_pair=False``).
+
+Discrepancy with the paper
+--------------------------
+The printed Eq. (27) has the same ``a1`` but ``a0 = (alpha_z beta_z tau + 2 c k) / tau^2``. That
+expression mixes units (``alpha_z beta_z tau`` against ``c k``), and it drops the factor
+``alpha_z`` on ``2 c k``: a velocity-level coupling acts on ``y`` through ``z = tau y' - C``, so
+the spring term reaches the ``e`` equation through the DMP's own damping ``alpha_z``. Simulating
+the pair with ``Dmp`` objects (``tests/test_stability.py``) follows the derived polynomial, not
+the printed one. ``formula="paper"`` reproduces Eq. (27) as printed (velocity + acceleration
+scheme of the pair only; the paper prints no matrix for the other cases). With
+``alpha_z = 4 beta_z`` the derived discriminant is
+``a1^2 - 4 a0 = 4 c k (alpha_z tau (c2 - tau) + c k (c2 + tau)^2) / tau^4``: for ``c2 >= tau``
+the poles of the velocity + acceleration scheme are real for every ``c k >= 0``, which is Fig. 11
+(left); for acceleration only the discriminant is ``-8 c k / tau^2``, so the poles are complex
+with imaginary part ``sqrt(8 c k) / (2 tau)`` (Fig. 11, right). Both formulas agree on Fig. 11.
+
+The sampled loop
+----------------
+A controller computes ``C_n`` from the positions at the start of a step and holds it over the step
+(as ``Dmp.step`` does, exact zero-order hold), and ``C'`` as the backward difference
+``(C_n - C_{n-1}) / dt``. With ``s = dt / tau`` small against the DMP's own rate
+(``alpha_z s << 1``), the error obeys ``e_{n+1} = (1 - p - p q / 2) e_n + (p q / 2) e_{n-1} + v_n``,
+``v_{n+1} = v_n - p q (e_n - e_{n-1})``, with ``p = m c k dt / tau`` (``m = 2`` for the pair,
+1 against an environment) and ``q = c2 / tau``; its characteristic polynomial is
+``z^2 - (1 - p - p q / 2) z + p q / 2`` and Jury's test gives
+
+    p = m c k dt / tau < 2     and     p q = m c k c2 dt / tau^2 < 2.
+
+``check_gains`` uses the exact spectral radius of the sampled loop (the full ZOH matrices, no
+small-``s`` assumption) and quotes these bounds in its message. For the acceleration-only
+scheme the held coupling acts like a one-step delay on an undamped spring and eats into the
+DMP's damping; the same small-``s`` analysis gives ``m c k dt / tau < 2 alpha_z``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import expm
+
+from controllers._validation import (
+    as_finite_array,
+    require_finite,
+    require_positive,
+)
+
+SCHEMES = ("velocity_acceleration", "velocity", "acceleration")
+"""Where the coupling enters: ``tau y'`` and ``tau z'`` (Eqs. 11-12), ``tau y'`` only (Eq. 9),
+``tau z'`` only (Eq. 6)."""
+
+FORMULAS = ("derived", "paper")
+
+
+def _require_choice(name: str, value: str, choices: tuple[str, ...]) -> str:
+    if value not in choices:
+        raise ValueError(f"{name} must be one of {list(choices)}, got {value!r}")
+    return value
+
+
+def _spring_factor(coupled_pair: bool) -> float:
+    return 2.0 if coupled_pair else 1.0
+
+
+def characteristic_coefficients(
+    alpha_z: float,
+    beta_z: float,
+    tau: float,
+    ck: float,
+    c2: float,
+    scheme: str = "velocity_acceleration",
+    formula: str = "derived",
+    coupled_pair: bool = True,
+) -> tuple[float, float]:
+    """Coefficients ``(a1, a0)`` of ``s^2 + a1 s + a0`` (1/s and 1/s^2) of the coupled loop.
+
+    Args:
+        alpha_z, beta_z: DMP gains (with tau = 1 s, 1/s and unitless).
+        tau: temporal scaling (s).
+        ck: product of the force gain c (m/N) and the spring stiffness k (N/m), unitless.
+        c2: acceleration-level gain of ``C'`` (s); unused by the acceleration-only scheme, and
+            taken as 0 by the velocity-only scheme.
+        scheme: one of ``SCHEMES``.
+        formula: ``"derived"`` (this module's derivation) or ``"paper"`` (Eq. 27 as printed;
+            velocity + acceleration or velocity scheme of the pair only).
+        coupled_pair: True for the two DMPs of Eqs. (16)-(21) (the difference sees ``2 c k``),
+            False for one DMP against an environment of stiffness k (it sees ``c k``).
+
+    No sign checks: this is the algebra, also for wrong-signed gains (see ``check_gains``).
+    """
+    alpha_z = require_finite("alpha_z", alpha_z)
+    beta_z = require_finite("beta_z", beta_z)
+    tau = require_positive("tau", tau)
+    ck = require_finite("ck", ck)
+    c2 = require_finite("c2", c2)
+    _require_choice("scheme", scheme, SCHEMES)
+    _require_choice("formula", formula, FORMULAS)
+    gain = _spring_factor(coupled_pair) * ck
+    if scheme == "velocity":
+        c2 = 0.0
+    if formula == "paper":
+        if scheme == "acceleration" or not coupled_pair:
+            raise ValueError(
+                "formula='paper' exists only for the coupled pair with velocity-level coupling "
+                f"(Eq. 27), got scheme={scheme!r}, coupled_pair={coupled_pair!r}"
+            )
+        a1 = (alpha_z * tau + gain * (c2 + tau)) / tau**2
+        a0 = (alpha_z * beta_z * tau + gain) / tau**2
+        return a1, a0
+    if scheme == "acceleration":
+        return alpha_z / tau, (alpha_z * beta_z + gain) / tau**2
+    a1 = (alpha_z * tau + gain * (c2 + tau)) / tau**2
+    a0 = alpha_z * (beta_z + gain) / tau**2
+    return a1, a0
+
+
+def system_matrix(
+    alpha_z: float,
+    beta_z: float,
+    tau: float,
+    ck: float,
+    c2: float,
+    scheme: str = "velocity_acceleration",
+    formula: str = "derived",
+    coupled_pair: bool = True,
+) -> np.ndarray:
+    """The 2x2 matrix ``A = [[-a1, 1], [-a0, 0]]`` (controllable canonical form, Eq. 27).
+
+    Arguments as for ``characteristic_coefficients``. Its state is Eq. (30):
+    ``[F, F' + a1 F]`` (N, N/s), or the same in ``e`` (m, m/s).
+    """
+    a1, a0 = characteristic_coefficients(
+        alpha_z, beta_z, tau, ck, c2, scheme, formula, coupled_pair
+    )
+    return np.array([[-a1, 1.0], [-a0, 0.0]])
+
+
+def eigenvalues(
+    alpha_z: float,
+    beta_z: float,
+    tau: float,
+    ck: float,
+    c2: float,
+    scheme: str = "velocity_acceleration",
+    formula: str = "derived",
+    coupled_pair: bool = True,
+) -> np.ndarray:
+    """The two poles (1/s), Eq. (31), complex array ``[(-a1 - r) / 2, (-a1 + r) / 2]``."""
+    a1, a0 = characteristic_coefficients(
+        alpha_z, beta_z, tau, ck, c2, scheme, formula, coupled_pair
+    )
+    return _quadratic_roots(np.array([a1]), np.array([a0]))[0]
+
+
+def _quadratic_roots(a1: np.ndarray, a0: np.ndarray) -> np.ndarray:
+    """Roots of s^2 + a1 s + a0, shape (n, 2); a real discriminant gives exactly real roots."""
+    root = np.sqrt((a1**2 - 4.0 * a0).astype(complex))
+    return np.stack([(-a1 - root) / 2.0, (-a1 + root) / 2.0], axis=-1)
+
+
+@dataclass(frozen=True)
+class RootLocus:
+    """Poles of both schemes over a sweep of ``c k``: arrays of shape (n, 2), complex (1/s)."""
+
+    ck: np.ndarray
+    velocity_acceleration: np.ndarray
+    acceleration: np.ndarray
+
+    def max_imag(self, scheme: str) -> float:
+        """Largest ``|imag|`` (rad/s) of the scheme's poles over the sweep."""
+        _require_choice("scheme", scheme, ("velocity_acceleration", "acceleration"))
+        return float(np.max(np.abs(getattr(self, scheme).imag)))
+
+    def is_stable(self) -> bool:
+        """True if every pole of both schemes has a negative real part."""
+        return bool(
+            np.all(self.velocity_acceleration.real < 0.0) and np.all(self.acceleration.real < 0.0)
+        )
+
+
+def root_locus(
+    alpha_z: float,
+    beta_z: float,
+    tau: float,
+    c2: float,
+    ck_values: np.ndarray,
+    formula: str = "derived",
+    coupled_pair: bool = True,
+) -> RootLocus:
+    """Poles of the velocity + acceleration and of the acceleration-only scheme (Fig. 11).
+
+    Args:
+        alpha_z, beta_z, tau, c2: as for ``characteristic_coefficients``.
+        ck_values: gains ``c k`` to sweep (unitless), 1-D.
+        formula: applies to the velocity + acceleration scheme; the acceleration-only scheme is
+            always the derived one (the paper prints no matrix for it).
+    """
+    ck = as_finite_array("ck_values", ck_values, (None,))
+    _require_choice("formula", formula, FORMULAS)
+
+    def poles(scheme: str, chosen_formula: str) -> np.ndarray:
+        pairs = [
+            characteristic_coefficients(
+                alpha_z, beta_z, tau, float(value), c2, scheme, chosen_formula, coupled_pair
+            )
+            for value in ck
+        ]
+        coefficients = np.array(pairs, dtype=float).reshape(-1, 2)
+        return _quadratic_roots(coefficients[:, 0], coefficients[:, 1])
+
+    return RootLocus(
+        ck=ck.copy(),
+        velocity_acceleration=poles("velocity_acceleration", formula),
+        acceleration=poles("acceleration", "derived"),
+    )
+
+
+# ---------------------------------------------------------------------- sampled loop
+def sampled_loop_matrix(
+    alpha_z: float,
+    beta_z: float,
+    tau: float,
+    ck: float,
+    c2: float,
+    dt: float,
+    scheme: str = "velocity_acceleration",
+    coupled_pair: bool = True,
+) -> np.ndarray:
+    """One step of the sampled loop on the state ``[e_n, w_n, e_{n-1}]`` (m, m, m).
+
+    The DMP is integrated exactly with the couplings held over the step (as ``Dmp.step``); the
+    coupling is computed from the positions at the start of the step, ``dC/dt`` as the backward
+    difference ``(C_n - C_{n-1}) / dt``. ``w = z1 - z2`` (or ``z`` for one DMP). Constant inputs
+    (goals, ``d_d``, the surface) only shift the fixed point and are left out.
+    """
+    alpha_z = require_positive("alpha_z", alpha_z)
+    beta_z = require_positive("beta_z", beta_z)
+    tau = require_positive("tau", tau)
+    dt = require_positive("dt", dt)
+    ck = require_finite("ck", ck)
+    c2 = require_finite("c2", c2)
+    _require_choice("scheme", scheme, SCHEMES)
+    a_d, b_d = _hold_matrices(alpha_z, beta_z, tau, dt)
+    return _loop_matrix(a_d, b_d, _spring_factor(coupled_pair) * ck, c2, dt, scheme)
+
+
+def _hold_matrices(alpha_z: float, beta_z: float, tau: float, dt: float) -> tuple[np.ndarray, ...]:
+    """Exact zero-order-hold matrices (Ad, Bd) of the unforced [y, z] system, as in ``Dmp``."""
+    system = np.array([[0.0, 1.0], [-alpha_z * beta_z, -alpha_z]]) / tau
+    augmented = np.zeros((4, 4))
+    augmented[:2, :2] = system
+    augmented[:2, 2:] = np.eye(2) / tau
+    exponential = expm(augmented * dt)
+    return exponential[:2, :2], exponential[:2, 2:]
+
+
+def _loop_matrix(
+    a_d: np.ndarray, b_d: np.ndarray, gain: float, c2: float, dt: float, scheme: str
+) -> np.ndarray:
+    # Inputs per unit state: u_y (into tau y') and u_z (into tau z') as rows over [e, w, e_prev].
+    if scheme == "acceleration":
+        u_y = np.zeros(3)
+        u_z = np.array([-gain, 0.0, 0.0])
+    else:
+        u_y = np.array([-gain, 0.0, 0.0])
+        derivative_gain = 0.0 if scheme == "velocity" else c2 * gain / dt
+        u_z = np.array([-derivative_gain, 0.0, derivative_gain])
+    step = np.zeros((3, 3))
+    step[:2, :2] = a_d
+    step[:2, :] += np.outer(b_d[:, 0], u_y) + np.outer(b_d[:, 1], u_z)
+    step[2, 0] = 1.0
+    return step
+
+
+def sampled_spectral_radius(
+    alpha_z: float,
+    beta_z: float,
+    tau: float,
+    ck: float,
+    c2: float,
+    dt: float,
+    scheme: str = "velocity_acceleration",
+    coupled_pair: bool = True,
+) -> float:
+    """Spectral radius of ``sampled_loop_matrix``; the sampled loop is stable iff it is < 1."""
+    matrix = sampled_loop_matrix(alpha_z, beta_z, tau, ck, c2, dt, scheme, coupled_pair)
+    return float(np.max(np.abs(np.linalg.eigvals(matrix))))
+
+
+def sampled_gain_limit(
+    alpha_z: float,
+    beta_z: float,
+    tau: float,
+    c2: float,
+    dt: float,
+    scheme: str = "velocity_acceleration",
+    coupled_pair: bool = True,
+    ck_max: float = 1e9,
+) -> float:
+    """Largest ``c k`` (unitless) for which the sampled loop is stable, by bisection.
+
+    Returns ``inf`` if the loop is stable up to ``ck_max``. Assumes, as holds for these loops,
+    that stability is lost once and for all as ``c k`` grows.
+    """
+    # Validates the arguments once; the hold matrices do not depend on the gain.
+    sampled_loop_matrix(alpha_z, beta_z, tau, 0.0, c2, dt, scheme, coupled_pair)
+    a_d, b_d = _hold_matrices(float(alpha_z), float(beta_z), float(tau), float(dt))
+    factor = _spring_factor(coupled_pair)
+
+    def stable(ck: float) -> bool:
+        matrix = _loop_matrix(a_d, b_d, factor * ck, float(c2), float(dt), scheme)
+        return float(np.max(np.abs(np.linalg.eigvals(matrix)))) < 1.0
+
+    if stable(ck_max):
+        return float("inf")
+    low, high = 0.0, 1.0
+    while stable(high):
+        low, high = high, 2.0 * high
+    for _ in range(60):
+        middle = 0.5 * (low + high)
+        if stable(middle):
+            low = middle
+        else:
+            high = middle
+        if high - low <= 1e-7 * high:
+            break
+    return low
+
+
+# ---------------------------------------------------------------------- gain check
+@dataclass(frozen=True)
+class GainCheck:
+    """Outcome of a passed ``check_gains``.
+
+    Attributes:
+        scheme: the scheme checked.
+        eigenvalues: continuous-time poles (1/s), complex, shape (2,).
+        loop_gain: ``m c k dt / tau`` (unitless), None without dt.
+        derivative_loop_gain: ``m c k c2 dt / tau^2`` (unitless), None without dt.
+        spectral_radius: of the sampled loop, None without dt.
+        ck_limit: largest stable ``c k`` at this dt, None without dt.
+    """
+
+    scheme: str
+    eigenvalues: np.ndarray
+    loop_gain: float | None = None
+    derivative_loop_gain: float | None = None
+    spectral_radius: float | None = None
+    ck_limit: float | None = None
+
+
+def check_gains(
+    alpha_z: float,
+    beta_z: float,
+    tau: float,
+    c: float,
+    k: float,
+    c2: float,
+    dt: float | None = None,
+    scheme: str = "velocity_acceleration",
+    formula: str = "derived",
+    coupled_pair: bool = True,
+) -> GainCheck:
+    """Refuse gains that make the coupled loop unstable, before anything runs.
+
+    Args:
+        alpha_z, beta_z: DMP gains (> 0).
+        tau: temporal scaling (s, > 0).
+        c: force gain of ``C = c F`` (m/N), >= 0: Eq. (15) fixes its sign; with c < 0 the
+            coupling pulls into the contact and the loop becomes unstable.
+        k: stiffness of the spring or environment (N/m), >= 0.
+        c2: acceleration-level gain (s), >= 0 (a negative one removes damping).
+        dt: controller period (s); if given, the sampled loop must be stable too.
+        scheme, formula, coupled_pair: as for ``characteristic_coefficients``.
+
+    Returns:
+        A ``GainCheck`` with the poles and, with dt, the sampled-loop figures.
+
+    Raises:
+        ValueError: naming the gain and saying why.
+    """
+    alpha_z = require_positive("alpha_z", alpha_z)
+    beta_z = require_positive("beta_z", beta_z)
+    tau = require_positive("tau", tau)
+    c = require_finite("c", c)
+    k = require_finite("k", k)
+    c2 = require_finite("c2", c2)
+    _require_choice("scheme", scheme, SCHEMES)
+    _require_choice("formula", formula, FORMULAS)
+    if dt is not None:
+        dt = require_positive("dt", dt)
+    factor = _spring_factor(coupled_pair)
+    poles = eigenvalues(alpha_z, beta_z, tau, c * k, c2, scheme, formula, coupled_pair)
+    described = ", ".join(f"{p.real:.4g}{p.imag:+.4g}j" for p in poles)
+    if c < 0.0:
+        raise ValueError(
+            f"c must be >= 0, got {c!r}: Eq. (15) fixes its sign so that c*F pushes the DMPs "
+            f"apart from the contact; with c < 0 the coupling pulls into it and the loop is "
+            f"unstable (here c*k = {c * k:.4g}, poles {described})"
+        )
+    if k < 0.0:
+        raise ValueError(
+            f"k must be >= 0, got {k!r}: a negative stiffness pulls the DMPs into the contact and "
+            f"the loop is unstable (poles {described})"
+        )
+    if c2 < 0.0:
+        raise ValueError(
+            f"c2 must be >= 0, got {c2!r}: a negative acceleration-level gain removes damping "
+            f"from the loop (poles {described})"
+        )
+    if np.any(poles.real >= 0.0):
+        raise ValueError(
+            f"gains c={c!r}, k={k!r}, c2={c2!r} make the continuous loop unstable: "
+            f"poles {described}"
+        )
+    if dt is None:
+        return GainCheck(scheme=scheme, eigenvalues=poles)
+    loop_gain = factor * c * k * dt / tau
+    derivative_loop_gain = 0.0 if scheme != "velocity_acceleration" else loop_gain * c2 / tau
+    radius = sampled_spectral_radius(alpha_z, beta_z, tau, c * k, c2, dt, scheme, coupled_pair)
+    limit = sampled_gain_limit(alpha_z, beta_z, tau, c2, dt, scheme, coupled_pair)
+    if radius >= 1.0:
+        bound = (
+            f"the acceleration loop gain {factor:g}*c*k*dt/tau = {loop_gain:.4g} must stay below "
+            f"2*alpha_z = {2 * alpha_z:.4g}"
+            if scheme == "acceleration"
+            else f"the velocity loop gain {factor:g}*c*k*dt/tau = {loop_gain:.4g} must stay below 2"
+            + (
+                f" and {factor:g}*c*k*c2*dt/tau^2 = {derivative_loop_gain:.4g} below 2"
+                if scheme == "velocity_acceleration"
+                else ""
+            )
+        )
+        raise ValueError(
+            f"c={c!r} with k={k!r}, c2={c2!r} is too large for dt={dt!r}: the sampled loop is "
+            f"unstable (spectral radius {radius:.4f} >= 1); {bound}; at this dt c*k must be "
+            f"below {limit:.4g}, i.e. c < {limit / k if k > 0 else float('inf'):.4g}"
+        )
+    return GainCheck(
+        scheme=scheme,
+        eigenvalues=poles,
+        loop_gain=loop_gain,
+        derivative_loop_gain=derivative_loop_gain,
+        spectral_radius=radius,
+        ck_limit=limit,
+    )
