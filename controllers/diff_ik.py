@@ -1,0 +1,258 @@
+"""Differential inverse kinematics for one arm, and a reachability check for DMP paths.
+
+``add_differential_ik`` adds Drake's C++ ``DifferentialInverseKinematicsIntegrator``: it turns the
+desired tool pose X_WT (an abstract ``RigidTransform``, e.g. ``DmpSystem``'s ``pose`` output) into
+joint position commands (rad) for the station's ``<arm>.position_command``, with the joint position
+and velocity limits of the controller plant and a nominal posture (joint centering in the null
+space of the tool's Jacobian).
+
+Drake 1.51.1 also has the newer ``DifferentialInverseKinematicsSystem`` (and ``...Controller``);
+it needs a ``CollisionChecker`` built on a ``RobotDiagram`` and takes its goals as a ``BusValue``.
+The integrator works on the controller plant the station already builds, so it is used here.
+
+``check_reachable`` runs Drake's ``InverseKinematics`` on points of a path (e.g. a DMP rollout and
+its goal) with the fixed tool orientation, so that a goal out of reach is reported before a run;
+``require_reachable`` raises with the arm and the points named.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.math import RotationMatrix
+from pydrake.multibody.inverse_kinematics import (
+    DifferentialInverseKinematicsIntegrator,
+    DifferentialInverseKinematicsParameters,
+    InverseKinematics,
+)
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import Frame
+from pydrake.solvers import Solve
+from pydrake.systems.framework import DiagramBuilder
+
+from controllers._validation import as_finite_array, require_non_negative, require_positive
+
+
+def find_frame(plant: MultibodyPlant, frame: Frame | str) -> Frame:
+    """The frame ``frame`` of ``plant``: a ``Frame``, a unique name (``"tool_tip"``) or a scoped
+    name (``"pad_tool::tool_tip"``)."""
+    if isinstance(frame, Frame):
+        return frame
+    if "::" in frame:
+        instance_name, _, frame_name = frame.rpartition("::")
+        return plant.GetFrameByName(frame_name, plant.GetModelInstanceByName(instance_name))
+    return plant.GetFrameByName(frame)
+
+
+def add_differential_ik(
+    builder: DiagramBuilder,
+    controller_plant: MultibodyPlant,
+    tool_frame_name: str,
+    time_step: float,
+    q_nominal: np.ndarray,
+    centering_gain: float = 1.0,
+    velocity_limit_scale: float = 1.0,
+    max_tool_speed: float | None = None,
+    name: str | None = None,
+) -> DifferentialInverseKinematicsIntegrator:
+    """Add a ``DifferentialInverseKinematicsIntegrator`` for one arm to ``builder``.
+
+    Ports of the returned system (Drake's names): input ``X_AE_desired`` (abstract
+    ``RigidTransform``, the desired X_WT of the tool frame in world, m), output
+    ``joint_positions`` (n_q, rad), a discrete state updated every ``time_step`` (no direct
+    feedthrough). Before each epoch set the integrator's state to the arm's starting joint
+    positions: ``system.SetPositions(system.GetMyMutableContextFromRoot(root), q0)``.
+
+    Args:
+        builder: where the system is added.
+        controller_plant: finalized plant holding this arm only (its base welded to world, the tool
+            welded to the flange); its frames are in the same world frame as the station's.
+        tool_frame_name: the tracked frame T (e.g. ``"tool_tip"`` or ``"pad_tool::tool_tip"``).
+        time_step: period of the integration and of the commands (s), e.g. the plant's step.
+        q_nominal: nominal posture (rad), shape (n_q,), for joint centering.
+        centering_gain: joint-centering gain K (1/s), >= 0: the null-space motion tries to achieve
+            v = K (q_nominal - q).
+        velocity_limit_scale: fraction (0, 1] of the plant's joint velocity limits to allow.
+        max_tool_speed: limit on each component of the tool's translational velocity (m/s), or
+            None for no limit.
+        name: system name; ``"<model instance of the tool frame>_diff_ik"`` by default.
+
+    Joint position limits are the plant's; infinite limits stay unbounded.
+    """
+    require_positive("time_step", time_step)
+    require_non_negative("centering_gain", centering_gain)
+    scale = require_positive("velocity_limit_scale", velocity_limit_scale)
+    if scale > 1.0:
+        raise ValueError(f"velocity_limit_scale must lie in (0, 1], got {velocity_limit_scale!r}")
+    if not controller_plant.is_finalized():
+        raise ValueError("controller_plant must be finalized, got a plant still being built")
+    tool_frame = find_frame(controller_plant, tool_frame_name)
+    n_q = controller_plant.num_positions()
+    n_v = controller_plant.num_velocities()
+    q_nominal = as_finite_array("q_nominal", q_nominal, (n_q,))
+
+    parameters = DifferentialInverseKinematicsParameters(n_q, n_v)
+    parameters.set_nominal_joint_position(q_nominal)
+    parameters.set_joint_centering_gain(centering_gain * np.eye(n_q))
+    parameters.set_joint_position_limits(
+        (controller_plant.GetPositionLowerLimits(), controller_plant.GetPositionUpperLimits())
+    )
+    parameters.set_joint_velocity_limits(
+        (
+            scale * controller_plant.GetVelocityLowerLimits(),
+            scale * controller_plant.GetVelocityUpperLimits(),
+        )
+    )
+    if max_tool_speed is not None:
+        speed = require_positive("max_tool_speed", max_tool_speed)
+        parameters.set_end_effector_translational_velocity_limits(
+            np.full(3, -speed), np.full(3, speed)
+        )
+    integrator = DifferentialInverseKinematicsIntegrator(
+        controller_plant, tool_frame, time_step, parameters
+    )
+    if name is None:
+        instance = controller_plant.GetModelInstanceName(tool_frame.model_instance())
+        name = f"{instance}_diff_ik"
+    integrator.set_name(name)
+    return builder.AddSystem(integrator)
+
+
+# ---------------------------------------------------------------------- reachability
+@dataclass(frozen=True)
+class UnreachablePoint:
+    """A path point that ``InverseKinematics`` could not reach.
+
+    Attributes:
+        index: its row in the ``positions`` given to ``check_reachable``.
+        position: the point p_WT (m, world), shape (3,).
+    """
+
+    index: int
+    position: np.ndarray
+
+
+def solve_tool_ik(
+    controller_plant: MultibodyPlant,
+    tool_frame: Frame | str,
+    position: np.ndarray,
+    orientation: RotationMatrix,
+    q_seed: np.ndarray,
+    position_tolerance: float = 1e-4,
+    orientation_tolerance: float = 1e-3,
+) -> np.ndarray | None:
+    """Joint positions (rad) placing ``tool_frame`` at ``position`` (m, world) with rotation
+    ``orientation`` (R_WT), within the plant's joint limits, closest to ``q_seed``; None if the
+    solver finds none.
+
+    Args:
+        position_tolerance: half-width of the box around ``position`` (m), per axis.
+        orientation_tolerance: bound on the angle between the tool's and the wanted rotation (rad).
+    """
+    frame = find_frame(controller_plant, tool_frame)
+    position = as_finite_array("position", position, (3,))
+    n_q = controller_plant.num_positions()
+    q_seed = as_finite_array("q_seed", q_seed, (n_q,))
+    tolerance = require_positive("position_tolerance", position_tolerance)
+    ik = InverseKinematics(controller_plant, with_joint_limits=True)
+    world = controller_plant.world_frame()
+    ik.AddPositionConstraint(
+        frameB=frame,
+        p_BQ=np.zeros(3),
+        frameA=world,
+        p_AQ_lower=position - tolerance,
+        p_AQ_upper=position + tolerance,
+    )
+    ik.AddOrientationConstraint(
+        frameAbar=world,
+        R_AbarA=RotationMatrix(orientation),
+        frameBbar=frame,
+        R_BbarB=RotationMatrix(),
+        theta_bound=require_positive("orientation_tolerance", orientation_tolerance),
+    )
+    program = ik.get_mutable_prog()
+    program.AddQuadraticErrorCost(np.eye(n_q), q_seed, ik.q())
+    result = Solve(program, q_seed)
+    return result.GetSolution(ik.q()) if result.is_success() else None
+
+
+def check_reachable(
+    controller_plant: MultibodyPlant,
+    tool_frame: Frame | str,
+    positions: np.ndarray,
+    orientation: RotationMatrix,
+    q_seed: np.ndarray,
+    position_tolerance: float = 1e-4,
+    orientation_tolerance: float = 1e-3,
+) -> list[UnreachablePoint]:
+    """The points of a path that the tool cannot reach with the fixed orientation.
+
+    Solves ``solve_tool_ik`` for each row of ``positions`` (m, world), shape (n, 3), in order,
+    seeding each with the previous solution (``q_seed`` for the first and after a failure), so a
+    continuous path is followed through one posture family. Pass a subsampled path (tens of
+    points, ~5-20 ms each) rather than every controller sample.
+
+    Returns:
+        the unreachable points, in path order; empty when all are reachable.
+    """
+    positions = as_finite_array("positions", np.atleast_2d(positions), (None, 3))
+    n_q = controller_plant.num_positions()
+    q_seed = as_finite_array("q_seed", q_seed, (n_q,))
+    unreachable = []
+    seed = q_seed
+    for index, position in enumerate(positions):
+        solution = solve_tool_ik(
+            controller_plant,
+            tool_frame,
+            position,
+            orientation,
+            seed,
+            position_tolerance,
+            orientation_tolerance,
+        )
+        if solution is None and seed is not q_seed:
+            solution = solve_tool_ik(
+                controller_plant,
+                tool_frame,
+                position,
+                orientation,
+                q_seed,
+                position_tolerance,
+                orientation_tolerance,
+            )
+        if solution is None:
+            unreachable.append(UnreachablePoint(index, position.copy()))
+            seed = q_seed
+        else:
+            seed = solution
+    return unreachable
+
+
+def require_reachable(
+    arm: str,
+    controller_plant: MultibodyPlant,
+    tool_frame: Frame | str,
+    positions: np.ndarray,
+    orientation: RotationMatrix,
+    q_seed: np.ndarray,
+    **tolerances: float,
+) -> None:
+    """Raise ``ValueError`` naming ``arm`` and the points if ``check_reachable`` finds any."""
+    unreachable = check_reachable(
+        controller_plant, tool_frame, positions, orientation, q_seed, **tolerances
+    )
+    if not unreachable:
+        return
+    frame = find_frame(controller_plant, tool_frame)
+    listed = ", ".join(
+        f"#{point.index} ({point.position[0]:.3f}, {point.position[1]:.3f}, "
+        f"{point.position[2]:.3f}) m"
+        for point in unreachable[:5]
+    )
+    more = f" and {len(unreachable) - 5} more" if len(unreachable) > 5 else ""
+    raise ValueError(
+        f"{arm} arm: {len(unreachable)} of {len(np.atleast_2d(positions))} path points are out "
+        f"of reach of frame '{frame.name()}' with the fixed tool orientation (world frame): "
+        f"{listed}{more}"
+    )
