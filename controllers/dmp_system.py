@@ -147,10 +147,10 @@ class DmpSystem(LeafSystem):
             "yd0", yd0, CARTESIAN_DOFS
         )
         state = context.get_mutable_discrete_state()
-        state.get_mutable_vector(self._position_index).SetFromVector(dmp.y)
-        state.get_mutable_vector(self._scaled_velocity_index).SetFromVector(dmp.z)
-        state.get_mutable_vector(self._phase_index).SetAtIndex(0, dmp.x)
-        state.get_mutable_vector(self._velocity_index).SetFromVector(velocity)
+        state.set_value(self._position_index, dmp.y)
+        state.set_value(self._scaled_velocity_index, dmp.z)
+        state.set_value(self._phase_index, [dmp.x])
+        state.set_value(self._velocity_index, velocity)
 
     def get_state(self, context: Context) -> tuple[np.ndarray, np.ndarray, float]:
         """``(y, z, x)`` held in ``context``: position (m), ``tau * ydot`` (m) and phase."""
@@ -163,18 +163,19 @@ class DmpSystem(LeafSystem):
     # ------------------------------------------------------------------ callbacks
     def _step(self, context: Context, discrete_state: DiscreteValues) -> None:
         dmp = self._dmp
-        dmp.y = context.get_discrete_state(self._position_index).value().copy()
-        dmp.z = context.get_discrete_state(self._scaled_velocity_index).value().copy()
-        dmp.x = float(context.get_discrete_state(self._phase_index).GetAtIndex(0))
+        state = context.get_discrete_state()
+        dmp.y = state.get_value(self._position_index).copy()
+        dmp.z = state.get_value(self._scaled_velocity_index).copy()
+        dmp.x = float(state.get_value(self._phase_index)[0])
         position, velocity, _ = dmp.step(
             self._time_step,
             self._velocity_coupling_port.Eval(context),
             self._acceleration_coupling_port.Eval(context),
         )
-        discrete_state.get_mutable_vector(self._position_index).SetFromVector(position)
-        discrete_state.get_mutable_vector(self._scaled_velocity_index).SetFromVector(dmp.z)
-        discrete_state.get_mutable_vector(self._phase_index).SetAtIndex(0, dmp.x)
-        discrete_state.get_mutable_vector(self._velocity_index).SetFromVector(velocity)
+        discrete_state.set_value(self._position_index, position)
+        discrete_state.set_value(self._scaled_velocity_index, dmp.z)
+        discrete_state.set_value(self._phase_index, [dmp.x])
+        discrete_state.set_value(self._velocity_index, velocity)
 
     def _calc_pose(self, context: Context, output: AbstractValue) -> None:
         # The allocated value already carries the fixed rotation; only the translation changes.
