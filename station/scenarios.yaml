@@ -1,0 +1,101 @@
+# Named scenarios of the coupled-dmp station; load one with station.scenario.load_scenario(name).
+# Layout (station/README_layout.md): arm bases on 0.9 m pedestals at x = 0, y = +-0.4 m (left is
+# +y), facing +x; the work area is x 0.5-0.7 m, z 0.9-1.4 m. Initial joint positions come from
+# `python -m station.layout` (Drake IK, tool_tip at the pose named in each comment).
+# Keys starting with "_" are YAML anchors for reuse, not scenarios.
+
+_arm: &arm
+  pedestal_width_m: 0.3
+  tool: pad
+  kp: 400
+  ki: 1
+  kd: 40
+
+_left_base: &left_base
+  xyz_m: [0.0, 0.4, 0.9]
+  rpy_deg: [0.0, 0.0, 0.0]
+
+_right_base: &right_base
+  xyz_m: [0.0, -0.4, 0.9]
+  rpy_deg: [0.0, 0.0, 0.0]
+
+_table: &table
+  size_xyz_m: [0.6, 1.2, 0.05]
+  top_center: {xyz_m: [0.6, 0.0, 0.88], rpy_deg: [0.0, 0.0, 0.0]}
+
+# Both arms, pads pointing down at (0.6, +-0.4, 1.2) m, nothing else.
+free-air:
+  arms:
+    left:
+      <<: *arm
+      base: *left_base
+      initial_positions_rad: [0.000002, 0.635068, -0.000000, -1.436703, 0.000000, 1.069833, 0.000002]
+    right:
+      <<: *arm
+      base: *right_base
+      initial_positions_rad: [0.000002, 0.635068, -0.000000, -1.436703, 0.000000, 1.069833, 0.000002]
+
+# The left arm's pad pointing down at (0.6, 0.4, 1.35) m, 0.27 m above the soft box's top face
+# (1.08 m, as in the paper) on the table.
+press-box:
+  arms:
+    left:
+      <<: *arm
+      base: *left_base
+      initial_positions_rad: [-0.000002, 0.513062, -0.000000, -1.233448, 0.000000, 1.395072, -0.000002]
+  table: *table
+  boxes:
+    box:
+      size_xyz_m: [0.3, 0.3, 0.2]
+      mass_kg: 1.0
+      hydroelastic_modulus_pa: 1.0e+6
+      friction: 0.9
+      pose: {xyz_m: [0.6, 0.4, 0.98], rpy_deg: [0.0, 0.0, 0.0]}
+
+# Both arms' grips pointing down, holding a 0.86 m bar along y at (0.6, 0, 1.2) m: a weld joint to
+# the left grip and a SAP weld constraint to the right one (grips at y = +-0.4 m).
+hold-bar:
+  arms:
+    left:
+      <<: *arm
+      base: *left_base
+      tool: grip
+      initial_positions_rad: [0.000002, 0.652837, 0.000000, -1.449172, 0.000000, 1.039595, 0.000002]
+      hold: {object_name: bar, object_frame: left_grip, attachment: weld_joint}
+    right:
+      <<: *arm
+      base: *right_base
+      tool: grip
+      initial_positions_rad: [0.000002, 0.652837, 0.000000, -1.449172, 0.000000, 1.039595, 0.000002]
+      hold: {object_name: bar, object_frame: right_grip, attachment: weld_constraint}
+  bars:
+    bar:
+      length_m: 0.86
+      radius_m: 0.02
+      mass_kg: 1.0
+      pose: {xyz_m: [0.6, 0.0, 1.2], rpy_deg: [0.0, 0.0, 0.0]}
+
+# Both pads facing each other (left pad towards -y), 1 cm from the side faces of the soft box, at
+# the box's centre height: the start of a two-arm box lift. The stand under the box is narrower
+# than the press-box table (0.4 m along y) so that the wrists, beside the box and only 0.1 m above
+# the stand's top, clear it by 6 cm.
+squeeze-box:
+  arms:
+    left:
+      <<: *arm
+      base: *left_base
+      initial_positions_rad: [0.589504, 1.884419, -1.254781, -1.258742, -0.124381, 0.875947, 2.082376]
+    right:
+      <<: *arm
+      base: *right_base
+      initial_positions_rad: [-0.589504, 1.884419, 1.254781, -1.258742, 0.124381, 0.875947, -2.082376]
+  table:
+    size_xyz_m: [0.6, 0.4, 0.05]
+    top_center: {xyz_m: [0.6, 0.0, 0.88], rpy_deg: [0.0, 0.0, 0.0]}
+  boxes:
+    box:
+      size_xyz_m: [0.3, 0.3, 0.2]
+      mass_kg: 1.0
+      hydroelastic_modulus_pa: 1.0e+6
+      friction: 0.9
+      pose: {xyz_m: [0.6, 0.0, 0.98], rpy_deg: [0.0, 0.0, 0.0]}
