@@ -52,6 +52,8 @@ class DmpSystem(LeafSystem):
     (y, z, x) into ``dmp.y``, ``dmp.z``, ``dmp.x``, so several contexts (or systems) may share
     one ``Dmp``, and it reads the DMP's parameters (weights, goal, tau) live, so a harness may
     change them between epochs. ``dmp.t`` is left as the core's step leaves it; it is not state.
+    A new context starts at ``dmp.y0`` as it was at construction (Drake fixes default states
+    then); start every epoch with ``set_initial_state``.
 
     Args:
         dmp: a fitted 3-DOF ``Dmp`` (tool position, m, world frame).
