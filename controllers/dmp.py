@@ -14,14 +14,23 @@ Integration: between samples the linear part is integrated exactly (zero-order h
 forcing term and the couplings, matrix exponential of the 2x2 system), with ``f`` taken at the
 phase of the middle of the step. That makes the closed-loop ``step`` and the vectorised
 ``rollout`` agree to round-off, and both follow the continuous system to O(dt^2).
+
+Speed: ``step`` caches, for the current (dt, tau), one 4x4 map from ``[y, z, u_z, C_v]`` to
+``[y, z, yd, ydd]`` after the step, re-validating ``dt`` only when it changes; it checks its
+couplings with a shape test up front and one finiteness test of the result, raising before the
+state changes. The kernels are evaluated here rather than through ``PhaseBasis.features``:
+the same values (to round-off, and below 1e-150 set to that floor), without the subnormal
+numbers that slow every later product down tenfold. ``fit`` solves the normal equations by
+Cholesky when they are well conditioned and falls back to ``lstsq`` otherwise.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm
+from scipy.linalg import expm, lapack
 from scipy.signal import lfilter
 
 from controllers._validation import (
@@ -32,6 +41,18 @@ from controllers._validation import (
     require_positive,
 )
 from controllers.basis import PhaseBasis
+
+# Kernel exponents are floored here: exp(-345) = 1.1e-150 keeps every kernel value, and the
+# product of two, clear of the subnormal range. A value that small is nothing next to the nearest
+# kernel, whose value is at least exp(-0.3) for phases between the centres.
+_EXPONENT_FLOOR = -345.0
+# Phases whose kernels sum below this are far outside the centres; they go to PhaseBasis.features,
+# which handles them (nearest kernel when every kernel underflows).
+_FAR_TOTAL = 1e-100
+# The normal equations of ``fit`` are solved directly while their reciprocal condition number
+# stays above this (condition of the design below 1e4, so at most ~1e-8 relative error);
+# otherwise ``lstsq`` on the design itself.
+_MIN_RECIPROCAL_CONDITION = 1e-8
 
 
 @dataclass(frozen=True)
@@ -79,7 +100,10 @@ class Dmp:
         self.weights_ = np.zeros((self.n_dofs, self.n_kernels))
         self.y0 = np.zeros(self.n_dofs)
         self.goal = np.zeros(self.n_dofs)
-        self._discretisations: dict[tuple[float, float], tuple[np.ndarray, np.ndarray]] = {}
+        self._discretisations: dict[tuple[float, ...], tuple[np.ndarray, np.ndarray]] = {}
+        self._negative_widths = -self.basis.widths
+        self._step_key: tuple[float, ...] | None = None
+        self._step_constants: tuple[float, ...] = ()
         self.reset()
 
     # ------------------------------------------------------------------ parameters
@@ -140,7 +164,7 @@ class Dmp:
             + self.alpha_z * tau * yd
             - self.alpha_z * self.beta_z * (self.goal - y)
         )
-        self.weights_ = self.basis.fit(x, f_target)
+        self.weights_ = _least_squares(self._features(x), f_target)
         self.reset()
         return self
 
@@ -150,9 +174,39 @@ class Dmp:
             array = array[:, None]
         return as_finite_array(name, array, (n, self.n_dofs))
 
+    def _features(self, x: np.ndarray) -> np.ndarray:
+        """``basis.features(x).T`` for phases ``x`` of shape (n,): shape (N, n), no subnormals.
+
+        Kernels along rows, samples along columns: every pass runs over long contiguous rows.
+        """
+        features = np.subtract.outer(self.basis.centers, x)
+        features *= features
+        features *= self._negative_widths[:, None]
+        np.maximum(features, _EXPONENT_FLOOR, out=features)
+        np.exp(features, out=features)
+        total = features.sum(axis=0)
+        features *= x / total
+        far = total < _FAR_TOTAL
+        if np.any(far):
+            features[:, far] = self.basis.features(x[far]).T
+        return features
+
     def forcing(self, x: np.ndarray | float) -> np.ndarray:
         """Forcing term f(x), Eq. (3): shape ``x.shape + (n_dofs,)``."""
-        return self.basis.evaluate(self.weights_, x)
+        x = np.asarray(x, dtype=float)
+        flat = (self.weights_ @ self._features(x.reshape(-1))).T
+        return flat.reshape(x.shape + (self.n_dofs,))
+
+    def _forcing_at(self, x: float) -> np.ndarray:
+        """f(x) for one phase value, shape (n_dofs,): the closed-loop path of ``forcing``."""
+        kernels = self.basis.centers - x
+        kernels *= kernels
+        kernels *= self._negative_widths
+        np.exp(kernels, out=kernels)
+        total = np.add.reduce(kernels)
+        if total < _FAR_TOTAL:
+            return self.forcing(x)
+        return (self.weights_ @ kernels) * (x / total)
 
     # ------------------------------------------------------------------ closed loop
     def reset(self, y0: np.ndarray | float | None = None, yd0: np.ndarray | float | None = None) -> None:
@@ -169,8 +223,8 @@ class Dmp:
         self.t = 0.0
 
     def _discretisation(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """Exact ZOH matrices (Ad, Bd) of the [y, z] system for this dt and tau."""
-        key = (dt, self._tau)
+        """Exact ZOH matrices (Ad, Bd) of the [y, z] system for this dt, tau and gains."""
+        key = (dt, self._tau, self.alpha_z, self.beta_z)
         cached = self._discretisations.get(key)
         if cached is None:
             tau = self._tau
@@ -184,6 +238,42 @@ class Dmp:
                 self._discretisations.clear()
             self._discretisations[key] = cached
         return cached
+
+    def _prepare_step(self, dt: float) -> None:
+        """Validate ``dt`` and cache the step map of this (dt, tau, alpha_z, beta_z, alpha_x).
+
+        The map takes the columns ``[y, z, u_z, C_v]`` (u_z = alpha_z beta_z g + f + C_a, all
+        held over the step) to the rows ``[y, z, yd, ydd]`` after the step, so one small matrix
+        product does the whole update.
+        """
+        dt = require_positive("dt", dt)
+        tau = self._tau
+        a_d, b_d = self._discretisation(dt)
+        (a00, a01), (a10, a11) = a_d
+        (b00, b01), (b10, b11) = b_d
+        y_row = np.array([a00, a01, b01, b00])
+        z_row = np.array([a10, a11, b11, b10])
+        yd_row = (z_row + [0.0, 0.0, 0.0, 1.0]) / tau
+        ydd_row = (
+            np.array([0.0, 0.0, 1.0, 0.0]) - self.alpha_z * self.beta_z * y_row
+            - self.alpha_z * z_row
+        ) / tau**2
+        step_map = np.array([y_row, z_row, yd_row, ydd_row])
+        decay = math.exp(-self.alpha_x * dt / tau)
+        self._step_constants = (decay, math.sqrt(decay), step_map)
+        self._step_key = (dt, tau, self.alpha_z, self.beta_z, self.alpha_x)
+
+    def _coupling_vector(self, name: str, value: object) -> np.ndarray:
+        """A coupling as a float array of shape () or (n_dofs,); finiteness is checked later."""
+        try:
+            array = np.asarray(value, dtype=float)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"{name} must be numeric, got {value!r}") from error
+        if array.ndim != 0 and array.shape != (self.n_dofs,):
+            raise ValueError(
+                f"{name} must have shape ({self.n_dofs},) or be a scalar, got shape {array.shape}"
+            )
+        return array
 
     def step(
         self,
@@ -201,23 +291,44 @@ class Dmp:
         Returns:
             ``(y, yd, ydd)`` after the step: position, velocity (unit/s) and acceleration
             (unit/s^2), each of shape (n_dofs,).
+
+        Raises:
+            ValueError: for a bad ``dt`` or a mis-shaped or non-finite coupling, before the
+                state changes.
         """
-        dt = require_positive("dt", dt)
-        c_v = 0.0 if velocity_coupling is None else np.asarray(velocity_coupling, dtype=float)
-        c_a = 0.0 if acceleration_coupling is None else np.asarray(acceleration_coupling, dtype=float)
         tau = self._tau
-        decay = np.exp(-self.alpha_x * dt / tau)
-        f = self.forcing(self.x * np.sqrt(decay))
-        a_d, b_d = self._discretisation(dt)
-        u_y = np.broadcast_to(c_v, (self.n_dofs,))
-        u_z = self.alpha_z * self.beta_z * self.goal + f + c_a
-        y = a_d[0, 0] * self.y + a_d[0, 1] * self.z + b_d[0, 0] * u_y + b_d[0, 1] * u_z
-        z = a_d[1, 0] * self.y + a_d[1, 1] * self.z + b_d[1, 0] * u_y + b_d[1, 1] * u_z
+        if (dt.__class__ is not float and dt.__class__ is not np.float64) or self._step_key != (
+            dt, tau, self.alpha_z, self.beta_z, self.alpha_x
+        ):
+            self._prepare_step(dt)
+        decay, half_decay, step_map = self._step_constants
+        c_a = None if acceleration_coupling is None else self._coupling_vector(
+            "acceleration_coupling", acceleration_coupling
+        )
+        inputs = np.empty((4, self.n_dofs))
+        if velocity_coupling is None:
+            c_v = None
+            inputs[3] = 0.0
+        else:
+            c_v = self._coupling_vector("velocity_coupling", velocity_coupling)
+            inputs[3] = c_v
+        inputs[0] = self.y
+        inputs[1] = self.z
+        u_z = inputs[2]
+        np.multiply(self.goal, self.alpha_z * self.beta_z, out=u_z)
+        u_z += self._forcing_at(self.x * half_decay)
+        if c_a is not None:
+            u_z += c_a
+        y, z, yd, ydd = step_map @ inputs
+        # A non-finite coupling reaches z through a non-zero entry of the map; nothing has been
+        # changed yet when this raises.
+        if not math.isfinite(np.add.reduce(z)):
+            for name, value in (("velocity_coupling", c_v), ("acceleration_coupling", c_a)):
+                if value is not None and not np.all(np.isfinite(value)):
+                    raise ValueError(f"{name} must be finite, got {value!r}")
         self.y, self.z = y, z
         self.x *= decay
         self.t += dt
-        yd = (z + u_y) / tau
-        ydd = (self.alpha_z * (self.beta_z * (self.goal - y) - z) + f + c_a) / tau**2
         return y.copy(), yd, ydd
 
     # ------------------------------------------------------------------ open loop
@@ -242,15 +353,11 @@ class Dmp:
             raise ValueError(f"duration must span at least 2 steps of dt={dt}, got {duration}")
         tau = self._tau
         n = self.n_dofs
+        c_v = self._coupling_series("velocity_coupling", velocity_coupling, n_steps)
+        c_a = self._coupling_series("acceleration_coupling", acceleration_coupling, n_steps)
         decay = np.exp(-self.alpha_x * dt / tau)
         k = np.arange(n_steps)
         x_mid = decay ** (k + 0.5)
-        c_v = np.zeros((n_steps, n)) if velocity_coupling is None else np.broadcast_to(
-            np.asarray(velocity_coupling, dtype=float), (n_steps, n)
-        )
-        c_a = np.zeros((n_steps, n)) if acceleration_coupling is None else np.broadcast_to(
-            np.asarray(acceleration_coupling, dtype=float), (n_steps, n)
-        )
         f = self.forcing(x_mid)
         u_z = self.alpha_z * self.beta_z * self.goal + f + c_a
         a_d, b_d = self._discretisation(dt)
@@ -280,6 +387,43 @@ class Dmp:
         yd = (z + c_v) / tau
         ydd = (self.alpha_z * (self.beta_z * (self.goal - y) - z) + f + c_a) / tau**2
         return Rollout(t=t, x=x, y=y, yd=yd, ydd=ydd)
+
+    def _coupling_series(self, name: str, value: object, n_steps: int) -> np.ndarray:
+        """A coupling for ``rollout``: (n_steps, n_dofs), zero when omitted, finite."""
+        shape = (n_steps, self.n_dofs)
+        if value is None:
+            return np.zeros(shape)
+        try:
+            array = np.asarray(value, dtype=float)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"{name} must be numeric, got {value!r}") from error
+        try:
+            array = np.broadcast_to(array, shape)
+        except ValueError as error:
+            raise ValueError(
+                f"{name} must broadcast to shape {shape} (n_steps, n_dofs), got shape "
+                f"{array.shape}"
+            ) from error
+        return as_finite_array(name, array, shape)
+
+
+def _least_squares(features: np.ndarray, targets: np.ndarray) -> np.ndarray:
+    """Weights w (n_dofs, N) minimising |features^T w^T - targets| for features (N, n).
+
+    The normal equations by Cholesky when well conditioned, else ``lstsq`` on the design.
+    """
+    gram = features @ features.T
+    factor, info = lapack.dpotrf(gram)
+    if info == 0:
+        reciprocal_condition, info = lapack.dpocon(factor, np.abs(gram).sum(axis=0).max())
+        if info == 0 and reciprocal_condition > _MIN_RECIPROCAL_CONDITION:
+            # (targets^T features^T)^T, not features @ targets: the same numbers, but OpenBLAS
+            # runs this orientation of the long, thin product many times faster when loaded.
+            weights, info = lapack.dpotrs(factor, (targets.T @ features.T).T)
+            if info == 0:
+                return weights.T
+    weights, *_ = np.linalg.lstsq(features.T, targets, rcond=None)
+    return weights.T
 
 
 def minimum_jerk(
