@@ -424,9 +424,10 @@ def check_gains(
     described = ", ".join(f"{p.real:.4g}{p.imag:+.4g}j" for p in poles)
     if c < 0.0:
         raise ValueError(
-            f"c must be >= 0, got {c!r}: Eq. (15) fixes its sign so that c*F pushes the DMPs "
-            f"apart from the contact; with c < 0 the coupling pulls into it and the loop is "
-            f"unstable (here c*k = {c * k:.4g}, poles {described})"
+            f"c must be >= 0, got {c!r}: Eq. (15) fixes its sign so that c*F pushes away from "
+            f"the contact (for the pair: back towards the desired distance); with c < 0 the "
+            f"coupling pushes the wrong way and the loop is unstable (here c*k = {c * k:.4g}, "
+            f"poles {described})"
         )
     if k < 0.0:
         raise ValueError(

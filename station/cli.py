@@ -1,0 +1,242 @@
+"""The ``coupled-dmp`` command line.
+
+Subcommands (each registered by an ``_add_<name>`` function that sets ``handler``):
+
+- ``figures --out DIR [--json] [--quiet] [--dt DT]``: run the paper's one-DOF experiments and
+  write one PNG per figure into DIR; with ``--json`` print one JSON document with their numbers.
+- ``stability --c C --k K [--alpha-z A] [--beta-z B] [--tau T] [--c2 C2] [--dt DT] [--json]``:
+  poles of the coupled pair for both coupling schemes, after the gain check of the Appendix.
+
+Neither imports Drake; the numpy core is imported only inside the handlers, so ``--help`` is
+quick. Errors in the arguments (bad gains included) go to stderr with exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any, Sequence
+
+PROGRAM = "coupled-dmp"
+EXIT_OK = 0
+EXIT_USAGE = 2
+
+
+# ---------------------------------------------------------------------- figures
+def _add_figures(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "figures",
+        help="run the paper's 1-DOF experiments and write one PNG per figure",
+        description="Run Figs. 1, 2, 11 and the ILC and cooperative experiments; write "
+        "<key>.png for each into --out.",
+    )
+    parser.add_argument("--out", required=True, help="directory for the PNGs (created if needed)")
+    parser.add_argument(
+        "--json", action="store_true", help="print the numbers as one JSON document on stdout"
+    )
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--dt",
+        type=float,
+        default=None,
+        help="controller period (s) of the ILC and cooperative runs (default 0.002; Figs. 1-2 "
+        "always run at 1 ms)",
+    )
+    parser.set_defaults(handler=_run_figures)
+
+
+def _run_figures(arguments: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from tqdm import tqdm
+
+    from controllers import experiments, figures
+
+    out_dir = Path(arguments.out)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise ValueError(f"--out must be a directory, got the file {str(out_dir)!r}")
+    names = list(experiments.FIGURES)
+    with tqdm(
+        total=len(names),
+        file=sys.stderr,
+        disable=arguments.json or arguments.quiet,
+        desc=names[0],
+        unit="figure",
+    ) as bar:
+
+        def advance(name: str) -> None:
+            bar.update(1)
+            following = names.index(name) + 1
+            if following < len(names):
+                bar.set_description(names[following])
+
+        results = experiments.all_figures(series=True, dt=arguments.dt, progress=advance)
+    paths = figures.draw_all(results, out_dir)
+    summary = {
+        name: {key: value for key, value in result.items() if key != "series"}
+        for name, result in results.items()
+    }
+    if arguments.json:
+        print(json.dumps(summary, allow_nan=False))
+    else:
+        for name, path in paths.items():
+            print(f"{name}: {path}")
+            print("  " + _brief(name, summary[name]))
+    return EXIT_OK
+
+
+def _brief(name: str, result: dict[str, Any]) -> str:
+    """One line of the headline numbers of an experiment."""
+    if name == "fig1":
+        return (f"min y {result['min_y_m']:.4f} m, final {result['final_y_m']:.4f} m, "
+                f"limit {result['limit_m']} m")
+    if name == "fig2":
+        return ", ".join(
+            f"{scheme}: peak {result[scheme]['peak_force_N']:.3f} N, overshoot "
+            f"{result[scheme]['overshoot_N']:.3f} N"
+            for scheme in ("velocity", "velocity_acceleration", "acceleration")
+        )
+    if name == "fig11":
+        return (f"max |imag| velocity+acceleration {result['velocity_acceleration_max_imag']:.3g}, "
+                f"acceleration only {result['acceleration_max_imag']:.3g} rad/s")
+    if name == "ilc_contact":
+        peaks = result["peak_force_N"]
+        return f"peak force epoch 1 {peaks[0]:.3f} N -> epoch {len(peaks)} {peaks[-1]:.3f} N"
+    if name == "ilc_desired_force":
+        errors = result["rms_error_N"]
+        return (f"RMS force error epoch 1 {errors[0]:.3f} N -> epoch {len(errors)} "
+                f"{errors[-1]:.3f} N")
+    if name == "cooperative":
+        return ", ".join(
+            f"{case}: max distance error {result[case]['max_distance_error_m'][0] * 1000:.2f} -> "
+            f"{result[case]['max_distance_error_m'][-1] * 1000:.3f} mm"
+            for case in ("lf_1_1", "lf_0_1")
+        )
+    return ""
+
+
+# ---------------------------------------------------------------------- stability
+def _add_stability(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "stability",
+        help="poles of the coupled pair (Appendix) for the given gains",
+        description="Check the gains (Eq. 15 signs, stability; with --dt the sampled loop) and "
+        "print the poles of the velocity+acceleration and of the acceleration-only scheme.",
+    )
+    parser.add_argument("--alpha-z", type=float, default=48.0, help="DMP gain alpha_z (default 48)")
+    parser.add_argument(
+        "--beta-z", type=float, default=None, help="DMP gain beta_z (default alpha_z / 4)"
+    )
+    parser.add_argument("--tau", type=float, default=1.0, help="temporal scaling tau (s)")
+    parser.add_argument("--c", type=float, required=True, help="force gain c (m/N)")
+    parser.add_argument("--k", type=float, required=True, help="spring stiffness k (N/m)")
+    parser.add_argument("--c2", type=float, default=0.0, help="acceleration-level gain c2 (s)")
+    parser.add_argument("--dt", type=float, default=None, help="controller period (s)")
+    parser.add_argument(
+        "--formula",
+        choices=("derived", "paper"),
+        default="derived",
+        help="A matrix: derived from Eqs. (16)-(21) (default) or Eq. (27) as printed",
+    )
+    parser.add_argument(
+        "--single",
+        action="store_true",
+        help="one DMP against an environment of stiffness k instead of the coupled pair",
+    )
+    parser.add_argument("--json", action="store_true", help="print one JSON document")
+    parser.set_defaults(handler=_run_stability)
+
+
+def _run_stability(arguments: argparse.Namespace) -> int:
+    from controllers import stability
+
+    beta_z = arguments.alpha_z / 4.0 if arguments.beta_z is None else arguments.beta_z
+    coupled_pair = not arguments.single
+    gains = (arguments.alpha_z, beta_z, arguments.tau, arguments.c, arguments.k, arguments.c2)
+    # The scheme a run would use is checked strictly: bad gains stop here, naming the gain.
+    proposed = stability.check_gains(
+        *gains, dt=arguments.dt, scheme="velocity_acceleration", formula=arguments.formula,
+        coupled_pair=coupled_pair,
+    )
+    comparison_poles = stability.eigenvalues(
+        arguments.alpha_z, beta_z, arguments.tau, arguments.c * arguments.k, arguments.c2,
+        scheme="acceleration", coupled_pair=coupled_pair,
+    )
+    report: dict[str, Any] = {
+        "velocity_acceleration": _pairs(proposed.eigenvalues),
+        "acceleration": _pairs(comparison_poles),
+        "formula": arguments.formula,
+        "coupled_pair": coupled_pair,
+    }
+    stable = bool(comparison_poles.real.max() < 0.0)
+    if arguments.dt is not None:
+        radius = stability.sampled_spectral_radius(
+            arguments.alpha_z, beta_z, arguments.tau, arguments.c * arguments.k, arguments.c2,
+            arguments.dt, scheme="acceleration", coupled_pair=coupled_pair,
+        )
+        stable = stable and radius < 1.0
+        report["sampled_spectral_radius"] = {
+            "velocity_acceleration": proposed.spectral_radius,
+            "acceleration": radius,
+        }
+        report["velocity_loop_gain"] = proposed.loop_gain
+        report["ck_limit"] = proposed.ck_limit
+    report["stable"] = stable
+    if arguments.json:
+        print(json.dumps(report, allow_nan=False))
+        return EXIT_OK
+    system = "coupled pair (2 c k)" if coupled_pair else "one DMP on a surface (c k)"
+    print(f"{system}, c k = {arguments.c * arguments.k:g}, c2 = {arguments.c2:g} s, "
+          f"tau = {arguments.tau:g} s, formula {arguments.formula}")
+    print(f"  velocity + acceleration poles (1/s): {_describe(proposed.eigenvalues)}")
+    print(f"  acceleration only poles (1/s):       {_describe(comparison_poles)}")
+    if arguments.dt is not None:
+        radii = report["sampled_spectral_radius"]
+        print(f"  sampled at dt = {arguments.dt:g} s: spectral radius "
+              f"{radii['velocity_acceleration']:.6f} (velocity + acceleration), "
+              f"{radii['acceleration']:.6f} (acceleration only); c k must stay below "
+              f"{proposed.ck_limit:.4g}")
+    print(f"  stable: {'yes' if stable else 'no (acceleration-only comparison scheme)'}")
+    return EXIT_OK
+
+
+def _pairs(poles) -> list[list[float]]:
+    return [[float(pole.real), float(pole.imag)] for pole in poles]
+
+
+def _describe(poles) -> str:
+    return ", ".join(f"{pole.real:.6g} {'+' if pole.imag >= 0 else '-'} {abs(pole.imag):.6g}j"
+                     for pole in poles)
+
+
+# ---------------------------------------------------------------------- entry point
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every subcommand registered."""
+    parser = argparse.ArgumentParser(
+        prog=PROGRAM,
+        description="Force-coupled and cooperative DMPs with iterative learning control "
+        "(Gams et al., IROS 2013).",
+    )
+    subparsers = parser.add_subparsers(dest="command", required=True, metavar="command")
+    for add in (_add_figures, _add_stability):
+        add(subparsers)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line with ``argv`` (``sys.argv[1:]`` if None); returns the exit status."""
+    parser = build_parser()
+    try:
+        arguments = parser.parse_args(argv)
+    except SystemExit as stop:  # argparse exits on --help and on usage errors
+        return int(stop.code or 0)
+    try:
+        return arguments.handler(arguments)
+    except ValueError as error:
+        print(f"{PROGRAM} {arguments.command}: error: {error}", file=sys.stderr)
+        return EXIT_USAGE
+
+
+if __name__ == "__main__":
+    sys.exit(main())
