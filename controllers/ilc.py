@@ -135,10 +135,13 @@ class IlcMemory:
         """
         x = require_finite("x", x)
         error = as_dof_vector("error", error, self.n_dofs)
+        if self._x and (t is not None) != bool(self._times):
+            raise ValueError(
+                f"t must be given for every sample of an epoch or for none, got t={t!r} after "
+                f"{len(self._x)} samples {'with' if self._times else 'without'} it"
+            )
         if t is not None:
             self._times.append(require_finite("t", t))
-        elif self._times:
-            raise ValueError("t must be given for every sample once it was given for one, got None")
         self._x.append(x)
         self._errors.append(error)
 

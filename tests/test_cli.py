@@ -25,7 +25,8 @@ def assert_real_png(path):
     assert image.shape[0] > 300 and image.shape[1] > 300
     # Not blank: many distinct colours and some dark (axes, text) pixels.
     pixels = image[..., :3].reshape(-1, 3)
-    assert len(np.unique(np.round(pixels, 2), axis=0)) > 20
+    codes = np.round(pixels * 15).astype(int) @ np.array([256, 16, 1])
+    assert np.unique(codes).size > 20
     assert np.mean(pixels.sum(axis=1) < 1.0) > 0.001
 
 
