@@ -191,7 +191,8 @@ def test_sampled_matrix_reproduces_the_dmp_loop_exactly():
     "tau, c2, scheme, approximate, n_steps",
     [
         (1.0, 0.0, "velocity", 1.0 / 0.001, 300),  # 2 c k dt / tau < 2
-        (5.0, 30.0, "velocity_acceleration", 5.0**2 / (0.001 * 30.0), 1500),  # 2 c k c2 dt/tau^2 < 2
+        # 2 c k c2 dt / tau^2 < 2
+        (5.0, 30.0, "velocity_acceleration", 5.0**2 / (0.001 * 30.0), 1500),
         (1.0, 0.0, "acceleration", ALPHA_Z * 1.0 / 0.001, 4000),  # 2 c k dt / tau < 2 alpha_z
     ],
 )
