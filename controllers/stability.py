@@ -42,7 +42,11 @@ scheme of the pair only; the paper prints no matrix for the other cases). With
 ``a1^2 - 4 a0 = 4 c k (alpha_z tau (c2 - tau) + c k (c2 + tau)^2) / tau^4``: for ``c2 >= tau``
 the poles of the velocity + acceleration scheme are real for every ``c k >= 0``, which is Fig. 11
 (left); for acceleration only the discriminant is ``-8 c k / tau^2``, so the poles are complex
-with imaginary part ``sqrt(8 c k) / (2 tau)`` (Fig. 11, right). Both formulas agree on Fig. 11.
+with imaginary part ``sqrt(8 c k) / (2 tau)`` (Fig. 11, right). Both formulas agree on Fig. 11's
+claim (max imaginary part 0 for velocity + acceleration) but not on the poles: with
+``c2 = tau`` the derived ones are exactly ``-alpha_z / (2 tau)`` and
+``-alpha_z / (2 tau) - 4 c k / tau``, so the slow pole stays at -24/s for tau = 1, whereas the
+printed matrix puts it near ``-a0 / a1``, about -0.5/s at ``c k = 10000``.
 
 The sampled loop
 ----------------

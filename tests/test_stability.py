@@ -124,6 +124,12 @@ def test_fig11_root_locus():
         locus = root_locus(ALPHA_Z, BETA_Z, 1.0, 1.0, ck, formula=formula)
         assert locus.max_imag("velocity_acceleration") == 0.0
         assert locus.is_stable()
+        if formula == "derived":
+            # c2 = tau pins the slow pole at -alpha_z / (2 tau); the fast one is that - 4 c k / tau.
+            np.testing.assert_allclose(locus.velocity_acceleration[:, 1].real, -24.0)
+            np.testing.assert_allclose(locus.velocity_acceleration[:, 0].real, -24.0 - 4 * ck)
+        else:
+            assert locus.velocity_acceleration[-1, 1].real == pytest.approx(-0.514, abs=1e-3)
     imaginary = np.max(np.abs(locus.acceleration.imag), axis=1)
     assert imaginary[0] == 0.0
     assert np.all(np.diff(imaginary) > 0.0)
