@@ -120,6 +120,9 @@ class BoxConfig:
     friction: float = 0.9
     # Initial pose of the box's centre in world.
     pose: Pose = field(default_factory=lambda: Pose(xyz_m=[0.6, 0.4, 0.98]))
+    # Weld the box to the world at ``pose`` (a box that is only pressed: no box-table contact to
+    # compute, about twice as fast; its bottom contact's compliance is then absent).
+    fixed: bool = False
 
 
 @dataclass

@@ -36,7 +36,8 @@ free-air:
       initial_positions_rad: [0.000002, 0.635068, -0.000000, -1.436703, 0.000000, 1.069833, 0.000002]
 
 # The left arm's pad pointing down at (0.6, 0.4, 1.35) m, 0.27 m above the soft box's top face
-# (1.08 m, as in the paper) on the table.
+# (1.08 m, as in the paper) on the table. The box is only pressed, so it is welded in place
+# (fixed: true): no box-table contact to compute.
 press-box:
   arms:
     left:
@@ -51,6 +52,7 @@ press-box:
       hydroelastic_modulus_pa: 1.0e+6
       friction: 0.9
       pose: {xyz_m: [0.6, 0.4, 0.98], rpy_deg: [0.0, 0.0, 0.0]}
+      fixed: true
 
 # Both arms' grips pointing down, holding a 0.86 m bar along y at (0.6, 0, 1.2) m: a weld joint to
 # the left grip and a SAP weld constraint to the right one (grips at y = +-0.4 m).
