@@ -30,7 +30,7 @@ from controllers.dmp import Dmp
 
 
 class CooperativeDmps:
-    """Two DMPs of equal ``n_dofs`` and equal ``tau``, coupled by the virtual spring of Eq. (14).
+    """Two DMPs of equal ``n_dofs``, ``tau`` and ``alpha_x``, coupled by the spring of Eq. (14).
 
     Args:
         dmp_1, dmp_2: the two DMPs (fitted or with weights set); they are stepped by ``step``.
@@ -70,7 +70,7 @@ class CooperativeDmps:
         self.dmp_1 = dmp_1
         self.dmp_2 = dmp_2
         self.n_dofs = dmp_1.n_dofs
-        self._check_shared_tau()
+        self._check_shared_phase()
         self.stiffness = as_dof_vector("stiffness", stiffness, self.n_dofs)
         if np.any(self.stiffness < 0.0):
             raise ValueError(f"stiffness must be >= 0 N/m, got {self.stiffness.tolist()!r}")
@@ -97,11 +97,14 @@ class CooperativeDmps:
             self.coupled_axes = mask.copy()
         self.reset()
 
-    def _check_shared_tau(self) -> None:
-        if self.dmp_1.tau != self.dmp_2.tau:
-            raise ValueError(
-                f"dmp_1 and dmp_2 must share tau, got {self.dmp_1.tau!r} and {self.dmp_2.tau!r}"
-            )
+    def _check_shared_phase(self) -> None:
+        # Equal tau and alpha_x keep the two phases equal step by step: one shared phase.
+        for name in ("tau", "alpha_x"):
+            first, second = getattr(self.dmp_1, name), getattr(self.dmp_2, name)
+            if first != second:
+                raise ValueError(
+                    f"dmp_1 and dmp_2 must share {name} (one phase), got {first!r} and {second!r}"
+                )
 
     @property
     def x(self) -> float:
@@ -141,7 +144,7 @@ class CooperativeDmps:
             ``(y1, yd1, y2, yd2)`` after the step (m, m/s), each of shape (n_dofs,).
         """
         dt = require_positive("dt", dt)
-        self._check_shared_tau()
+        self._check_shared_phase()
         if measured_force is None:
             force = self.virtual_force()
         else:

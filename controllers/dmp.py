@@ -175,8 +175,9 @@ class Dmp:
         return as_finite_array(name, array, (n, self.n_dofs))
 
     def _features(self, x: np.ndarray) -> np.ndarray:
-        """``basis.features(x).T`` for phases ``x`` of shape (n,): shape (N, n), no subnormals.
+        """``basis.features(x).T`` for phases ``x`` of shape (n,): shape (N, n).
 
+        Kernel values are floored at exp(-345) before normalisation, so none is subnormal.
         Kernels along rows, samples along columns: every pass runs over long contiguous rows.
         """
         features = np.subtract.outer(self.basis.centers, x)

@@ -139,6 +139,10 @@ def test_bad_gain_and_stiffness_raise(pair):
 def test_mismatched_dmps_raise(pair):
     with pytest.raises(ValueError, match=r"^dmp_1 and dmp_2 must share tau"):
         CooperativeDmps(pair[0], make_dmp(1.0, 1.0, duration=4.0), 100.0, 0.0)
+    other_phase = make_dmp(1.0, 1.0)
+    other_phase.alpha_x = 3.0
+    with pytest.raises(ValueError, match=r"^dmp_1 and dmp_2 must share alpha_x"):
+        CooperativeDmps(pair[0], other_phase, 100.0, 0.0)
     with pytest.raises(ValueError, match=r"n_dofs"):
         CooperativeDmps(pair[0], make_dmp([1.0, 1.0], [1.0, 1.0]), 100.0, 0.0)
     with pytest.raises(ValueError, match=r"^dmp_2 must be a Dmp"):
