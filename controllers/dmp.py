@@ -102,8 +102,9 @@ class Dmp:
         self.goal = np.zeros(self.n_dofs)
         self._discretisations: dict[tuple[float, ...], tuple[np.ndarray, np.ndarray]] = {}
         self._negative_widths = -self.basis.widths
+        # What ``step`` needs for the current (dt, tau, gains): see ``_prepare_step``.
         self._step_key: tuple[float, ...] | None = None
-        self._step_constants: tuple[float, ...] = ()
+        self._step_constants: tuple[float, float, np.ndarray] | None = None
         self.reset()
 
     # ------------------------------------------------------------------ parameters
