@@ -431,7 +431,8 @@ def set_initial_state(station: Diagram, context: Context, scenario: Scenario,
                       sensor_seed: int | None = None) -> None:
     """Puts the station into the scenario's initial state, for a first run or an epoch reset.
 
-    Sets each arm's joints to ``initial_positions_rad`` at rest and its interpolator to hold them,
+    Resets every state and parameter of the station to its default, then sets each arm's joints
+    to ``initial_positions_rad`` at rest and its interpolator to hold them,
     zeroes the controllers' integral states and the sampled sensor readings, places free boxes and
     bars at their poses (a bar held only by weld constraints where its first holder's grip is),
     at rest, and sets the sensor noise seed (``sensor_seed``, default ``scenario.sensor.seed``).
@@ -447,6 +448,9 @@ def set_initial_state(station: Diagram, context: Context, scenario: Scenario,
     if station.get_name() != "station" and station.HasSubsystemNamed("station"):
         station = station.GetSubsystemByName("station")
     parts = station_handles(station)
+    # Every state and parameter of the station back to its default first (this includes the
+    # plant's sampled outputs, so the first step after a reset reads as the first step of a run).
+    station.SetDefaultContext(station.GetMyMutableContextFromRoot(context))
     plant = parts.plant
     plant_context = plant.GetMyMutableContextFromRoot(context)
     for arm_name, arm in scenario.arms.items():

@@ -23,7 +23,9 @@ from station.scenario import (
 )
 from station.station import make_station, make_station_parts, set_initial_state
 
-LAYOUT_README = Path(__file__).resolve().parents[1] / "station" / "README_layout.md"
+REPOSITORY = Path(__file__).resolve().parents[1]
+# The box stiffness is documented in the layout notes (which may be merged into the README).
+STIFFNESS_DOCS = [REPOSITORY / "station" / "README_layout.md", REPOSITORY / "README.md"]
 
 
 def _simulator(scenario: Scenario, positions: dict[str, np.ndarray] | None = None):
@@ -229,9 +231,12 @@ def test_hold_bar_both_wrists_carry_the_bar_and_read_the_force_along_it():
 
 
 def _documented_stiffness() -> float:
-    match = re.search(r"effective stiffness: ([0-9.e+]+) N/m", LAYOUT_README.read_text())
-    assert match, f"no 'effective stiffness: ... N/m' line in {LAYOUT_README}"
-    return float(match.group(1))
+    for path in STIFFNESS_DOCS:
+        if path.exists():
+            match = re.search(r"effective stiffness: ([0-9.e+]+) N/m", path.read_text())
+            if match:
+                return float(match.group(1))
+    raise AssertionError(f"no 'effective stiffness: ... N/m' line in any of {STIFFNESS_DOCS}")
 
 
 @pytest.fixture(scope="module")
@@ -290,6 +295,26 @@ def test_sensor_noise_is_seeded_sampled_and_biased():
     # World and tool frame readings are the same wrench: equal norms.
     np.testing.assert_allclose(np.linalg.norm(held[:, 3:6], axis=1),
                                np.linalg.norm(force_T, axis=1), rtol=1e-9)
+
+
+def test_an_epoch_reset_repeats_the_run_exactly():
+    scenario = apply_overrides(load_scenario("hold-bar"),
+                               "sensor: {force_noise_std_n: 0.3, sample_rate_hz: 200, seed: 5}")
+    station, simulator, _ = _simulator(scenario)
+    context = simulator.get_mutable_context()
+    runs = []
+    for _ in range(2):
+        readings = []
+        for step in range(1, 101):
+            simulator.AdvanceTo(step * 1e-3)
+            readings.append(np.concatenate([
+                station.GetOutputPort("left.wrench").Eval(context),
+                station.GetOutputPort("right.state").Eval(context)]))
+        runs.append(np.array(readings))
+        context.SetTime(0.0)
+        set_initial_state(station, context, scenario)
+        simulator.Initialize()
+    np.testing.assert_array_equal(runs[0], runs[1])
 
 
 def test_sensor_at_every_step_is_deterministic_and_noise_free_by_default():
