@@ -173,6 +173,19 @@ def test_every_named_scenario_builds_and_simulates(name):
         assert np.all(np.isfinite(station.GetOutputPort(f"{arm_name}.wrench").Eval(context)))
 
 
+def test_ball_tools_obstacles_and_a_free_bar_build_and_simulate():
+    scenario = load_scenario("free-air", overrides_text=(
+        "arms: {left: {tool: ball}, right: {tool: ball}}\n"
+        "obstacles: {leader_obstacle: {shape: sphere, position_m: [0.7, 0.45, 1.0],"
+        " radius_m: 0.05}, follower_obstacle: {shape: box, position_m: [0.75, -0.4, 0.9],"
+        " size_xyz_m: [0.1, 0.1, 0.1]}}\n"
+        "bars: {rod: {pose: {xyz_m: [1.5, 0.0, 0.5]}}}"))
+    station, simulator, parts = _simulator(scenario)
+    assert set(parts.free_bodies) == {"rod"}
+    simulator.AdvanceTo(0.05)
+    assert station.GetOutputPort("rod.state").Eval(simulator.get_context())[6] < 0.5  # falls
+
+
 def test_initial_state_puts_the_tools_where_the_layout_says():
     scenario = load_scenario("press-box")
     station = make_station(scenario)
