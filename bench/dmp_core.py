@@ -1,11 +1,12 @@
 """Cost of the DMP core against movement_primitives and a plain numpy Euler loop.
 
-Run: ``python bench/dmp_core.py [--repeats 7]`` (from the repository root or after
+Run: ``python bench/dmp_core.py [--repeats 9]`` (from the repository root or after
 ``pip install -e .``). Not part of the tests.
 
 One task for everyone: a 3-DOF minimum-jerk demonstration, 15 s sampled at dt = 1 ms
 (15 001 samples), from (1.35, 0.0, 0.3) m to (1.0, 0.2, 0.5) m, encoded on 50 kernels with
-alpha_z = 48, beta_z = 12. Measured, each as the best (and median) of ``--repeats`` runs:
+alpha_z = 48, beta_z = 12. Measured, each as the best (and median) of ``--repeats`` runs, all
+runs taken in turn (see ``measure``):
 
 - learning: ``Dmp.fit(t, y)`` / ``DMP.imitate(T, Y)``, derivatives by finite differences in both;
 - closed-loop step: 15 000 calls of ``Dmp.step(dt)`` / ``DMP.step(y, yd)``, per call (ours also
@@ -71,19 +72,38 @@ class Timing:
         return f"{self.best / count * scale:8.2f} ({self.median / count * scale:7.2f})"
 
 
-def measure(run: Callable[[], object], repeats: int) -> Timing:
-    """Time ``run`` ``repeats`` times after one warm-up call, with the garbage collector off."""
-    run()
-    times = []
+def measure(runs: dict[str, Callable[[], object]], repeats: int) -> dict[str, Timing]:
+    """Time every run ``repeats`` times, round-robin; each timed call follows an untimed one.
+
+    Round-robin, so that a burst of load from other processes hits all runs alike rather than
+    whichever happened to be measured at the time; the untimed call just before each timed one
+    gives every run warm caches, as repeating it back to back (``timeit``) would. The garbage
+    collector is off while timing.
+    """
+    times: dict[str, list[float]] = {name: [] for name in runs}
     gc.disable()
     try:
         for _ in range(repeats):
-            start = time.perf_counter()
-            run()
-            times.append(time.perf_counter() - start)
+            for name, run in runs.items():
+                run()
+                start = time.perf_counter()
+                run()
+                times[name].append(time.perf_counter() - start)
     finally:
         gc.enable()
-    return Timing(min(times), statistics.median(times))
+    return {name: Timing(min(t), statistics.median(t)) for name, t in times.items()}
+
+
+@dataclass
+class Row:
+    """One table row: names of its runs in ``measure``'s result, and its errors vs the demo."""
+
+    label: str
+    learning: str | None = None
+    step: str | None = None
+    open_loop: str | None = None
+    step_rms_mm: float | None = None
+    open_loop_rms_mm: float | None = None
 
 
 def demonstration() -> tuple[np.ndarray, np.ndarray]:
@@ -122,13 +142,13 @@ def closed_loop(dmp: Dmp, n_steps: int, **couplings: np.ndarray) -> np.ndarray:
     return path
 
 
-def movement_primitives_rows(t, y, repeats):
-    """Rows for movement_primitives' DMP, or a reason why there are none."""
+def movement_primitives_runs(t, y):
+    """Runs and rows for movement_primitives' DMP, and a note on what was found."""
     try:
         from movement_primitives.dmp import DMP
         from movement_primitives.dmp._dmp import DMP_STEP_FUNCTIONS
     except ImportError as error:
-        return [], f"movement_primitives not importable ({error}); its rows are skipped"
+        return {}, [], f"movement_primitives not importable ({error}); its rows are skipped"
     import movement_primitives
 
     version = getattr(movement_primitives, "__version__", "?")
@@ -141,57 +161,64 @@ def movement_primitives_rows(t, y, repeats):
         n_dims=3, execution_time=DURATION, dt=DT, n_weights_per_dim=N_KERNELS, int_dt=DT,
         alpha_y=48.0, beta_y=12.0,
     )
-    learning = measure(lambda: dmp.imitate(t, y), repeats)
+    dmp.imitate(t, y)
+
+    def stepped(name):
+        dmp.reset()
+        position, velocity = dmp.start_y.copy(), dmp.start_yd.copy()
+        path = np.empty((N_STEPS, 3))
+        for k in range(N_STEPS):
+            position, velocity = dmp.step(position, velocity, step_function=name)
+            path[k] = position
+        return path
+
+    runs = {"mp learning": lambda: dmp.imitate(t, y)}
     rows = []
     for name in step_functions:
-        def stepped(name=name):
-            dmp.reset()
-            position, velocity = dmp.start_y.copy(), dmp.start_yd.copy()
-            path = np.empty((N_STEPS, 3))
-            for k in range(N_STEPS):
-                position, velocity = dmp.step(position, velocity, step_function=name)
-                path[k] = position
-            return path
-
-        step = measure(stepped, repeats)
-        open_loop = measure(lambda name=name: dmp.open_loop(step_function=name), repeats)
-        _, open_path = dmp.open_loop(step_function=name)
-        rows.append(
-            (f"movement_primitives DMP, {name}", learning, step, open_loop,
-             rms_mm(stepped(), y[1:]), rms_mm(open_path, y))
-        )
-    return rows, note
+        runs[f"mp step {name}"] = lambda name=name: stepped(name)
+        runs[f"mp open {name}"] = lambda name=name: dmp.open_loop(step_function=name)
+        rows.append(Row(
+            f"movement_primitives DMP, {name}", "mp learning", f"mp step {name}",
+            f"mp open {name}", rms_mm(stepped(name), y[1:]),
+            rms_mm(dmp.open_loop(step_function=name)[1], y),
+        ))
+    return runs, rows, note
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=7, help="runs per measurement (best of)")
+    parser.add_argument("--repeats", type=int, default=9, help="runs per measurement (best of)")
     repeats = parser.parse_args(argv).repeats
 
     t, y = demonstration()
-    ours = Dmp(3, n_kernels=N_KERNELS)
-    learning = measure(lambda: ours.fit(t, y), repeats)
-    step = measure(lambda: closed_loop(ours, N_STEPS), repeats)
-    rollout = measure(lambda: ours.rollout(DT), repeats)
-    rows = [("coupled-dmp Dmp (exact ZOH)", learning, step, rollout,
-             rms_mm(closed_loop(ours, N_STEPS), y[1:]), rms_mm(ours.rollout(DT).y, y[1:]))]
-    zeros = np.zeros(3)
-    coupled = measure(
-        lambda: closed_loop(ours, N_STEPS, velocity_coupling=zeros, acceleration_coupling=zeros),
-        repeats,
-    )
-    rows.append(("  same, step with C_v and C_a given", None, coupled, None, None, None))
+    ours = Dmp(3, n_kernels=N_KERNELS).fit(t, y)
     single = Dmp(1, n_kernels=N_KERNELS).fit(t, y[:, 0])
-    rows.append(("  same, 1 DOF", None, measure(lambda: closed_loop(single, N_STEPS), repeats),
-                 None, None, None))
-    euler = measure(lambda: numpy_euler_loop(ours, DT, N_STEPS), repeats)
-    rows.append(("plain numpy Euler loop", None, euler, euler, None,
-                 rms_mm(numpy_euler_loop(ours, DT, N_STEPS), y[1:])))
-    peer_rows, note = movement_primitives_rows(t, y, repeats)
+    zeros = np.zeros(3)
+    runs = {
+        "fit": lambda: ours.fit(t, y),
+        "step": lambda: closed_loop(ours, N_STEPS),
+        "step coupled": lambda: closed_loop(
+            ours, N_STEPS, velocity_coupling=zeros, acceleration_coupling=zeros
+        ),
+        "step 1 DOF": lambda: closed_loop(single, N_STEPS),
+        "rollout": lambda: ours.rollout(DT),
+        "euler": lambda: numpy_euler_loop(ours, DT, N_STEPS),
+    }
+    rows = [
+        Row("coupled-dmp Dmp (exact ZOH)", "fit", "step", "rollout",
+            rms_mm(closed_loop(ours, N_STEPS), y[1:]), rms_mm(ours.rollout(DT).y, y[1:])),
+        Row("  same, step with C_v and C_a given", step="step coupled"),
+        Row("  same, 1 DOF", step="step 1 DOF"),
+        Row("plain numpy Euler loop", step="euler", open_loop="euler",
+            open_loop_rms_mm=rms_mm(numpy_euler_loop(ours, DT, N_STEPS), y[1:])),
+    ]
+    peer_runs, peer_rows, note = movement_primitives_runs(t, y)
+    runs.update(peer_runs)
     rows += peer_rows
+    timings = measure(runs, repeats)
 
     print(f"3-DOF min-jerk, {DURATION:g} s at dt = {DT * 1e3:g} ms ({N_STEPS} steps), "
-          f"{N_KERNELS} kernels; best (median) of {repeats} runs; "
+          f"{N_KERNELS} kernels; best (median) of {repeats} interleaved runs; "
           f"OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}")
     print(note)
     header = (f"{'':40s} {'learning ms':>18s} {'step us/step':>18s} {'open loop us/step':>18s}"
@@ -199,24 +226,26 @@ def main(argv: list[str] | None = None) -> int:
     print(header)
     print("-" * len(header))
     blank = f"{'-':>18s}"
-    for name, fit_time, step_time, open_time, step_rms, open_rms in rows:
-        fit_text = fit_time.per(1, 1e3) if fit_time else blank
-        step_text = step_time.per(N_STEPS, 1e6) if step_time else blank
-        open_text = open_time.per(N_STEPS, 1e6) if open_time else blank
-        rms_text = " / ".join("-" if v is None else f"{v:.4f}" for v in (step_rms, open_rms))
-        print(f"{name:40s} {fit_text:>18s} {step_text:>18s} {open_text:>18s} {rms_text:>18s}")
+    for row in rows:
+        fit_text = timings[row.learning].per(1, 1e3) if row.learning else blank
+        step_text = timings[row.step].per(N_STEPS, 1e6) if row.step else blank
+        open_text = timings[row.open_loop].per(N_STEPS, 1e6) if row.open_loop else blank
+        rms_text = " / ".join(
+            "-" if v is None else f"{v:.4f}" for v in (row.step_rms_mm, row.open_loop_rms_mm)
+        )
+        print(f"{row.label:40s} {fit_text:>18s} {step_text:>18s} {open_text:>18s} {rms_text:>18s}")
 
+    best = {name: timing.best for name, timing in timings.items()}
     print()
-    print(f"plain numpy Euler loop / our step: {euler.best / step.best:.2f}")
+    print(f"plain numpy Euler loop / our step: {best['euler'] / best['step']:.2f}")
     if not peer_rows:
         return 0
-    peer_learning = peer_rows[0][1]
-    fastest_step = min(row[2].best for row in peer_rows)
-    fastest_open = min(row[3].best for row in peer_rows)
     ratios = [
-        ("learning", peer_learning.best / learning.best, 10.0),
-        ("open loop (our rollout)", fastest_open / rollout.best, 10.0),
-        ("closed-loop step (their fastest)", fastest_step / step.best, 1.0),
+        ("learning", best["mp learning"] / best["fit"], 10.0),
+        ("open loop (our rollout)", min(best[r.open_loop] for r in peer_rows) / best["rollout"],
+         10.0),
+        ("closed-loop step (their fastest)",
+         min(best[r.step] for r in peer_rows) / best["step"], 1.0),
     ]
     print("ratios, movement_primitives / ours (best times):")
     for name, ratio, target in ratios:
