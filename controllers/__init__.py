@@ -1,4 +1,8 @@
-"""coupled-dmp controllers: the paper's DMP, coupling and ILC core (numpy/scipy, no Drake).
+"""coupled-dmp controllers: the paper's DMP, coupling and ILC core, and its Drake LeafSystems.
+
+The numpy/scipy core (``basis``, ``dmp``, ``coupling``, ``cooperative``, ``ilc``, ``stability``,
+``experiments``) imports no Drake; the LeafSystems (``dmp_system``, ``coupling_system``,
+``ilc_memory_system``, ``diff_ik``) do, and are imported from their modules.
 
 Notation (Gams et al., IROS 2013; equation numbers are the paper's):
 
@@ -13,6 +17,29 @@ Notation (Gams et al., IROS 2013; equation numbers are the paper's):
 """
 
 from controllers.basis import PhaseBasis
+from controllers.cooperative import CooperativeDmps
+from controllers.coupling import (
+    ExternalLimit,
+    ForceCoupling,
+    ObstacleAvoidance,
+    virtual_environment_force,
+)
 from controllers.dmp import Dmp, Rollout, minimum_jerk
+from controllers.ilc import IlcMemory
+from controllers.stability import check_gains, eigenvalues, root_locus
 
-__all__ = ["Dmp", "PhaseBasis", "Rollout", "minimum_jerk"]
+__all__ = [
+    "CooperativeDmps",
+    "Dmp",
+    "ExternalLimit",
+    "ForceCoupling",
+    "IlcMemory",
+    "ObstacleAvoidance",
+    "PhaseBasis",
+    "Rollout",
+    "check_gains",
+    "eigenvalues",
+    "minimum_jerk",
+    "root_locus",
+    "virtual_environment_force",
+]
