@@ -100,7 +100,10 @@ def _flange_pose(plant: MultibodyPlant, arm, q: np.ndarray) -> RigidTransform:
     return plant.GetFrameByName("iiwa_flange", arm).CalcPoseInWorld(context)
 
 
-def _assert_hydroelastic(plant: MultibodyPlant, scene_graph: SceneGraph, body, compliant: bool):
+def _assert_hydroelastic(plant: MultibodyPlant, scene_graph: SceneGraph, body, compliant: bool,
+                         rigid_geometries: tuple[str, ...] = ()):
+    """Every collision geometry of ``body`` is hydroelastic with friction; compliant (with a
+    modulus) when ``compliant``, except the geometries named in ``rigid_geometries``."""
     inspector = scene_graph.model_inspector()
     geometry_ids = plant.GetCollisionGeometriesForBody(body)
     assert geometry_ids, f"{body.name()} has no collision geometry"
@@ -109,9 +112,10 @@ def _assert_hydroelastic(plant: MultibodyPlant, scene_graph: SceneGraph, body, c
         name = inspector.GetName(geometry_id)
         assert properties.HasProperty("hydroelastic", "compliance_type"), name
         assert properties.HasProperty("material", "coulomb_friction"), name
+        is_compliant = compliant and name.split("::")[-1] not in rigid_geometries
         has_modulus = properties.HasProperty("hydroelastic", "hydroelastic_modulus")
-        assert has_modulus == compliant, name
-        if compliant:
+        assert has_modulus == is_compliant, name
+        if is_compliant:
             assert properties.GetProperty("hydroelastic", "hydroelastic_modulus") > 0.0, name
 
 
@@ -234,15 +238,17 @@ def test_links_of_one_arm_never_collide_but_two_arms_do():
 # Tools.
 
 TOOLS = [
-    # file, model name, {frame: expected offset from tool_body along z (m)}
-    ("pad.sdf", "pad_tool", {"tool_tip": 0.08}),
-    ("ball.sdf", "ball_tool", {"tool_tip": 0.13, "ball_center": 0.10}),
-    ("grip.sdf", "grip_tool", {"tool_tip": 0.065, "grip_frame": 0.065}),
+    # file, model name, {frame: expected offset from tool_body along z (m)}, rigid geometries
+    ("pad.sdf", "pad_tool", {"tool_tip": 0.08}, ("pad",)),
+    ("ball.sdf", "ball_tool", {"tool_tip": 0.13, "ball_center": 0.10}, ()),
+    ("grip.sdf", "grip_tool", {"tool_tip": 0.065, "grip_frame": 0.065}, ()),
 ]
 
 
-@pytest.mark.parametrize("file_name, model_name, frames", TOOLS)
-def test_tool_parses_with_frames_mass_and_hydroelastic_geometry(file_name, model_name, frames):
+@pytest.mark.parametrize("file_name, model_name, frames, rigid_geometries", TOOLS)
+def test_tool_parses_with_frames_mass_and_hydroelastic_geometry(
+    file_name, model_name, frames, rigid_geometries
+):
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
     (tool,) = _parser(plant).AddModels(url=f"package://{models.PACKAGE_NAME}/tools/{file_name}")
@@ -251,7 +257,8 @@ def test_tool_parses_with_frames_mass_and_hydroelastic_geometry(file_name, model
     plant.Finalize()
     assert 0.2 <= body.default_mass() <= 0.6
     assert np.all(np.linalg.eigvalsh(body.default_rotational_inertia().CopyToFullMatrix3()) > 0)
-    _assert_hydroelastic(plant, scene_graph, body, compliant=True)
+    _assert_hydroelastic(plant, scene_graph, body, compliant=True,
+                         rigid_geometries=rigid_geometries)
     context = plant.CreateDefaultContext()
     for frame_name, offset in frames.items():
         pose = plant.GetFrameByName(frame_name, tool).CalcPose(context, body.body_frame())
