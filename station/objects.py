@@ -22,10 +22,11 @@ Bad arguments raise ``ValueError`` naming the argument and showing its value.
 from __future__ import annotations
 
 import math
-import numbers
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
+
+from controllers._validation import require_non_negative, require_positive
 
 __all__ = [
     "DEFAULT_BOX_FRICTION",
@@ -85,10 +86,10 @@ def table_sdf(
     """
     model_name = _require_name("name", name)
     size = _require_size_xyz("size_xyz_m", size_xyz_m)
-    mass = _require_positive("mass_kg", mass_kg)
+    mass = require_positive("mass_kg", mass_kg)
     material = _ContactMaterial(
         hydroelastic_modulus_pa=None,
-        mu_dynamic=_require_non_negative("friction", friction),
+        mu_dynamic=require_non_negative("friction", friction),
     )
     color = _require_color("color_rgba", color_rgba)
     link = _link_xml(
@@ -118,12 +119,12 @@ def box_sdf(
     """
     model_name = _require_name("name", name)
     size = _require_size_xyz("size_xyz_m", size_xyz_m)
-    mass = _require_positive("mass_kg", mass_kg)
+    mass = require_positive("mass_kg", mass_kg)
     material = _ContactMaterial(
-        hydroelastic_modulus_pa=_require_positive(
+        hydroelastic_modulus_pa=require_positive(
             "hydroelastic_modulus_pa", hydroelastic_modulus_pa
         ),
-        mu_dynamic=_require_non_negative("friction", friction),
+        mu_dynamic=require_non_negative("friction", friction),
     )
     color = _require_color("color_rgba", color_rgba)
     link = _link_xml(
@@ -155,10 +156,10 @@ def bar_sdf(
     ``+x``. The jaws of models/tools/grip.sdf clear bars of radius below 0.03 m.
     """
     model_name = _require_name("name", name)
-    length = _require_positive("length_m", length_m)
-    radius = _require_positive("radius_m", radius_m)
-    mass = _require_positive("mass_kg", mass_kg)
-    inset = _require_non_negative("grip_inset_m", grip_inset_m)
+    length = require_positive("length_m", length_m)
+    radius = require_positive("radius_m", radius_m)
+    mass = require_positive("mass_kg", mass_kg)
+    inset = require_non_negative("grip_inset_m", grip_inset_m)
     if inset >= length / 2.0:
         raise ValueError(
             f"grip_inset_m must be < length_m / 2 = {length / 2.0!r}, got {grip_inset_m!r}"
@@ -207,8 +208,8 @@ def sphere_obstacle_sdf(
     Frames: ``body`` at the sphere's centre.
     """
     model_name = _require_name("name", name)
-    radius = _require_positive("radius_m", radius_m)
-    mass = _require_positive("mass_kg", mass_kg)
+    radius = require_positive("radius_m", radius_m)
+    mass = require_positive("mass_kg", mass_kg)
     color = _require_color("color_rgba", color_rgba)
     material = _ContactMaterial(
         hydroelastic_modulus_pa=None,
@@ -236,7 +237,7 @@ def box_obstacle_sdf(
     """
     model_name = _require_name("name", name)
     size = _require_size_xyz("size_xyz_m", size_xyz_m)
-    mass = _require_positive("mass_kg", mass_kg)
+    mass = require_positive("mass_kg", mass_kg)
     color = _require_color("color_rgba", color_rgba)
     material = _ContactMaterial(hydroelastic_modulus_pa=None, mu_dynamic=_OBSTACLE_FRICTION)
     link = _link_xml(
@@ -373,29 +374,6 @@ def _model_xml(model_name: str, contents: str) -> str:
 # Argument checks: each raises ValueError naming the argument and showing the value.
 
 
-def _require_real(argument: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{argument} must be a real number, got {value!r}")
-    number = float(value)
-    if not math.isfinite(number):
-        raise ValueError(f"{argument} must be finite, got {value!r}")
-    return number
-
-
-def _require_positive(argument: str, value: object) -> float:
-    number = _require_real(argument, value)
-    if number <= 0.0:
-        raise ValueError(f"{argument} must be > 0, got {value!r}")
-    return number
-
-
-def _require_non_negative(argument: str, value: object) -> float:
-    number = _require_real(argument, value)
-    if number < 0.0:
-        raise ValueError(f"{argument} must be >= 0, got {value!r}")
-    return number
-
-
 def _as_items(argument: str, value: object, count: int, meaning: str) -> tuple[object, ...]:
     """``value`` as a tuple of ``count`` entries (any non-string iterable: list, tuple, array)."""
     try:
@@ -409,13 +387,13 @@ def _as_items(argument: str, value: object, count: int, meaning: str) -> tuple[o
 
 def _require_size_xyz(argument: str, value: object) -> tuple[float, float, float]:
     items = _as_items(argument, value, 3, "three extents (x, y, z) in m")
-    x, y, z = (_require_positive(f"{argument}[{i}]", v) for i, v in enumerate(items))
+    x, y, z = (require_positive(f"{argument}[{i}]", v) for i, v in enumerate(items))
     return x, y, z
 
 
 def _require_color(argument: str, value: object) -> tuple[float, float, float, float]:
     items = _as_items(argument, value, 4, "four numbers (r, g, b, a) in [0, 1]")
-    channels = tuple(_require_non_negative(f"{argument}[{i}]", v) for i, v in enumerate(items))
+    channels = tuple(require_non_negative(f"{argument}[{i}]", v) for i, v in enumerate(items))
     if any(c > 1.0 for c in channels):
         raise ValueError(f"{argument} entries must lie in [0, 1], got {value!r}")
     return channels  # type: ignore[return-value]
