@@ -39,6 +39,12 @@ from pydrake.systems.framework import BasicVector, Context, DiscreteStateIndex, 
 _NOISE_BLOCK = 4096
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b of two 3-vectors: ``np.cross`` without its axis handling (~1 us instead of ~15)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
+
+
 @dataclass(frozen=True)
 class WristSensorSpec:
     """Constants of one arm's sensor, all in the tool body frame B (m, kg, N, N m).
@@ -167,8 +173,8 @@ class WristSensors(LeafSystem):
         weight_W = self._weights_W[arm_index]
         force_W = -(R_WJc @ coeffs[3:] + weight_W)
         torque_Jc_W = -(R_WJc @ coeffs[:3]
-                        + np.cross(R_WB @ self._p_JcBcm_B[arm_index], weight_W))
-        torque_T_W = torque_Jc_W - np.cross(R_WB @ self._p_JcT_B[arm_index], force_W)
+                        + _cross(R_WB @ self._p_JcBcm_B[arm_index], weight_W))
+        torque_T_W = torque_Jc_W - _cross(R_WB @ self._p_JcT_B[arm_index], force_W)
         return torque_T_W, force_W, R_WT
 
     def _noise(self, context: Context, arm_index: int, sample_index: int) -> np.ndarray:
