@@ -222,9 +222,12 @@ class Scenario:
 
 
 def scenario_names(filename: str | Path | None = None) -> list[str]:
-    """Names of the scenarios in ``filename`` (default: the package's ``scenarios.yaml``)."""
+    """Names of the scenarios in ``filename`` (default: the package's ``scenarios.yaml``); keys
+    starting with "_" are YAML anchors for reuse, not scenarios, and are left out."""
     document = yaml_load_file(str(filename or SCENARIOS_FILE))
-    return list(document.keys()) if isinstance(document, collections.abc.Mapping) else []
+    if not isinstance(document, collections.abc.Mapping):
+        return []
+    return [name for name in document if not str(name).startswith("_")]
 
 
 def load_scenario(
