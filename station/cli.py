@@ -7,8 +7,16 @@ Subcommands (each registered by an ``_add_<name>`` function that sets ``handler`
 - ``stability --c C --k K [--alpha-z A] [--beta-z B] [--tau T] [--c2 C2] [--dt DT] [--json]``:
   poles of the coupled pair for both coupling schemes, after the gain check of the Appendix.
 
-Neither imports Drake; the numpy core is imported only inside the handlers, so ``--help`` is
-quick. Errors in the arguments (bad gains included) go to stderr with exit status 2.
+- ``run SCENARIO --epochs N --out DIR [--scenario-file F] [--scenario-text YAML] [--meshcat]
+  [--port P] [--resume] [--quiet]``: run a named scenario's task for N epochs with the epoch
+  harness (``station.harness.run_epochs``), saving every epoch into DIR; with ``--meshcat`` a
+  live view on localhost (its URL is printed) and one HTML replay per epoch.
+- ``list [--scenario-file F]``: the named scenarios, one line each.
+
+``figures`` and ``stability`` do not import Drake; the numpy core (and, for ``run`` and ``list``,
+Drake) is imported only inside the handlers, so ``--help`` is quick. Errors in the arguments (bad
+gains, bad scenarios included) go to stderr with exit status 2; a run stopped by a blow-up or
+another runtime failure exits with status 1.
 """
 
 from __future__ import annotations
@@ -20,6 +28,7 @@ from typing import Any, Sequence
 
 PROGRAM = "coupled-dmp"
 EXIT_OK = 0
+EXIT_FAILURE = 1
 EXIT_USAGE = 2
 
 
@@ -210,6 +219,84 @@ def _describe(poles) -> str:
                      for pole in poles)
 
 
+# ---------------------------------------------------------------------- run
+def _add_run(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "run",
+        help="run a scenario's coupled-DMP task for N epochs, saving every epoch",
+        description="Run the named scenario's task (DMPs, couplings, ILC) on the simulated "
+        "station epoch after epoch; after each one write epoch_NNN.npz, ilc_memory.npz and "
+        "summary.json into --out.",
+    )
+    parser.add_argument("scenario", help="name of the scenario (see: coupled-dmp list)")
+    parser.add_argument("--epochs", type=int, required=True, help="total number of epochs")
+    parser.add_argument("--out", required=True, help="folder of the results (created if needed)")
+    parser.add_argument("--scenario-file", default=None,
+                        help="YAML file of named scenarios (default: the package's)")
+    parser.add_argument("--scenario-text", default=None,
+                        help="YAML mapping merged over the scenario, e.g. "
+                        "'{controller_rate_hz: 30}'")
+    parser.add_argument("--meshcat", action="store_true",
+                        help="live view in Meshcat (localhost) and one HTML replay per epoch")
+    parser.add_argument("--port", type=int, default=None,
+                        help="Meshcat's port (default: the first free one from 7000)")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue the run saved in --out after its last complete epoch")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar, no epoch lines")
+    parser.set_defaults(handler=_run_epochs)
+
+
+def _run_epochs(arguments: argparse.Namespace) -> int:
+    from station.harness import run_epochs
+    from station.scenario import load_scenario
+
+    if arguments.port is not None and not arguments.meshcat:
+        raise ValueError("--port needs --meshcat")
+    scenario = load_scenario(arguments.scenario, filename=arguments.scenario_file,
+                             overrides_text=arguments.scenario_text)
+    meshcat = None
+    if arguments.meshcat:
+        from station.visualization import start_meshcat
+
+        meshcat = start_meshcat(arguments.port)
+        print(f"Meshcat: {meshcat.web_url()}", flush=True)
+    records = run_epochs(scenario, arguments.epochs, arguments.out, meshcat=meshcat,
+                         resume=arguments.resume, quiet=arguments.quiet,
+                         scenario_name=arguments.scenario)
+    if not arguments.quiet:
+        for record in records:
+            line = (f"epoch {record['epoch']}: peak force {record['peak_force_N']:.3f} N, "
+                    f"RMS force error {record['rms_force_error_N']:.3f} N")
+            if "max_distance_error_m" in record:
+                line += f", max distance error {record['max_distance_error_m'] * 1000:.3f} mm"
+            print(line)
+    print(f"results: {arguments.out} ({len(records)} epochs; summary.json, ilc_memory.npz, "
+          f"epoch_NNN.npz{', epoch_NNN.html' if meshcat is not None else ''})")
+    return EXIT_OK
+
+
+# ---------------------------------------------------------------------- list
+def _add_list(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "list", help="the named scenarios, one line each",
+        description="Print every named scenario with its one-line description.")
+    parser.add_argument("--scenario-file", default=None,
+                        help="YAML file of named scenarios (default: the package's)")
+    parser.set_defaults(handler=_list_scenarios)
+
+
+def _list_scenarios(arguments: argparse.Namespace) -> int:
+    from station.scenario import load_scenario, scenario_names
+
+    names = scenario_names(arguments.scenario_file)
+    width = max((len(name) for name in names), default=0)
+    for name in names:
+        scenario = load_scenario(name, filename=arguments.scenario_file)
+        kind = "task" if scenario.task.arms else "station"
+        print(f"{name:{width}s}  [{kind}] {scenario.description or '(no description)'}")
+    return EXIT_OK
+
+
 # ---------------------------------------------------------------------- entry point
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand registered."""
@@ -219,7 +306,7 @@ def build_parser() -> argparse.ArgumentParser:
         "(Gams et al., IROS 2013).",
     )
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="command")
-    for add in (_add_figures, _add_stability):
+    for add in (_add_figures, _add_stability, _add_run, _add_list):
         add(subparsers)
     return parser
 
@@ -233,9 +320,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(stop.code or 0)
     try:
         return arguments.handler(arguments)
-    except ValueError as error:
-        print(f"{PROGRAM} {arguments.command}: error: {error}", file=sys.stderr)
+    except (ValueError, KeyError) as error:
+        message = error.args[0] if isinstance(error, KeyError) and error.args else error
+        print(f"{PROGRAM} {arguments.command}: error: {message}", file=sys.stderr)
         return EXIT_USAGE
+    except RuntimeError as error:  # a blown-up epoch, a Meshcat port in use, ...
+        print(f"{PROGRAM} {arguments.command}: error: {error}", file=sys.stderr)
+        return EXIT_FAILURE
 
 
 if __name__ == "__main__":

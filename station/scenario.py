@@ -15,8 +15,12 @@ scenario and the dotted key (``press-box.arms.left.kp``); bad values raise ``Val
 field and the value; an unknown scenario name raises ``KeyError`` listing the known names. Loading
 never mutates a scenario passed in (Drake's loader deep-copies its ``defaults``).
 
-To extend the scenario (a later issue adds the DMP/ILC task), add a field with a default and a
-one-line comment to :class:`Scenario`, and a check to :func:`validate_scenario`. This module does
+The task (``Scenario.task``: per arm a DMP, its coupling, the ILC and obstacle avoidance, plus the
+epoch's settle time and safety limits) is checked here as configuration only; what needs the
+arms' kinematics (start poses, reachability) and the gain check run in ``station.task``.
+
+To extend the scenario, add a field with a default and a one-line comment to :class:`Scenario`
+(or to one of its parts), and a check to :func:`validate_scenario`. This module does
 not use ``from __future__ import annotations``: Drake's loader reads the dataclass field types as
 real types, not strings.
 """
@@ -36,6 +40,10 @@ from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 from pydrake.visualization import VisualizationConfig
 
+from controllers.coupling import FORCE_COUPLING_LEVELS
+from controllers.coupling_system import SCHEDULE_INTERPOLATIONS, SCHEDULE_VARIABLES
+from controllers.ilc import UPDATES as ILC_UPDATES
+
 ARM_NAMES: tuple[str, ...] = ("left", "right")
 TOOL_KINDS: tuple[str, ...] = ("pad", "ball", "grip")
 HOLD_ATTACHMENTS: tuple[str, ...] = ("weld_joint", "weld_constraint")
@@ -43,6 +51,8 @@ OBSTACLE_SHAPES: tuple[str, ...] = ("sphere", "box")
 NUM_ARM_JOINTS: int = 7
 CONTACT_MODELS: tuple[str, ...] = ("point", "hydroelastic", "hydroelastic_with_fallback")
 DISCRETE_CONTACT_APPROXIMATIONS: tuple[str, ...] = ("", "tamsi", "sap", "similar", "lagged")
+COUPLING_MODES: tuple[str, ...] = ("none", "environment", "virtual_spring", "measured_force")
+DEMONSTRATIONS: tuple[str, ...] = ("minimum_jerk",)
 
 #: The file of named scenarios shipped with the package.
 SCENARIOS_FILE: Path = Path(__file__).resolve().parent / "scenarios.yaml"
@@ -171,6 +181,150 @@ class SensorConfig:
     seed: int = 0
 
 
+# ------------------------------------------------------------------------------------------------
+# The task: per arm a DMP, its coupling, the ILC and obstacle avoidance (Gams et al., IROS 2013).
+
+
+@dataclass
+class MotionConfig:
+    """One arm's DMP (Eqs. 1-5): the tool_tip position (3 DOF, world), orientation held fixed."""
+
+    # Start [x, y, z] (m); None: the tool position at the arm's initial joint positions (a given
+    # start must lie within 1 cm of it: the arm starts there).
+    start_m: list[float] | None = None
+    # Goal [x, y, z] (m); give this or ``displacement_m``, not both.
+    goal_m: list[float] | None = None
+    # Goal relative to the start [dx, dy, dz] (m); give this or ``goal_m``, not both.
+    displacement_m: list[float] | None = None
+    # Fixed tool orientation, roll-pitch-yaw (deg); None: the tool's orientation at the initial
+    # joint positions (a given one must lie within 2 deg of it).
+    orientation_rpy_deg: list[float] | None = None
+    # Duration of the demonstration, the DMP's tau (s).
+    duration_s: float = 5.0
+    # Demonstration the DMP is fitted to: "minimum_jerk" from start to goal in ``duration_s``.
+    demonstration: str = "minimum_jerk"
+    # Kernels N of the forcing term (Eq. 3).
+    n_kernels: int = 30
+    # Spring-damper gain alpha_z of Eq. (1) (1/s with tau = 1 s).
+    alpha_z: float = 48.0
+    # Spring gain beta_z of Eq. (1); alpha_z / 4 is critical damping.
+    beta_z: float = 12.0
+    # Phase decay alpha_x of Eq. (5).
+    alpha_x: float = 2.0
+
+
+@dataclass
+class ForceScheduleConfig:
+    """Desired force F_d over time or over the DMP phase (``controllers.coupling_system``)."""
+
+    # "time" (s since the epoch's start) or "phase" (1 at the start, falling towards 0).
+    variable: str = "time"
+    # "previous" (each value holds from its break on) or "linear".
+    interpolation: str = "previous"
+    # Breaks: strictly increasing times (s) or strictly decreasing phases.
+    breaks: list[float] = field(default_factory=lambda: [0.0])
+    # F_d [x, y, z] (N, world) from each break on: the force of the environment (or of the held
+    # object, or of the virtual spring) on this tool, e.g. +z when pressing on a surface below.
+    values_n: list[list[float]] = field(default_factory=lambda: [[0.0, 0.0, 0.0]])
+
+
+@dataclass
+class CouplingConfig:
+    """How one arm's DMP is coupled, C = lf (c e + F_c), e = F - F_d (Eqs. 9-22)."""
+
+    # "none"; "environment" (wrist force of a contact, Sec. IV-A); "virtual_spring" (Eq. 14, to
+    # the other arm's measured tool position); "measured_force" (wrist force along a held object).
+    mode: str = "none"
+    # World axes [x, y, z] that are coupled; the others get no coupling.
+    coupled_axes: list[bool] = field(default_factory=lambda: [True, True, True])
+    # Force gain c (m/N), > 0 unless the mode is "none".
+    c: float = 0.01
+    # Acceleration-level gain c2 (s), used by level "velocity_acceleration" only.
+    c2: float = 0.0
+    # Where C enters the DMP: "velocity" (Eq. 9), "velocity_acceleration" (Eqs. 11-13) or
+    # "acceleration" (Eq. 6).
+    level: str = "velocity"
+    # Leader/follower factor lf in [0, 1] (Eqs. 18, 21): 1 adapts, 0 leads (never coupled).
+    leader_follower: float = 1.0
+    # k (N/m): the virtual spring's (virtual_spring); for environment and measured_force the
+    # estimated stiffness from commanded tool position to measured force, for the gain check only.
+    stiffness_n_per_m: float = 1000.0
+    # virtual_spring: desired distance d_d = this tool's position - the other's (m, world).
+    desired_distance_m: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    # Desired force F_d on the coupled axes.
+    desired_force: ForceScheduleConfig = field(default_factory=ForceScheduleConfig)
+
+
+@dataclass
+class IlcConfig:
+    """Learning of the coupling term F_c over epochs (Eqs. 22-24, ``controllers.ilc``)."""
+
+    # Learn F_c (needs a coupling mode other than "none").
+    enabled: bool = False
+    # Q of Eq. (23), in (0, 1].
+    q: float = 0.99
+    # Learning gain L of Eq. (23), > 0.
+    l: float = 1.0  # noqa: E741 - the paper's symbol L
+    # Kernels of the phase basis that encodes F_c.
+    n_kernels: int = 30
+    # "error" (P-type, converges) or "derivative" (Eq. 23 as printed).
+    update: str = "error"
+
+
+@dataclass
+class ObstacleAvoidanceConfig:
+    """Steering around the scenario's obstacles at the acceleration level (the paper's [16])."""
+
+    # Avoid the obstacles.
+    enabled: bool = False
+    # Keys of ``Scenario.obstacles`` to avoid (their centres); empty: all of them.
+    obstacles: list[str] = field(default_factory=list)
+    # Gain gamma (s).
+    gamma: float = 1000.0
+    # Angular decay beta (1/rad).
+    beta: float = 20.0 / math.pi
+    # Spatial decay (1/m); 0 is the original term.
+    distance_decay_per_m: float = 0.0
+
+
+@dataclass
+class ArmTaskConfig:
+    """What one arm does in every epoch."""
+
+    # The DMP.
+    motion: MotionConfig = field(default_factory=MotionConfig)
+    # Its coupling.
+    coupling: CouplingConfig = field(default_factory=CouplingConfig)
+    # Learning of the coupling term.
+    ilc: IlcConfig = field(default_factory=IlcConfig)
+    # Obstacle avoidance.
+    obstacle_avoidance: ObstacleAvoidanceConfig = field(default_factory=ObstacleAvoidanceConfig)
+
+
+@dataclass
+class SafetyConfig:
+    """Limits beyond which an epoch is stopped as blown up (checked on the controller samples)."""
+
+    # Largest magnitude of a wrist force (N).
+    max_force_n: float = 200.0
+    # Largest |q - q_commanded| of any joint (rad).
+    max_joint_tracking_error_rad: float = 0.3
+    # Largest distance between the DMP's tool position and that of the IK's joint command (m).
+    max_ik_error_m: float = 0.02
+
+
+@dataclass
+class TaskConfig:
+    """The epochs' task: per arm a coupled DMP; arms without one hold their initial joints."""
+
+    # Per arm (keys of ``Scenario.arms``); empty: the scenario is a station only, nothing to run.
+    arms: dict[str, ArmTaskConfig] = field(default_factory=dict)
+    # Simulated time after the longest DMP's duration, to let the motion settle (s).
+    settle_time_s: float = 0.5
+    # Blow-up limits.
+    safety: SafetyConfig = field(default_factory=SafetyConfig)
+
+
 def _default_plant_config() -> MultibodyPlantConfig:
     return MultibodyPlantConfig(
         time_step=1e-3,
@@ -213,8 +367,13 @@ class Scenario:
     obstacles: dict[str, ObstacleConfig] = field(default_factory=dict)
     # Wrist force/torque sensor model.
     sensor: SensorConfig = field(default_factory=SensorConfig)
-    # Rate at which a task controller updates ``<arm>.position_command`` (Hz).
+    # Rate at which a task controller updates ``<arm>.position_command`` (Hz): the rate of the
+    # DMPs, couplings, ILC and differential IK (any rate up to the plant's, e.g. 30 as the paper's).
     controller_rate_hz: float = 100.0
+    # One line saying what the scenario is for (``coupled-dmp list`` prints it).
+    description: str = ""
+    # The DMP/coupling/ILC task run by ``station.harness.run_epochs``.
+    task: TaskConfig = field(default_factory=TaskConfig)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -540,3 +699,129 @@ def _validate(scenario: Scenario) -> None:
              f"<= the plant rate {1.0 / plant.time_step:g} Hz (0 for every step)")
     _require(isinstance(sensor.seed, int) and not isinstance(sensor.seed, bool)
              and sensor.seed >= 0, "sensor.seed", sensor.seed, "an integer >= 0")
+    _validate_task(scenario)
+
+
+def _integer_at_least(path: str, value: object, minimum: int) -> int:
+    _require(isinstance(value, int) and not isinstance(value, bool) and value >= minimum,
+             path, value, f"an integer >= {minimum}")
+    return int(value)
+
+
+def _validate_force_schedule(path: str, schedule: ForceScheduleConfig) -> None:
+    _one_of(f"{path}.variable", schedule.variable, SCHEDULE_VARIABLES)
+    _one_of(f"{path}.interpolation", schedule.interpolation, SCHEDULE_INTERPOLATIONS)
+    breaks = schedule.breaks
+    ok = isinstance(breaks, list) and len(breaks) >= 1
+    ok = ok and all(_is_number(v) and math.isfinite(float(v)) for v in breaks)
+    _require(ok, f"{path}.breaks", breaks, "a list of at least 1 finite number")
+    steps = np.diff(np.asarray(breaks, dtype=float))
+    if schedule.variable == "time":
+        _require(bool(np.all(steps > 0.0)), f"{path}.breaks", breaks, "strictly increasing (s)")
+    else:
+        _require(bool(np.all(steps < 0.0)), f"{path}.breaks", breaks,
+                 "strictly decreasing (the phase falls from 1 to 0)")
+    _require(isinstance(schedule.values_n, list) and len(schedule.values_n) == len(breaks),
+             f"{path}.values_n", schedule.values_n, f"a list of {len(breaks)} force vectors "
+             "(one per break)")
+    for index, value in enumerate(schedule.values_n):
+        _finite_vector(f"{path}.values_n[{index}]", value, 3)
+
+
+def _validate_task(scenario: Scenario) -> None:
+    task = scenario.task
+    _non_negative("task.settle_time_s", task.settle_time_s)
+    _positive("task.safety.max_force_n", task.safety.max_force_n)
+    _positive("task.safety.max_joint_tracking_error_rad", task.safety.max_joint_tracking_error_rad)
+    _positive("task.safety.max_ik_error_m", task.safety.max_ik_error_m)
+    if not task.arms:
+        return
+    plant_rate = 1.0 / scenario.plant_config.time_step
+    _require(scenario.controller_rate_hz <= plant_rate * (1.0 + 1e-9), "controller_rate_hz",
+             scenario.controller_rate_hz, f"<= the plant rate {plant_rate:g} Hz")
+    for arm_name, arm_task in task.arms.items():
+        path = f"task.arms.{arm_name}"
+        _one_of(f"{path} (arm name)", arm_name, tuple(scenario.arms))
+        motion = arm_task.motion
+        for name in ("start_m", "goal_m", "displacement_m", "orientation_rpy_deg"):
+            value = getattr(motion, name)
+            if value is not None:
+                _finite_vector(f"{path}.motion.{name}", value, 3)
+        _require((motion.goal_m is None) != (motion.displacement_m is None),
+                 f"{path}.motion.goal_m/displacement_m",
+                 {"goal_m": motion.goal_m, "displacement_m": motion.displacement_m},
+                 "exactly one of the two given")
+        _positive(f"{path}.motion.duration_s", motion.duration_s)
+        _one_of(f"{path}.motion.demonstration", motion.demonstration, DEMONSTRATIONS)
+        _integer_at_least(f"{path}.motion.n_kernels", motion.n_kernels, 2)
+        for name in ("alpha_z", "beta_z", "alpha_x"):
+            _positive(f"{path}.motion.{name}", getattr(motion, name))
+
+        coupling = arm_task.coupling
+        cpath = f"{path}.coupling"
+        mode = _one_of(f"{cpath}.mode", coupling.mode, COUPLING_MODES)
+        axes = coupling.coupled_axes
+        _require(isinstance(axes, list) and len(axes) == 3
+                 and all(isinstance(v, bool) for v in axes),
+                 f"{cpath}.coupled_axes", axes, "a list of 3 booleans [x, y, z]")
+        _one_of(f"{cpath}.level", coupling.level, FORCE_COUPLING_LEVELS)
+        if mode == "none":
+            _non_negative(f"{cpath}.c", coupling.c)
+        else:
+            _positive(f"{cpath}.c", coupling.c)
+            _require(any(axes), f"{cpath}.coupled_axes", axes,
+                     f"at least one true axis for mode {mode!r}")
+        _non_negative(f"{cpath}.c2", coupling.c2)
+        lf = coupling.leader_follower
+        _require(_is_number(lf) and 0.0 <= float(lf) <= 1.0, f"{cpath}.leader_follower", lf,
+                 "a number in [0, 1]")
+        _finite_vector(f"{cpath}.desired_distance_m", coupling.desired_distance_m, 3)
+        _validate_force_schedule(f"{cpath}.desired_force", coupling.desired_force)
+        if mode == "virtual_spring":
+            _positive(f"{cpath}.stiffness_n_per_m", coupling.stiffness_n_per_m)
+            others = [name for name in scenario.arms if name != arm_name]
+            _require(bool(others), f"{cpath}.mode", mode,
+                     "used with two arms (the spring joins this tool to the other arm's)")
+            other_task = task.arms.get(others[0])
+            if other_task is not None and other_task.coupling.mode == "virtual_spring":
+                other = other_task.coupling
+                opath = f"task.arms.{others[0]}.coupling"
+                _require(np.allclose(other.desired_distance_m,
+                                     -np.asarray(coupling.desired_distance_m, float)),
+                         f"{opath}.desired_distance_m", other.desired_distance_m,
+                         f"minus {cpath}.desired_distance_m = "
+                         f"{[0.0 - float(v) for v in coupling.desired_distance_m]} (Eq. 15: one "
+                         "spring seen from both sides)")
+                _require(float(other.stiffness_n_per_m) == float(coupling.stiffness_n_per_m),
+                         f"{opath}.stiffness_n_per_m", other.stiffness_n_per_m,
+                         f"equal to {cpath}.stiffness_n_per_m = {coupling.stiffness_n_per_m}")
+                _require(list(other.coupled_axes) == list(axes), f"{opath}.coupled_axes",
+                         other.coupled_axes, f"equal to {cpath}.coupled_axes = {axes}")
+        else:
+            _non_negative(f"{cpath}.stiffness_n_per_m", coupling.stiffness_n_per_m)
+        if mode == "measured_force":
+            _require(scenario.arms[arm_name].hold is not None, f"{cpath}.mode", mode,
+                     f"used by an arm that holds an object (arms.{arm_name}.hold)")
+
+        ilc = arm_task.ilc
+        ipath = f"{path}.ilc"
+        if ilc.enabled:
+            _require(mode != "none", f"{ipath}.enabled", ilc.enabled,
+                     f"false while {cpath}.mode is 'none' (there is no coupling to learn)")
+        _require(_is_number(ilc.q) and 0.0 < float(ilc.q) <= 1.0, f"{ipath}.q", ilc.q,
+                 "a number in (0, 1]")
+        _positive(f"{ipath}.l", ilc.l)
+        _integer_at_least(f"{ipath}.n_kernels", ilc.n_kernels, 2)
+        _one_of(f"{ipath}.update", ilc.update, ILC_UPDATES)
+
+        avoidance = arm_task.obstacle_avoidance
+        opath = f"{path}.obstacle_avoidance"
+        for name in ("gamma", "beta", "distance_decay_per_m"):
+            _non_negative(f"{opath}.{name}", getattr(avoidance, name))
+        _require(isinstance(avoidance.obstacles, list), f"{opath}.obstacles", avoidance.obstacles,
+                 "a list of obstacle names")
+        for index, name in enumerate(avoidance.obstacles):
+            _one_of(f"{opath}.obstacles[{index}]", name, tuple(scenario.obstacles))
+        if avoidance.enabled:
+            _require(bool(scenario.obstacles), f"{opath}.enabled", avoidance.enabled,
+                     "false in a scenario without obstacles")

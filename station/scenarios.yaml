@@ -24,7 +24,8 @@ _table: &table
   top_center: {xyz_m: [0.6, 0.0, 0.88], rpy_deg: [0.0, 0.0, 0.0]}
 
 # Both arms, pads pointing down at (0.6, +-0.4, 1.2) m, nothing else.
-free-air:
+free-air: &free_air
+  description: "station only: both arms, pads down at (0.6, +-0.4, 1.2) m, nothing else"
   arms:
     left:
       <<: *arm
@@ -38,7 +39,8 @@ free-air:
 # The left arm's pad pointing down at (0.6, 0.4, 1.35) m, 0.27 m above the soft box's top face
 # (1.08 m, as in the paper) on the table. The box is only pressed, so it is welded in place
 # (fixed: true): no box-table contact to compute.
-press-box:
+press-box: &press_box
+  description: "station only: the left pad 0.27 m above the soft box on the table (top face 1.08 m)"
   arms:
     left:
       <<: *arm
@@ -57,6 +59,7 @@ press-box:
 # Both arms' grips pointing down, holding a 0.86 m bar along y at (0.6, 0, 1.2) m: a weld joint to
 # the left grip and a SAP weld constraint to the right one (grips at y = +-0.4 m).
 hold-bar:
+  description: "station only: both grips holding a 0.86 m bar along y at (0.6, 0, 1.2) m"
   arms:
     left:
       <<: *arm
@@ -82,6 +85,7 @@ hold-bar:
 # than the press-box table (0.4 m along y) so that the wrists, beside the box and only 0.1 m above
 # the stand's top, clear it by 6 cm.
 squeeze-box:
+  description: "station only: both pads facing each other 1 cm from the sides of a free soft box"
   arms:
     left:
       <<: *arm
@@ -101,3 +105,81 @@ squeeze-box:
       hydroelastic_modulus_pa: 1.0e+6
       friction: 0.9
       pose: {xyz_m: [0.6, 0.0, 0.98], rpy_deg: [0.0, 0.0, 0.0]}
+
+# ------------------------------------------------------------------------------------------------
+# Tasks (station/harness.py runs their epochs: coupled-dmp run NAME --epochs N --out DIR).
+
+# The press-box station with a 3 s motion of the pad from 1.35 m down to 1.07 m, 1 cm below the
+# box's top face (1.08 m): force coupling on z with F_d = 0, learned over epochs (a short Fig. 3).
+# The pad meets the box at ~3 cm/s; the contact stiffness seen from the commanded position is
+# about 4e3 N/m (the arm's compliance in series with the box's 4.8e4 N/m).
+contact-short:
+  <<: *press_box
+  description: "left pad 1.35 -> 1.07 m in 3 s into the soft box (top 1.08 m), F_d = 0, ILC on z"
+  controller_rate_hz: 200
+  task:
+    settle_time_s: 0.5
+    arms:
+      left:
+        motion: {displacement_m: [0.0, 0.0, -0.28], duration_s: 3.0}
+        coupling:
+          mode: environment
+          coupled_axes: [false, false, true]
+          c: 0.01
+          level: velocity
+          stiffness_n_per_m: 4000
+        ilc: {enabled: true}
+
+_spring_left: &spring_left
+  mode: virtual_spring
+  coupled_axes: [true, false, true]
+  c: 0.05
+  level: velocity
+  leader_follower: 1.0
+  stiffness_n_per_m: 200
+  desired_distance_m: [0.0, 0.8, 0.0]
+
+_spring_right: &spring_right
+  <<: *spring_left
+  desired_distance_m: [0.0, -0.8, 0.0]
+
+_spring_motion_left: &spring_motion_left {displacement_m: [0.05, 0.0, 0.12], duration_s: 3.0}
+_spring_motion_right: &spring_motion_right {displacement_m: [0.0, 0.0, 0.04], duration_s: 3.0}
+
+# The free-air arms (pads down at (0.6, +-0.4, 1.2) m) on different 3 s motions, the left one
+# ending 5 cm further forward and 8 cm higher than the right; a virtual spring (Eq. 14, k =
+# 200 N/m) between the measured tool positions holds them at d_d = left - right = (0, 0.8, 0) m
+# in x and z, both arms adapting (lf = 1, 1), learned over epochs (a short Fig. 7).
+bimanual-spring-short:
+  <<: *free_air
+  description: "pads up in 3 s to goals 5 / 8 cm apart in x / z, virtual spring to d_d = (0, 0.8, 0) m, lf (1, 1), ILC"
+  controller_rate_hz: 200
+  task:
+    settle_time_s: 0.5
+    arms:
+      left:
+        motion: *spring_motion_left
+        coupling: *spring_left
+        ilc: {enabled: true}
+      right:
+        motion: *spring_motion_right
+        coupling: *spring_right
+        ilc: {enabled: true}
+
+# As bimanual-spring-short with lf = (0, 1): the left arm leads (its path never changes), the
+# right one follows it to d_d.
+bimanual-spring-short-leader:
+  <<: *free_air
+  description: "as bimanual-spring-short with lf (0, 1): the left arm leads, the right follows"
+  controller_rate_hz: 200
+  task:
+    settle_time_s: 0.5
+    arms:
+      left:
+        motion: *spring_motion_left
+        coupling: {<<: *spring_left, leader_follower: 0.0}
+        ilc: {enabled: true}
+      right:
+        motion: *spring_motion_right
+        coupling: *spring_right
+        ilc: {enabled: true}

@@ -1,0 +1,164 @@
+"""Wall time per simulated second of the full closed loop against the station alone, same scene.
+
+Run: ``python bench/loop.py [--repeats 3] [--rates 200,1000] [--scenes contact,free-air]``
+(after ``pip install -e .``; or ``python -m bench.loop`` from the repository root). Not part of
+the tests.
+
+For each scene and controller rate, in one process:
+
+- ``loop``: the Diagram of ``station.diagram.build_diagram`` (DMPs, couplings, ILC, differential
+  IK, command filters, logs), one epoch from ``reset_epoch`` as the harness runs it (first epoch:
+  the ILC memory is empty);
+- ``station``: the station alone in the same scene (``make_station_parts``), each arm driven by a
+  C++ ``TrajectorySource`` replaying the loop's own joint command (first-order hold through the
+  logged controller samples, which is what the loop's moving average sends), so it meets the same
+  contacts for the same time.
+
+Runs alternate (loop, station, loop, ...) so that load bursts on the shared machine hit both;
+the fastest of ``--repeats`` runs of each is kept. ``s/s`` is wall time per simulated second,
+``cpu s/s`` CPU time of this process per simulated second; the ratio is loop over station, the
+target (contact scene) ``<= 1.3``. BLAS threads are limited to one, as the harness does.
+
+Scenes: ``contact`` = ``contact-short`` (the pad pressing into the soft box), ``free-air`` =
+``bimanual-spring-short`` (two arms in free air, coupled by the virtual spring).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+# Run as a script, this file's folder comes first on sys.path and would shadow packages: drop it.
+_HERE = Path(__file__).resolve().parent
+sys.path[:] = [entry for entry in sys.path if Path(entry or ".").resolve() != _HERE]
+
+import numpy as np
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
+from threadpoolctl import threadpool_limits
+
+from station.diagram import build_diagram
+from station.scenario import Scenario, apply_overrides, load_scenario
+from station.station import make_station_parts, set_initial_state
+
+SCENES = {"contact": "contact-short", "free-air": "bimanual-spring-short"}
+TARGET_RATIO = {"contact": 1.3}
+
+
+def _timed(simulator: Simulator, end_s: float) -> tuple[float, float]:
+    wall, cpu = time.perf_counter(), time.process_time()
+    simulator.AdvanceTo(end_s)
+    return time.perf_counter() - wall, time.process_time() - cpu
+
+
+class LoopRun:
+    """The closed loop of a scenario, ready to run epochs; keeps the last epoch's commands."""
+
+    def __init__(self, scenario: Scenario, label: str) -> None:
+        self.diagram, self.parts = build_diagram(scenario, label=label)
+        self.simulator = Simulator(self.diagram)
+        ApplySimulatorConfig(scenario.simulator_config, self.simulator)
+        self.commands: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+
+    def run(self) -> tuple[float, float]:
+        context = self.simulator.get_mutable_context()
+        self.parts.reset_epoch(context)
+        self.simulator.Initialize()
+        timing = _timed(self.simulator, self.parts.epoch_duration_s)
+        times, signals = self.parts.read_logs(context)
+        self.commands = {name: (times, arm["joint_command"]) for name, arm in signals.items()}
+        return timing
+
+
+class StationRun:
+    """The station alone, each arm replaying a joint command (or holding its initial joints)."""
+
+    def __init__(self, scenario: Scenario, commands: dict[str, tuple[np.ndarray, np.ndarray]],
+                 duration_s: float) -> None:
+        self.scenario, self.duration_s = scenario, duration_s
+        builder = DiagramBuilder()
+        station = builder.AddSystem(make_station_parts(scenario).diagram)
+        for name, arm in scenario.arms.items():
+            if name in commands:
+                times, command = commands[name]
+                trajectory = PiecewisePolynomial.FirstOrderHold(times, command.T)
+                source = builder.AddSystem(TrajectorySource(trajectory))
+            else:
+                source = builder.AddSystem(ConstantVectorSource(arm.initial_positions_rad))
+            builder.Connect(source.get_output_port(),
+                            station.GetInputPort(f"{name}.position_command"))
+        self.diagram = builder.Build()
+        self.simulator = Simulator(self.diagram)
+        ApplySimulatorConfig(scenario.simulator_config, self.simulator)
+
+    def run(self) -> tuple[float, float]:
+        context = self.simulator.get_mutable_context()
+        context.SetTime(0.0)
+        set_initial_state(self.diagram, context, self.scenario)
+        self.simulator.Initialize()
+        return _timed(self.simulator, self.duration_s)
+
+
+def measure(scene: str, rate_hz: float | None, repeats: int) -> dict[str, float]:
+    """Best-of-``repeats`` wall and CPU seconds per simulated second of loop and station."""
+    name = SCENES[scene]
+    scenario = load_scenario(name)
+    if rate_hz is not None:
+        scenario = apply_overrides(scenario, f"controller_rate_hz: {rate_hz}", name)
+    loop = LoopRun(scenario, name)
+    duration = loop.parts.epoch_duration_s
+    loop.run()  # warm-up, and the commands the station replays
+    station = StationRun(scenario, loop.commands, duration)
+    station.run()
+    loop_times, station_times = [], []
+    for _ in range(repeats):
+        loop_times.append(loop.run())
+        station_times.append(station.run())
+    loop_wall, loop_cpu = (min(values) / duration for values in zip(*loop_times))
+    station_wall, station_cpu = (min(values) / duration for values in zip(*station_times))
+    return {
+        "rate_hz": float(scenario.controller_rate_hz),
+        "duration_s": duration,
+        "loop_wall": loop_wall,
+        "loop_cpu": loop_cpu,
+        "station_wall": station_wall,
+        "station_cpu": station_cpu,
+    }
+
+
+def main() -> None:
+    """Measure every chosen scene at every chosen rate and print the table."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=3, help="timed runs of each, best kept")
+    parser.add_argument("--rates", default="",
+                        help="comma-separated controller rates (Hz); default the scenarios' own")
+    parser.add_argument("--scenes", default=",".join(SCENES),
+                        help="comma-separated subset of " + ",".join(SCENES))
+    args = parser.parse_args()
+    scenes = [scene.strip() for scene in args.scenes.split(",") if scene.strip()]
+    for scene in scenes:
+        if scene not in SCENES:
+            parser.error(f"unknown scene {scene!r}; known: {', '.join(SCENES)}")
+    rates = [float(rate) for rate in args.rates.split(",") if rate.strip()] or [None]
+    print(f"{'scene':9s} {'rate Hz':>7s} {'sim s':>6s} {'station s/s':>11s} {'loop s/s':>9s} "
+          f"{'ratio':>6s} {'cpu ratio':>9s} {'target':>6s}")
+    with threadpool_limits(limits=1, user_api="blas"):
+        for scene in scenes:
+            for rate in rates:
+                result = measure(scene, rate, args.repeats)
+                ratio = result["loop_wall"] / result["station_wall"]
+                cpu_ratio = result["loop_cpu"] / result["station_cpu"]
+                target = TARGET_RATIO.get(scene)
+                verdict = "" if target is None else (
+                    f"{target:5.1f}x {'ok' if min(ratio, cpu_ratio) <= target else 'ABOVE'}")
+                print(f"{scene:9s} {result['rate_hz']:7.0f} {result['duration_s']:6.2f} "
+                      f"{result['station_wall']:11.3f} {result['loop_wall']:9.3f} "
+                      f"{ratio:5.2f}x {cpu_ratio:8.2f}x {verdict}", flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,222 @@
+"""The scenario's task resolved against the arms' kinematics, and checked before anything runs.
+
+:func:`plan_task` turns ``Scenario.task`` (configuration, already checked by
+``station.scenario.validate_scenario``) into one :class:`ArmPlan` per arm with a task:
+
+- the arm's initial joint positions ``q0`` and a controller plant of the arm alone (the station's
+  ``make_controller_plant``: same base weld, same tool), whose forward kinematics give the tool's
+  start pose X_WT(q0);
+- the DMP's start (default: that tool position) and goal (given, or start + displacement), and
+  the fixed tool orientation (default: the tool's at q0); a given start or orientation must agree
+  with the arm's initial pose (the arm starts there), within ``START_TOLERANCE_M`` and
+  ``ORIENTATION_TOLERANCE_DEG``;
+- the 3-DOF ``Dmp`` fitted to the minimum-jerk demonstration from start to goal;
+- the gain check of the Appendix (``controllers.stability.check_gains``) for every coupled arm,
+  at the controller period;
+- the reachability of the uncoupled DMP path with the fixed orientation
+  (``controllers.diff_ik.require_reachable`` on ``REACHABILITY_POINTS`` points and the goal).
+
+Every failure raises ``ValueError`` naming the scenario, the dotted field and the value.
+Frames: positions are of the tool's ``tool_tip`` frame T in world W (m).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.math import RollPitchYaw, RotationMatrix
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import Frame
+from pydrake.systems.framework import Context
+
+from controllers.diff_ik import require_reachable
+from controllers.dmp import Dmp, minimum_jerk
+from controllers.stability import GainCheck, check_gains
+from station.scenario import ArmTaskConfig, MotionConfig, Scenario, validate_scenario
+from station.station import make_controller_plant, tool_model_name
+
+#: Sample rate of the minimum-jerk demonstrations the DMPs are fitted to (Hz).
+DEMONSTRATION_RATE_HZ = 1000.0
+#: Points of the uncoupled DMP path whose reachability is checked (plus the goal).
+REACHABILITY_POINTS = 12
+#: Largest distance between a given ``motion.start_m`` and the tool position at q0 (m).
+START_TOLERANCE_M = 0.01
+#: Largest angle between a given ``motion.orientation_rpy_deg`` and the tool's at q0 (deg).
+ORIENTATION_TOLERANCE_DEG = 2.0
+#: Coupling modes whose force joins the two arms (the loop sees 2 c k when both adapt).
+PAIR_MODES = ("virtual_spring", "measured_force")
+
+
+@dataclass
+class ArmPlan:
+    """One arm's task, resolved. Positions in m (world), orientation R_WT, joints in rad.
+
+    Attributes:
+        name: the arm ("left"/"right").
+        task: its ``ArmTaskConfig``.
+        q0: initial joint positions (7,).
+        controller_plant: the arm and its tool alone, for IK and forward kinematics.
+        tool_frame: the tool's ``tool_tip`` frame in ``controller_plant``.
+        start_m, goal_m: the DMP's start and goal (3,).
+        orientation: the fixed tool orientation R_WT.
+        dmp: the fitted 3-DOF DMP (``DmpSystem`` steps this object).
+        gain_check: the passed ``check_gains`` result; None for an uncoupled arm or a leader.
+    """
+
+    name: str
+    task: ArmTaskConfig
+    q0: np.ndarray
+    controller_plant: MultibodyPlant
+    tool_frame: Frame
+    start_m: np.ndarray
+    goal_m: np.ndarray
+    orientation: RotationMatrix
+    dmp: Dmp
+    gain_check: GainCheck | None
+    _plant_context: Context
+
+    @property
+    def tool_frame_name(self) -> str:
+        """Scoped name of the tool frame (``"<arm>_tool::tool_tip"``)."""
+        return f"{tool_model_name(self.name)}::tool_tip"
+
+    def tool_positions(self, joint_positions: np.ndarray) -> np.ndarray:
+        """Tool positions p_WT (m), shape (n, 3), at joint positions of shape (n, 7) (rad)."""
+        rows = np.atleast_2d(joint_positions)
+        positions = np.empty((rows.shape[0], 3))
+        plant, context = self.controller_plant, self._plant_context
+        for index, q in enumerate(rows):
+            plant.SetPositions(context, q)
+            positions[index] = self.tool_frame.CalcPoseInWorld(context).translation()
+        return positions
+
+
+def fit_motion_dmp(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray) -> Dmp:
+    """The 3-DOF DMP of ``motion`` fitted to its demonstration from ``start_m`` to ``goal_m``.
+
+    The demonstration is the minimum-jerk path over ``motion.duration_s``, sampled at
+    ``DEMONSTRATION_RATE_HZ``; the fit sets tau to the duration.
+    """
+    duration = float(motion.duration_s)
+    n_samples = max(int(round(duration * DEMONSTRATION_RATE_HZ)), 2) + 1
+    t = np.linspace(0.0, duration, n_samples)
+    y, yd, ydd = minimum_jerk(start_m, goal_m, duration, t)
+    dmp = Dmp(3, n_kernels=motion.n_kernels, alpha_z=motion.alpha_z, beta_z=motion.beta_z,
+              alpha_x=motion.alpha_x)
+    return dmp.fit(t, y, yd, ydd)
+
+
+def plan_task(scenario: Scenario, label: str = "scenario",
+              check_reachability: bool = True) -> dict[str, ArmPlan]:
+    """Resolve and check the task of ``scenario``; one plan per arm in ``scenario.task.arms``.
+
+    Args:
+        scenario: the scenario (validated here first; not modified).
+        label: the scenario's name, for error messages.
+        check_reachability: also run the reachability check of the DMP paths (~0.1-0.3 s per arm).
+
+    Raises:
+        ValueError: a bad field (naming it and its value), gains that make the coupled loop
+            unstable at the controller period, or a path point out of reach.
+    """
+    validate_scenario(scenario, label)
+    if not scenario.task.arms:
+        raise ValueError(f"scenario {label!r}: task.arms is empty: the scenario has no task "
+                         "to run (add task.arms.<arm>.motion ...)")
+    plans = {}
+    for arm_name, arm_task in scenario.task.arms.items():
+        try:
+            plans[arm_name] = _plan_arm(scenario, arm_name, arm_task)
+        except ValueError as error:
+            raise ValueError(f"scenario {label!r}: {error}") from error
+    for arm_name, plan in plans.items():
+        try:
+            plan.gain_check = _check_gains(scenario, arm_name, plan)
+        except ValueError as error:
+            raise ValueError(
+                f"scenario {label!r}: task.arms.{arm_name}.coupling: {error} (Appendix gain "
+                f"check at the controller period 1/{scenario.controller_rate_hz:g} s, tau = "
+                f"motion.duration_s, k = coupling.stiffness_n_per_m)") from error
+        if check_reachability:
+            _require_reachable_path(plan, label)
+    return plans
+
+
+def _plan_arm(scenario: Scenario, arm_name: str, arm_task: ArmTaskConfig) -> ArmPlan:
+    arm = scenario.arms[arm_name]
+    path = f"task.arms.{arm_name}.motion"
+    plant = make_controller_plant(arm_name, arm)
+    tool_frame = plant.GetFrameByName("tool_tip", plant.GetModelInstanceByName(
+        tool_model_name(arm_name)))
+    context = plant.CreateDefaultContext()
+    q0 = np.asarray(arm.initial_positions_rad, dtype=float)
+    plant.SetPositions(context, q0)
+    X_WT0 = tool_frame.CalcPoseInWorld(context)
+    motion = arm_task.motion
+
+    start = X_WT0.translation().copy()
+    if motion.start_m is not None:
+        given = np.asarray(motion.start_m, dtype=float)
+        gap = float(np.linalg.norm(given - start))
+        if gap > START_TOLERANCE_M:
+            raise ValueError(
+                f"{path}.start_m must lie within {START_TOLERANCE_M} m of the tool position at "
+                f"arms.{arm_name}.initial_positions_rad, {np.round(start, 4).tolist()} m (the arm "
+                f"starts there), got {motion.start_m!r}, {gap:.3f} m away: leave start_m out or "
+                "set initial_positions_rad to reach it (python -m station.layout)")
+        start = given
+    orientation = X_WT0.rotation()
+    if motion.orientation_rpy_deg is not None:
+        given_rotation = RotationMatrix(RollPitchYaw(np.deg2rad(motion.orientation_rpy_deg)))
+        angle = np.rad2deg(orientation.InvertAndCompose(given_rotation).ToAngleAxis().angle())
+        if angle > ORIENTATION_TOLERANCE_DEG:
+            initial = np.rad2deg(RollPitchYaw(orientation).vector())
+            raise ValueError(
+                f"{path}.orientation_rpy_deg must lie within {ORIENTATION_TOLERANCE_DEG} deg of "
+                f"the tool orientation at arms.{arm_name}.initial_positions_rad, rpy "
+                f"{np.round(initial, 2).tolist()} deg, got {motion.orientation_rpy_deg!r}, "
+                f"{angle:.1f} deg away")
+        orientation = given_rotation
+    if motion.goal_m is not None:
+        goal = np.asarray(motion.goal_m, dtype=float)
+    else:
+        goal = start + np.asarray(motion.displacement_m, dtype=float)
+    dmp = fit_motion_dmp(motion, start, goal)
+    return ArmPlan(arm_name, arm_task, q0, plant, tool_frame, start, goal, orientation, dmp,
+                   None, context)
+
+
+def _check_gains(scenario: Scenario, arm_name: str, plan: ArmPlan) -> GainCheck | None:
+    """``check_gains`` of a coupled arm's loop; None when this arm's DMP is never coupled."""
+    coupling = plan.task.coupling
+    leader_follower = float(coupling.leader_follower)
+    if coupling.mode == "none" or leader_follower == 0.0:
+        return None
+    coupled_pair = False
+    if coupling.mode in PAIR_MODES:
+        for other_name, other_task in scenario.task.arms.items():
+            if (other_name != arm_name and other_task.coupling.mode == coupling.mode
+                    and float(other_task.coupling.leader_follower) > 0.0):
+                coupled_pair = True
+    motion = plan.task.motion
+    c2 = float(coupling.c2) if coupling.level == "velocity_acceleration" else 0.0
+    return check_gains(
+        motion.alpha_z, motion.beta_z, motion.duration_s, leader_follower * float(coupling.c),
+        float(coupling.stiffness_n_per_m), c2, dt=1.0 / scenario.controller_rate_hz,
+        scheme=coupling.level, coupled_pair=coupled_pair)
+
+
+def _require_reachable_path(plan: ArmPlan, label: str) -> None:
+    duration = float(plan.task.motion.duration_s)
+    rollout = plan.dmp.rollout(duration / 100.0)
+    indices = np.linspace(0, rollout.y.shape[0] - 1, REACHABILITY_POINTS).round().astype(int)
+    points = np.vstack([rollout.y[indices], plan.goal_m])
+    try:
+        require_reachable(plan.name, plan.controller_plant, plan.tool_frame, points,
+                          plan.orientation, plan.q0)
+    except ValueError as error:
+        raise ValueError(
+            f"scenario {label!r}: task.arms.{plan.name}.motion: the DMP path from "
+            f"{np.round(plan.start_m, 3).tolist()} to {np.round(plan.goal_m, 3).tolist()} m: "
+            f"{error}") from error
