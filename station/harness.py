@@ -88,6 +88,7 @@ def _write_atomic(path: Path, write: Callable[[Any], None], mode: str = "wb") ->
     try:
         with os.fdopen(handle, mode) as stream:
             write(stream)
+        os.chmod(temp_name, 0o644)  # mkstemp's 0600 is for the temporary file only
         os.replace(temp_name, path)
     except BaseException:
         Path(temp_name).unlink(missing_ok=True)
@@ -338,10 +339,13 @@ def _check_new_samples(parts: LoopParts, context: Context, checked: dict[str, in
                     f"epoch {epoch}, {arm} arm: differential IK found no solution at t = "
                     f"{context.get_time():.3f} s (desired tool position "
                     f"{np.round(data[_OFFSETS['desired_position'], -1], 4).tolist()} m)")
+        # The IK's state answers the DMP sample before the last one logged (or the last one,
+        # depending on where the chunk ended in the controller period): the nearer of the two.
         q_ik = ik_context.get_discrete_state(0).value()
         ik_position = loop.plan.tool_positions(q_ik)[0]
-        desired = data[_OFFSETS["desired_position"], -1]
-        gap = float(np.linalg.norm(ik_position - desired))
+        recent = log.data()[_OFFSETS["desired_position"], -2:].T
+        gaps = np.linalg.norm(recent - ik_position, axis=1)
+        desired, gap = recent[int(np.argmin(gaps))], float(gaps.min())
         if gap > safety.max_ik_error_m:
             raise BlowUpError(
                 f"epoch {epoch}, {arm} arm: the differential IK's tool position is {gap:.3f} m "
@@ -355,8 +359,7 @@ def _check_new_samples(parts: LoopParts, context: Context, checked: dict[str, in
                           f"{context.get_time():.3f} s")
 
 
-def _simulate_epoch(simulator: Simulator, parts: LoopParts, epoch: int,
-                    advance: Callable[[float], None] | None = None) -> None:
+def _simulate_epoch(simulator: Simulator, parts: LoopParts, epoch: int) -> None:
     """Advance one reset epoch to its end, checking for blow-ups every ``CHECK_INTERVAL_S``."""
     context = simulator.get_mutable_context()
     end = parts.epoch_duration_s
@@ -370,8 +373,6 @@ def _simulate_epoch(simulator: Simulator, parts: LoopParts, epoch: int,
             raise BlowUpError(f"epoch {epoch}: the simulation failed at t = "
                               f"{context.get_time():.3f} s: {error}") from error
         _check_new_samples(parts, context, checked, epoch)
-        if advance is not None:
-            advance(t)
 
 
 # ---------------------------------------------------------------------- the harness

@@ -1,0 +1,159 @@
+"""The closed loop of station/diagram.py and the task checks of station/task.py.
+
+Headless and short: the longest simulation covers 1.2 s.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Sine, VectorLogSink, ZeroOrderHold
+
+import station.harness as harness
+from station.diagram import add_command_filter, build_diagram
+from station.scenario import apply_overrides, load_scenario
+from station.task import fit_motion_dmp, plan_task
+
+UNCOUPLED = (
+    "{task: {settle_time_s: 0.2, arms: {"
+    "left: {motion: {duration_s: 1.0}, coupling: {mode: none}, ilc: {enabled: false}}, "
+    "right: {motion: {duration_s: 1.0}, coupling: {mode: none}, ilc: {enabled: false}}}}}"
+)
+
+
+def test_diagram_dmp_output_equals_the_core_when_nothing_couples():
+    scenario = load_scenario("bimanual-spring-short", overrides_text=UNCOUPLED)
+    diagram, parts = build_diagram(scenario)
+    simulator = Simulator(diagram)
+    ApplySimulatorConfig(scenario.simulator_config, simulator)
+    context = simulator.get_mutable_context()
+    parts.reset_epoch(context)
+    simulator.Initialize()
+    simulator.AdvanceTo(parts.epoch_duration_s)
+    times, signals = parts.read_logs(context)
+
+    dt = 1.0 / scenario.controller_rate_hz
+    n_steps = int(round(parts.epoch_duration_s / dt))
+    np.testing.assert_allclose(times, dt * np.arange(n_steps + 1), atol=1e-9)
+    station = parts.station.diagram
+    station_context = station.GetMyContextFromRoot(context)
+    for arm, loop in parts.arms.items():
+        plan = loop.plan
+        reference = fit_motion_dmp(plan.task.motion, plan.start_m, plan.goal_m)
+        rollout = reference.rollout(dt, n_steps * dt)
+        desired = signals[arm]["desired_position"]
+        np.testing.assert_array_equal(desired[0], plan.start_m)
+        np.testing.assert_allclose(desired[1:], rollout.y, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(signals[arm]["phase"][1:], rollout.x, rtol=1e-12)
+        for name in ("velocity_coupling", "acceleration_coupling", "force_error",
+                     "learned_coupling"):
+            assert not np.any(signals[arm][name])
+        # The arm follows the DMP (the IK and filter lag it by about two controller periods).
+        measured = signals[arm]["measured_position"]
+        assert np.max(np.linalg.norm(measured - desired, axis=1)) < 0.01
+        assert np.linalg.norm(measured[-1] - plan.goal_m) < 2e-3
+        # Forward kinematics of the logged joints is the station's own tool pose.
+        pose = station.GetOutputPort(f"{arm}.tool_pose").Eval(station_context)
+        np.testing.assert_allclose(
+            plan.tool_positions(signals[arm]["state"][-1, :7])[0], pose.translation(), atol=1e-6)
+
+
+def test_command_filter_is_the_moving_average_of_its_input():
+    taps, time_step = 33, 0.001
+    builder = DiagramBuilder()
+    source = builder.AddSystem(Sine(np.ones(2), np.array([3.0, 7.0]), np.zeros(2)))
+    staircase = builder.AddSystem(ZeroOrderHold(1.0 / 30.0, 2))
+    builder.Connect(source.get_output_port(0), staircase.get_input_port())
+    command_filter = add_command_filter(builder, staircase.get_output_port(), taps, time_step,
+                                        "filter")
+    inputs = builder.AddSystem(VectorLogSink(2, time_step))
+    outputs = builder.AddSystem(VectorLogSink(2, time_step))
+    builder.Connect(staircase.get_output_port(), inputs.get_input_port())
+    builder.Connect(command_filter.output, outputs.get_input_port())
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    command_filter.set_initial_value(simulator.get_mutable_context(), np.zeros(2))
+    simulator.AdvanceTo(0.5)
+    context = simulator.get_context()
+    u = inputs.FindLog(context).data().T
+    y = outputs.FindLog(context).data().T
+    padded = np.vstack([np.zeros((taps - 1, 2)), u])
+    expected = np.array([padded[k:k + taps].mean(axis=0) for k in range(u.shape[0])])
+    np.testing.assert_allclose(y, expected, rtol=0, atol=1e-12)
+    with pytest.raises(ValueError, match="taps must be >= 2"):
+        add_command_filter(DiagramBuilder(), staircase.get_output_port(), 1, time_step, "x")
+
+
+def test_plan_resolves_starts_goals_and_orientation_from_the_initial_pose():
+    scenario = load_scenario("contact-short")
+    (plan,) = plan_task(scenario, "contact-short", check_reachability=False).values()
+    np.testing.assert_allclose(plan.start_m, [0.6, 0.4, 1.35], atol=1e-4)
+    np.testing.assert_allclose(plan.goal_m, plan.start_m + [0.0, 0.0, -0.28], atol=1e-12)
+    # The pad points down: tool z along -z_W.
+    np.testing.assert_allclose(plan.orientation.matrix()[:, 2], [0.0, 0.0, -1.0], atol=1e-4)
+    assert plan.gain_check is not None and plan.gain_check.spectral_radius < 1.0
+
+
+@pytest.mark.parametrize("scenario_name, overrides, pattern", [
+    ("contact-short", "task: {arms: {left: {motion: {goal_m: [0.6, 0.4, 1.1]}}}}",
+     r"task\.arms\.left\.motion\.goal_m/displacement_m must be exactly one of the two"),
+    ("contact-short", "task: {arms: {left: {motion: {duration_s: 0}}}}",
+     r"task\.arms\.left\.motion\.duration_s must be a finite number > 0, got 0"),
+    ("contact-short", "task: {arms: {left: {coupling: {mode: magnetic}}}}",
+     r"task\.arms\.left\.coupling\.mode must be one of .*'magnetic'"),
+    ("contact-short", "task: {arms: {left: {coupling: {c: -0.1}}}}",
+     r"task\.arms\.left\.coupling\.c must be a finite number > 0, got -0\.1"),
+    ("contact-short", "task: {arms: {left: {coupling: {coupled_axes: [false, false, false]}}}}",
+     r"coupled_axes must be at least one true axis"),
+    ("contact-short", "task: {arms: {left: {coupling: {mode: none}}}}",
+     r"task\.arms\.left\.ilc\.enabled must be false while .*mode is 'none'"),
+    ("contact-short", "task: {arms: {left: {ilc: {q: 1.5}}}}",
+     r"task\.arms\.left\.ilc\.q must be a number in \(0, 1\], got 1\.5"),
+    ("contact-short", "task: {arms: {left: {coupling: {mode: measured_force}}}}",
+     r"coupling\.mode must be used by an arm that holds an object"),
+    ("contact-short", "task: {arms: {left: {obstacle_avoidance: {enabled: true}}}}",
+     r"obstacle_avoidance\.enabled must be false in a scenario without obstacles"),
+    ("contact-short", "task: {arms: {right: {motion: {displacement_m: [0, 0, 0.1]}}}}",
+     r"task\.arms\.right \(arm name\) must be one of 'left'"),
+    ("contact-short", "{controller_rate_hz: 2000}",
+     r"controller_rate_hz must be <= the plant rate 1000 Hz, got 2000"),
+    ("contact-short", "task: {safety: {max_force_n: 0}}",
+     r"task\.safety\.max_force_n must be a finite number > 0"),
+    ("contact-short", "task: {arms: {left: {coupling: {desired_force: {breaks: [0, 1]}}}}}",
+     r"desired_force\.values_n must be a list of 2 force vectors"),
+    ("bimanual-spring-short",
+     "task: {arms: {right: {coupling: {desired_distance_m: [0, 0.7, 0]}}}}",
+     r"task\.arms\.right\.coupling\.desired_distance_m must be minus "
+     r"task\.arms\.left\.coupling\.desired_distance_m"),
+    ("bimanual-spring-short", "task: {arms: {left: {coupling: {leader_follower: 1.5}}}}",
+     r"leader_follower must be a number in \[0, 1\], got 1\.5"),
+    # Needs the arms' kinematics or the gain check: station/task.py.
+    ("contact-short", "task: {arms: {left: {motion: {start_m: [0.6, 0.4, 1.25]}}}}",
+     r"task\.arms\.left\.motion\.start_m must lie within 0\.01 m of the tool position"),
+    ("contact-short", "task: {arms: {left: {motion: {orientation_rpy_deg: [180, 0, 0]}}}}",
+     r"orientation_rpy_deg must lie within 2\.0 deg"),
+    ("contact-short", "task: {arms: {left: {coupling: {c: 0.5}}}}",
+     r"task\.arms\.left\.coupling: c=0\.5 with k=4000\.0.* too large for dt=0\.005"),
+    ("contact-short", "task: {arms: {left: {motion: {displacement_m: [1.2, 0, -0.28]}}}}",
+     r"task\.arms\.left\.motion: the DMP path .* left arm: \d+ of 13 path points are out of "
+     r"reach"),
+])
+def test_bad_task_configuration_is_refused_before_anything_runs(tmp_path, monkeypatch,
+                                                                 scenario_name, overrides,
+                                                                 pattern):
+    def must_not_build(*args, **kwargs):
+        raise AssertionError("the diagram was built despite a bad configuration")
+
+    monkeypatch.setattr(harness, "build_diagram", must_not_build)
+    scenario = apply_overrides(load_scenario(scenario_name), overrides, scenario_name)
+    with pytest.raises(ValueError, match=pattern):
+        harness.run_epochs(scenario, 1, tmp_path / "out", quiet=True,
+                           scenario_name=scenario_name)
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_scenario_without_a_task_is_refused():
+    with pytest.raises(ValueError, match=r"'press-box': task\.arms is empty"):
+        plan_task(load_scenario("press-box"), "press-box")
