@@ -2,11 +2,11 @@
 
 :func:`build_diagram` wires, per arm with a task (``Scenario.task.arms``)::
 
-    DmpSystem --pose X_WT--> differential IK --q--> moving average --> station <arm>.position_command
-        ^                                                                     |
-        | C_v, C_a                                                            | <arm>.wrench,
-    CouplingSystem <-------------------------------------------------------- <arm>.tool_pose,
-        ^      | error e                                                      <other>.tool_pose
+    DmpSystem --pose X_WT--> diff IK --q--> moving average --> station <arm>.position_command
+        ^                                                               |
+        | C_v, C_a                                                      | <arm>.wrench,
+    CouplingSystem <-------------- held (ZeroOrderHold) -------------- <arm>.tool_pose,
+        ^      | error e                                                <other>.tool_pose
         | F_c  v
     IlcMemorySystem <-- phase (DmpSystem)
 
@@ -18,10 +18,11 @@ Rates: the DMP, coupling, ILC and the differential IK run at ``Scenario.controll
 (``r``, any rate up to the plant's; the paper's robot ran at 30 Hz); the plant and the station's
 joint controllers at the plant rate (1 kHz). Between controller samples the joint command is the
 moving average of the IK's staircase over one controller period, taken at the plant rate (C++:
-a ``DiscreteTimeDelay`` and a ``LinearSystem`` accumulator, see :class:`CommandFilter`): that is the linear interpolation between successive IK samples, so the
-station's interpolator sees a continuous command with a piecewise constant velocity instead of a
-jump every ``1 / r`` (a jump would reach the joint torques through its derivative). It delays the
-command by one controller period; at r = plant rate it is left out.
+a ``DiscreteTimeDelay`` and a ``LinearSystem`` accumulator, see :class:`CommandFilter`): that
+is the linear interpolation between successive IK samples, so the station's interpolator sees
+a continuous command with a piecewise constant velocity instead of a jump every ``1 / r`` (a jump
+would reach the joint torques through its derivative). It delays the command by one controller
+period; at r = plant rate it is left out.
 
 Sampling: the station outputs a coupling reads (``<arm>.wrench``, ``<arm>.tool_pose``) pass
 through C++ ``ZeroOrderHold``s at ``r``, offset one plant step before each controller sample: at
@@ -30,9 +31,9 @@ step at ``t_k`` as an unrestricted update, before the controllers' discrete upda
 and the value the logs and the ILC record at ``t_k`` (publish events, which Drake handles before
 that step) is the same one, so each Python calculation runs once per sample instead of twice.
 
-Python on the per-step path: none besides the station's wrist sensors, which are only read at
-``r``. The three controller systems per arm are Python but run at ``r``; the IK, the holds, the
-filter and the logging (``Multiplexer`` and ``VectorLogSink``) are C++.
+Python on the per-step path: none (the station's wrist sensors are read only at ``r``). The three
+controller systems per arm are Python but run at ``r``; the IK, the holds, the filter and the
+logging (``Multiplexer`` and ``VectorLogSink``) are C++.
 
 Logging: per arm one ``VectorLogSink`` at ``r`` records the vector laid out by ``LOG_LAYOUT``;
 :meth:`LoopParts.read_logs` splits it, and adds the measured tool positions from the logged joint
@@ -314,7 +315,7 @@ def build_diagram(
     rate_hz = float(scenario.controller_rate_hz)
     period = 1.0 / rate_hz
     plant_step = float(scenario.plant_config.time_step)
-    taps = int(round(period / plant_step))
+    taps = round(period / plant_step)
     station_parts = make_station_parts(scenario, meshcat)
     builder = DiagramBuilder()
     station = builder.AddSystem(station_parts.diagram)

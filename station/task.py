@@ -99,7 +99,7 @@ def fit_motion_dmp(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray
     ``DEMONSTRATION_RATE_HZ``; the fit sets tau to the duration.
     """
     duration = float(motion.duration_s)
-    n_samples = max(int(round(duration * DEMONSTRATION_RATE_HZ)), 2) + 1
+    n_samples = max(round(duration * DEMONSTRATION_RATE_HZ), 2) + 1
     t = np.linspace(0.0, duration, n_samples)
     y, yd, ydd = minimum_jerk(start_m, goal_m, duration, t)
     dmp = Dmp(3, n_kernels=motion.n_kernels, alpha_z=motion.alpha_z, beta_z=motion.beta_z,

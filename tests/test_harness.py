@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import station.harness as harness
+from station import harness
 from station.cli import main
 from station.harness import BlowUpError, load_memories, run_epochs
 from station.scenario import apply_overrides, load_scenario
@@ -101,7 +101,8 @@ def test_the_leader_path_does_not_change(tmp_path):
     name = "bimanual-spring-short-leader"
     scenario = load_scenario(name)
     records = run_epochs(scenario, 2, tmp_path, quiet=True, scenario_name=name)
-    with np.load(tmp_path / "epoch_001.npz") as first, np.load(tmp_path / "epoch_002.npz") as second:
+    with (np.load(tmp_path / "epoch_001.npz") as first,
+          np.load(tmp_path / "epoch_002.npz") as second):
         np.testing.assert_array_equal(first["left.desired_position_m"],
                                       second["left.desired_position_m"])
         np.testing.assert_array_equal(first["left.measured_position_m"],

@@ -11,7 +11,7 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Sine, VectorLogSink, ZeroOrderHold
 
-import station.harness as harness
+from station import harness
 from station.diagram import add_command_filter, build_diagram
 from station.scenario import apply_overrides, load_scenario
 from station.task import fit_motion_dmp, plan_task
@@ -35,7 +35,7 @@ def test_diagram_dmp_output_equals_the_core_when_nothing_couples():
     times, signals = parts.read_logs(context)
 
     dt = 1.0 / scenario.controller_rate_hz
-    n_steps = int(round(parts.epoch_duration_s / dt))
+    n_steps = round(parts.epoch_duration_s / dt)
     np.testing.assert_allclose(times, dt * np.arange(n_steps + 1), atol=1e-9)
     station = parts.station.diagram
     station_context = station.GetMyContextFromRoot(context)
@@ -125,8 +125,8 @@ def test_plan_resolves_starts_goals_and_orientation_from_the_initial_pose():
      r"desired_force\.values_n must be a list of 2 force vectors"),
     ("bimanual-spring-short",
      "task: {arms: {right: {coupling: {desired_distance_m: [0, 0.7, 0]}}}}",
-     r"task\.arms\.right\.coupling\.desired_distance_m must be minus "
-     r"task\.arms\.left\.coupling\.desired_distance_m"),
+     (r"task\.arms\.right\.coupling\.desired_distance_m must be minus "
+      r"task\.arms\.left\.coupling\.desired_distance_m")),
     ("bimanual-spring-short", "task: {arms: {left: {coupling: {leader_follower: 1.5}}}}",
      r"leader_follower must be a number in \[0, 1\], got 1\.5"),
     # Needs the arms' kinematics or the gain check: station/task.py.
@@ -137,8 +137,8 @@ def test_plan_resolves_starts_goals_and_orientation_from_the_initial_pose():
     ("contact-short", "task: {arms: {left: {coupling: {c: 0.5}}}}",
      r"task\.arms\.left\.coupling: c=0\.5 with k=4000\.0.* too large for dt=0\.005"),
     ("contact-short", "task: {arms: {left: {motion: {displacement_m: [1.2, 0, -0.28]}}}}",
-     r"task\.arms\.left\.motion: the DMP path .* left arm: \d+ of 13 path points are out of "
-     r"reach"),
+     (r"task\.arms\.left\.motion: the DMP path .* left arm: \d+ of 13 path points are out "
+      r"of reach")),
 ])
 def test_bad_task_configuration_is_refused_before_anything_runs(tmp_path, monkeypatch,
                                                                  scenario_name, overrides,
