@@ -15,12 +15,15 @@ For each scene and controller rate, in one process:
   contacts for the same time.
 
 Runs alternate (loop, station, loop, ...) so that load bursts on the shared machine hit both;
-the fastest of ``--repeats`` runs of each is kept. ``s/s`` is wall time per simulated second,
-``cpu s/s`` CPU time of this process per simulated second; the ratio is loop over station, the
-target (contact scene) ``<= 1.3``. BLAS threads are limited to one, as the harness does.
+the fastest of ``--repeats`` runs of each is kept. ``s/s`` is wall time per simulated second over
+the whole epoch; ``cpu ratio`` the same ratio in CPU time of this process; ``ratio there`` the
+wall-time ratio over the stretch in contact only, from the first controller sample whose wrist
+force exceeds ``CONTACT_FORCE_N`` to the end. The ratio is loop over station; the target
+(contact scene) is ``<= 1.3``. BLAS threads are limited to one, as the harness does.
 
-Scenes: ``contact`` = ``contact-short`` (the pad pressing into the soft box), ``free-air`` =
-``bimanual-spring-short`` (two arms in free air, coupled by the virtual spring).
+Scenes: ``contact`` = ``contact-short`` (the pad's 3 s descent onto the soft box, in contact
+for the last second or so), ``free-air`` = ``bimanual-spring-short`` (two arms in free air,
+coupled by the virtual spring).
 """
 
 from __future__ import annotations
@@ -47,12 +50,18 @@ from station.station import make_station_parts, set_initial_state
 
 SCENES = {"contact": "contact-short", "free-air": "bimanual-spring-short"}
 TARGET_RATIO = {"contact": 1.3}
+#: A wrist force above this (N) marks the start of the contact stretch.
+CONTACT_FORCE_N = 1.0
 
 
-def _timed(simulator: Simulator, end_s: float) -> tuple[float, float]:
-    wall, cpu = time.perf_counter(), time.process_time()
-    simulator.AdvanceTo(end_s)
-    return time.perf_counter() - wall, time.process_time() - cpu
+def _timed(simulator: Simulator, ends_s: list[float]) -> list[tuple[float, float]]:
+    """(wall, CPU) seconds of advancing to each of ``ends_s`` in turn."""
+    timings = []
+    for end_s in ends_s:
+        wall, cpu = time.perf_counter(), time.process_time()
+        simulator.AdvanceTo(end_s)
+        timings.append((time.perf_counter() - wall, time.process_time() - cpu))
+    return timings
 
 
 class LoopRun:
@@ -64,13 +73,17 @@ class LoopRun:
         ApplySimulatorConfig(scenario.simulator_config, self.simulator)
         self.commands: dict[str, tuple[np.ndarray, np.ndarray]] = {}
 
-    def run(self) -> tuple[float, float]:
+    def run(self, ends_s: list[float]) -> list[tuple[float, float]]:
         context = self.simulator.get_mutable_context()
         self.parts.reset_epoch(context)
         self.simulator.Initialize()
-        timing = _timed(self.simulator, self.parts.epoch_duration_s)
+        timing = _timed(self.simulator, ends_s)
         times, signals = self.parts.read_logs(context)
         self.commands = {name: (times, arm["joint_command"]) for name, arm in signals.items()}
+        force = np.max([np.linalg.norm(arm["wrench"][:, 3:6], axis=1) for arm in signals.values()],
+                       axis=0)
+        touching = np.flatnonzero(force > CONTACT_FORCE_N)
+        self.contact_s = float(times[touching[0]]) if touching.size else None
         return timing
 
 
@@ -95,39 +108,45 @@ class StationRun:
         self.simulator = Simulator(self.diagram)
         ApplySimulatorConfig(scenario.simulator_config, self.simulator)
 
-    def run(self) -> tuple[float, float]:
+    def run(self, ends_s: list[float]) -> list[tuple[float, float]]:
         context = self.simulator.get_mutable_context()
         context.SetTime(0.0)
         set_initial_state(self.diagram, context, self.scenario)
         self.simulator.Initialize()
-        return _timed(self.simulator, self.duration_s)
+        return _timed(self.simulator, ends_s)
 
 
 def measure(scene: str, rate_hz: float | None, repeats: int) -> dict[str, float]:
-    """Best-of-``repeats`` wall and CPU seconds per simulated second of loop and station."""
+    """Best-of-``repeats`` wall and CPU seconds per simulated second of loop and station, over
+    the whole epoch and, where a wrist force first exceeds ``CONTACT_FORCE_N``, over the
+    stretch in contact (from that time to the end)."""
     name = SCENES[scene]
     scenario = load_scenario(name)
     if rate_hz is not None:
         scenario = apply_overrides(scenario, f"controller_rate_hz: {rate_hz}", name)
     loop = LoopRun(scenario, name)
     duration = loop.parts.epoch_duration_s
-    loop.run()  # warm-up, and the commands the station replays
+    loop.run([duration])  # warm-up; the commands the station replays; the contact time
+    split = loop.contact_s
+    ends = [duration] if split is None else [split, duration]
     station = StationRun(scenario, loop.commands, duration)
-    station.run()
-    loop_times, station_times = [], []
+    station.run(ends)
+    loop_runs, station_runs = [], []
     for _ in range(repeats):
-        loop_times.append(loop.run())
-        station_times.append(station.run())
-    loop_wall, loop_cpu = (min(values) / duration for values in zip(*loop_times))
-    station_wall, station_cpu = (min(values) / duration for values in zip(*station_times))
-    return {
-        "rate_hz": float(scenario.controller_rate_hz),
-        "duration_s": duration,
-        "loop_wall": loop_wall,
-        "loop_cpu": loop_cpu,
-        "station_wall": station_wall,
-        "station_cpu": station_cpu,
-    }
+        loop_runs.append(loop.run(ends))
+        station_runs.append(station.run(ends))
+
+    def best(runs: list[list[tuple[float, float]]], segment: slice, index: int) -> float:
+        return min(sum(timing[index] for timing in run[segment]) for run in runs)
+
+    result = {"rate_hz": float(scenario.controller_rate_hz), "duration_s": duration,
+              "contact_s": split}
+    for label, runs in (("loop", loop_runs), ("station", station_runs)):
+        result[f"{label}_wall"] = best(runs, slice(None), 0) / duration
+        result[f"{label}_cpu"] = best(runs, slice(None), 1) / duration
+        if split is not None:
+            result[f"{label}_contact_wall"] = best(runs, slice(1, 2), 0) / (duration - split)
+    return result
 
 
 def main() -> None:
@@ -145,7 +164,8 @@ def main() -> None:
             parser.error(f"unknown scene {scene!r}; known: {', '.join(SCENES)}")
     rates = [float(rate) for rate in args.rates.split(",") if rate.strip()] or [None]
     print(f"{'scene':9s} {'rate Hz':>7s} {'sim s':>6s} {'station s/s':>11s} {'loop s/s':>9s} "
-          f"{'ratio':>6s} {'cpu ratio':>9s} {'target':>6s}")
+          f"{'ratio':>6s} {'cpu ratio':>9s} {'in contact from':>15s} {'ratio there':>11s} "
+          f"{'target':>6s}")
     with threadpool_limits(limits=1, user_api="blas"):
         for scene in scenes:
             for rate in rates:
@@ -155,9 +175,14 @@ def main() -> None:
                 target = TARGET_RATIO.get(scene)
                 verdict = "" if target is None else (
                     f"{target:5.1f}x {'ok' if min(ratio, cpu_ratio) <= target else 'ABOVE'}")
+                if result["contact_s"] is None:
+                    contact = f"{'-':>15s} {'-':>11s}"
+                else:
+                    contact_ratio = result["loop_contact_wall"] / result["station_contact_wall"]
+                    contact = f"{result['contact_s']:13.2f} s {contact_ratio:10.2f}x"
                 print(f"{scene:9s} {result['rate_hz']:7.0f} {result['duration_s']:6.2f} "
                       f"{result['station_wall']:11.3f} {result['loop_wall']:9.3f} "
-                      f"{ratio:5.2f}x {cpu_ratio:8.2f}x {verdict}", flush=True)
+                      f"{ratio:5.2f}x {cpu_ratio:8.2f}x {contact} {verdict}", flush=True)
 
 
 if __name__ == "__main__":
