@@ -157,3 +157,53 @@ def test_bad_task_configuration_is_refused_before_anything_runs(tmp_path, monkey
 def test_a_scenario_without_a_task_is_refused():
     with pytest.raises(ValueError, match=r"'press-box': task\.arms is empty"):
         plan_task(load_scenario("press-box"), "press-box")
+
+
+def test_obstacle_avoidance_steers_the_dmp_away_from_the_obstacle(tmp_path):
+    overrides = (
+        "{task: {settle_time_s: 0.1, arms: {"
+        "left: {motion: {displacement_m: [0.12, 0, 0], duration_s: 1.0}, coupling: {mode: none},"
+        " ilc: {enabled: false}, obstacle_avoidance: {enabled: true}},"
+        " right: {motion: {displacement_m: [0, 0, 0.02], duration_s: 1.0},"
+        " coupling: {mode: none}, ilc: {enabled: false}}}},"
+        " obstacles: {ball: {shape: sphere, position_m: [0.68, 0.5, 1.2], radius_m: 0.02}}}")
+    scenario = load_scenario("bimanual-spring-short", overrides_text=overrides)
+    harness.run_epochs(scenario, 1, tmp_path, quiet=True)
+    with np.load(tmp_path / "epoch_001.npz") as epoch:
+        steering = epoch["left.acceleration_coupling_m"]
+        desired = epoch["left.desired_position_m"]
+        # The obstacle lies ahead and to the +y side: the term pushes towards -y.
+        assert steering[:, 1].min() < -0.1 and steering[:, 1].max() <= 1e-12
+        assert desired[:, 1].min() < 0.4 - 1e-4
+        assert not np.any(epoch["right.acceleration_coupling_m"])
+
+
+def test_a_desired_force_over_the_phase_reaches_the_force_error(tmp_path):
+    overrides = ("{controller_rate_hz: 30, task: {arms: {left: {coupling: {desired_force: "
+                 "{variable: phase, breaks: [1.0, 0.3], values_n: [[0, 0, 0], [0, 0, 4]]}}}}}}")
+    harness.run_epochs(load_scenario("contact-short", overrides_text=overrides), 1, tmp_path,
+                       quiet=True)
+    with np.load(tmp_path / "epoch_001.npz") as epoch:
+        desired = np.where(epoch["left.phase"] <= 0.3, 4.0, 0.0)
+        assert np.count_nonzero(desired) > 10
+        np.testing.assert_array_equal(epoch["left.force_error_n"][:, 2],
+                                      epoch["left.wrist_force_n"][:, 2] - desired)
+
+
+def test_measured_force_along_a_held_bar_couples_the_follower(tmp_path):
+    coupling = ("coupling: {mode: measured_force, coupled_axes: [false, true, false], c: 0.001,"
+                " stiffness_n_per_m: 1000")
+    overrides = (
+        "{controller_rate_hz: 100, task: {settle_time_s: 0.1, arms: {"
+        f"left: {{motion: {{displacement_m: [0, 0, 0.03], duration_s: 1.0}}, {coupling},"
+        " leader_follower: 0.0}},"
+        f" right: {{motion: {{displacement_m: [0, 0, 0.03], duration_s: 1.0}}, {coupling}}},"
+        " ilc: {enabled: true}}}}}")
+    records = harness.run_epochs(load_scenario("hold-bar", overrides_text=overrides), 1,
+                                 tmp_path, quiet=True)
+    assert records[0]["peak_force_N"] > 1.0  # the bar's weight, at least
+    with np.load(tmp_path / "epoch_001.npz") as epoch:
+        force = epoch["right.wrist_force_n"]
+        np.testing.assert_array_equal(epoch["right.force_error_n"][:, 1], force[:, 1])
+        assert not np.any(epoch["right.force_error_n"][:, [0, 2]])
+        assert not np.any(epoch["left.velocity_coupling_m"])  # the leader
