@@ -297,6 +297,29 @@ def _list_scenarios(arguments: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+# ---------------------------------------------------------------------- plot
+def _add_plot(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "plot", help="draw an experiment's figures from a result folder",
+        description="Draw the paper-like figures of a result folder written by 'coupled-dmp "
+        "run' (its summary.json and epoch_NNN.npz alone), by the analysis its scenario names "
+        "(task.analysis), into the same folder.")
+    parser.add_argument("results", help="the result folder (holds summary.json)")
+    parser.set_defaults(handler=_plot_results)
+
+
+def _plot_results(arguments: argparse.Namespace) -> int:
+    from station.analysis import draw_figures
+
+    try:
+        paths = draw_figures(arguments.results)
+    except FileNotFoundError as error:
+        raise ValueError(str(error)) from error
+    for path in paths:
+        print(path)
+    return EXIT_OK
+
+
 # ---------------------------------------------------------------------- entry point
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand registered."""
@@ -306,7 +329,7 @@ def build_parser() -> argparse.ArgumentParser:
         "(Gams et al., IROS 2013).",
     )
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="command")
-    for add in (_add_figures, _add_stability, _add_run, _add_list):
+    for add in (_add_figures, _add_stability, _add_run, _add_list, _add_plot):
         add(subparsers)
     return parser
 

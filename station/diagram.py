@@ -188,6 +188,8 @@ class LoopParts:
     # The holds sampling the station's outputs for the controllers, by port name
     # ("<arm>.wrench", "<arm>.tool_pose").
     samplers: dict[str, ZeroOrderHold] = field(default_factory=dict)
+    # Logs of the free objects' states ``<object>.state`` at the controller rate, by object name.
+    object_logs: dict[str, VectorLogSink] = field(default_factory=dict)
 
     @property
     def rate_hz(self) -> float:
@@ -234,6 +236,8 @@ class LoopParts:
             if loop.command_filter is not None:
                 loop.command_filter.set_initial_value(context, q0)
             loop.log.GetMutableLog(loop.log.GetMyMutableContextFromRoot(context)).Clear()
+        for log in self.object_logs.values():
+            log.GetMutableLog(log.GetMyMutableContextFromRoot(context)).Clear()
             if loop.ilc is not None:
                 loop.ilc.start_epoch(loop.ilc.GetMyMutableContextFromRoot(context))
 
@@ -251,6 +255,16 @@ class LoopParts:
                 arm_signals["state"][:, :NUM_JOINTS])
             signals[name] = arm_signals
         return times, signals
+
+    def read_object_logs(self, context: Context) -> dict[str, dict[str, np.ndarray]]:
+        """The free objects' poses at the same samples as :meth:`read_logs`: per object name
+        ``position_m`` (n, 3) and ``quaternion_wxyz`` (n, 4) of its body frame in world."""
+        objects = {}
+        for name, log in self.object_logs.items():
+            data = log.GetLog(log.GetMyContextFromRoot(context)).data().T
+            objects[name] = {"position_m": data[:, 4:7].copy(),
+                             "quaternion_wxyz": data[:, 0:4].copy()}
+        return objects
 
 
 def split_log(data: np.ndarray) -> dict[str, np.ndarray]:
@@ -333,9 +347,16 @@ def build_diagram(
     for arm_name, plan in plans.items():
         loops[arm_name] = _add_arm_loop(builder, station, samples, scenario, plan, taps,
                                         plant_step, zeros)
+    object_logs = {}
+    for object_name in station_parts.free_bodies:
+        object_logs[object_name] = builder.AddNamedSystem(
+            f"{object_name}.log", VectorLogSink(13, period))
+        builder.Connect(station.GetOutputPort(f"{object_name}.state"),
+                        object_logs[object_name].get_input_port())
     diagram = builder.Build()
     diagram.set_name("coupled_dmp_loop")
-    return diagram, LoopParts(diagram, scenario, station_parts, loops, holding, samples.holds)
+    return diagram, LoopParts(diagram, scenario, station_parts, loops, holding, samples.holds,
+                              object_logs)
 
 
 def _add_arm_loop(

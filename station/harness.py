@@ -52,6 +52,7 @@ from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 from controllers.ilc import IlcMemory
+from station.analysis import epoch_metrics
 from station.diagram import LOG_LAYOUT, NUM_JOINTS, LoopParts, build_diagram
 from station.scenario import Scenario, validate_scenario
 from station.task import plan_task
@@ -140,7 +141,8 @@ def load_memories(path: Path, epochs_completed: int) -> dict[str, IlcMemory]:
 
 
 # ---------------------------------------------------------------------- epoch results
-def epoch_arrays(times: np.ndarray, signals: dict[str, dict[str, np.ndarray]]
+def epoch_arrays(times: np.ndarray, signals: dict[str, dict[str, np.ndarray]],
+                 objects: dict[str, dict[str, np.ndarray]] | None = None
                  ) -> dict[str, np.ndarray]:
     """The arrays of ``epoch_NNN.npz``: ``time_s`` (n,) and per arm (``<arm>.<name>``):
     ``phase`` (n,), ``desired_position_m`` and ``measured_position_m`` (n, 3, tool_tip in world),
@@ -148,7 +150,9 @@ def epoch_arrays(times: np.ndarray, signals: dict[str, dict[str, np.ndarray]]
     tool_tip, world, as the controller read it), ``velocity_coupling_m`` and
     ``acceleration_coupling_m`` (n, 3, C_v and C_a), ``force_error_n`` (n, 3, e = F - F_d),
     ``learned_coupling_m`` (n, 3, F_c), ``joint_positions_rad``, ``joint_velocities_rad_s`` and
-    ``joint_command_rad`` (n, 7). Sample k is at ``time_s[k]``, every controller period."""
+    ``joint_command_rad`` (n, 7); per free object (``<object>.<name>``, from
+    ``LoopParts.read_object_logs``): ``position_m`` (n, 3) and ``quaternion_wxyz`` (n, 4), its
+    body frame in world. Sample k is at ``time_s[k]``, every controller period."""
     arrays = {"time_s": times}
     for arm, arm_signals in signals.items():
         state = arm_signals["state"]
@@ -167,6 +171,9 @@ def epoch_arrays(times: np.ndarray, signals: dict[str, dict[str, np.ndarray]]
             f"{arm}.joint_velocities_rad_s": state[:, NUM_JOINTS:],
             f"{arm}.joint_command_rad": arm_signals["joint_command"],
         })
+    for name, object_signals in (objects or {}).items():
+        for key, values in object_signals.items():
+            arrays[f"{name}.{key}"] = values
     return arrays
 
 
@@ -474,7 +481,9 @@ def run_epochs(
             times, signals = parts.read_logs(context)
             record = epoch_record(scenario, epoch, context.get_time(), wall, seed, times,
                                   signals)
-            save_npz(out / EPOCH_FILE.format(epoch), epoch_arrays(times, signals))
+            arrays = epoch_arrays(times, signals, parts.read_object_logs(context))
+            record.update(epoch_metrics(scenario, arrays))
+            save_npz(out / EPOCH_FILE.format(epoch), arrays)
             if memories:
                 save_npz(out / MEMORY_FILE, memory_arrays(memories, epoch))
             if meshcat is not None:

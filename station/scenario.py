@@ -323,6 +323,9 @@ class TaskConfig:
     settle_time_s: float = 0.5
     # Blow-up limits.
     safety: SafetyConfig = field(default_factory=SafetyConfig)
+    # Experiment analysis adding metrics to each epoch's record and drawing the paper's figures:
+    # the name of a module ``station/analysis_<name>.py`` ("contact", "lift", "carry"); "" none.
+    analysis: str = ""
 
 
 def _default_plant_config() -> MultibodyPlantConfig:
@@ -734,6 +737,10 @@ def _validate_task(scenario: Scenario) -> None:
     _positive("task.safety.max_force_n", task.safety.max_force_n)
     _positive("task.safety.max_joint_tracking_error_rad", task.safety.max_joint_tracking_error_rad)
     _positive("task.safety.max_ik_error_m", task.safety.max_ik_error_m)
+    if task.analysis:
+        from station.analysis import analysis_names
+
+        _one_of("task.analysis", task.analysis, tuple(analysis_names()))
     if not task.arms:
         return
     plant_rate = 1.0 / scenario.plant_config.time_step
