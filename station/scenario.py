@@ -203,6 +203,12 @@ class MotionConfig:
     duration_s: float = 5.0
     # Demonstration the DMP is fitted to: "minimum_jerk" from start to goal in ``duration_s``.
     demonstration: str = "minimum_jerk"
+    # A point [x, y, z] (m) the demonstration stops at on its way, e.g. a grasp before a lift:
+    # minimum jerk from start to it in ``via_time_s``, then from it to the goal in the rest of
+    # ``duration_s``; None: straight from start to goal.
+    via_m: list[float] | None = None
+    # When the demonstration reaches ``via_m`` (s), in (0, duration_s); unused without it.
+    via_time_s: float = 0.0
     # Kernels N of the forcing term (Eq. 3).
     n_kernels: int = 30
     # Spring-damper gain alpha_z of Eq. (1) (1/s with tau = 1 s).
@@ -759,6 +765,12 @@ def _validate_task(scenario: Scenario) -> None:
                  {"goal_m": motion.goal_m, "displacement_m": motion.displacement_m},
                  "exactly one of the two given")
         _positive(f"{path}.motion.duration_s", motion.duration_s)
+        if motion.via_m is not None:
+            _finite_vector(f"{path}.motion.via_m", motion.via_m, 3)
+            via_time = motion.via_time_s
+            _require(_is_number(via_time) and 0.0 < float(via_time) < float(motion.duration_s),
+                     f"{path}.motion.via_time_s", via_time,
+                     f"a time in (0, motion.duration_s = {motion.duration_s}) s with via_m")
         _one_of(f"{path}.motion.demonstration", motion.demonstration, DEMONSTRATIONS)
         _integer_at_least(f"{path}.motion.n_kernels", motion.n_kernels, 2)
         for name in ("alpha_z", "beta_z", "alpha_x"):

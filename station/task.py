@@ -6,10 +6,10 @@
 - the arm's initial joint positions ``q0`` and a controller plant of the arm alone (the station's
   ``make_controller_plant``: same base weld, same tool), whose forward kinematics give the tool's
   start pose X_WT(q0);
-- the DMP's start (default: that tool position) and goal (given, or start + displacement), and
-  the fixed tool orientation (default: the tool's at q0); a given start or orientation must agree
-  with the arm's initial pose (the arm starts there), within ``START_TOLERANCE_M`` and
-  ``ORIENTATION_TOLERANCE_DEG``;
+- the DMP's start (default: that tool position), goal (given, or start + displacement) and
+  optional via point (``motion.via_m``), and the fixed tool orientation (default: the tool's at
+  q0); a given start or orientation must agree with the arm's initial pose (the arm starts
+  there), within ``START_TOLERANCE_M`` and ``ORIENTATION_TOLERANCE_DEG``;
 - the 3-DOF ``Dmp`` fitted to the minimum-jerk demonstration from start to goal;
 - the gain check of the Appendix (``controllers.stability.check_gains``) for every coupled arm,
   at the controller period;
@@ -96,12 +96,22 @@ def fit_motion_dmp(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray
     """The 3-DOF DMP of ``motion`` fitted to its demonstration from ``start_m`` to ``goal_m``.
 
     The demonstration is the minimum-jerk path over ``motion.duration_s``, sampled at
-    ``DEMONSTRATION_RATE_HZ``; the fit sets tau to the duration.
+    ``DEMONSTRATION_RATE_HZ``; with ``motion.via_m`` two of them joined at rest: start to
+    ``via_m`` in ``via_time_s``, then ``via_m`` to the goal. The fit sets tau to the duration.
     """
     duration = float(motion.duration_s)
     n_samples = max(round(duration * DEMONSTRATION_RATE_HZ), 2) + 1
     t = np.linspace(0.0, duration, n_samples)
-    y, yd, ydd = minimum_jerk(start_m, goal_m, duration, t)
+    if motion.via_m is None:
+        y, yd, ydd = minimum_jerk(start_m, goal_m, duration, t)
+    else:
+        # Each segment is held at its ends outside its own time span, so the sum minus the via
+        # point is the first segment until via_time_s and the second one after it.
+        via, via_time = np.asarray(motion.via_m, dtype=float), float(motion.via_time_s)
+        first = minimum_jerk(start_m, via, via_time, t)
+        second = minimum_jerk(via, goal_m, duration - via_time, t - via_time)
+        y = first[0] + second[0] - via
+        yd, ydd = first[1] + second[1], first[2] + second[2]
     dmp = Dmp(3, n_kernels=motion.n_kernels, alpha_z=motion.alpha_z, beta_z=motion.beta_z,
               alpha_x=motion.alpha_x)
     return dmp.fit(t, y, yd, ydd)
