@@ -236,10 +236,10 @@ class LoopParts:
             if loop.command_filter is not None:
                 loop.command_filter.set_initial_value(context, q0)
             loop.log.GetMutableLog(loop.log.GetMyMutableContextFromRoot(context)).Clear()
-        for log in self.object_logs.values():
-            log.GetMutableLog(log.GetMyMutableContextFromRoot(context)).Clear()
             if loop.ilc is not None:
                 loop.ilc.start_epoch(loop.ilc.GetMyMutableContextFromRoot(context))
+        for log in self.object_logs.values():
+            log.GetMutableLog(log.GetMyMutableContextFromRoot(context)).Clear()
 
     def read_logs(self, context: Context) -> tuple[np.ndarray, dict[str, dict[str, np.ndarray]]]:
         """The epoch's samples so far: times t (s), shape (n,), and per arm the ``LOG_LAYOUT``

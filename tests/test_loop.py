@@ -207,3 +207,19 @@ def test_measured_force_along_a_held_bar_couples_the_follower(tmp_path):
         np.testing.assert_array_equal(epoch["right.force_error_n"][:, 1], force[:, 1])
         assert not np.any(epoch["right.force_error_n"][:, [0, 2]])
         assert not np.any(epoch["left.velocity_coupling_m"])  # the leader
+
+
+def test_reset_epoch_clears_every_arms_samples():
+    scenario = load_scenario("bimanual-spring-short")
+    diagram, parts = build_diagram(scenario)
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    parts.reset_epoch(context)
+    simulator.Initialize()
+    simulator.AdvanceTo(0.05)
+    for loop in parts.arms.values():
+        assert loop.ilc.samples(loop.ilc.GetMyContextFromRoot(context))[0].size > 0
+    parts.reset_epoch(context)
+    for loop in parts.arms.values():
+        assert loop.ilc.samples(loop.ilc.GetMyContextFromRoot(context))[0].size == 0
+        assert loop.log.GetLog(loop.log.GetMyContextFromRoot(context)).num_samples() == 0
