@@ -183,3 +183,58 @@ bimanual-spring-short-leader:
         motion: *spring_motion_right
         coupling: *spring_right
         ilc: {enabled: true}
+
+# ------------------------------------------------------------------------------------------------
+# Bimanual box lift (Sec. IV-B, Figs. 6-7): the squeeze-box station (pads 1 cm from the sides of
+# the free soft box on its 0.4 m stand), the box held by friction only. Each DMP first closes its
+# pad 2 cm inward in 1 s (1 cm past the box face: ~31-37 N squeeze) and holds it there (via_m), then
+# moves forward-upward in 5 s; the original goals differ as the paper's: the left hand's ends
+# 0.2 m higher and 0.14 m further forward than the right's (left +0.16 x, +0.25 z; right +0.02 x,
+# +0.05 z). Virtual spring (Eq. 14) on the measured tool positions in x and z, d_d = 0 there
+# (the y entry of d_d is unused: y is not coupled), both arms adapting (lf 1, 1), ILC; 5 epochs.
+# k = 200 N/m, c = 0.16 m/N: c k = 32 m, sampled loop gain 2 c k dt / tau = 0.05 (check_gains
+# bound 2); even in epoch 1 the feedback c e shrinks the 0.2 m height difference to ~3 cm, as the
+# steady state beta_z / (beta_z + 2 c k) = 0.16 predicts, and the box is kept (analysis "lift").
+_lift_spring_left: &lift_spring_left
+  mode: virtual_spring
+  coupled_axes: [true, false, true]
+  c: 0.16
+  level: velocity
+  leader_follower: 1.0
+  stiffness_n_per_m: 200
+  desired_distance_m: [0.0, 0.28, 0.0]
+
+bimanual-lift:
+  description: "squeeze the free box, lift it forward-upward to goals 0.14 / 0.2 m apart in x / z, virtual spring d_d = 0 in x, z, lf (1, 1), ILC"
+  arms:
+    left:
+      <<: *arm
+      base: *left_base
+      initial_positions_rad: [0.589504, 1.884419, -1.254781, -1.258742, -0.124381, 0.875947, 2.082376]
+    right:
+      <<: *arm
+      base: *right_base
+      initial_positions_rad: [-0.589504, 1.884419, 1.254781, -1.258742, 0.124381, 0.875947, -2.082376]
+  table:
+    size_xyz_m: [0.6, 0.4, 0.05]
+    top_center: {xyz_m: [0.6, 0.0, 0.88], rpy_deg: [0.0, 0.0, 0.0]}
+  boxes:
+    box:
+      size_xyz_m: [0.3, 0.3, 0.2]
+      mass_kg: 1.0
+      hydroelastic_modulus_pa: 1.0e+6
+      friction: 0.9
+      pose: {xyz_m: [0.6, 0.0, 0.98], rpy_deg: [0.0, 0.0, 0.0]}
+  controller_rate_hz: 200
+  task:
+    settle_time_s: 1.0
+    analysis: lift
+    arms:
+      left:
+        motion: {via_m: [0.6, 0.14, 0.98], via_time_s: 1.0, goal_m: [0.76, 0.14, 1.23], duration_s: 6.0, n_kernels: 50}
+        coupling: *lift_spring_left
+        ilc: {enabled: true}
+      right:
+        motion: {via_m: [0.6, -0.14, 0.98], via_time_s: 1.0, goal_m: [0.62, -0.14, 1.03], duration_s: 6.0, n_kernels: 50}
+        coupling: {<<: *lift_spring_left, desired_distance_m: [0.0, -0.28, 0.0]}
+        ilc: {enabled: true}
