@@ -238,3 +238,94 @@ bimanual-lift:
         motion: {via_m: [0.6, -0.14, 0.98], via_time_s: 1.0, goal_m: [0.62, -0.14, 1.03], duration_s: 6.0, n_kernels: 50}
         coupling: {<<: *lift_spring_left, desired_distance_m: [0.0, -0.28, 0.0]}
         ilc: {enabled: true}
+
+# ------------------------------------------------------------------------------------------------
+# Bimanual carry with obstacle avoidance (Sec. IV-C, Figs. 8-10; analysis: station/analysis_carry.py).
+# Both grips hold the 0.86 m bar as in hold-bar (a weld joint to the left grip, a SAP weld
+# constraint to the right one, so the force along the bar is real and both wrists measure it),
+# but point forward (+x, rpy (0, 90, 0) deg): with the grips pointing down, the links above the
+# tool tip would sweep through the obstacle's height after the tip had passed it and its
+# avoidance (which steers the tool tip only) had ended; pointing forward, the links trail behind
+# the tip at its own height. Both tips start at (0.7, +-0.4, 0.75) m (joints from
+# station.layout.solve_tool_ik at that pose) and move straight up 0.5 m in 20 s, so the follower
+# meets its obstacle (z = 0.9 m) before the leader meets its own (z = 1.0 m), as in Fig. 9.
+# The left arm leads (lf = 0) and steers around the ball at (0.7, 0.45, 1.0) m (radius 0.04 m;
+# the paper gives no size) with the acceleration-level term of the paper's [16]. Its gains are
+# not the usual gamma = 1000 s, beta = 20/pi: over a 20 s motion those deflect the tip by 2 mm
+# (the term enters tau zdot, tau^2 = 400) and act mostly well before the obstacle; gamma = 2e4 s,
+# beta = 2 /rad and a spatial decay of 10 /m deflect it 5 cm towards the other arm where it
+# passes the ball. The right arm follows through the force it measures along the bar (world y;
+# x and z are not coupled: z carries the bar's weight, and in the second scenario a coupled x
+# would pull the follower back towards its own obstacle), at the velocity level (Eq. 9),
+# c = 0.01 m/N, learned by ILC (Q = 0.99, L = 1); k = 1700 N/m is the stiffness between the two
+# commanded grip positions and the bar's axial force, measured in a first run (21 N for 12 mm).
+_carry_station: &carry_station
+  controller_rate_hz: 100
+  arms:
+    left:
+      <<: *arm
+      base: *left_base
+      tool: grip
+      initial_positions_rad: [0.000002, 1.872607, 0.000001, -0.995631, 0.000001, -1.297412, 0.000000]
+      hold: {object_name: bar, object_frame: left_grip, attachment: weld_joint}
+    right:
+      <<: *arm
+      base: *right_base
+      tool: grip
+      initial_positions_rad: [0.000002, 1.872607, 0.000001, -0.995631, 0.000001, -1.297412, 0.000000]
+      hold: {object_name: bar, object_frame: right_grip, attachment: weld_constraint}
+  bars:
+    bar:
+      length_m: 0.86
+      radius_m: 0.02
+      mass_kg: 1.0
+      pose: {xyz_m: [0.7, 0.0, 0.75], rpy_deg: [0.0, 0.0, 0.0]}
+
+_carry_motion: &carry_motion {displacement_m: [0.0, 0.0, 0.5], duration_s: 20.0}
+_carry_avoidance: &carry_avoidance {enabled: true, gamma: 20000, beta: 2.0, distance_decay_per_m: 10.0}
+_carry_coupling: &carry_coupling
+  mode: measured_force
+  coupled_axes: [false, true, false]
+  c: 0.01
+  level: velocity
+  leader_follower: 1.0
+  stiffness_n_per_m: 1700
+_carry_leader: &carry_leader
+  motion: *carry_motion
+  coupling: {<<: *carry_coupling, leader_follower: 0.0}
+  obstacle_avoidance: {<<: *carry_avoidance, obstacles: [ball]}
+
+# Fig. 8: only the leader meets an obstacle; 7 epochs in the paper.
+bimanual-carry:
+  <<: *carry_station
+  description: "carry a bar up 0.5 m in 20 s; the left arm leads around a ball, the right follows the force along the bar, ILC"
+  obstacles:
+    ball: {shape: sphere, position_m: [0.7, 0.45, 1.0], radius_m: 0.04}
+  task:
+    analysis: carry
+    settle_time_s: 1.0
+    arms:
+      left: *carry_leader
+      right:
+        motion: *carry_motion
+        coupling: *carry_coupling
+        ilc: {enabled: true}
+
+# Fig. 10: the follower also steers around a ball 5 cm in front of its path at (0.75, -0.4,
+# 0.9) m (the paper's "pink foam"; radius 0.04 m), to -x, which turns the bar about the vertical.
+bimanual-carry-two-obstacles:
+  <<: *carry_station
+  description: "as bimanual-carry, and the follower steers around a ball in front of it (-x): the bar turns about z"
+  obstacles:
+    ball: {shape: sphere, position_m: [0.7, 0.45, 1.0], radius_m: 0.04}
+    foam: {shape: sphere, position_m: [0.75, -0.4, 0.9], radius_m: 0.04}
+  task:
+    analysis: carry
+    settle_time_s: 1.0
+    arms:
+      left: *carry_leader
+      right:
+        motion: *carry_motion
+        coupling: *carry_coupling
+        ilc: {enabled: true}
+        obstacle_avoidance: {<<: *carry_avoidance, obstacles: [foam]}
