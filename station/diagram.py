@@ -95,6 +95,18 @@ LOG_LAYOUT: tuple[tuple[str, int], ...] = (
 )
 
 
+def _layout_slices() -> dict[str, slice]:
+    slices, start = {}, 0
+    for name, size in LOG_LAYOUT:
+        slices[name] = slice(start, start + size)
+        start += size
+    return slices
+
+
+#: Where each signal of ``LOG_LAYOUT`` lies in the logged vector.
+LOG_SLICES: dict[str, slice] = _layout_slices()
+
+
 @dataclass
 class CommandFilter:
     """The moving average of a vector over its last ``taps`` samples, every ``time_step``.
@@ -270,11 +282,9 @@ class LoopParts:
 def split_log(data: np.ndarray) -> dict[str, np.ndarray]:
     """Split rows of a log of ``LOG_LAYOUT`` (shape (n, 49)) into its named signals."""
     signals = {}
-    start = 0
-    for name, size in LOG_LAYOUT:
-        block = data[:, start:start + size]
+    for name, rows in LOG_SLICES.items():
+        block = data[:, rows]
         signals[name] = block[:, 0].copy() if name == "phase" else block.copy()
-        start += size
     return signals
 
 

@@ -53,7 +53,7 @@ from tqdm import tqdm
 
 from controllers.ilc import IlcMemory
 from station.analysis import epoch_metrics
-from station.diagram import LOG_LAYOUT, NUM_JOINTS, LoopParts, build_diagram
+from station.diagram import LOG_SLICES, NUM_JOINTS, LoopParts, build_diagram
 from station.scenario import Scenario, validate_scenario
 from station.task import plan_task
 
@@ -66,13 +66,8 @@ CHECK_INTERVAL_S = 0.1
 #: Scenario keys that may differ between a saved run and its resumption.
 IGNORED_ON_RESUME = ("description",)
 
-_OFFSETS = {}
-_start = 0
-for _name, _size in LOG_LAYOUT:
-    _OFFSETS[_name] = slice(_start, _start + _size)
-    _start += _size
-_FORCE_ROWS = slice(_OFFSETS["wrench"].start + 3, _OFFSETS["wrench"].start + 6)
-_POSITION_ROWS = slice(_OFFSETS["state"].start, _OFFSETS["state"].start + NUM_JOINTS)
+_FORCE_ROWS = slice(LOG_SLICES["wrench"].start + 3, LOG_SLICES["wrench"].start + 6)
+_POSITION_ROWS = slice(LOG_SLICES["state"].start, LOG_SLICES["state"].start + NUM_JOINTS)
 
 
 class BlowUpError(RuntimeError):
@@ -314,14 +309,16 @@ def _check_new_samples(parts: LoopParts, context: Context, checked: dict[str, in
         start = checked.get(arm, 0)
         if log.num_samples() <= start:
             continue
-        data = log.data()[:, start:]
+        logged = log.data()
+        data = logged[:, start:]
         times = log.sample_times()[start:]
         checked[arm] = log.num_samples()
         finite = np.isfinite(data)
         if not finite.all():
             column = int(np.argmax(~finite.all(axis=0)))
             row = int(np.argmax(~finite[:, column]))
-            signal = next(name for name, rows in _OFFSETS.items() if rows.start <= row < rows.stop)
+            signal = next(name for name, rows in LOG_SLICES.items()
+                          if rows.start <= row < rows.stop)
             raise BlowUpError(
                 f"epoch {epoch}, {arm} arm: non-finite {signal} at t = {times[column]:.3f} s")
         force = np.linalg.norm(data[_FORCE_ROWS], axis=0)
@@ -330,7 +327,7 @@ def _check_new_samples(parts: LoopParts, context: Context, checked: dict[str, in
             raise BlowUpError(
                 f"epoch {epoch}, {arm} arm: wrist force {force[column]:.1f} N at t = "
                 f"{times[column]:.3f} s exceeds task.safety.max_force_n = {safety.max_force_n} N")
-        tracking = np.abs(data[_POSITION_ROWS] - data[_OFFSETS["joint_command"]])
+        tracking = np.abs(data[_POSITION_ROWS] - data[LOG_SLICES["joint_command"]])
         if tracking.max() > safety.max_joint_tracking_error_rad:
             joint, column = np.unravel_index(int(np.argmax(tracking)), tracking.shape)
             raise BlowUpError(
@@ -345,12 +342,12 @@ def _check_new_samples(parts: LoopParts, context: Context, checked: dict[str, in
                 raise BlowUpError(
                     f"epoch {epoch}, {arm} arm: differential IK found no solution at t = "
                     f"{context.get_time():.3f} s (desired tool position "
-                    f"{np.round(data[_OFFSETS['desired_position'], -1], 4).tolist()} m)")
+                    f"{np.round(data[LOG_SLICES['desired_position'], -1], 4).tolist()} m)")
         # The IK's state answers the DMP sample before the last one logged (or the last one,
         # depending on where the chunk ended in the controller period): the nearer of the two.
         q_ik = ik_context.get_discrete_state(0).value()
         ik_position = loop.plan.tool_positions(q_ik)[0]
-        recent = log.data()[_OFFSETS["desired_position"], -2:].T
+        recent = logged[LOG_SLICES["desired_position"], -2:].T
         gaps = np.linalg.norm(recent - ik_position, axis=1)
         desired, gap = recent[int(np.argmin(gaps))], float(gaps.min())
         if gap > safety.max_ik_error_m:
