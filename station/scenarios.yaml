@@ -329,3 +329,79 @@ bimanual-carry-two-obstacles:
         coupling: *carry_coupling
         ilc: {enabled: true}
         obstacle_avoidance: {<<: *carry_avoidance, obstacles: [foam]}
+
+# ------------------------------------------------------------------------------------------------
+# Section IV-A, contact with the environment (station/analysis_contact.py: contact metrics per
+# epoch, Figs. 3 and 5 from a result folder with `coupled-dmp plot DIR`).
+#
+# The press-box station with the paper's motion: the left pad, pointing down, on a minimum-jerk
+# path from 1.35 m to 1.0 m in 15 s; uncoupled, it reaches the box's top face (1.08 m) at 9.81 s
+# at 3.6 cm/s. The DMP is coupled to the measured wrist force on z from the first epoch on, at the
+# velocity level (Eq. 9), with the paper's gains c = 0.5 m/N, Q = 0.99, L = 1, at 200 Hz.
+# Changes from the paper's set-up, and why:
+# - The box is softer than press-box's: modulus 2.27e4 Pa instead of 1e6 Pa, about 1.0e3 N/m at
+#   the pad instead of 4.43e4 N/m (same size, top face still at 1.08 m), a soft cardboard box like
+#   the 1000 N/m box of NOTES' 1-DOF simulation. On the stiff box the loop with c = 0.5 never
+#   settled: the pad bounced (force spikes of 65-127 N, each lifting the DMP by millimetres
+#   through c F, the pad leaving the box and the attractor bringing it back) at 200, 500 and
+#   1000 Hz alike, and with c = 0.1 at 200 Hz too; check_gains passes all of these because it
+#   assumes that the arm tracks the DMP perfectly. With the soft box and c = 0.5 the force
+#   settles at 200 Hz; 500 Hz and 1 kHz gave the same forces at 3-5x the wall time.
+# - settle_time_s: 1 s after the 15 s motion (the contact phase runs from 9.81 to 16 s).
+# Level: velocity; velocity_acceleration with c2 = 3 s gave the same peak forces (within 2 %
+# over 3 epochs), so the simpler scheme is kept. stiffness_n_per_m: the box (1.0e3 N/m) in series
+# with the arm (~4e3 N/m at the pad), for the gain check only.
+_soft_box: &soft_box
+  size_xyz_m: [0.3, 0.3, 0.2]
+  mass_kg: 1.0
+  hydroelastic_modulus_pa: 2.27e+4
+  friction: 0.9
+  pose: {xyz_m: [0.6, 0.4, 0.98], rpy_deg: [0.0, 0.0, 0.0]}
+  fixed: true
+
+_contact_motion: &contact_motion {displacement_m: [0.0, 0.0, -0.35], duration_s: 15.0}
+
+_contact_coupling: &contact_coupling
+  mode: environment
+  coupled_axes: [false, false, true]
+  c: 0.5
+  level: velocity
+  stiffness_n_per_m: 800
+
+# Fig. 3: F_d = 0, 10 epochs; target: the epoch-10 peak force at most 25 % of epoch 1's.
+contact-box:
+  <<: *press_box
+  description: "Sec. IV-A / Fig. 3: pad 1.35 -> 1.0 m in 15 s onto a soft box (top 1.08 m), F_d = 0, c = 0.5, ILC Q 0.99 L 1"
+  controller_rate_hz: 200
+  boxes: {box: *soft_box}
+  task:
+    analysis: contact
+    settle_time_s: 1.0
+    arms:
+      left:
+        motion: *contact_motion
+        coupling: *contact_coupling
+        ilc: {enabled: true, q: 0.99, l: 1.0}
+
+# Fig. 5: as contact-box with F_d = 4 N (the box pushing the pad up) from 9.814 s on, the time the
+# uncoupled motion reaches the box's top, the same in every epoch; 9 epochs; target: RMS force
+# error over the contact phase (9.814-16 s) of the last epoch below 0.5 N.
+contact-force:
+  <<: *press_box
+  description: "Sec. IV-A / Fig. 5: as contact-box with F_d = 4 N from 9.814 s (the uncoupled motion meets the box top), ILC"
+  controller_rate_hz: 200
+  boxes: {box: *soft_box}
+  task:
+    analysis: contact
+    settle_time_s: 1.0
+    arms:
+      left:
+        motion: *contact_motion
+        coupling:
+          <<: *contact_coupling
+          desired_force:
+            variable: time
+            interpolation: previous
+            breaks: [0.0, 9.814]
+            values_n: [[0.0, 0.0, 0.0], [0.0, 0.0, 4.0]]
+        ilc: {enabled: true, q: 0.99, l: 1.0}
