@@ -204,14 +204,15 @@ def evaluate(summary: dict[str, Any]) -> dict[str, tuple[float | bool, str, bool
     dropped = [int(record["epoch"]) for record in records if record["object_dropped"]]
     met = (int(last["epoch"]) >= TARGET_EPOCH and height < HEIGHT_DIFFERENCE_TARGET_M
            and forward < FORWARD_DIFFERENCE_TARGET_M and tilt < TILT_TARGET_DEG and not dropped)
+    first = records[0]
     description = (
-        f"epoch {int(last['epoch'])}: final |height difference| {height * 1000:.1f} mm, "
-        f"|forward difference| {forward * 1000:.1f} mm (targets < "
-        f"{HEIGHT_DIFFERENCE_TARGET_M * 1000:.0f} mm), box tilt {tilt:.2f} deg (< "
-        f"{TILT_TARGET_DEG:g}); epoch 1: {abs(records[0]['final_height_difference_m']) * 1000:.0f}"
-        f" / {abs(records[0]['final_forward_difference_m']) * 1000:.0f} mm, tilt "
-        f"{records[0]['final_object_tilt_deg']:.1f} deg; box dropped in "
-        + (f"epochs {dropped}" if dropped else "no epoch"))
+        f"epoch {int(last['epoch'])} of {len(records)}: final height / forward difference of the "
+        f"hands {height * 1000:.1f} / {forward * 1000:.1f} mm (epoch 1: "
+        f"{abs(float(first['final_height_difference_m'])) * 1000:.1f} / "
+        f"{abs(float(first['final_forward_difference_m'])) * 1000:.1f} mm), box tilt "
+        f"{tilt:.2f} deg (epoch 1: {float(first['final_object_tilt_deg']):.2f} deg), box dropped "
+        + (f"in epochs {dropped}" if dropped else "in no epoch")
+        + "; the larger final difference (m)")
     return {name: (max(height, forward), description, bool(met))}
 
 
@@ -264,26 +265,40 @@ def _draw_distances(path: Path, summary: dict[str, Any],
     times = epochs[0]["time_s"]
     original = original_paths(summary, times)
     original_difference = original["left"] - original["right"]
-    figure = Figure(figsize=(8.0, 6.0))
-    axes = figure.subplots(2, 1, sharex=True)
+    figure = Figure(figsize=(8.0, 8.0))
+    axes = figure.subplots(3, 1, gridspec_kw={"height_ratios": [1.0, 1.0, 0.8]})
     colours = _epoch_colours(len(epochs))
+    numbers = [int(record["epoch"]) for record in summary["epochs"][:len(epochs)]]
+    finals = {}
     for row, (axis, label) in enumerate(((0, "forward (x)"), (2, "height (z)"))):
         ax = axes[row]
         ax.plot(times, original_difference[:, axis] * 100.0, ":", color=_ORIGINAL_COLOUR,
                 linewidth=2.0, label="original, uncoupled DMPs")
+        finals[label] = []
         for index, arrays in enumerate(epochs):
             difference = (arrays["left.measured_position_m"][:, axis]
                           - arrays["right.measured_position_m"][:, axis])
+            finals[label].append(abs(float(difference[-1])))
             final = index == len(epochs) - 1
             ax.plot(arrays["time_s"], difference * 100.0, color=colours[index],
                     linewidth=2.0 if final else 1.2,
-                    label=f"epoch {summary['epochs'][index]['epoch']}"
-                    + (" (final)" if final else ""))
+                    label=f"epoch {numbers[index]}" + (" (final)" if final else ""))
         ax.axhline(0.0, color="0.6", linewidth=0.8, linestyle="--")
         ax.set_ylabel(f"left - right, {label} (cm)")
+        ax.set_xlabel("time (s)")
         ax.grid(True, alpha=0.3)
     axes[0].legend(loc="upper left", fontsize=8, ncol=2)
-    axes[1].set_xlabel("time (s)")
+    ax = axes[2]
+    for (label, values), marker in zip(finals.items(), ("o", "s")):
+        ax.semilogy(numbers, np.maximum(np.array(values), 1e-6) * 1000.0, marker=marker,
+                    label=f"|{label}| at the end")
+    ax.axhline(HEIGHT_DIFFERENCE_TARGET_M * 1000.0, color="0.4", linestyle="--", linewidth=0.8,
+               label=f"target ({HEIGHT_DIFFERENCE_TARGET_M * 1000:.0f} mm)")
+    ax.set_xticks(numbers)
+    ax.set_xlabel("epoch")
+    ax.set_ylabel("final difference (mm)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
     figure.suptitle("Distance between the hands per epoch (measured tool positions; desired 0)")
     figure.tight_layout()
     return _save(figure, path)
@@ -415,7 +430,7 @@ def _draw_scene(ax: Any, kinematics: _ArmKinematics, scenario: Any, object_name:
     ax.set_xticks([0.0, 0.4, 0.8])
     ax.set_yticks([-0.4, 0.0, 0.4])
     ax.set_zticks([0.9, 1.1, 1.3])
-    ax.set_box_aspect((0.95, 1.0, 0.6), zoom=1.2)
+    ax.set_box_aspect((0.95, 1.0, 0.6), zoom=1.1)
     # From in front of the arms (+x), a little to the left arm's side and above.
     ax.view_init(elev=VIEW_ELEVATION_DEG, azim=VIEW_AZIMUTH_DEG)
     ax.set_xlabel("x (m)", fontsize=7, labelpad=-6)
@@ -446,12 +461,13 @@ def _draw_snapshots(path: Path, summary: dict[str, Any], epochs: list[dict[str, 
         metrics = lift_metrics(arrays, object_name)
         ax.set_title(
             f"end of epoch {record['epoch']}: tilt {metrics['final_object_tilt_deg']:.1f} deg\n"
-            f"dz {metrics['final_height_difference_m'] * 100:.1f} cm, "
-            f"dx {metrics['final_forward_difference_m'] * 100:.1f} cm"
+            f"dz {metrics['final_height_difference_m'] * 1000:.1f} mm, "
+            f"dx {metrics['final_forward_difference_m'] * 1000:.1f} mm"
             + (", DROPPED" if metrics["object_dropped"] else ""), fontsize=9)
     figure.suptitle("The arms (lines through their joints) and the box at the end of each epoch",
                     fontsize=10)
-    figure.subplots_adjust(left=0.0, right=1.0, bottom=0.02, top=0.88, wspace=0.0, hspace=0.15)
+    figure.subplots_adjust(left=0.03, right=0.98, bottom=0.02, top=0.88, wspace=0.05,
+                           hspace=0.15)
     return _save(figure, path)
 
 
