@@ -320,6 +320,60 @@ def _plot_results(arguments: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+# ---------------------------------------------------------------------- demo
+#: The scenario ``demo`` runs: the bimanual carry around an obstacle (Sec. IV-C, Fig. 8).
+DEMO_SCENARIO = "bimanual-carry"
+
+
+def _add_demo(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "demo", help="two arms carry a bar around an obstacle and learn to (Meshcat, figures)",
+        description=f"Run {DEMO_SCENARIO} (Sec. IV-C: the left arm leads the bar around a ball, "
+        "the right one follows the force it measures along the bar and learns it by ILC) with "
+        "a live Meshcat view on localhost (its URL is printed); leave summary.json, "
+        "epoch_NNN.npz, an offline replay epoch_NNN.html per epoch and the paper-like figure "
+        f"{DEMO_SCENARIO}.png in --out.")
+    parser.add_argument("--out", default="results/demo",
+                        help="folder of the results (default results/demo)")
+    parser.add_argument("--port", type=int, default=None,
+                        help="Meshcat's port (default: the first free one from 7000)")
+    parser.add_argument("--epochs", type=int, default=7,
+                        help="number of epochs (default 7, as in the paper)")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue the run saved in --out after its last complete epoch")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    # For the tests: a YAML mapping merged over the scenario (a shorter motion).
+    parser.add_argument("--scenario-text", default=None, help=argparse.SUPPRESS)
+    parser.set_defaults(handler=_run_demo)
+
+
+def _run_demo(arguments: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from station.analysis import draw_figures
+    from station.harness import run_epochs
+    from station.scenario import load_scenario
+    from station.visualization import start_meshcat
+
+    scenario = load_scenario(DEMO_SCENARIO, overrides_text=arguments.scenario_text)
+    meshcat = start_meshcat(arguments.port)
+    print(f"Meshcat: {meshcat.web_url()}", flush=True)
+    records = run_epochs(scenario, arguments.epochs, arguments.out, meshcat=meshcat,
+                         resume=arguments.resume, quiet=arguments.quiet,
+                         scenario_name=DEMO_SCENARIO)
+    for record in records:
+        print(f"epoch {record['epoch']}: peak force along the bar "
+              f"{record['peak_bar_force_N']:.2f} N, peak torque about z "
+              f"{record['peak_torque_Nm']:.2f} N m, obstacle clearance "
+              f"{1000.0 * record['min_obstacle_clearance_m']:.1f} mm, "
+              f"{record['wall_time_s']:.0f} s for {record['sim_time_s']:.0f} s simulated")
+    for path in draw_figures(arguments.out):
+        print(f"figure: {path}")
+    replays = sorted(Path(arguments.out).glob("epoch_*.html"))
+    print(f"replays (open in a browser, offline): {', '.join(str(path) for path in replays)}")
+    return EXIT_OK
+
+
 # ---------------------------------------------------------------------- entry point
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand registered."""
@@ -329,7 +383,7 @@ def build_parser() -> argparse.ArgumentParser:
         "(Gams et al., IROS 2013).",
     )
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="command")
-    for add in (_add_figures, _add_stability, _add_run, _add_list, _add_plot):
+    for add in (_add_figures, _add_stability, _add_run, _add_list, _add_plot, _add_demo):
         add(subparsers)
     return parser
 
