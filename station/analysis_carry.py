@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 #: The paper's targets, one line per scenario.
 TARGETS: dict[str, str] = {
@@ -474,15 +475,18 @@ def _draw_3d_view(axes: Any, summary: dict[str, Any], epochs: list[dict[str, np.
         axes.plot_wireframe(centre[0] + radius * np.cos(u) * np.sin(v),
                             centre[1] + radius * np.sin(u) * np.sin(v),
                             centre[2] + radius * np.cos(v), color="tab:orange", lw=0.5)
-    points = np.vstack([arrays[f"{arm}.measured_position_m"] for arrays in epochs
-                        for arm in (left, right)])
-    spans = np.maximum(points.max(axis=0) - points.min(axis=0), 0.25)
-    axes.set_box_aspect(spans)
-    middle_x = 0.5 * (points[:, 0].max() + points[:, 0].min())
-    axes.set_xlim(middle_x - 0.125, middle_x + 0.125)
-    axes.set_xticks(np.round(middle_x + np.array([-0.1, 0.0, 0.1]), 2))
+    # x spans a few centimetres, y and z most of a metre: x is stretched to show the
+    # deviations (the spheres look like ellipsoids).
+    xs = [arrays[f"{arm}.measured_position_m"][:, 0] for arrays in epochs for arm in (left, right)]
+    for obstacle in (scenario.get("obstacles") or {}).values():
+        radius = float(obstacle.get("radius_m", 0.05))
+        xs.append(np.asarray(obstacle["position_m"][0], dtype=float) + np.array([-radius, radius]))
+    x_values = np.concatenate([np.atleast_1d(values) for values in xs])
+    axes.set_xlim(x_values.min() - 0.02, x_values.max() + 0.02)
+    axes.set_box_aspect((0.8, 1.2, 1.0))
+    axes.xaxis.set_major_locator(MaxNLocator(4))
     axes.set(xlabel="p_x (m)", ylabel="p_y (m)", zlabel="p_z (m)",
-             title="paths in 3-D (final epoch red, original dotted)")
+             title="paths in 3-D, x stretched (final epoch red, original dotted)")
     axes.view_init(elev=20.0, azim=-35.0)
 
 
