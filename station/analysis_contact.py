@@ -366,7 +366,7 @@ def draw_figures(out_dir: Path, summary: dict[str, Any],
                   color=EPOCH_COLOUR, label="peak contact force |F| (N)")
     top_axes.plot(numbers, [np.nan if e is None else e for e in errors], "s-",
                   color="tab:purple", label="RMS force error over the contact phase (N)")
-    if peaks and peaks[0]:
+    if peaks and peaks[0] and not with_force:
         top_axes.axhline(PEAK_RATIO_TARGET * peaks[0], color=EPOCH_COLOUR, ls=":", lw=1.0,
                          label=f"{PEAK_RATIO_TARGET:.0%} of epoch 1's peak (contact-box target)")
     if with_force:
