@@ -261,14 +261,13 @@ def evaluate(summary: dict[str, Any]) -> dict[str, tuple[float | bool, str, bool
         first = _metric(records, 1, "contact_peak_force_N")
         last = _metric(records, epoch, "contact_peak_force_N")
         ratio = last / first if first > 0.0 else math.inf
-        description = (f"peak contact force epoch {epoch} / epoch 1 = {last:.3f} N / "
-                       f"{first:.3f} N (target <= {PEAK_RATIO_TARGET:g})")
+        description = (f"peak contact force of epoch {epoch} over epoch 1's ({last:.3f} N / "
+                       f"{first:.3f} N)")
         met = epoch == PEAK_RATIO_EPOCH and ratio <= PEAK_RATIO_TARGET
         return {name: (ratio if math.isfinite(ratio) else float(last), description, bool(met))}
     epoch = min(RMS_EPOCH, len(records))
     rms = _metric(records, epoch, "contact_rms_force_error_N")
-    description = (f"RMS force error over the contact phase of epoch {epoch} (N, target "
-                   f"< {RMS_TARGET_N:g} N)")
+    description = f"RMS force error over the contact phase of epoch {epoch} (N)"
     return {name: (rms, description, bool(epoch == RMS_EPOCH and rms < RMS_TARGET_N))}
 
 
