@@ -112,7 +112,7 @@ squeeze-box:
 # The press-box station with a 3 s motion of the pad from 1.35 m down to 1.07 m, 1 cm below the
 # box's top face (1.08 m): force coupling on z with F_d = 0, learned over epochs (a short Fig. 3).
 # The pad meets the box at ~3 cm/s; the contact stiffness seen from the commanded position is
-# about 4e3 N/m (the arm's compliance in series with the box's 4.8e4 N/m).
+# about 4e3 N/m (the arm's compliance in series with the box's 4.43e4 N/m).
 contact-short:
   <<: *press_box
   description: "left pad 1.35 -> 1.07 m in 3 s into the soft box (top 1.08 m), F_d = 0, ILC on z"
