@@ -364,11 +364,9 @@ def evaluate(summary: dict[str, Any]) -> dict[str, tuple[float | bool, str, bool
     lowest = min(clearances) if clearances else math.inf
     torques = ", ".join(f"{float(record['peak_torque_Nm']):.2f}" for record in records)
     description = (
-        f"peak force along the bar, epoch {last['epoch']} / epoch 1: {last_force:.2f} / "
-        f"{first_force:.2f} N = {100.0 * ratio:.1f} % (target <= "
-        f"{100.0 * FORCE_RATIO_TARGET:.0f} %); smallest obstacle clearance over "
-        f"{len(records)} epochs {1000.0 * lowest:.1f} mm; peak torque about z per epoch "
-        f"[{torques}] N m")
+        f"peak force along the bar of epoch {last['epoch']} over epoch 1's ({last_force:.2f} N "
+        f"/ {first_force:.2f} N; smallest obstacle clearance over {len(records)} epochs "
+        f"{1000.0 * lowest:.1f} mm; peak torque about z per epoch [{torques}] N m)")
     met = (int(last["epoch"]) >= TARGET_EPOCH and ratio <= FORCE_RATIO_TARGET
            and lowest > 0.0)
     return {name: (float(ratio), description, bool(met))}

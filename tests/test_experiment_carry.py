@@ -123,7 +123,7 @@ def test_evaluate_compares_epoch_seven_with_epoch_one():
     ratio, description, met = analysis_carry.evaluate(
         _summary([20.0, 10.0, 6.0, 4.0, 3.0, 2.0, 1.0]))[CARRY]
     assert ratio == pytest.approx(0.05) and met
-    assert "1.00 / 20.00 N" in description and "20.0 mm" in description
+    assert "(1.00 N / 20.00 N" in description and "20.0 mm" in description
     assert not analysis_carry.evaluate(_summary([20.0, 10.0, 6.0, 6.0, 6.0, 6.0, 6.0]))[CARRY][2]
     # A collision in any epoch misses the target, and so do fewer than seven epochs.
     assert not analysis_carry.evaluate(_summary([20.0] + [1.0] * 6, clearance_m=-0.001))[CARRY][2]
