@@ -1,18 +1,20 @@
 """Analysis of the bimanual carry with obstacle avoidance (Gams et al., IROS 2013, Sec. IV-C).
 
-Two arms hold a rigid bar (the ``hold-bar`` station: a weld joint to the left grip, a SAP weld
-constraint to the right one) while moving up on identical vertical paths; the left arm leads and
-avoids an obstacle (and in ``bimanual-carry-two-obstacles`` the follower avoids one too), the
-right one follows through the force it measures along the bar, learned over epochs by ILC.
-This module is the scenarios' ``task.analysis`` ("carry"), see ``station.analysis``.
+Two arms hold a rigid bar (as in the ``hold-bar`` station, a weld joint to the left grip and a
+SAP weld constraint to the right one, here with the grips pointing forward) while moving up on
+identical vertical paths; the left arm leads and avoids an obstacle (and in
+``bimanual-carry-two-obstacles`` the follower avoids one too), the right one follows through the
+force it measures along the bar, learned over epochs by ILC. This module is the scenarios'
+``task.analysis`` ("carry"), see ``station.analysis`` and ``station/scenarios.yaml``.
 
 Per epoch (:func:`epoch_metrics`, from the arrays of ``epoch_NNN.npz``):
 
 - ``peak_bar_force_N``: the largest |axial force| in the bar over the epoch. The axial force is
   taken from both wrists: ``(F_L . a - F_R . a) / 2`` (N, compression positive), with ``F`` the
   force of the bar on each tool (``<arm>.wrist_force_n``, world) and ``a`` the bar's axis (unit,
-  world, its local y: from the left to the right grip is ``-a``). Averaging the two wrists
-  cancels the bar's own inertia along the axis (each wrist alone reads the same to within it).
+  world, from the right grip to the left one: the line through the two measured grip positions,
+  see :func:`bar_axes`). The two wrists' readings along the axis differ by the mass beyond the
+  sensors (bar and grips) times its acceleration along it; their mean difference cancels that.
 - ``peak_torque_Nm``: the largest |torque about world z|, the mean of the two wrists' z torques
   (``<arm>.wrist_torque_nm[:, 2]``, about each tool_tip, N m): the bar turning about the
   vertical axis against the orientation both arms hold.
@@ -22,16 +24,16 @@ Per epoch (:func:`epoch_metrics`, from the arrays of ``epoch_NNN.npz``):
   exactly, not from a bounding shape: the logged joint positions (``<arm>.joint_positions_rad``,
   at the controller samples) are set on a plant of the scenario's station (the bar follows the
   grip it is welded to by a joint; a free bar takes its logged pose) and SceneGraph's
-  ``ComputeSignedDistancePairClosestPoints`` is asked for every (obstacle, geometry) pair, on
-  every ``CLEARANCE_STRIDE_S`` of the epoch and then on every sample within
-  ``CLEARANCE_REFINE_S`` of each coarse minimum.
+  ``ComputeSignedDistancePairClosestPoints`` is asked for every (obstacle, geometry) pair, every
+  ``CLEARANCE_STRIDE_S`` of the epoch and then at every sample within ``CLEARANCE_REFINE_S`` of
+  each coarse sample that came within ``CLEARANCE_REFINE_M`` of the coarse minimum.
 - per arm (``carry_arms``): the peaks of its own axial force and z torque, and its largest
   deviation from the original straight path in x and y (m, measured tool_tip); ``peak_bar_yaw_deg``
   (the bar's turn about z from the y axis).
 
-:func:`draw_figures` draws ``<scenario name>.png`` (Fig. 8, or Fig. 10 with a 3-D view of the
-paths when the follower avoids an obstacle too), :data:`TARGETS` and :func:`evaluate` serve
-``bench/experiments.py``.
+:func:`draw_figures` draws ``<scenario name>.png`` (Fig. 8's y-z view of the paths beside
+Fig. 10's 3-D view, the force along the bar and the torque per epoch); :data:`TARGETS` and
+:func:`evaluate` serve ``bench/experiments.py``.
 """
 
 from __future__ import annotations
@@ -42,9 +44,21 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.patches import Circle
 from matplotlib.ticker import MaxNLocator
+from pydrake.common.eigen_geometry import Quaternion
+from pydrake.common.yaml import yaml_dump_typed
+from pydrake.geometry import GeometryId, SceneGraph
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import ModelInstanceIndex, RigidBody
+from pydrake.systems.framework import Context, Diagram
+
+from station.scenario import Scenario
+from station.station import make_station_parts, tool_model_name
 
 #: The paper's targets, one line per scenario.
 TARGETS: dict[str, str] = {
@@ -82,32 +96,28 @@ class _ClearanceScene:
     """A station plant and its SceneGraph, to evaluate poses and distances at logged joints."""
 
     # The station Diagram (controllers included; only the plant and SceneGraph are used).
-    diagram: Any
-    # Its plant, and the plant's and the SceneGraph's contexts inside ``context``.
-    plant: Any
-    scene_graph: Any
-    context: Any
-    plant_context: Any
-    scene_graph_context: Any
+    diagram: Diagram
+    # Its plant and SceneGraph, the Diagram's context and theirs inside it.
+    plant: MultibodyPlant
+    scene_graph: SceneGraph
+    context: Context
+    plant_context: Context
+    scene_graph_context: Context
     # Model instance per arm.
-    arm_instances: dict[str, Any]
+    arm_instances: dict[str, ModelInstanceIndex]
     # Free bodies (their poses come from the epoch's arrays) by name.
-    free_bodies: dict[str, Any]
+    free_bodies: dict[str, RigidBody]
     # Proximity geometries of every obstacle, by obstacle name.
-    obstacle_geometries: dict[str, list[Any]]
+    obstacle_geometries: dict[str, list[GeometryId]]
     # Proximity geometries of the arms, tools and bars, with their names.
-    moving_geometries: list[tuple[Any, str]]
+    moving_geometries: list[tuple[GeometryId, str]]
 
 
 _SCENES: dict[str, _ClearanceScene] = {}
 
 
-def _scene(scenario: Any) -> _ClearanceScene:
+def _scene(scenario: Scenario) -> _ClearanceScene:
     """The clearance scene of ``scenario``, built once per distinct station."""
-    from pydrake.common.yaml import yaml_dump_typed
-
-    from station.station import make_station_parts, tool_model_name
-
     key = yaml_dump_typed(scenario)
     if key in _SCENES:
         return _SCENES[key]
@@ -116,7 +126,7 @@ def _scene(scenario: Any) -> _ClearanceScene:
     context = parts.diagram.CreateDefaultContext()
     inspector = scene_graph.model_inspector()
 
-    def geometries(instance_name: str) -> list[Any]:
+    def geometries(instance_name: str) -> list[GeometryId]:
         """The proximity (collision) geometries of a model instance's bodies."""
         instance = plant.GetModelInstanceByName(instance_name)
         ids = []
@@ -124,7 +134,7 @@ def _scene(scenario: Any) -> _ClearanceScene:
             ids.extend(plant.GetCollisionGeometriesForBody(plant.get_body(body_index)))
         return ids
 
-    def label(geometry: Any) -> str:
+    def label(geometry: GeometryId) -> str:
         """``<model instance>::<body>/<geometry>``, e.g. ``left::iiwa_link_7/shell``."""
         body = plant.GetBodyFromFrameId(inspector.GetFrameId(geometry))
         local = inspector.GetName(geometry).rpartition("::")[2]
@@ -152,9 +162,6 @@ def _scene(scenario: Any) -> _ClearanceScene:
 
 def _set_sample(scene: _ClearanceScene, arrays: dict[str, np.ndarray], index: int) -> None:
     """Put the scene's plant at sample ``index`` of an epoch: joints and free objects' poses."""
-    from pydrake.common.eigen_geometry import Quaternion
-    from pydrake.math import RigidTransform
-
     plant, plant_context = scene.plant, scene.plant_context
     for arm, instance in scene.arm_instances.items():
         key = f"{arm}.joint_positions_rad"
@@ -185,7 +192,7 @@ def _distances(scene: _ClearanceScene, arrays: dict[str, np.ndarray], index: int
     return float(best), best_name
 
 
-def obstacle_clearances(scenario: Any, arrays: dict[str, np.ndarray]
+def obstacle_clearances(scenario: Scenario, arrays: dict[str, np.ndarray]
                         ) -> dict[str, dict[str, Any]]:
     """Per obstacle of ``scenario``: its smallest clearance over the epoch ``arrays``.
 
@@ -274,7 +281,7 @@ def _path_deviation(points: np.ndarray, start: np.ndarray, goal: np.ndarray) -> 
     return relative - np.outer(relative @ unit, unit)
 
 
-def _original_ends(scenario: Any, arm: str, arrays: dict[str, np.ndarray]
+def _original_ends(scenario: Scenario, arm: str, arrays: dict[str, np.ndarray]
                    ) -> tuple[np.ndarray, np.ndarray]:
     """Start and goal (m) of the arm's straight original path."""
     motion = scenario.task.arms[arm].motion
@@ -293,7 +300,7 @@ def _peak(values: np.ndarray, times: np.ndarray) -> tuple[float, float]:
     return float(abs(values[index])), float(times[index])
 
 
-def epoch_metrics(scenario: Any, arrays: dict[str, np.ndarray]) -> dict[str, Any]:
+def epoch_metrics(scenario: Scenario, arrays: dict[str, np.ndarray]) -> dict[str, Any]:
     """The carry figures of one epoch (see the module docstring); JSON-able.
 
     Args:
@@ -374,6 +381,7 @@ def evaluate(summary: dict[str, Any]) -> dict[str, tuple[float | bool, str, bool
 
 # ---------------------------------------------------------------------- figures
 def _scenario_arms_with_avoidance(scenario: dict[str, Any]) -> list[str]:
+    """The arms whose task avoids obstacles, from a scenario's YAML mapping."""
     return [arm for arm, task in (scenario.get("task", {}).get("arms") or {}).items()
             if (task.get("obstacle_avoidance") or {}).get("enabled")]
 
@@ -396,7 +404,7 @@ def _bar_samples(times: np.ndarray) -> list[int]:
     return sorted({int(np.argmin(np.abs(times - mark))) for mark in marks})
 
 
-def _draw_front_view(axes: Any, summary: dict[str, Any], epochs: list[dict[str, np.ndarray]],
+def _draw_front_view(axes: Axes, summary: dict[str, Any], epochs: list[dict[str, np.ndarray]],
                      left: str, right: str) -> None:
     """Fig. 8, top: the paths in the y-z plane, each moved towards the centre."""
     scenario = summary["scenario"]
@@ -441,13 +449,12 @@ def _draw_front_view(axes: Any, summary: dict[str, Any], epochs: list[dict[str, 
     axes.legend(fontsize=7, loc="lower center", ncol=2)
 
 
-def _circle(centre: tuple[float, float], radius: float) -> Any:
-    from matplotlib.patches import Circle
-
+def _circle(centre: tuple[float, float], radius: float) -> Circle:
+    """An obstacle's outline in a 2-D view (m)."""
     return Circle(centre, radius, facecolor="tab:orange", edgecolor="k", alpha=0.5)
 
 
-def _draw_3d_view(axes: Any, summary: dict[str, Any], epochs: list[dict[str, np.ndarray]],
+def _draw_3d_view(axes: Axes, summary: dict[str, Any], epochs: list[dict[str, np.ndarray]],
                   left: str, right: str) -> None:
     """Fig. 10, top: the paths in 3-D, the final epoch in red, the bar every 5 s."""
     scenario = summary["scenario"]
@@ -488,8 +495,9 @@ def _draw_3d_view(axes: Any, summary: dict[str, Any], epochs: list[dict[str, np.
     axes.view_init(elev=20.0, azim=-35.0)
 
 
-def _draw_over_time(axes: Any, epochs: list[dict[str, np.ndarray]], series: list[np.ndarray],
+def _draw_over_time(axes: Axes, epochs: list[dict[str, np.ndarray]], series: list[np.ndarray],
                     ylabel: str, title: str) -> None:
+    """One curve per epoch of ``series`` (same length as ``epochs``) over its time (s)."""
     n_epochs = len(epochs)
     for index, (arrays, values) in enumerate(zip(epochs, series, strict=True)):
         colour, alpha = _epoch_colour(index, n_epochs, _LEADER_COLOUR)
