@@ -39,10 +39,30 @@ from pydrake.systems.framework import BasicVector, Context, DiscreteStateIndex, 
 _NOISE_BLOCK = 4096
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a x b of two 3-vectors: ``np.cross`` without its axis handling (~1 us instead of ~15)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
+def _skew(p: np.ndarray) -> np.ndarray:
+    """The matrix [p]x with [p]x v = p x v."""
+    return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
+
+
+def _wrench_maps(spec: "WristSensorSpec") -> tuple[np.ndarray, np.ndarray]:
+    """Constant maps (6x6, 6x3) from the weld's reaction coefficients ``[tau, f]`` (F_CJc_Jc, in
+    Jc) and the tool's weight f_g in B to the environment's wrench on the tool ``[torque about
+    T, force]``, both expressed in T.
+
+    Quasi-statically the environment's wrench is minus (the arm's wrench + the weight), both
+    about Jc: in B, ``force = -(R_BJc f + f_g)`` and, about T,
+    ``torque = -(R_BJc tau + p_JcBcm x f_g) - p_JcT x force``.
+    """
+    R_BJc = spec.X_BJc.rotation().matrix()
+    R_TB = spec.X_BT.rotation().matrix().T
+    p_JcBcm_B = np.asarray(spec.p_BoBcm_B, float) - spec.X_BJc.translation()
+    p_JcT_B = spec.X_BT.translation() - spec.X_BJc.translation()
+    reaction_map = np.zeros((6, 6))
+    reaction_map[:3, :3] = -R_TB @ R_BJc
+    reaction_map[:3, 3:] = R_TB @ _skew(p_JcT_B) @ R_BJc
+    reaction_map[3:, 3:] = -R_TB @ R_BJc
+    weight_map = np.vstack([R_TB @ (_skew(p_JcT_B) - _skew(p_JcBcm_B)), -R_TB])
+    return reaction_map, weight_map
 
 
 @dataclass(frozen=True)
@@ -91,12 +111,12 @@ class WristSensors(LeafSystem):
         super().__init__()
         self._specs = list(specs)
         gravity_W = np.asarray(gravity_W, dtype=float)
-        # Per arm, expressed in B: weight f_g (in W), lever arms from Jc to the COM and to T.
+        # Per arm: the tool's weight f_g (in W), R_BT, and the constant maps from the weld's
+        # reaction coefficients and the weight in B to the environment's wrench in T (see
+        # ``_wrench_maps``), so that a reading costs a handful of small products.
         self._weights_W = [spec.mass_kg * gravity_W for spec in self._specs]
-        self._p_JcBcm_B = [spec.p_BoBcm_B - spec.X_BJc.translation() for spec in self._specs]
-        self._p_JcT_B = [spec.X_BT.translation() - spec.X_BJc.translation() for spec in self._specs]
-        self._R_BJc = [spec.X_BJc.rotation().matrix() for spec in self._specs]
         self._R_BT = [spec.X_BT.rotation().matrix() for spec in self._specs]
+        self._maps = [_wrench_maps(spec) for spec in self._specs]
         self._bias = np.concatenate([np.asarray(torque_bias_nm, float),
                                      np.asarray(force_bias_n, float)])
         self._noise_std = np.array([torque_noise_std_nm] * 3 + [force_noise_std_n] * 3, float)
@@ -125,7 +145,7 @@ class WristSensors(LeafSystem):
                 self.DeclareVectorOutputPort(
                     f"{spec.arm_name}.wrench", 12,
                     lambda context, output, i=index: output.SetFromVector(
-                        self._measure(context, i, self._sample_index(context))),
+                        self._measure(context, i)),
                     prerequisites_of_calc=prerequisites)
         poses_ticket = {self.input_port_ticket(self._poses_port.get_index())}
         for index, spec in enumerate(self._specs):
@@ -142,8 +162,8 @@ class WristSensors(LeafSystem):
 
     def true_wrench(self, context: Context, arm_index: int) -> np.ndarray:
         """Noise- and bias-free wrench [torque_W, force_W, torque_T, force_T] now (N m, N)."""
-        torque_W, force_W, R_WT = self._environment_wrench(context, arm_index)
-        return np.concatenate([torque_W, force_W, R_WT.T @ torque_W, R_WT.T @ force_W])
+        wrench_T, R_WT = self._environment_wrench(context, arm_index)
+        return np.concatenate([(wrench_T.reshape(2, 3) @ R_WT.T).reshape(6), wrench_T])
 
     # --------------------------------------------------------------------------------------------
 
@@ -157,8 +177,8 @@ class WristSensors(LeafSystem):
 
     def _environment_wrench(
         self, context: Context, arm_index: int
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(torque about T in W, force in W, R_WT) of the environment's wrench on the tool."""
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """([torque about T, force], both in T; R_WT) of the environment's wrench on the tool."""
         spec = self._specs[arm_index]
         R_WB = self._poses_port.Eval(context)[spec.body_index].rotation().matrix()
         R_WT = R_WB @ self._R_BT[arm_index]
@@ -166,16 +186,10 @@ class WristSensors(LeafSystem):
         # the plant has taken its first step (sampled output ports): report zero then.
         coeffs = self._reaction_port.Eval(context)[spec.joint_index].get_coeffs()
         if not coeffs.any():
-            return np.zeros(3), np.zeros(3), R_WT
-        R_WJc = R_WB @ self._R_BJc[arm_index]
-        # Minus (the arm's wrench + the tool's weight, both about Jc) is, quasi-statically, the
-        # environment's wrench on the tool about Jc.
-        weight_W = self._weights_W[arm_index]
-        force_W = -(R_WJc @ coeffs[3:] + weight_W)
-        torque_Jc_W = -(R_WJc @ coeffs[:3]
-                        + _cross(R_WB @ self._p_JcBcm_B[arm_index], weight_W))
-        torque_T_W = torque_Jc_W - _cross(R_WB @ self._p_JcT_B[arm_index], force_W)
-        return torque_T_W, force_W, R_WT
+            return np.zeros(6), R_WT
+        reaction_map, weight_map = self._maps[arm_index]
+        # weight_W @ R_WB is the weight expressed in B.
+        return reaction_map @ coeffs + weight_map @ (self._weights_W[arm_index] @ R_WB), R_WT
 
     def _noise(self, context: Context, arm_index: int, sample_index: int) -> np.ndarray:
         seed = int(context.get_numeric_parameter(self._seed_index).GetAtIndex(0))
@@ -190,12 +204,15 @@ class WristSensors(LeafSystem):
             self._noise_blocks[key] = table
         return table[row] * self._noise_std
 
-    def _measure(self, context: Context, arm_index: int, sample_index: int) -> np.ndarray:
-        torque_W, force_W, R_WT = self._environment_wrench(context, arm_index)
-        reading_T = np.concatenate([R_WT.T @ torque_W, R_WT.T @ force_W]) + self._bias
+    def _measure(self, context: Context, arm_index: int,
+                 sample_index: int | None = None) -> np.ndarray:
+        reading_T, R_WT = self._environment_wrench(context, arm_index)
+        reading_T += self._bias
         if self._has_noise:
+            if sample_index is None:
+                sample_index = self._sample_index(context)
             reading_T += self._noise(context, arm_index, sample_index)
-        return np.concatenate([R_WT @ reading_T[:3], R_WT @ reading_T[3:], reading_T])
+        return np.concatenate([(reading_T.reshape(2, 3) @ R_WT.T).reshape(6), reading_T])
 
     def _sample(self, context: Context, discrete_state) -> None:
         sample_index = self._sample_index(context)

@@ -338,3 +338,45 @@ def test_sensor_at_every_step_is_deterministic_and_noise_free_by_default():
     np.testing.assert_array_equal(first, _record_wrenches(noisy, duration_s=0.05))
     # A new reading at every 1 ms plant step.
     assert np.all(np.any(np.diff(first, axis=0) != 0.0, axis=1))
+
+
+def test_sensor_reading_is_the_quasi_static_wrench_on_the_tool():
+    # WristSensors folds the formula into two constant maps; check it against the formula itself,
+    # written out in world (minus the arm's wrench and the weight, about Jc, moved to T).
+    from pydrake.common.value import Value
+    from pydrake.math import RollPitchYaw
+    from pydrake.multibody.math import SpatialForce
+
+    from station.sensors import WristSensors, WristSensorSpec
+
+    rng = np.random.default_rng(2)
+
+    def pose():
+        return RigidTransform(RollPitchYaw(rng.uniform(-3, 3, 3)), rng.uniform(-0.2, 0.2, 3))
+
+    spec = WristSensorSpec("left", 1, 2, pose(), pose(), rng.uniform(-0.05, 0.05, 3), 0.8)
+    gravity = np.array([0.0, 0.0, -9.81])
+    bias = np.array([0.1, -0.2, 0.3, 1.0, -2.0, 0.5])
+    sensors = WristSensors([spec], gravity, 1e-3, force_bias_n=bias[3:], torque_bias_nm=bias[:3])
+    context = sensors.CreateDefaultContext()
+    for _ in range(20):
+        poses = [pose() for _ in range(3)]
+        forces = [SpatialForce(rng.normal(size=3), rng.normal(size=3) * 10) for _ in range(2)]
+        sensors.GetInputPort("body_poses").FixValue(context, Value[list[RigidTransform]](poses))
+        sensors.GetInputPort("reaction_forces").FixValue(
+            context, Value[list[SpatialForce]](forces))
+        X_WB = poses[spec.body_index]
+        R_WB = X_WB.rotation().matrix()
+        R_WJc = R_WB @ spec.X_BJc.rotation().matrix()
+        R_WT = R_WB @ spec.X_BT.rotation().matrix()
+        tau, f = forces[spec.joint_index].rotational(), forces[spec.joint_index].translational()
+        weight = spec.mass_kg * gravity
+        force_W = -(R_WJc @ f + weight)
+        p_JcBcm_W = R_WB @ (spec.p_BoBcm_B - spec.X_BJc.translation())
+        p_JcT_W = R_WB @ (spec.X_BT.translation() - spec.X_BJc.translation())
+        torque_W = -(R_WJc @ tau + np.cross(p_JcBcm_W, weight)) - np.cross(p_JcT_W, force_W)
+        reading_T = np.concatenate([R_WT.T @ torque_W, R_WT.T @ force_W]) + bias
+        expected = np.concatenate([R_WT @ reading_T[:3], R_WT @ reading_T[3:], reading_T])
+        np.testing.assert_allclose(sensors.GetOutputPort("left.wrench").Eval(context), expected,
+                                   rtol=0, atol=1e-12)
+
