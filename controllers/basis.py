@@ -51,7 +51,23 @@ class PhaseBasis:
 
     def evaluate(self, weights: np.ndarray, x: np.ndarray | float) -> np.ndarray:
         """Encoded signal at phase ``x``: shape ``x.shape + (n_dofs,)`` for weights (n_dofs, N)."""
+        if isinstance(x, float):
+            return self._evaluate_at(np.asarray(weights, dtype=float), x)
         return self.features(x) @ np.asarray(weights, dtype=float).T
+
+    def _evaluate_at(self, weights: np.ndarray, x: float) -> np.ndarray:
+        """``evaluate`` for one phase value, shape (n_dofs,): the closed-loop path (a controller
+        calls it once per sample). The same operations as ``features``, so the same numbers
+        bit for bit, without the broadcasting and the checks a batch needs."""
+        offsets = x - self.centers
+        psi = np.exp(-self.widths * (offsets * offsets))
+        total = psi.sum()
+        if total < 1e-300:
+            return self.features(x) @ weights.T
+        features = psi / total
+        if self.multiply_by_phase:
+            features *= x
+        return features @ weights.T
 
     def fit(self, x: np.ndarray, targets: np.ndarray, ridge: float = 0.0) -> np.ndarray:
         """Least-squares weights (n_dofs, N) so that ``evaluate(w, x)`` matches ``targets``.

@@ -38,6 +38,8 @@ cooperative pair, where one memory learns ``C_i``, passed to DMP 1 as ``l_f1 C_i
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from controllers._validation import (
@@ -111,6 +113,10 @@ class IlcMemory:
 
     def learned(self, x: np.ndarray | float) -> np.ndarray:
         """``F_c`` (m) at phase ``x``: shape (n_dofs,) for a scalar, ``x.shape + (n_dofs,)``."""
+        if isinstance(x, float):  # one phase value, once per controller sample: no array checks
+            if not (math.isfinite(x) and x >= 0.0):
+                raise ValueError(f"x must be finite phase values >= 0, got {x!r}")
+            return self.basis.evaluate(self.weights_, x)
         x = np.asarray(x, dtype=float)
         if not np.all(np.isfinite(x)) or np.any(x < 0.0):
             raise ValueError(f"x must be finite phase values >= 0, got {x!r}")

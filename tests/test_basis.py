@@ -35,6 +35,19 @@ def test_features_keep_input_shape():
     assert basis.evaluate(weights, np.full((3, 4), 0.5)).shape == (3, 4, 2)
 
 
+@pytest.mark.parametrize("multiply_by_phase", [False, True])
+def test_evaluate_at_one_phase_value_is_the_batch_result_bit_for_bit(multiply_by_phase):
+    # A controller evaluates one float per sample on a shorter path; it must give the same bits.
+    rng = np.random.default_rng(5)
+    basis = PhaseBasis(30, multiply_by_phase=multiply_by_phase)
+    weights = rng.normal(size=(3, 30))
+    phases = np.concatenate([rng.uniform(0.0, 1.0, 500), [0.0, 1e-9, 1.0, 5.0, 50.0]])
+    for x in phases:
+        batch = basis.features(np.asarray(x)) @ weights.T
+        np.testing.assert_array_equal(basis.evaluate(weights, float(x)), batch)
+        np.testing.assert_array_equal(basis.evaluate(weights, x), batch)  # np.float64
+
+
 def test_features_stay_finite_far_from_the_centres():
     basis = PhaseBasis(200, alpha_x=8.0, multiply_by_phase=False)
     features = basis.features(np.array([-50.0, 0.0, 50.0]))
