@@ -23,7 +23,9 @@ Uncoupled axes (``coupled_axes`` False) get zero C and zero error; obstacle avoi
 Timing: the outputs are direct feedthrough of the inputs at the sample time ``t_k`` and of the
 state ``C_{k-1}``; a periodic discrete update at ``rate_hz`` (the DMP's rate) stores ``C_k``. The
 DMP's update at ``t_k`` therefore uses ``C_k`` and ``C_a = c2 (C_k - C_{k-1}) / dt``, exactly the
-core's order (``ForceCoupling`` called once per step with this step's force).
+core's order (``ForceCoupling`` called once per step with this step's force). Only the
+velocity_acceleration level uses ``C_{k-1}``; at the other levels nothing is stored, which saves
+a Python call per sample.
 """
 
 from __future__ import annotations
@@ -222,8 +224,9 @@ class CouplingSystem(LeafSystem):
       ``lf``: a leader with lf = 0 still reports its error).
 
     State: ``previous_coupling`` (3, the last C, m) and ``has_previous`` (1, 0 or 1), written by
-    a periodic discrete update at ``rate_hz``; ``reset(context)`` starts an epoch (zero
-    derivative on its first sample).
+    a periodic discrete update at ``rate_hz`` at the velocity_acceleration level (the only one
+    whose outputs depend on them; at the others they stay zero and there is no update);
+    ``reset(context)`` starts an epoch (zero derivative on its first sample).
 
     Args:
         force_coupling: the core's ``ForceCoupling`` with n_dofs = 3 (gains c in m/N, c2 in s,
@@ -331,9 +334,13 @@ class CouplingSystem(LeafSystem):
 
         self._previous_index = self.DeclareDiscreteState(CARTESIAN_DOFS)
         self._has_previous_index = self.DeclareDiscreteState(1)
-        self.DeclarePeriodicDiscreteUpdateEvent(
-            period_sec=self._time_step, offset_sec=0.0, update=self._store_coupling
-        )
+        # Only C_a = c2 dC/dt needs the previous C; other levels store nothing (no Python call
+        # per sample for an update whose result no output reads).
+        self._uses_previous = self._force_coupling.level == "velocity_acceleration"
+        if self._uses_previous:
+            self.DeclarePeriodicDiscreteUpdateEvent(
+                period_sec=self._time_step, offset_sec=0.0, update=self._store_coupling
+            )
 
         # One calculation per sample, rows [C_v, C_a, e, C]; the three outputs copy rows of it.
         self._terms = self.DeclareCacheEntry(
@@ -402,12 +409,13 @@ class CouplingSystem(LeafSystem):
             learned = self._learned_coupling_port.Eval(context)
             drive = error + np.where(mask, learned, 0.0) / force_coupling.c
         drive = self._leader_follower * drive
-        if context.get_discrete_state(self._has_previous_index).GetAtIndex(0) > 0.0:
-            force_coupling.coupling = context.get_discrete_state(
-                self._previous_index
-            ).value().copy()
-        else:
-            force_coupling.reset()
+        if self._uses_previous:  # the other levels' outputs do not depend on it
+            if context.get_discrete_state(self._has_previous_index).GetAtIndex(0) > 0.0:
+                force_coupling.coupling = context.get_discrete_state(
+                    self._previous_index
+                ).value().copy()
+            else:
+                force_coupling.reset()
         velocity_coupling, acceleration_coupling = force_coupling(drive, self._time_step)
         if self._obstacle_avoidance is not None:
             acceleration_coupling = acceleration_coupling + self._obstacle_avoidance(
