@@ -31,6 +31,7 @@ a Python call per sample.
 from __future__ import annotations
 
 import copy
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -291,6 +292,18 @@ class CouplingSystem(LeafSystem):
         self._learned_coupling = bool(learned_coupling)
         self._obstacle_avoidance = obstacle_avoidance
         self._force_coupling = copy.deepcopy(force_coupling)
+        # Floats for ``_calc_terms``: the mask, a constant F_d, the virtual spring's constants.
+        self._mask = self._coupled_axes.tolist()
+        self._constant_desired = (
+            self._desired_force.values[0].tolist()
+            if self._desired_force.breaks.size == 1
+            else None
+        )
+        if isinstance(force_source, VirtualSpring):
+            self._spring = (
+                force_source.stiffness.tolist(),
+                force_source.desired_distance.tolist(),
+            )
         # Arm the copy: after any call its "has a previous value" flag stays set, so loading the
         # previous coupling from the context (attribute ``coupling``) is all a later call needs.
         self._force_coupling(np.zeros(CARTESIAN_DOFS), self._time_step)
@@ -342,11 +355,12 @@ class CouplingSystem(LeafSystem):
                 period_sec=self._time_step, offset_sec=0.0, update=self._store_coupling
             )
 
-        # One calculation per sample, rows [C_v, C_a, e, C]; the three outputs copy rows of it.
+        # One calculation per sample, rows [C_v, C_a, e, C] (lists of floats); the three outputs
+        # copy rows of it.
         self._terms = self.DeclareCacheEntry(
             "coupling terms [C_v, C_a, error, C]",
             ValueProducer(
-                allocate=lambda: AbstractValue.Make(np.zeros((4, CARTESIAN_DOFS))),
+                allocate=lambda: AbstractValue.Make([[0.0] * CARTESIAN_DOFS] * 4),
                 calc=self._calc_terms,
             ),
             prerequisites_of_calc=prerequisites,
@@ -395,6 +409,71 @@ class CouplingSystem(LeafSystem):
         )
 
     def _calc_terms(self, context: Context, value: AbstractValue) -> None:
+        # The module docstring's formulas, those of ForceCoupling included, element by element on
+        # Python floats: the same operations in the same order as ``_calc_terms_with_core``, so
+        # the same numbers bit for bit. Between two plant steps every numpy call on a 3-vector
+        # runs from cold caches (~20 us each in the closed loop, the plant's next step included),
+        # so the controller sample stays clear of numpy's machinery.
+        if self._phase_port is not None:
+            desired = self._desired_force(float(self._phase_port.Eval(context)[0])).tolist()
+        elif self._constant_desired is not None:
+            desired = self._constant_desired
+        else:
+            desired = self._desired_force(context.get_time()).tolist()
+        mask = self._mask
+        error = [
+            force - wanted if coupled else 0.0
+            for force, wanted, coupled in zip(self._force_values(context), desired, mask)
+        ]
+        force_coupling = self._force_coupling
+        gain = force_coupling.c
+        drive = error
+        if self._learned_coupling:
+            # C = c e + F_c, fed to ForceCoupling (C = c * force) as the force e + F_c / c.
+            learned = self._learned_coupling_port.Eval(context).tolist()
+            drive = [
+                e + (f_c if coupled else 0.0) / gain
+                for e, f_c, coupled in zip(drive, learned, mask)
+            ]
+        leader_follower = self._leader_follower
+        coupling = [gain * (leader_follower * d) for d in drive]
+        if not math.isfinite(sum(coupling)):  # the core's checks name the culprit
+            self._calc_terms_with_core(context, value)
+            return
+        zeros = [0.0] * CARTESIAN_DOFS
+        if force_coupling.level == "velocity":
+            velocity, acceleration = coupling, zeros
+        elif force_coupling.level == "acceleration":
+            velocity, acceleration = zeros, coupling
+        else:
+            velocity, acceleration = coupling, zeros
+            if context.get_discrete_state(self._has_previous_index).GetAtIndex(0) > 0.0:
+                previous = context.get_discrete_state(self._previous_index).value().tolist()
+                step, c2 = self._time_step, force_coupling.c2
+                acceleration = [c2 * ((now - before) / step)
+                                for now, before in zip(coupling, previous)]
+        if self._obstacle_avoidance is not None:
+            avoidance = self._obstacle_avoidance(
+                self._dmp_position_port.Eval(context), self._dmp_velocity_port.Eval(context)
+            ).tolist()
+            acceleration = [a + o for a, o in zip(acceleration, avoidance)]
+        value.set_value([velocity, acceleration, error, coupling])
+
+    def _force_values(self, context: Context) -> list[float]:
+        """``_force`` as floats."""
+        source = self._force_source
+        if isinstance(source, MeasuredForce):
+            return self._wrench_port.Eval(context).tolist()[_FORCE_IN_WORLD]
+        if isinstance(source, VirtualSpring):
+            stiffness, desired_distance = self._spring
+            position = self._tool_pose_port.Eval(context).translation().tolist()
+            other = self._other_tool_pose_port.Eval(context).translation().tolist()
+            return [k * (d - (p - q)) for k, d, p, q in
+                    zip(stiffness, desired_distance, position, other)]
+        return self._force(context).tolist()
+
+    def _calc_terms_with_core(self, context: Context, value: AbstractValue) -> None:
+        """``_calc_terms`` through the numpy core (``ForceCoupling``), with its checks."""
         schedule = self._desired_force
         if self._phase_port is not None:
             desired = schedule(float(self._phase_port.Eval(context)[0]))
@@ -421,11 +500,8 @@ class CouplingSystem(LeafSystem):
             acceleration_coupling = acceleration_coupling + self._obstacle_avoidance(
                 self._dmp_position_port.Eval(context), self._dmp_velocity_port.Eval(context)
             )
-        terms = value.get_mutable_value()
-        terms[0] = velocity_coupling
-        terms[1] = acceleration_coupling
-        terms[2] = error
-        terms[3] = force_coupling.coupling
+        value.set_value([velocity_coupling.tolist(), acceleration_coupling.tolist(),
+                         error.tolist(), force_coupling.coupling.tolist()])
 
     def _store_coupling(self, context: Context, discrete_state: DiscreteValues) -> None:
         discrete_state.get_mutable_vector(self._previous_index).SetFromVector(

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
@@ -300,6 +301,51 @@ def test_virtual_surface_and_obstacle_avoidance_reuse_the_core():
     np.testing.assert_allclose(coupling_v, [0.0, 0.0, 0.01 * force[2]], atol=1e-15)
     np.testing.assert_allclose(coupling_a, obstacles(position, velocity), atol=1e-15)
     assert np.linalg.norm(coupling_a) > 0.0
+
+
+@pytest.mark.parametrize("level", ["velocity", "velocity_acceleration", "acceleration"])
+@pytest.mark.parametrize("source", ["measured", "spring", "surface"])
+def test_coupling_terms_on_floats_are_the_core_terms_bit_for_bit(level, source):
+    # _calc_terms runs the formulas on Python floats (cheap between plant steps); it must give
+    # exactly what the same calculation through ForceCoupling and numpy gives.
+    rng = np.random.default_rng(7)
+    force_source = {"measured": MeasuredForce(),
+                    "spring": VirtualSpring([150.0, 0.0, 80.0], [0.0, 0.8, 0.05]),
+                    "surface": VirtualSurface([0.0, 0.0, 1.08], 900.0)}[source]
+    schedules = [
+        1.5,
+        ForceSchedule([0.0, 0.7], [[0, 0, 0], [1.0, 0, 4.0]]),
+        ForceSchedule([1.0, 0.4], [[0, 0, 0], [0, -2.0, 4.0]], variable="phase",
+                      interpolation="previous"),
+    ]
+    for desired_force in schedules:
+        system = CouplingSystem(
+            ForceCoupling(0.02, 3.0, level=level, n_dofs=3), 100.0, force_source,
+            desired_force=desired_force, coupled_axes=(True, False, True), leader_follower=0.7,
+            learned_coupling=True, obstacle_avoidance=ObstacleAvoidance([[0.7, 0.45, 1.0]]))
+        context = system.CreateDefaultContext()
+        for sample in range(4):
+            context.SetTime(0.01 * sample + 0.3)
+            if system.HasInputPort("wrench"):
+                system.GetInputPort("wrench").FixValue(context, rng.normal(size=12) * 5)
+            else:
+                system.GetInputPort("tool_pose").FixValue(
+                    context, RigidTransform(rng.uniform(0.9, 1.1, 3)))
+            if system.HasInputPort("other_tool_pose"):
+                system.GetInputPort("other_tool_pose").FixValue(
+                    context, RigidTransform(rng.uniform(-0.5, 0.5, 3)))
+            if system.HasInputPort("phase"):
+                system.GetInputPort("phase").FixValue(context, [rng.uniform(0.1, 1.0)])
+            for name in ("learned_coupling", "dmp_position", "dmp_velocity"):
+                system.GetInputPort(name).FixValue(context, rng.normal(size=3) * 0.1 + 0.6)
+            floats = AbstractValue.Make([[0.0] * 3] * 4)
+            core = AbstractValue.Make([[0.0] * 3] * 4)
+            system._calc_terms(context, floats)
+            system._calc_terms_with_core(context, core)
+            np.testing.assert_array_equal(np.array(floats.get_value()),
+                                          np.array(core.get_value()))
+            if level == "velocity_acceleration":
+                _advance_one_period(system, context)
 
 
 def test_coupling_system_rejects_bad_configurations():
