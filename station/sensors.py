@@ -29,6 +29,7 @@ the context (``set_seed``), so a harness can draw fresh noise per epoch without 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from operator import add, mul
 
 import numpy as np
 from pydrake.common.value import AbstractValue, Value
@@ -117,9 +118,19 @@ class WristSensors(LeafSystem):
         self._weights_W = [spec.mass_kg * gravity_W for spec in self._specs]
         self._R_BT = [spec.X_BT.rotation().matrix() for spec in self._specs]
         self._maps = [_wrench_maps(spec) for spec in self._specs]
+        # The same constants as Python floats for ``_world_and_tool`` (rows of the maps and
+        # of R_BT): a reading runs between plant steps, where every numpy call on a small array
+        # starts from cold caches (~20 us each in the closed loop, the plant's next step
+        # included), so it stays clear of numpy's machinery.
+        self._float_constants = [
+            (reaction_map.tolist(), weight_map.tolist(), weight_W.tolist(), R_BT.tolist())
+            for (reaction_map, weight_map), weight_W, R_BT in zip(
+                self._maps, self._weights_W, self._R_BT)
+        ]
         self._bias = np.concatenate([np.asarray(torque_bias_nm, float),
                                      np.asarray(force_bias_n, float)])
         self._noise_std = np.array([torque_noise_std_nm] * 3 + [force_noise_std_n] * 3, float)
+        self._bias_values = self._bias.tolist()
         self._has_noise = bool(np.any(self._noise_std > 0.0))
         self._noise_blocks: dict[tuple[int, int, int], np.ndarray] = {}
         self._plant_time_step = float(plant_time_step)
@@ -162,8 +173,7 @@ class WristSensors(LeafSystem):
 
     def true_wrench(self, context: Context, arm_index: int) -> np.ndarray:
         """Noise- and bias-free wrench [torque_W, force_W, torque_T, force_T] now (N m, N)."""
-        wrench_T, R_WT = self._environment_wrench(context, arm_index)
-        return np.concatenate([(wrench_T.reshape(2, 3) @ R_WT.T).reshape(6), wrench_T])
+        return np.array(self._world_and_tool(context, arm_index, bias=None))
 
     # --------------------------------------------------------------------------------------------
 
@@ -175,21 +185,33 @@ class WristSensors(LeafSystem):
         X_WB = self._poses_port.Eval(context)[self._specs[arm_index].body_index]
         return X_WB @ self._specs[arm_index].X_BT
 
-    def _environment_wrench(
-        self, context: Context, arm_index: int
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """([torque about T, force], both in T; R_WT) of the environment's wrench on the tool."""
+    def _world_and_tool(self, context: Context, arm_index: int, bias: list[float] | None,
+                        noise: list[float] | None = None) -> list[float]:
+        """[torque_W, force_W, torque_T, force_T] of the environment's wrench on the tool (plus
+        ``bias`` and ``noise``, both in T, when given), as 12 floats."""
         spec = self._specs[arm_index]
-        R_WB = self._poses_port.Eval(context)[spec.body_index].rotation().matrix()
-        R_WT = R_WB @ self._R_BT[arm_index]
+        R_WB = self._poses_port.Eval(context)[spec.body_index].rotation().matrix().tolist()
         # F_CJc_Jc: the arm's wrench on the tool at Jc, expressed in Jc. It is all zeros until
         # the plant has taken its first step (sampled output ports): report zero then.
-        coeffs = self._reaction_port.Eval(context)[spec.joint_index].get_coeffs()
-        if not coeffs.any():
-            return np.zeros(6), R_WT
-        reaction_map, weight_map = self._maps[arm_index]
-        # weight_W @ R_WB is the weight expressed in B.
-        return reaction_map @ coeffs + weight_map @ (self._weights_W[arm_index] @ R_WB), R_WT
+        coeffs = self._reaction_port.Eval(context)[spec.joint_index].get_coeffs().tolist()
+        reaction_map, weight_map, weight_W, R_BT = self._float_constants[arm_index]
+        if any(coeffs):
+            # The weight in B (R_WB^T f_g), then [torque about T, force] in T (``_wrench_maps``).
+            weight_B = [sum(map(mul, column, weight_W)) for column in zip(*R_WB)]
+            reading = [sum(map(mul, reaction_row, coeffs)) + sum(map(mul, weight_row, weight_B))
+                       for reaction_row, weight_row in zip(reaction_map, weight_map)]
+        else:
+            reading = [0.0] * 6
+        if bias is not None:
+            reading = list(map(add, reading, bias))
+        if noise is not None:
+            reading = list(map(add, reading, noise))
+        # To world: R_WT = R_WB R_BT applied to the torque and to the force.
+        world = []
+        for part in (reading[:3], reading[3:]):
+            in_B = [sum(map(mul, row, part)) for row in R_BT]
+            world += [sum(map(mul, row, in_B)) for row in R_WB]
+        return world + reading
 
     def _noise(self, context: Context, arm_index: int, sample_index: int) -> np.ndarray:
         seed = int(context.get_numeric_parameter(self._seed_index).GetAtIndex(0))
@@ -205,14 +227,13 @@ class WristSensors(LeafSystem):
         return table[row] * self._noise_std
 
     def _measure(self, context: Context, arm_index: int,
-                 sample_index: int | None = None) -> np.ndarray:
-        reading_T, R_WT = self._environment_wrench(context, arm_index)
-        reading_T += self._bias
+                 sample_index: int | None = None) -> list[float]:
+        noise = None
         if self._has_noise:
             if sample_index is None:
                 sample_index = self._sample_index(context)
-            reading_T += self._noise(context, arm_index, sample_index)
-        return np.concatenate([(reading_T.reshape(2, 3) @ R_WT.T).reshape(6), reading_T])
+            noise = self._noise(context, arm_index, sample_index).tolist()
+        return self._world_and_tool(context, arm_index, self._bias_values, noise)
 
     def _sample(self, context: Context, discrete_state) -> None:
         sample_index = self._sample_index(context)
