@@ -25,11 +25,19 @@ would reach the joint torques through its derivative). It delays the command by 
 period; at r = plant rate it is left out.
 
 Sampling: the station outputs a coupling reads (``<arm>.wrench``, ``<arm>.tool_pose``) pass
-through C++ ``ZeroOrderHold``s at ``r``, offset one plant step before each controller sample: at
-``t_k`` every controller system then reads the station as it was at ``t_k`` (the plant takes its
-step at ``t_k`` as an unrestricted update, before the controllers' discrete updates at ``t_k``),
-and the value the logs and the ILC record at ``t_k`` (publish events, which Drake handles before
-that step) is the same one, so each Python calculation runs once per sample instead of twice.
+through C++ ``ZeroOrderHold``s at ``r``, each sampling ``HOLD_LEAD`` plant steps (a thousandth
+of a step) before a controller sample ``t_k``: after the plant's last step before ``t_k``, before
+any step at ``t_k``. At ``t_k`` every controller system then reads the station as it was just
+before ``t_k``, and the value the logs and the ILC record at ``t_k`` (publish events, which Drake
+handles before the updates at ``t_k``) is the same one, so each Python calculation runs once per
+sample instead of twice. This holds at any rate, also where ``1 / r`` is not a whole number of
+plant steps (30 Hz). The lead is far above rounding: Drake finds a periodic event's next time as
+``offset + ceil((t - offset) / period) period``, and with holds offset by a whole plant step (an
+earlier version) ``t - offset`` sometimes rounded up past an integer at a plant step, so that the
+hold skipped a sample (at 200 Hz the coupling at 0.04 s reused the 0.034 s wrench). At ``r`` =
+plant rate the holds sample at ``t_k`` (offset 0, where that rounding cannot skip) together with
+the plant's step, and the controllers read the previous sample: the same station state, after
+the step at ``t_k - h``.
 
 Python on the per-step path: none (the station's wrist sensors are read only at ``r``). The three
 controller systems per arm are Python but run at ``r``; the IK, the holds, the filter and the
@@ -288,6 +296,19 @@ def split_log(data: np.ndarray) -> dict[str, np.ndarray]:
     return signals
 
 
+#: How far (in plant steps) the holds sample before each controller sample.
+HOLD_LEAD = 1e-3
+
+
+def hold_offset_s(period: float, plant_step: float) -> float:
+    """Offset (s) of the holds sampling the station for controllers of ``period`` (s):
+    ``HOLD_LEAD`` plant steps (``plant_step``, s) before each controller sample, or 0 at the
+    plant's own rate (see the module docstring)."""
+    if period <= plant_step * (1.0 + 1e-9):
+        return 0.0
+    return period - HOLD_LEAD * plant_step
+
+
 class _StationSamples:
     """The station outputs the controllers read, each through one ``ZeroOrderHold`` at the
     controller rate, added when first asked for (an unread wrench costs nothing)."""
@@ -343,7 +364,7 @@ def build_diagram(
     station_parts = make_station_parts(scenario, meshcat)
     builder = DiagramBuilder()
     station = builder.AddSystem(station_parts.diagram)
-    samples = _StationSamples(builder, station, period, max(period - plant_step, 0.0))
+    samples = _StationSamples(builder, station, period, hold_offset_s(period, plant_step))
     zeros = builder.AddNamedSystem("zeros", ConstantVectorSource(np.zeros(3))).get_output_port()
     holding = {}
     for arm_name, arm in scenario.arms.items():

@@ -28,6 +28,8 @@ the context (``set_seed``), so a harness can draw fresh noise per epoch without 
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass
 from operator import add, mul
 
@@ -178,8 +180,11 @@ class WristSensors(LeafSystem):
     # --------------------------------------------------------------------------------------------
 
     def _sample_index(self, context: Context) -> int:
+        """The index of the reading: of the sensor's sample, or (unsampled) of the plant step
+        whose state is read, also between steps (the loop's holds read just before a
+        controller sample)."""
         period = self._sample_period or self._plant_time_step
-        return int(round(context.get_time() / period))
+        return int(math.floor(context.get_time() / period + 1e-6))
 
     def _tool_pose(self, context: Context, arm_index: int) -> RigidTransform:
         X_WB = self._poses_port.Eval(context)[self._specs[arm_index].body_index]

@@ -223,3 +223,44 @@ def test_reset_epoch_clears_every_arms_samples():
     for loop in parts.arms.values():
         assert loop.ilc.samples(loop.ilc.GetMyContextFromRoot(context))[0].size == 0
         assert loop.log.GetLog(loop.log.GetMyContextFromRoot(context)).num_samples() == 0
+
+
+@pytest.mark.parametrize("rate_hz", [200, 30, 1000])
+def test_every_controller_sample_reads_the_station_after_the_previous_plant_step(rate_hz):
+    # The holds sample just before each controller sample t_k: the logged (held)
+    # wrench and the coupling's force error at t_k are the station's reading between the plant
+    # steps before t_k, for every sample (a hold offset by a whole plant step skipped samples).
+    scenario = load_scenario("contact-short", overrides_text=f"controller_rate_hz: {rate_hz}")
+    diagram, parts = build_diagram(scenario)
+    simulator = Simulator(diagram)
+    ApplySimulatorConfig(scenario.simulator_config, simulator)
+    context = simulator.get_mutable_context()
+    parts.reset_epoch(context)
+    simulator.Initialize()
+    station = parts.station.diagram
+    station_context = station.GetMyContextFromRoot(context)
+    wrench_port = station.GetOutputPort("left.wrench")
+    plant_step = scenario.plant_config.time_step
+    period = 1.0 / rate_hz
+    n_samples = int(parts.epoch_duration_s * rate_hz)
+    readings = []
+    for k in range(1, n_samples + 1):
+        # After the last plant step before t_k (at or before t_k - h), before the one at t_k.
+        last_step = np.floor(k * period / plant_step + 1e-6) * plant_step
+        if np.isclose(last_step, k * period):
+            last_step -= plant_step
+        simulator.AdvanceTo(last_step + 0.25 * plant_step)
+        readings.append(wrench_port.Eval(station_context).copy())
+    simulator.AdvanceTo(n_samples * period + 0.5 * plant_step)
+    times, signals = parts.read_logs(context)
+    np.testing.assert_allclose(times[1:n_samples + 1], period * np.arange(1, n_samples + 1),
+                               atol=1e-9)
+    held = signals["left"]["wrench"][1:n_samples + 1]
+    readings = np.array(readings)
+    in_contact = np.abs(readings[:, 5]) > 1.0
+    assert in_contact.sum() > 0.2 * rate_hz  # the pad presses the box for a while
+    np.testing.assert_array_equal(held, readings)
+    # The force error the ILC records is the same sampled force (minus the desired force 0).
+    axis = np.flatnonzero(scenario.task.arms["left"].coupling.coupled_axes)[0]
+    np.testing.assert_array_equal(signals["left"]["force_error"][1:n_samples + 1, axis],
+                                  readings[:, 3 + axis])
