@@ -141,6 +141,7 @@ def solve_tool_ik(
     q_seed: np.ndarray,
     position_tolerance: float = 1e-4,
     orientation_tolerance: float = 1e-3,
+    joint_margin: float = 0.0,
 ) -> np.ndarray | None:
     """Joint positions (rad) placing ``tool_frame`` at ``position`` (m, world) with rotation
     ``orientation`` (R_WT), within the plant's joint limits, closest to ``q_seed``; None if the
@@ -149,13 +150,22 @@ def solve_tool_ik(
     Args:
         position_tolerance: half-width of the box around ``position`` (m), per axis.
         orientation_tolerance: bound on the angle between the tool's and the wanted rotation (rad).
+        joint_margin: how far (rad, >= 0) inside each joint limit the solution must stay.
     """
     frame = find_frame(controller_plant, tool_frame)
     position = as_finite_array("position", position, (3,))
     n_q = controller_plant.num_positions()
     q_seed = as_finite_array("q_seed", q_seed, (n_q,))
     tolerance = require_positive("position_tolerance", position_tolerance)
-    ik = InverseKinematics(controller_plant, with_joint_limits=True)
+    margin = require_non_negative("joint_margin", joint_margin)
+    lower = controller_plant.GetPositionLowerLimits() + margin
+    upper = controller_plant.GetPositionUpperLimits() - margin
+    if np.any(lower > upper):
+        raise ValueError(f"joint_margin {joint_margin!r} rad leaves no room between the joint "
+                         f"limits of '{frame.name()}'s arm")
+    ik = InverseKinematics(controller_plant, with_joint_limits=False)
+    program = ik.get_mutable_prog()
+    program.AddBoundingBoxConstraint(lower, upper, ik.q())
     world = controller_plant.world_frame()
     ik.AddPositionConstraint(
         frameB=frame,
@@ -171,9 +181,8 @@ def solve_tool_ik(
         R_BbarB=RotationMatrix(),
         theta_bound=require_positive("orientation_tolerance", orientation_tolerance),
     )
-    program = ik.get_mutable_prog()
     program.AddQuadraticErrorCost(np.eye(n_q), q_seed, ik.q())
-    result = Solve(program, q_seed)
+    result = Solve(program, np.clip(q_seed, lower, upper))
     return result.GetSolution(ik.q()) if result.is_success() else None
 
 

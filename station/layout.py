@@ -14,9 +14,8 @@ import argparse
 
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.multibody.inverse_kinematics import InverseKinematics
-from pydrake.solvers import Solve
 
+from controllers import diff_ik
 from station.scenario import ArmConfig, Scenario, load_scenario
 from station.station import make_controller_plant, tool_model_name
 
@@ -46,29 +45,19 @@ def solve_tool_ik(
 ) -> np.ndarray:
     """Joint positions (rad) that put the arm's ``tool_tip`` at ``X_WT`` (m, in world).
 
-    Minimises ``|q - q_nominal|^2`` subject to the pose (within the tolerances) and to the joint
+    ``controllers.diff_ik.solve_tool_ik`` on the arm's controller plant, with tight tolerances:
+    minimises ``|q - q_nominal|^2`` subject to the pose (within the tolerances) and to the joint
     limits shrunk by ``joint_margin_rad``. Raises ``RuntimeError`` if the solver fails.
     """
     plant = make_controller_plant(arm_name, arm)
-    tool_tip = plant.GetFrameByName("tool_tip", plant.GetModelInstanceByName(
-        tool_model_name(arm_name)))
-    ik = InverseKinematics(plant, with_joint_limits=False)
-    q = ik.q()
-    prog = ik.get_mutable_prog()
-    lower = plant.GetPositionLowerLimits() + joint_margin_rad
-    upper = plant.GetPositionUpperLimits() - joint_margin_rad
-    prog.AddBoundingBoxConstraint(lower, upper, q)
-    p = X_WT.translation()
-    ik.AddPositionConstraint(tool_tip, np.zeros(3), plant.world_frame(),
-                             p - position_tolerance_m, p + position_tolerance_m)
-    ik.AddOrientationConstraint(plant.world_frame(), X_WT.rotation(), tool_tip,
-                                RotationMatrix(), angle_tolerance_rad)
-    prog.AddQuadraticErrorCost(np.eye(q.size), q_nominal, q)
-    result = Solve(prog, np.clip(q_nominal, lower, upper))
-    if not result.is_success():
-        raise RuntimeError(f"IK failed for arm {arm_name!r} at p_WT = {p} "
-                           f"({result.get_solver_id().name()}: {result.get_solution_result()})")
-    return result.GetSolution(q)
+    q = diff_ik.solve_tool_ik(plant, f"{tool_model_name(arm_name)}::tool_tip",
+                              X_WT.translation(), X_WT.rotation(), q_nominal,
+                              position_tolerance=position_tolerance_m,
+                              orientation_tolerance=angle_tolerance_rad,
+                              joint_margin=joint_margin_rad)
+    if q is None:
+        raise RuntimeError(f"IK failed for arm {arm_name!r} at p_WT = {X_WT.translation()}")
+    return q
 
 
 def manipulability(arm_name: str, arm: ArmConfig, q: np.ndarray) -> float:

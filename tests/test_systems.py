@@ -26,7 +26,12 @@ from controllers.coupling_system import (
     VirtualSpring,
     VirtualSurface,
 )
-from controllers.diff_ik import add_differential_ik, check_reachable, require_reachable
+from controllers.diff_ik import (
+    add_differential_ik,
+    check_reachable,
+    require_reachable,
+    solve_tool_ik,
+)
 from controllers.dmp import Dmp, minimum_jerk
 from controllers.dmp_system import DmpSystem
 from controllers.ilc import IlcMemory
@@ -611,6 +616,30 @@ def test_unreachable_goal_is_reported_with_the_arm_and_the_point():
     with pytest.raises(ValueError, match=r"left arm: 1 of 3 .*#2 \(2\.000, 0\.000, 1\.000\) m"):
         require_reachable("left", plant, "tool_tip", path, start_pose.rotation(), Q_START)
     require_reachable("left", plant, "tool_tip", path[:2], start_pose.rotation(), Q_START)
+
+
+def test_solve_tool_ik_keeps_the_joint_margin_and_reaches_the_pose():
+    plant = _iiwa_with_pad()
+    plant_context = plant.CreateDefaultContext()
+    plant.SetPositions(plant_context, Q_START)
+    tool = plant.GetFrameByName("tool_tip")
+    start_pose = tool.CalcPoseInWorld(plant_context)
+    target = start_pose.translation() + [0.05, -0.03, -0.08]
+    lower, upper = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
+    for margin in (0.0, 0.3):
+        q = solve_tool_ik(plant, "tool_tip", target, start_pose.rotation(), Q_START,
+                          position_tolerance=1e-6, orientation_tolerance=1e-5,
+                          joint_margin=margin)
+        assert q is not None
+        assert np.all(q >= lower + margin - 1e-9) and np.all(q <= upper - margin + 1e-9)
+        plant.SetPositions(plant_context, q)
+        pose = tool.CalcPoseInWorld(plant_context)
+        assert np.max(np.abs(pose.translation() - target)) < 2e-6
+        assert pose.rotation().InvertAndCompose(start_pose.rotation()).ToAngleAxis().angle() < 2e-5
+    with pytest.raises(ValueError, match="joint_margin"):
+        solve_tool_ik(plant, "tool_tip", target, start_pose.rotation(), Q_START, joint_margin=-0.1)
+    with pytest.raises(ValueError, match="joint_margin 3.0 rad leaves no room"):
+        solve_tool_ik(plant, "tool_tip", target, start_pose.rotation(), Q_START, joint_margin=3.0)
 
 
 def test_add_differential_ik_checks_its_arguments():
