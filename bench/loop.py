@@ -23,7 +23,10 @@ force exceeds ``CONTACT_FORCE_N`` to the end. The ratio is loop over station; th
 
 Scenes: ``contact`` = ``contact-short`` (the pad's 3 s descent onto the soft box, in contact
 for the last second or so), ``free-air`` = ``bimanual-spring-short`` (two arms in free air,
-coupled by the virtual spring).
+coupled by the virtual spring), and ``contact-uncoupled``: ``contact-short`` with its coupling
+and ILC switched off, so that the loop is only the DMP, the differential IK, the command filter,
+the holds and the logs (the pad then presses the box deeper, as planned). That is the least any
+loop built from these systems costs, a floor under the ``contact`` ratio.
 """
 
 from __future__ import annotations
@@ -48,7 +51,13 @@ from station.diagram import build_diagram
 from station.scenario import Scenario, apply_overrides, load_scenario
 from station.station import make_station_parts, set_initial_state
 
-SCENES = {"contact": "contact-short", "free-air": "bimanual-spring-short"}
+#: Scene -> (scenario name, overrides applied to it).
+SCENES: dict[str, tuple[str, str | None]] = {
+    "contact": ("contact-short", None),
+    "contact-uncoupled": ("contact-short", "{task: {arms: {left: {coupling: {mode: none}, "
+                                           "ilc: {enabled: false}}}}}"),
+    "free-air": ("bimanual-spring-short", None),
+}
 TARGET_RATIO = {"contact": 1.3}
 #: A wrist force above this (N) marks the start of the contact stretch.
 CONTACT_FORCE_N = 1.0
@@ -120,8 +129,8 @@ def measure(scene: str, rate_hz: float | None, repeats: int) -> dict[str, float]
     """Best-of-``repeats`` wall and CPU seconds per simulated second of loop and station, over
     the whole epoch and, where a wrist force first exceeds ``CONTACT_FORCE_N``, over the
     stretch in contact (from that time to the end)."""
-    name = SCENES[scene]
-    scenario = load_scenario(name)
+    name, overrides = SCENES[scene]
+    scenario = load_scenario(name, overrides_text=overrides)
     if rate_hz is not None:
         scenario = apply_overrides(scenario, f"controller_rate_hz: {rate_hz}", name)
     loop = LoopRun(scenario, name)
@@ -163,7 +172,7 @@ def main() -> None:
         if scene not in SCENES:
             parser.error(f"unknown scene {scene!r}; known: {', '.join(SCENES)}")
     rates = [float(rate) for rate in args.rates.split(",") if rate.strip()] or [None]
-    print(f"{'scene':9s} {'rate Hz':>7s} {'sim s':>6s} {'station s/s':>11s} {'loop s/s':>9s} "
+    print(f"{'scene':17s} {'rate Hz':>7s} {'sim s':>6s} {'station s/s':>11s} {'loop s/s':>9s} "
           f"{'ratio':>6s} {'cpu ratio':>9s} {'in contact from':>15s} {'ratio there':>11s} "
           f"{'target':>6s}")
     with threadpool_limits(limits=1, user_api="blas"):
@@ -180,7 +189,7 @@ def main() -> None:
                 else:
                     contact_ratio = result["loop_contact_wall"] / result["station_contact_wall"]
                     contact = f"{result['contact_s']:13.2f} s {contact_ratio:10.2f}x"
-                print(f"{scene:9s} {result['rate_hz']:7.0f} {result['duration_s']:6.2f} "
+                print(f"{scene:17s} {result['rate_hz']:7.0f} {result['duration_s']:6.2f} "
                       f"{result['station_wall']:11.3f} {result['loop_wall']:9.3f} "
                       f"{ratio:5.2f}x {cpu_ratio:8.2f}x {contact} {verdict}", flush=True)
 
