@@ -23,14 +23,21 @@ UNCOUPLED = (
 )
 
 
-def test_diagram_dmp_output_equals_the_core_when_nothing_couples():
-    scenario = load_scenario("bimanual-spring-short", overrides_text=UNCOUPLED)
+def _start_epoch(scenario):
+    """The scenario's loop, its simulator (the scenario's config) and root context, at the start
+    of an epoch."""
     diagram, parts = build_diagram(scenario)
     simulator = Simulator(diagram)
     ApplySimulatorConfig(scenario.simulator_config, simulator)
     context = simulator.get_mutable_context()
     parts.reset_epoch(context)
     simulator.Initialize()
+    return parts, simulator, context
+
+
+def test_diagram_dmp_output_equals_the_core_when_nothing_couples():
+    scenario = load_scenario("bimanual-spring-short", overrides_text=UNCOUPLED)
+    parts, simulator, context = _start_epoch(scenario)
     simulator.AdvanceTo(parts.epoch_duration_s)
     times, signals = parts.read_logs(context)
 
@@ -231,12 +238,7 @@ def test_every_controller_sample_reads_the_station_after_the_previous_plant_step
     # wrench and the coupling's force error at t_k are the station's reading between the plant
     # steps before t_k, for every sample (a hold offset by a whole plant step skipped samples).
     scenario = load_scenario("contact-short", overrides_text=f"controller_rate_hz: {rate_hz}")
-    diagram, parts = build_diagram(scenario)
-    simulator = Simulator(diagram)
-    ApplySimulatorConfig(scenario.simulator_config, simulator)
-    context = simulator.get_mutable_context()
-    parts.reset_epoch(context)
-    simulator.Initialize()
+    parts, simulator, context = _start_epoch(scenario)
     station = parts.station.diagram
     station_context = station.GetMyContextFromRoot(context)
     wrench_port = station.GetOutputPort("left.wrench")
