@@ -39,6 +39,7 @@ Fig. 10's 3-D view, the force along the bar and the torque per epoch); :data:`TA
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -404,33 +405,44 @@ def _bar_samples(times: np.ndarray) -> list[int]:
     return sorted({int(np.argmin(np.abs(times - mark))) for mark in marks})
 
 
-def _draw_front_view(axes: Axes, summary: dict[str, Any], epochs: list[dict[str, np.ndarray]],
-                     left: str, right: str) -> None:
-    """Fig. 8, top: the paths in the y-z plane, each moved towards the centre."""
-    scenario = summary["scenario"]
+def _draw_paths(axes: Axes, summary: dict[str, Any], epochs: list[dict[str, np.ndarray]],
+                left: str, right: str,
+                coordinates: Callable[[np.ndarray], tuple[np.ndarray, ...]],
+                path_width: float, labelled: bool) -> None:
+    """Both arms' measured paths of every epoch, their original (uncoupled) straight paths
+    dotted, and the bar every ``BAR_EVERY_S`` of the final epoch; ``coordinates`` maps points
+    (n, 3) in m to the plotted coordinate arrays (the view's projection)."""
     n_epochs = len(epochs)
     for arm, base in ((left, _LEADER_COLOUR), (right, _FOLLOWER_COLOUR)):
         for index, arrays in enumerate(epochs):
             colour, alpha = _epoch_colour(index, n_epochs, base)
-            path = arrays[f"{arm}.measured_position_m"]
             label = None
-            if index == 0:
+            if labelled and index == 0:
                 label = f"{arm} arm, epochs 1-{n_epochs - 1}" if n_epochs > 1 else f"{arm} arm"
-            elif index == n_epochs - 1:
+            elif labelled and index == n_epochs - 1:
                 label = f"{arm} arm, epoch {n_epochs} (final)"
-            axes.plot(_shift(path[:, 1]), path[:, 2], color=colour, alpha=alpha, lw=1.2,
-                      label=label)
+            axes.plot(*coordinates(arrays[f"{arm}.measured_position_m"]), color=colour,
+                      alpha=alpha, lw=path_width, label=label)
         plan = summary.get("task", {}).get(arm)
         if plan:
             ends = np.array([plan["start_m"], plan["goal_m"]])
-            axes.plot(_shift(ends[:, 1]), ends[:, 2], color=_ORIGINAL_COLOUR, ls=":", lw=2.0,
-                      label="original paths" if arm == left else None)
+            axes.plot(*coordinates(ends), color=_ORIGINAL_COLOUR, ls=":", lw=2.0,
+                      label="original paths" if labelled and arm == left else None)
     final = epochs[-1]
     for index in _bar_samples(final["time_s"]):
         ends = np.array([final[f"{left}.measured_position_m"][index],
                          final[f"{right}.measured_position_m"][index]])
-        axes.plot(_shift(ends[:, 1]), ends[:, 2], color="k", lw=1.0,
-                  label=f"bar every {BAR_EVERY_S:g} s (final epoch)" if index == 0 else None)
+        axes.plot(*coordinates(ends), color="k", lw=1.0,
+                  label=f"bar every {BAR_EVERY_S:g} s (final epoch)"
+                  if labelled and index == 0 else None)
+
+
+def _draw_front_view(axes: Axes, summary: dict[str, Any], epochs: list[dict[str, np.ndarray]],
+                     left: str, right: str) -> None:
+    """Fig. 8, top: the paths in the y-z plane, each moved towards the centre."""
+    scenario = summary["scenario"]
+    _draw_paths(axes, summary, epochs, left, right,
+                lambda points: (_shift(points[:, 1]), points[:, 2]), 1.2, labelled=True)
     for name, obstacle in (scenario.get("obstacles") or {}).items():
         centre = np.asarray(obstacle["position_m"], dtype=float)
         radius = float(obstacle.get("radius_m", 0.05))
@@ -458,21 +470,8 @@ def _draw_3d_view(axes: Axes, summary: dict[str, Any], epochs: list[dict[str, np
                   left: str, right: str) -> None:
     """Fig. 10, top: the paths in 3-D, the final epoch in red, the bar every 5 s."""
     scenario = summary["scenario"]
-    n_epochs = len(epochs)
-    for arm, base in ((left, _LEADER_COLOUR), (right, _FOLLOWER_COLOUR)):
-        for index, arrays in enumerate(epochs):
-            colour, alpha = _epoch_colour(index, n_epochs, base)
-            path = arrays[f"{arm}.measured_position_m"]
-            axes.plot(path[:, 0], path[:, 1], path[:, 2], color=colour, alpha=alpha, lw=1.0)
-        plan = summary.get("task", {}).get(arm)
-        if plan:
-            ends = np.array([plan["start_m"], plan["goal_m"]])
-            axes.plot(ends[:, 0], ends[:, 1], ends[:, 2], color=_ORIGINAL_COLOUR, ls=":", lw=2.0)
-    final = epochs[-1]
-    for index in _bar_samples(final["time_s"]):
-        ends = np.array([final[f"{left}.measured_position_m"][index],
-                         final[f"{right}.measured_position_m"][index]])
-        axes.plot(ends[:, 0], ends[:, 1], ends[:, 2], color="k", lw=1.0)
+    _draw_paths(axes, summary, epochs, left, right,
+                lambda points: (points[:, 0], points[:, 1], points[:, 2]), 1.0, labelled=False)
     u, v = np.meshgrid(np.linspace(0.0, 2.0 * np.pi, 16), np.linspace(0.0, np.pi, 9))
     for obstacle in (scenario.get("obstacles") or {}).values():
         centre = np.asarray(obstacle["position_m"], dtype=float)
