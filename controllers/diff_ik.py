@@ -208,28 +208,16 @@ def check_reachable(
     positions = as_finite_array("positions", np.atleast_2d(positions), (None, 3))
     n_q = controller_plant.num_positions()
     q_seed = as_finite_array("q_seed", q_seed, (n_q,))
+    def solve(position: np.ndarray, seed: np.ndarray) -> np.ndarray | None:
+        return solve_tool_ik(controller_plant, tool_frame, position, orientation, seed,
+                             position_tolerance, orientation_tolerance)
+
     unreachable = []
     seed = q_seed
     for index, position in enumerate(positions):
-        solution = solve_tool_ik(
-            controller_plant,
-            tool_frame,
-            position,
-            orientation,
-            seed,
-            position_tolerance,
-            orientation_tolerance,
-        )
+        solution = solve(position, seed)
         if solution is None and seed is not q_seed:
-            solution = solve_tool_ik(
-                controller_plant,
-                tool_frame,
-                position,
-                orientation,
-                q_seed,
-                position_tolerance,
-                orientation_tolerance,
-            )
+            solution = solve(position, q_seed)
         if solution is None:
             unreachable.append(UnreachablePoint(index, position.copy()))
             seed = q_seed
