@@ -29,7 +29,6 @@ the context (``set_seed``), so a harness can draw fresh noise per epoch without 
 from __future__ import annotations
 
 import math
-
 from dataclasses import dataclass
 from operator import add, mul
 
