@@ -8,10 +8,10 @@ One task for everyone: a 3-DOF minimum-jerk demonstration, 15 s sampled at dt = 
 alpha_z = 48, beta_z = 12. Measured, each as the best (and median) of ``--repeats`` runs, all
 runs taken in turn (see ``measure``):
 
-- learning: ``Dmp.fit(t, y)`` / ``DMP.imitate(T, Y)``, derivatives by finite differences in both;
-- closed-loop step: 15 000 calls of ``Dmp.step(dt)`` / ``DMP.step(y, yd)``, per call (ours also
+- learning: ``DMP.fit(t, y)`` / ``DMP.imitate(T, Y)``, derivatives by finite differences in both;
+- closed-loop step: 15 000 calls of ``DMP.step(dt)`` / ``DMP.step(y, yd)``, per call (ours also
   with both couplings given, and for 1 DOF);
-- open loop: ``Dmp.rollout(dt)`` / ``DMP.open_loop()``, per step;
+- open loop: ``DMP.rollout(dt)`` / ``DMP.open_loop()``, per step;
 - a plain numpy loop of the same equations with explicit Euler steps, written out below.
 
 movement_primitives (``pip install movement_primitives``; it is not a dependency of this
@@ -38,20 +38,13 @@ for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 import argparse
 import gc
 import statistics
-import sys
 import time
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
-# Run as a script from a checkout that is not installed: put the repository root on the path.
-_ROOT = str(Path(__file__).resolve().parents[1])
-if _ROOT not in sys.path:
-    sys.path.append(_ROOT)
-
-from controllers.dmp import Dmp, minimum_jerk  # noqa: E402
+from coupled_dmp.controllers.dmp import DMP, minimum_jerk
 
 DT = 0.001
 DURATION = 15.0
@@ -117,7 +110,7 @@ def rms_mm(path: np.ndarray, reference: np.ndarray) -> float:
     return float(np.sqrt(np.mean((path[:n] - reference[:n]) ** 2)) * 1e3)
 
 
-def numpy_euler_loop(dmp: Dmp, dt: float, n_steps: int) -> np.ndarray:
+def numpy_euler_loop(dmp: DMP, dt: float, n_steps: int) -> np.ndarray:
     """The same DMP equations, integrated by explicit Euler in a plain numpy loop."""
     centers, widths, weights = dmp.basis.centers, dmp.basis.widths, dmp.weights_
     alpha_z, beta_z, alpha_x, tau, goal = dmp.alpha_z, dmp.beta_z, dmp.alpha_x, dmp.tau, dmp.goal
@@ -134,7 +127,7 @@ def numpy_euler_loop(dmp: Dmp, dt: float, n_steps: int) -> np.ndarray:
     return path
 
 
-def closed_loop(dmp: Dmp, n_steps: int, **couplings: np.ndarray) -> np.ndarray:
+def closed_loop(dmp: DMP, n_steps: int, **couplings: np.ndarray) -> np.ndarray:
     dmp.reset()
     path = np.empty((n_steps, dmp.n_dofs))
     for k in range(n_steps):
@@ -191,8 +184,8 @@ def main(argv: list[str] | None = None) -> int:
     repeats = parser.parse_args(argv).repeats
 
     t, y = demonstration()
-    ours = Dmp(3, n_kernels=N_KERNELS).fit(t, y)
-    single = Dmp(1, n_kernels=N_KERNELS).fit(t, y[:, 0])
+    ours = DMP(3, n_kernels=N_KERNELS).fit(t, y)
+    single = DMP(1, n_kernels=N_KERNELS).fit(t, y[:, 0])
     zeros = np.zeros(3)
     runs = {
         "fit": lambda: ours.fit(t, y),
@@ -205,7 +198,7 @@ def main(argv: list[str] | None = None) -> int:
         "euler": lambda: numpy_euler_loop(ours, DT, N_STEPS),
     }
     rows = [
-        Row("coupled-dmp Dmp (exact ZOH)", "fit", "step", "rollout",
+        Row("coupled-dmp DMP (exact ZOH)", "fit", "step", "rollout",
             rms_mm(closed_loop(ours, N_STEPS), y[1:]), rms_mm(ours.rollout(DT).y, y[1:])),
         Row("  same, step with C_v and C_a given", step="step coupled"),
         Row("  same, 1 DOF", step="step 1 DOF"),

@@ -17,13 +17,9 @@ import sys
 import time
 from pathlib import Path
 
-# Run as a script, this file's folder comes first on sys.path; keep it from shadowing packages.
-_HERE = Path(__file__).resolve().parent
-sys.path[:] = [entry for entry in sys.path if Path(entry or ".").resolve() != _HERE]
-
-from station.analysis import draw_figures, load_analysis  # noqa: E402
-from station.harness import run_epochs  # noqa: E402
-from station.scenario import load_scenario  # noqa: E402
+from coupled_dmp.experiments.registry import draw_figures, load_analysis
+from coupled_dmp.station.harness import run_epochs
+from coupled_dmp.station.scenario import load_scenario
 
 #: Scenario name -> number of epochs, as in the paper's Section IV.
 EXPERIMENTS: dict[str, int] = {

@@ -32,13 +32,7 @@ loop built from these systems costs, a floor under the ``contact`` ratio.
 from __future__ import annotations
 
 import argparse
-import sys
 import time
-from pathlib import Path
-
-# Run as a script, this file's folder comes first on sys.path and would shadow packages: drop it.
-_HERE = Path(__file__).resolve().parent
-sys.path[:] = [entry for entry in sys.path if Path(entry or ".").resolve() != _HERE]
 
 import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
@@ -47,9 +41,9 @@ from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 from threadpoolctl import threadpool_limits
 
-from station.diagram import build_diagram
-from station.scenario import Scenario, apply_overrides, load_scenario
-from station.station import make_station_parts, set_initial_state
+from coupled_dmp.station.control_loop import build_diagram
+from coupled_dmp.station.scenario import Scenario, apply_overrides, load_scenario
+from coupled_dmp.station.station import make_station_parts, set_initial_state
 
 #: Scene -> (scenario name, overrides applied to it).
 SCENES: dict[str, tuple[str, str | None]] = {

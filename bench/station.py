@@ -36,15 +36,8 @@ range, to show that the integrators agree.
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from dataclasses import dataclass
-from pathlib import Path
-
-# Run as a script, this file's folder comes first on sys.path and this module ("station") would
-# shadow the station package: drop that folder.
-_HERE = Path(__file__).resolve().parent
-sys.path[:] = [entry for entry in sys.path if Path(entry or ".").resolve() != _HERE]
 
 import numpy as np
 from pydrake.math import RigidTransform
@@ -53,9 +46,9 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import TrajectorySource, ZeroOrderHold
 from pydrake.trajectories import PiecewisePolynomial
 
-from station.layout import R_WT_DOWN, solve_tool_ik
-from station.scenario import Scenario, apply_overrides, load_scenario
-from station.station import make_station_parts, set_initial_state
+from coupled_dmp.station.kinematics import R_WT_DOWN, solve_arm_ik
+from coupled_dmp.station.scenario import Scenario, apply_overrides, load_scenario
+from coupled_dmp.station.station import make_station_parts, set_initial_state
 
 TARGETS = {"free air": 8.0, "pressing": 2.0, "bar": 5.0}
 INTEGRATORS = {
@@ -101,8 +94,8 @@ def pressing_scene() -> Scene:
     top = box.pose.xyz_m[2] + box.size_xyz_m[2] / 2.0
     x, y = box.pose.xyz_m[:2]
     arm = scenario.arms["left"]
-    q_shallow = solve_tool_ik("left", arm, RigidTransform(R_WT_DOWN, [x, y, top - 0.002]))
-    q_deep = solve_tool_ik("left", arm, RigidTransform(R_WT_DOWN, [x, y, top - 0.010]),
+    q_shallow = solve_arm_ik("left", arm, RigidTransform(R_WT_DOWN, [x, y, top - 0.002]))
+    q_deep = solve_arm_ik("left", arm, RigidTransform(R_WT_DOWN, [x, y, top - 0.010]),
                            q_nominal=q_shallow)
     centre = (q_shallow + q_deep) / 2.0
     scenario = _with_initial_positions(scenario, {"left": centre})
@@ -118,9 +111,9 @@ def bar_scene() -> Scene:
         bar = scenario.bars[arm.hold.object_name]
         sign = 1.0 if arm.hold.object_frame == "left_grip" else -1.0
         p = np.asarray(bar.pose.xyz_m) + [0.0, sign * (bar.length_m / 2.0 - 0.03), 0.0]
-        q_up = solve_tool_ik(name, arm, RigidTransform(X_WT.rotation(), p + [0, 0, 0.05]),
+        q_up = solve_arm_ik(name, arm, RigidTransform(X_WT.rotation(), p + [0, 0, 0.05]),
                              q_nominal=q0)
-        q_down = solve_tool_ik(name, arm, RigidTransform(X_WT.rotation(), p - [0, 0, 0.05]),
+        q_down = solve_arm_ik(name, arm, RigidTransform(X_WT.rotation(), p - [0, 0, 0.05]),
                                q_nominal=q0)
         centre[name], amplitude[name] = q0, (q_up - q_down) / 2.0
     return Scene("bar", scenario, centre, amplitude, 0.25)

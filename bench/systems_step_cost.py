@@ -17,26 +17,27 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
 
-from controllers.coupling import ForceCoupling, ObstacleAvoidance
-from controllers.coupling_system import CouplingSystem, MeasuredForce, VirtualSpring
-from controllers.dmp import Dmp, minimum_jerk
-from controllers.dmp_system import DmpSystem
-from controllers.ilc import IlcMemory
-from controllers.ilc_memory_system import IlcMemorySystem
+from coupled_dmp.controllers.coupling import ForceCoupling, ObstacleAvoidance
+from coupled_dmp.controllers.dmp import DMP, minimum_jerk
+from coupled_dmp.controllers.force_sources import MeasuredForce, VirtualSpring
+from coupled_dmp.controllers.ilc import ILCMemory
+from coupled_dmp.controllers.systems.coupling_system import CouplingSystem
+from coupled_dmp.controllers.systems.dmp_system import DMPSystem
+from coupled_dmp.controllers.systems.ilc_memory_system import ILCMemorySystem
 
 RATE_HZ = 1000.0
 DURATION_S = 1.0
 
 
-def _dmp() -> Dmp:
+def _dmp() -> DMP:
     t = np.linspace(0.0, 5.0, 501)
     y, yd, ydd = minimum_jerk([0.5, 0.3, 1.3], [0.6, 0.2, 1.0], 5.0, t)
-    return Dmp(3).fit(t, y, yd, ydd)
+    return DMP(3).fit(t, y, yd, ydd)
 
 
 def _build(force_source: str | None, obstacles: bool = False, learned: bool = False):
     builder = DiagramBuilder()
-    dmp_system = builder.AddSystem(DmpSystem(_dmp(), RATE_HZ, RotationMatrix()))
+    dmp_system = builder.AddSystem(DMPSystem(_dmp(), RATE_HZ, RotationMatrix()))
     if force_source is None:
         zeros = builder.AddSystem(ConstantVectorSource(np.zeros(3)))
         for name in ("velocity_coupling", "acceleration_coupling"):
@@ -65,7 +66,7 @@ def _build(force_source: str | None, obstacles: bool = False, learned: bool = Fa
         builder.Connect(dmp_system.GetOutputPort("position"), coupling.GetInputPort("dmp_position"))
         builder.Connect(dmp_system.GetOutputPort("velocity"), coupling.GetInputPort("dmp_velocity"))
     if learned:
-        ilc = builder.AddSystem(IlcMemorySystem(IlcMemory(3), RATE_HZ))
+        ilc = builder.AddSystem(ILCMemorySystem(ILCMemory(3), RATE_HZ))
         builder.Connect(dmp_system.GetOutputPort("phase"), ilc.GetInputPort("phase"))
         builder.Connect(coupling.GetOutputPort("error"), ilc.GetInputPort("error"))
         builder.Connect(ilc.GetOutputPort("learned_coupling"),
@@ -96,11 +97,11 @@ def _microseconds_per_call(function: Callable[[], object], calls: int = 20000) -
 
 def main() -> None:
     configurations = [
-        ("DmpSystem (zero couplings)", lambda: _build(None)),
+        ("DMPSystem (zero couplings)", lambda: _build(None)),
         ("+ CouplingSystem, measured force", lambda: _build("measured")),
-        ("+ IlcMemorySystem (F_c and log)", lambda: _build("measured", learned=True)),
-        ("DmpSystem + CouplingSystem, virtual spring", lambda: _build("spring")),
-        ("DmpSystem + CouplingSystem, measured + obstacles", lambda: _build("measured", True)),
+        ("+ ILCMemorySystem (F_c and log)", lambda: _build("measured", learned=True)),
+        ("DMPSystem + CouplingSystem, virtual spring", lambda: _build("spring")),
+        ("DMPSystem + CouplingSystem, measured + obstacles", lambda: _build("measured", True)),
     ]
     previous = 0.0
     for index, (label, make_diagram) in enumerate(configurations):
@@ -110,14 +111,14 @@ def main() -> None:
         previous = cost
     dmp, zeros = _dmp(), np.zeros(3)
     coupling, avoidance, memory = ForceCoupling(0.01, 1.0, n_dofs=3), ObstacleAvoidance(
-        [[0.7, 0.45, 1.0]]), IlcMemory(3)
+        [[0.7, 0.45, 1.0]]), ILCMemory(3)
     position, velocity = np.array([0.6, 0.3, 1.0]), np.array([0.0, 0.1, -0.1])
     print("numpy core, per call:")
     calls = {
-        "Dmp.step": lambda: dmp.step(1e-3, zeros, zeros),
+        "DMP.step": lambda: dmp.step(1e-3, zeros, zeros),
         "ForceCoupling": lambda: coupling(zeros, 1e-3),
         "ObstacleAvoidance": lambda: avoidance(position, velocity),
-        "IlcMemory.learned": lambda: memory.learned(0.5),
+        "ILCMemory.learned": lambda: memory.learned(0.5),
     }
     for label, function in calls.items():
         print(f"  {label:20s} {_microseconds_per_call(function):6.1f} us")

@@ -16,24 +16,24 @@ Notation (Gams et al., IROS 2013; equation numbers are the paper's):
 - ``F_c``: learned coupling of the ILC (Eqs. 22-24), in the unit of ``C_v``.
 """
 
-from controllers.basis import PhaseBasis
-from controllers.cooperative import CooperativeDmps
-from controllers.coupling import (
+from coupled_dmp.controllers.basis import PhaseBasis
+from coupled_dmp.controllers.cooperative import CooperativeDMPs
+from coupled_dmp.controllers.coupling import (
     ExternalLimit,
     ForceCoupling,
     ObstacleAvoidance,
     virtual_environment_force,
 )
-from controllers.dmp import Dmp, Rollout, minimum_jerk
-from controllers.ilc import IlcMemory
-from controllers.stability import check_gains, eigenvalues, root_locus
+from coupled_dmp.controllers.dmp import DMP, Rollout, minimum_jerk
+from coupled_dmp.controllers.ilc import ILCMemory
+from coupled_dmp.controllers.stability import check_gains, eigenvalues, root_locus
 
 __all__ = [
-    "CooperativeDmps",
-    "Dmp",
+    "CooperativeDMPs",
+    "DMP",
     "ExternalLimit",
     "ForceCoupling",
-    "IlcMemory",
+    "ILCMemory",
     "ObstacleAvoidance",
     "PhaseBasis",
     "Rollout",

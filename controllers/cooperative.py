@@ -19,17 +19,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from controllers._validation import (
+from coupled_dmp.controllers._validation import (
     as_dof_vector,
     as_finite_array,
     require_finite,
     require_non_negative,
     require_positive,
 )
-from controllers.dmp import Dmp
+from coupled_dmp.controllers.dmp import DMP
 
 
-class CooperativeDmps:
+class CooperativeDMPs:
     """Two DMPs of equal ``n_dofs``, ``tau`` and ``alpha_x``, coupled by the spring of Eq. (14).
 
     Args:
@@ -50,8 +50,8 @@ class CooperativeDmps:
 
     def __init__(
         self,
-        dmp_1: Dmp,
-        dmp_2: Dmp,
+        dmp_1: DMP,
+        dmp_2: DMP,
         stiffness: np.ndarray | float,
         desired_distance: np.ndarray | float,
         c: float = 0.5,
@@ -61,8 +61,8 @@ class CooperativeDmps:
         coupled_axes: np.ndarray | None = None,
     ):
         for name, dmp in (("dmp_1", dmp_1), ("dmp_2", dmp_2)):
-            if not isinstance(dmp, Dmp):
-                raise ValueError(f"{name} must be a Dmp, got {type(dmp).__name__}")
+            if not isinstance(dmp, DMP):
+                raise ValueError(f"{name} must be a DMP, got {type(dmp).__name__}")
         if dmp_1.n_dofs != dmp_2.n_dofs:
             raise ValueError(
                 f"dmp_1 and dmp_2 must have equal n_dofs, got {dmp_1.n_dofs} and {dmp_2.n_dofs}"

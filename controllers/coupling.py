@@ -1,6 +1,6 @@
-"""Coupling terms for ``Dmp.step``: external limit, force feedback and obstacle avoidance.
+"""Coupling terms for ``DMP.step``: external limit, force feedback and obstacle avoidance.
 
-Each object returns what ``Dmp.step(dt, velocity_coupling=C_v, acceleration_coupling=C_a)``
+Each object returns what ``DMP.step(dt, velocity_coupling=C_v, acceleration_coupling=C_a)``
 takes: ``C_v`` is added to ``tau * ydot`` (unit of y, m for tool positions) and ``C_a`` to
 ``tau * zdot`` (unit of the forcing term, also m). Forces are in N, stiffnesses in N/m, and all
 positions are in the frame the DMP runs in (world frame for tool positions), one entry per DOF.
@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from controllers._validation import (
+from coupled_dmp.controllers._validation import (
     as_dof_vector,
     as_finite_array,
     require_int_at_least,
@@ -101,6 +101,12 @@ def virtual_environment_force(
 def _finite_array(name: str, value: object) -> np.ndarray:
     array = np.asarray(value, dtype=float)
     return as_finite_array(name, array, (None,) * array.ndim)
+
+
+def level_c2(level: str, c2: float) -> float:
+    """The derivative gain that acts at coupling ``level`` (s): ``c2`` at
+    "velocity_acceleration" (Eqs. 11-13), 0 at the other levels, which have no C_a = c2 dC/dt."""
+    return float(c2) if level == "velocity_acceleration" else 0.0
 
 
 class ForceCoupling:

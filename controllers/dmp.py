@@ -33,14 +33,14 @@ import numpy as np
 from scipy.linalg import expm, lapack
 from scipy.signal import lfilter
 
-from controllers._validation import (
+from coupled_dmp.controllers._validation import (
     as_dof_vector,
     as_finite_array,
     require_increasing,
     require_int_at_least,
     require_positive,
 )
-from controllers.basis import PhaseBasis
+from coupled_dmp.controllers.basis import PhaseBasis
 
 # Kernel exponents are floored here: exp(-345) = 1.1e-150 keeps every kernel value, and the
 # product of two, clear of the subnormal range. A value that small is nothing next to the nearest
@@ -66,7 +66,7 @@ class Rollout:
     ydd: np.ndarray
 
 
-class Dmp:
+class DMP:
     """A multi-DOF discrete DMP with a shared phase.
 
     Args:
@@ -132,7 +132,7 @@ class Dmp:
         y: np.ndarray,
         yd: np.ndarray | None = None,
         ydd: np.ndarray | None = None,
-    ) -> "Dmp":
+    ) -> "DMP":
         """Learn weights from one demonstration by batch least squares over all samples.
 
         Args:
@@ -229,13 +229,7 @@ class Dmp:
         key = (dt, self._tau, self.alpha_z, self.beta_z)
         cached = self._discretisations.get(key)
         if cached is None:
-            tau = self._tau
-            system = np.array([[0.0, 1.0], [-self.alpha_z * self.beta_z, -self.alpha_z]]) / tau
-            augmented = np.zeros((4, 4))
-            augmented[:2, :2] = system
-            augmented[:2, 2:] = np.eye(2) / tau
-            exponential = expm(augmented * dt)
-            cached = (exponential[:2, :2], exponential[:2, 2:])
+            cached = zoh_matrices(self.alpha_z, self.beta_z, self._tau, dt)
             if len(self._discretisations) > 64:
                 self._discretisations.clear()
             self._discretisations[key] = cached
@@ -428,6 +422,19 @@ def _least_squares(features: np.ndarray, targets: np.ndarray) -> np.ndarray:
     return weights.T
 
 
+def zoh_matrices(alpha_z: float, beta_z: float, tau: float, dt: float
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold matrices ``(Ad, Bd)`` (2x2 each) of the DMP's linear part over a
+    step of ``dt`` s: ``[y, z]`` with ``tau y' = z``, ``tau z' = -alpha_z (beta_z y + z)``, and
+    inputs ``[u_y, u_z]`` added to ``tau y'`` and ``tau z'``, held over the step."""
+    system = np.array([[0.0, 1.0], [-alpha_z * beta_z, -alpha_z]]) / tau
+    augmented = np.zeros((4, 4))
+    augmented[:2, :2] = system
+    augmented[:2, 2:] = np.eye(2) / tau
+    exponential = expm(augmented * dt)
+    return exponential[:2, :2], exponential[:2, 2:]
+
+
 def minimum_jerk(
     y0: np.ndarray | float, goal: np.ndarray | float, duration: float, t: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -444,3 +451,25 @@ def minimum_jerk(
     yd = span * (30 * s**2 - 60 * s**3 + 30 * s**4) / duration
     ydd = span * (60 * s - 180 * s**2 + 120 * s**3) / duration**2
     return y, yd, ydd
+
+
+def minimum_jerk_via(
+    y0: np.ndarray | float, via: np.ndarray | float, via_time: float,
+    goal: np.ndarray | float, duration: float, t: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Minimum-jerk path from ``y0`` to ``via`` in ``via_time`` s, at rest there, then on to
+    ``goal`` by ``duration`` s, sampled at times ``t`` (s); ``0 < via_time < duration``.
+
+    Returns ``(y, yd, ydd)`` of shape (len(t), n_dofs), as :func:`minimum_jerk`.
+    """
+    duration = require_positive("duration", duration)
+    via_time = require_positive("via_time", via_time)
+    if via_time >= duration:
+        raise ValueError(f"via_time must lie in (0, duration = {duration}) s, got {via_time}")
+    via = np.atleast_1d(np.asarray(via, dtype=float))
+    t = np.asarray(t, dtype=float)
+    # Each segment is held at its ends outside its own span, so the sum minus the via point is
+    # the first segment until via_time and the second one after it.
+    first = minimum_jerk(y0, via, via_time, t)
+    second = minimum_jerk(via, goal, duration - via_time, t - via_time)
+    return first[0] + second[0] - via, first[1] + second[1], first[2] + second[2]

@@ -42,28 +42,28 @@ import math
 
 import numpy as np
 
-from controllers._validation import (
+from coupled_dmp.controllers._validation import (
     as_dof_vector,
     as_finite_array,
     require_finite,
     require_in_half_open_unit,
-    require_int_at_least,
     require_increasing,
+    require_int_at_least,
     require_non_negative,
     require_positive,
 )
-from controllers.basis import PhaseBasis
+from coupled_dmp.controllers.basis import PhaseBasis
 
 UPDATES = ("error", "derivative")
 
 
-class IlcMemory:
+class ILCMemory:
     """Learned coupling ``F_c(x)`` with the current-iteration ILC law of Eqs. (22)-(24).
 
     Args:
         n_dofs: number of coupled DOFs (>= 1).
         n_kernels: kernels N of the phase basis (>= 2).
-        alpha_x: phase decay constant of the DMP whose phase is used (as in ``Dmp``).
+        alpha_x: phase decay constant of the DMP whose phase is used (as in ``DMP``).
         q: Q of Eq. (23), in (0, 1]; Q < 1 forgets a little each epoch (robustness).
         l: learning gain L of Eq. (23), > 0 (unitless).
         c: force gain of Eq. (22), > 0 (m/N).
@@ -223,8 +223,24 @@ class IlcMemory:
             "history": np.stack(self.history_),
         }
 
+    def load_state(self, saved: "ILCMemory", n_epochs: int | None = None) -> None:
+        """Take over the learned weights and history of ``saved`` (a memory of the same shape),
+        keeping its first ``n_epochs`` updates (all when None): the memory is then as it was
+        after epoch ``n_epochs``. Raises ``ValueError`` naming the shape or count that does not
+        fit."""
+        if (saved.n_dofs, saved.n_kernels) != (self.n_dofs, self.n_kernels):
+            raise ValueError(f"saved memory has shape {(saved.n_dofs, saved.n_kernels)}, this "
+                             f"one {(self.n_dofs, self.n_kernels)} (n_dofs, n_kernels)")
+        count = saved.n_epochs if n_epochs is None else n_epochs
+        if isinstance(count, bool) or not isinstance(count, int) or not 0 <= count <= saved.n_epochs:
+            raise ValueError(f"n_epochs must be an integer in [0, {saved.n_epochs}] (the saved "
+                             f"memory's updates), got {n_epochs!r}")
+        self.history_ = [entry.copy() for entry in saved.history_[:count + 1]]
+        self.weights_ = self.history_[-1].copy()
+        self.clear_samples()
+
     @classmethod
-    def from_arrays(cls, arrays: dict[str, np.ndarray]) -> "IlcMemory":
+    def from_arrays(cls, arrays: dict[str, np.ndarray]) -> "ILCMemory":
         """Rebuild a memory from ``to_arrays()`` output (or an opened ``.npz``)."""
         required = ("n_dofs", "n_kernels", "alpha_x", "q", "l", "c", "update", "ridge",
                     "weights", "history")

@@ -35,7 +35,7 @@ The printed Eq. (27) has the same ``a1`` but ``a0 = (alpha_z beta_z tau + 2 c k)
 expression mixes units (``alpha_z beta_z tau`` against ``c k``), and it drops the factor
 ``alpha_z`` on ``2 c k``: a velocity-level coupling acts on ``y`` through ``z = tau y' - C``, so
 the spring term reaches the ``e`` equation through the DMP's own damping ``alpha_z``. Simulating
-the pair with ``Dmp`` objects (``tests/test_stability.py``) follows the derived polynomial, not
+the pair with ``DMP`` objects (``tests/test_stability.py``) follows the derived polynomial, not
 the printed one. ``formula="paper"`` reproduces Eq. (27) as printed (velocity + acceleration
 scheme of the pair only; the paper prints no matrix for the other cases). With
 ``alpha_z = 4 beta_z`` the derived discriminant is
@@ -51,7 +51,7 @@ printed matrix puts it near ``-a0 / a1``, about -0.5/s at ``c k = 10000``.
 The sampled loop
 ----------------
 A controller computes ``C_n`` from the positions at the start of a step and holds it over the step
-(as ``Dmp.step`` does, exact zero-order hold), and ``C'`` as the backward difference
+(as ``DMP.step`` does, exact zero-order hold), and ``C'`` as the backward difference
 ``(C_n - C_{n-1}) / dt``. With ``s = dt / tau`` small against the DMP's own rate
 (``alpha_z s << 1``), the error obeys ``e_{n+1} = (1 - p - p q / 2) e_n + (p q / 2) e_{n-1} + v_n``,
 ``v_{n+1} = v_n - p q (e_n - e_{n-1})``, with ``p = m c k dt / tau`` (``m = 2`` for the pair,
@@ -71,13 +71,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm
 
-from controllers._validation import (
+from coupled_dmp.controllers._validation import (
     as_finite_array,
     require_finite,
     require_positive,
 )
+from coupled_dmp.controllers.dmp import zoh_matrices
 
 SCHEMES = ("velocity_acceleration", "velocity", "acceleration")
 """Where the coupling enters: ``tau y'`` and ``tau z'`` (Eqs. 11-12), ``tau y'`` only (Eq. 9),
@@ -262,7 +262,7 @@ def sampled_loop_matrix(
 ) -> np.ndarray:
     """One step of the sampled loop on the state ``[e_n, w_n, e_{n-1}]`` (m, m, m).
 
-    The DMP is integrated exactly with the couplings held over the step (as ``Dmp.step``); the
+    The DMP is integrated exactly with the couplings held over the step (as ``DMP.step``); the
     coupling is computed from the positions at the start of the step, ``dC/dt`` as the backward
     difference ``(C_n - C_{n-1}) / dt``. ``w = z1 - z2`` (or ``z`` for one DMP). Constant inputs
     (goals, ``d_d``, the surface) only shift the fixed point and are left out.
@@ -274,18 +274,8 @@ def sampled_loop_matrix(
     ck = require_finite("ck", ck)
     c2 = require_finite("c2", c2)
     _require_choice("scheme", scheme, SCHEMES)
-    a_d, b_d = _hold_matrices(alpha_z, beta_z, tau, dt)
+    a_d, b_d = zoh_matrices(alpha_z, beta_z, tau, dt)
     return _loop_matrix(a_d, b_d, _spring_factor(coupled_pair) * ck, c2, dt, scheme)
-
-
-def _hold_matrices(alpha_z: float, beta_z: float, tau: float, dt: float) -> tuple[np.ndarray, ...]:
-    """Exact zero-order-hold matrices (Ad, Bd) of the unforced [y, z] system, as in ``Dmp``."""
-    system = np.array([[0.0, 1.0], [-alpha_z * beta_z, -alpha_z]]) / tau
-    augmented = np.zeros((4, 4))
-    augmented[:2, :2] = system
-    augmented[:2, 2:] = np.eye(2) / tau
-    exponential = expm(augmented * dt)
-    return exponential[:2, :2], exponential[:2, 2:]
 
 
 def _loop_matrix(
@@ -338,7 +328,7 @@ def sampled_gain_limit(
     """
     # Validates the arguments once; the hold matrices do not depend on the gain.
     sampled_loop_matrix(alpha_z, beta_z, tau, 0.0, c2, dt, scheme, coupled_pair)
-    a_d, b_d = _hold_matrices(float(alpha_z), float(beta_z), float(tau), float(dt))
+    a_d, b_d = zoh_matrices(float(alpha_z), float(beta_z), float(tau), float(dt))
     factor = _spring_factor(coupled_pair)
 
     def stable(ck: float) -> bool:

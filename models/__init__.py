@@ -8,6 +8,8 @@ from pathlib import Path
 
 MODELS_DIR: Path = Path(__file__).resolve().parent
 PACKAGE_NAME: str = "coupled_dmp"
+#: Joints of one iiwa 14 arm (``iiwa14.sdf``: iiwa_joint_1 .. iiwa_joint_7).
+NUM_ARM_JOINTS: int = 7
 
 
 def package_xml_path() -> Path:

@@ -11,11 +11,9 @@ Effective stiffness: the slope of the wrist force (vertical component of ``left.
 environment's force on the pad, N) against the pad's penetration (m) below the box's top face at
 rest, fitted by least squares over the samples whose force lies in ``fit_range_n``. It is the
 stiffness that a force-coupled DMP sees (the paper's k), and it includes every compliance in
-series below the pad: the pad's rubber face, the box's top contact and the box's bottom contact
-on the table (the table is rigid).
-
-``python -m station.box_press`` runs it and prints the numbers documented in
-``station/README_layout.md``.
+series below the pad: the box's top contact under the rigid pad face and its bottom contact on
+the table (the table is rigid). ``python tools/measure_box_stiffness.py`` prints the numbers
+given in ``docs/station_layout.md``.
 """
 
 from __future__ import annotations
@@ -29,9 +27,13 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from station.layout import R_WT_DOWN, solve_tool_ik
-from station.scenario import Scenario, apply_overrides, load_scenario
-from station.station import contact_force_on_body, make_station_parts, set_initial_state
+from coupled_dmp.station.kinematics import R_WT_DOWN, solve_arm_ik
+from coupled_dmp.station.scenario import Scenario, apply_overrides, load_scenario
+from coupled_dmp.station.station import (
+    contact_force_on_body,
+    make_station_parts,
+    set_initial_state,
+)
 
 
 @dataclass(frozen=True)
@@ -69,9 +71,9 @@ def press_box(
     box_top_m = box.pose.xyz_m[2] + box.size_xyz_m[2] / 2.0
     x, y = box.pose.xyz_m[0], box.pose.xyz_m[1]
     arm = scenario.arms[arm_name]
-    q_start = solve_tool_ik(arm_name, arm,
+    q_start = solve_arm_ik(arm_name, arm,
                             RigidTransform(R_WT_DOWN, [x, y, box_top_m + start_gap_m]))
-    q_end = solve_tool_ik(arm_name, arm, RigidTransform(
+    q_end = solve_arm_ik(arm_name, arm, RigidTransform(
         R_WT_DOWN, [x, y, box_top_m - commanded_depth_m]), q_nominal=q_start)
     q_text = "[" + ", ".join(repr(float(v)) for v in q_start) + "]"
     scenario = apply_overrides(
@@ -136,29 +138,3 @@ def fit_stiffness(record: PressRecord, fit_range_n: tuple[float, float] = (5.0, 
         raise ValueError(f"only {int(mask.sum())} samples with force in {fit_range_n} N")
     slope, intercept = np.polyfit(record.penetration_m[mask], record.wrist_force_n[mask], 1)
     return float(slope), float(-intercept / slope)
-
-
-def main() -> None:
-    """Prints the measured stiffness and a few samples of the press."""
-    scenario = load_scenario("press-box")
-    record = press_box(scenario)
-    stiffness, offset = fit_stiffness(record)
-    box = scenario.boxes["box"]
-    print(f"box {box.size_xyz_m} m, modulus {box.hydroelastic_modulus_pa:g} Pa, "
-          f"tool {scenario.arms['left'].tool}")
-    print(f"box top at rest {record.box_top_rest_m:.5f} m")
-    print(f"effective stiffness {stiffness:.4g} N/m (zero-force depth {offset * 1e3:.3f} mm)")
-    for low, high in ((2.0, 10.0), (10.0, 20.0), (20.0, 35.0)):
-        print(f"  local slope {low:4.0f}-{high:4.0f} N: {fit_stiffness(record, (low, high))[0]:.4g}"
-              " N/m")
-    contact = np.abs(record.contact_force_n) > 1.0
-    ratio = record.wrist_force_n[contact] / record.contact_force_n[contact]
-    print(f"wrist / contact force: {ratio.min():.4f} .. {ratio.max():.4f}")
-    for index in range(0, record.time_s.size, record.time_s.size // 10):
-        print(f"  t={record.time_s[index]:.3f} s depth={record.penetration_m[index] * 1e3:7.3f} mm"
-              f" wrist={record.wrist_force_n[index]:7.3f} N contact="
-              f"{record.contact_force_n[index]:7.3f} N")
-
-
-if __name__ == "__main__":
-    main()

@@ -1,33 +1,13 @@
 """The epoch harness: run a scenario's task epoch after epoch, learn the coupling, save each one.
 
-:func:`run_epochs` builds the closed loop once (``station.diagram.build_diagram``, after the
-task's gain and reachability checks in ``station.task.plan_task``) and then, for each epoch:
+:func:`run_epochs` plans the task and builds the control loop once, then per epoch resets the
+loop to the scenario's initial state with the memories learned so far, simulates the whole motion
+(checking every ``CHECK_INTERVAL_S`` for a blow-up, :class:`BlowUpError`), updates every ILC
+memory and saves the epoch into the result folder (``coupled_dmp.station.results``). A run killed
+mid-epoch loses only that epoch; ``resume=True`` continues after the last complete one.
 
-1. resets the whole loop to the scenario's initial state (``LoopParts.reset_epoch``: arms and
-   objects at their initial poses at rest, DMPs at their starts, IK and filters at the initial
-   joints, logs cleared) with the ILC memories as learned so far;
-2. simulates the whole motion (the longest DMP plus ``task.settle_time_s``) in chunks of
-   ``CHECK_INTERVAL_S``, checking the new controller samples after each chunk for a blow-up
-   (:class:`BlowUpError`: a non-finite state, a wrist force beyond ``task.safety.max_force_n``,
-   a joint further than ``max_joint_tracking_error_rad`` from its command, differential IK
-   without a solution or more than ``max_ik_error_m`` from the DMP);
-3. updates every ILC memory from the epoch's samples (``IlcMemorySystem.end_epoch``);
-4. writes, each atomically (a temporary file in the same folder, then ``os.replace``):
-   ``epoch_NNN.npz`` (the epoch's samples, see :func:`epoch_arrays`), ``ilc_memory.npz``
-   (every arm's memory, ``IlcMemory.to_arrays`` with keys ``<arm>.<key>``) and ``summary.json``
-   (scenario name, the resolved scenario (Drake's ``yaml_dump_typed``, as a mapping), the
-   resolved task, and one record per completed epoch, see :func:`epoch_record`); with Meshcat,
-   also ``epoch_NNN.html``, an offline replay of the epoch.
-
-``summary.json`` is written last: it is what says an epoch is complete. A run killed mid-epoch
-therefore loses only that epoch, and ``resume=True`` continues after the last epoch the summary
-lists, with the memories as they were after it (``ilc_memory.npz`` carries each memory's history,
-so a memory saved just before the kill is cut back to the summary's epoch). Resuming with a
-scenario other than the saved one is an error naming the keys that differ.
-
-Noise: epoch ``n`` (1-based) seeds the wrist sensors with ``sensor.seed + n - 1``: fresh noise
-every epoch, the same in every run of the same scenario, so an interrupted and resumed run gives
-the same memories as an uninterrupted one.
+Noise: epoch ``n`` (1-based) seeds the wrist sensors with ``sensor.seed + n - 1``, so an
+interrupted and resumed run gives the same memories as an uninterrupted one.
 """
 
 from __future__ import annotations
@@ -35,11 +15,9 @@ from __future__ import annotations
 import json
 import os
 import sys
-import tempfile
 import time
-from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_data
@@ -51,23 +29,38 @@ from pydrake.systems.framework import Context
 from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
-from controllers.ilc import IlcMemory
-from station.analysis import epoch_metrics
-from station.diagram import LOG_SLICES, NUM_JOINTS, LoopParts, build_diagram
-from station.scenario import Scenario, validate_scenario
-from station.task import plan_task
+from coupled_dmp.controllers.wrench import FORCE_W
+from coupled_dmp.models import NUM_ARM_JOINTS
+from coupled_dmp.station import results
+from coupled_dmp.station.control_loop import LOG_SLICES, LoopParts, build_diagram
+from coupled_dmp.station.scenario import Scenario
+from coupled_dmp.station.task import plan_task
 
-SUMMARY_FILE = "summary.json"
-MEMORY_FILE = "ilc_memory.npz"
-EPOCH_FILE = "epoch_{:03d}.npz"
-REPLAY_FILE = "epoch_{:03d}.html"
 #: Simulated time between two blow-up checks (s).
 CHECK_INTERVAL_S = 0.1
 #: Scenario keys that may differ between a saved run and its resumption.
 IGNORED_ON_RESUME = ("description",)
 
-_FORCE_ROWS = slice(LOG_SLICES["wrench"].start + 3, LOG_SLICES["wrench"].start + 6)
-_POSITION_ROWS = slice(LOG_SLICES["state"].start, LOG_SLICES["state"].start + NUM_JOINTS)
+_FORCE_ROWS = slice(LOG_SLICES["wrench"].start + FORCE_W.start,
+                    LOG_SLICES["wrench"].start + FORCE_W.stop)
+_POSITION_ROWS = slice(LOG_SLICES["state"].start, LOG_SLICES["state"].start + NUM_ARM_JOINTS)
+
+
+#: Which epochs get an offline Meshcat replay (with a Meshcat): every one, the first and the
+#: last, or none.
+REPLAY_CHOICES = ("all", "ends", "none")
+
+
+class EpochAnalysis(Protocol):
+    """What an experiment adds to the harness (``coupled_dmp.experiments.registry`` has them)."""
+
+    def epoch_metrics(self, scenario: Scenario,
+                      arrays: dict[str, np.ndarray]) -> dict[str, Any]:
+        """JSON-able figures of one epoch from its saved arrays, merged into its record."""
+
+    def headline(self, record: dict[str, Any]) -> dict[str, str]:
+        """The experiment's own headline figures of an epoch record, as short labelled strings
+        (shown on the progress bar)."""
 
 
 class BlowUpError(RuntimeError):
@@ -77,101 +70,7 @@ class BlowUpError(RuntimeError):
     """
 
 
-# ---------------------------------------------------------------------- saving
-def _write_atomic(path: Path, write: Callable[[Any], None], mode: str = "wb") -> None:
-    """Write ``path`` through a temporary file in its folder and ``os.replace``."""
-    handle, temp_name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, mode) as stream:
-            write(stream)
-        os.chmod(temp_name, 0o644)  # mkstemp's 0600 is for the temporary file only
-        os.replace(temp_name, path)
-    except BaseException:
-        Path(temp_name).unlink(missing_ok=True)
-        raise
-
-
-def save_npz(path: Path, arrays: dict[str, np.ndarray]) -> None:
-    """``np.savez`` of ``arrays`` to ``path``, atomically."""
-    _write_atomic(path, lambda stream: np.savez(stream, **arrays))
-
-
-def save_json(path: Path, document: dict[str, Any]) -> None:
-    """``document`` as indented JSON to ``path``, atomically (NaN and infinities refused)."""
-    _write_atomic(path, lambda stream: json.dump(document, stream, indent=1, allow_nan=False),
-                  mode="w")
-
-
-def memory_arrays(memories: dict[str, IlcMemory], epochs_completed: int) -> dict[str, np.ndarray]:
-    """Every arm's ``IlcMemory.to_arrays()`` under ``<arm>.<key>``, with the arm names and
-    ``epochs_completed``."""
-    arrays: dict[str, np.ndarray] = {
-        "arms": np.array(list(memories), dtype=str),
-        "epochs_completed": np.array(epochs_completed),
-    }
-    for arm, memory in memories.items():
-        for key, value in memory.to_arrays().items():
-            arrays[f"{arm}.{key}"] = value
-    return arrays
-
-
-def load_memories(path: Path, epochs_completed: int) -> dict[str, IlcMemory]:
-    """The memories saved by :func:`memory_arrays`, each cut back to ``epochs_completed``
-    updates (a memory saved after an epoch the summary does not list yet is rolled back)."""
-    with np.load(path, allow_pickle=False) as stored:
-        arrays = {key: stored[key] for key in stored.files}
-    memories = {}
-    for arm in [str(name) for name in arrays["arms"]]:
-        prefix = f"{arm}."
-        memory = IlcMemory.from_arrays(
-            {key[len(prefix):]: value for key, value in arrays.items() if key.startswith(prefix)})
-        if memory.n_epochs < epochs_completed:
-            raise ValueError(
-                f"{path} holds {memory.n_epochs} updates of the {arm} arm's memory, but "
-                f"{SUMMARY_FILE} lists {epochs_completed} completed epochs")
-        memory.history_ = memory.history_[:epochs_completed + 1]
-        memory.weights_ = memory.history_[-1].copy()
-        memories[arm] = memory
-    return memories
-
-
 # ---------------------------------------------------------------------- epoch results
-def epoch_arrays(times: np.ndarray, signals: dict[str, dict[str, np.ndarray]],
-                 objects: dict[str, dict[str, np.ndarray]] | None = None
-                 ) -> dict[str, np.ndarray]:
-    """The arrays of ``epoch_NNN.npz``: ``time_s`` (n,) and per arm (``<arm>.<name>``):
-    ``phase`` (n,), ``desired_position_m`` and ``measured_position_m`` (n, 3, tool_tip in world),
-    ``wrist_force_n`` and ``wrist_torque_nm`` (n, 3, the environment's wrench on the tool about
-    tool_tip, world, as the controller read it), ``velocity_coupling_m`` and
-    ``acceleration_coupling_m`` (n, 3, C_v and C_a), ``force_error_n`` (n, 3, e = F - F_d),
-    ``learned_coupling_m`` (n, 3, F_c), ``joint_positions_rad``, ``joint_velocities_rad_s`` and
-    ``joint_command_rad`` (n, 7); per free object (``<object>.<name>``, from
-    ``LoopParts.read_object_logs``): ``position_m`` (n, 3) and ``quaternion_wxyz`` (n, 4), its
-    body frame in world. Sample k is at ``time_s[k]``, every controller period."""
-    arrays = {"time_s": times}
-    for arm, arm_signals in signals.items():
-        state = arm_signals["state"]
-        wrench = arm_signals["wrench"]
-        arrays.update({
-            f"{arm}.phase": arm_signals["phase"],
-            f"{arm}.desired_position_m": arm_signals["desired_position"],
-            f"{arm}.measured_position_m": arm_signals["measured_position"],
-            f"{arm}.wrist_force_n": wrench[:, 3:6],
-            f"{arm}.wrist_torque_nm": wrench[:, 0:3],
-            f"{arm}.velocity_coupling_m": arm_signals["velocity_coupling"],
-            f"{arm}.acceleration_coupling_m": arm_signals["acceleration_coupling"],
-            f"{arm}.force_error_n": arm_signals["force_error"],
-            f"{arm}.learned_coupling_m": arm_signals["learned_coupling"],
-            f"{arm}.joint_positions_rad": state[:, :NUM_JOINTS],
-            f"{arm}.joint_velocities_rad_s": state[:, NUM_JOINTS:],
-            f"{arm}.joint_command_rad": arm_signals["joint_command"],
-        })
-    for name, object_signals in (objects or {}).items():
-        for key, values in object_signals.items():
-            arrays[f"{name}.{key}"] = values
-    return arrays
-
-
 def _spring_pair(scenario: Scenario) -> tuple[str, str, np.ndarray, np.ndarray] | None:
     """(arm, other, d_d of arm, coupled axes) of the first virtual spring, if any."""
     for arm, task in scenario.task.arms.items():
@@ -196,9 +95,9 @@ def epoch_record(scenario: Scenario, epoch: int, sim_time_s: float, wall_time_s:
     """
     arms: dict[str, Any] = {}
     for arm, arm_signals in signals.items():
-        force = np.linalg.norm(arm_signals["wrench"][:, 3:6], axis=1)
+        force = np.linalg.norm(arm_signals["wrench"][:, FORCE_W], axis=1)
         error = np.linalg.norm(arm_signals["force_error"], axis=1)
-        tracking = np.abs(arm_signals["state"][:, :NUM_JOINTS] - arm_signals["joint_command"])
+        tracking = np.abs(arm_signals["state"][:, :NUM_ARM_JOINTS] - arm_signals["joint_command"])
         arms[arm] = {
             "peak_force_N": float(force.max(initial=0.0)),
             "rms_force_error_N": float(np.sqrt(np.mean(error**2))) if error.size else 0.0,
@@ -231,8 +130,10 @@ def epoch_record(scenario: Scenario, epoch: int, sim_time_s: float, wall_time_s:
     return record
 
 
-def _postfix(record: dict[str, Any]) -> dict[str, str]:
-    postfix = {"peak": f"{record['peak_force_N']:.2f} N",
+def headline(record: dict[str, Any]) -> dict[str, str]:
+    """The headline of an epoch record without an experiment analysis: the wrist force figures
+    and, with a virtual spring, the distance error."""
+    postfix = {"peak |F|": f"{record['peak_force_N']:.2f} N",
                "rms e": f"{record['rms_force_error_N']:.3f} N"}
     if "max_distance_error_m" in record:
         postfix["max d err"] = f"{record['max_distance_error_m'] * 1000:.2f} mm"
@@ -262,25 +163,32 @@ def scenario_differences(saved: dict[str, Any], current: dict[str, Any]) -> list
     return lines
 
 
-def _previous_results(out_dir: Path, resolved: dict[str, Any], scenario_name: str | None,
-                      resume: bool) -> tuple[list[dict[str, Any]], Path | None]:
-    """The saved epoch records to continue from (empty for a fresh run) and the memory file.
+class ExistingResultsError(ValueError):
+    """The result folder already holds a run, and resuming it was not asked for."""
 
-    Raises ``ValueError`` before anything runs: saved results without ``resume``, or a saved
-    scenario other than this one.
+    def __init__(self, out_dir: Path, existing: list[str]):
+        self.out_dir, self.existing = out_dir, existing
+        listed = ", ".join(existing[:3]) + (" ..." if len(existing) > 3 else "")
+        super().__init__(f"out_dir {str(out_dir)!r} already holds results ({listed}): pass "
+                         "resume=True to continue them, or choose another folder; nothing was "
+                         "overwritten")
+
+
+def _previous_results(out_dir: Path, resolved: dict[str, Any], scenario_name: str | None,
+                      resume: bool) -> list[dict[str, Any]]:
+    """The saved epoch records to continue from (empty for a fresh run).
+
+    Raises before anything runs: :class:`ExistingResultsError` for saved results without
+    ``resume``; ``ValueError`` for a saved scenario other than this one.
     """
-    summary_path = out_dir / SUMMARY_FILE
     if not resume:
-        existing = [path.name for path in (summary_path, out_dir / MEMORY_FILE)
-                    if path.exists()] + sorted(path.name for path in out_dir.glob("epoch_*.npz"))
+        existing = results.saved_files(out_dir)
         if existing:
-            raise ValueError(
-                f"out_dir {str(out_dir)!r} already holds results ({', '.join(existing[:3])}"
-                f"{' ...' if len(existing) > 3 else ''}): pass resume=True (--resume) to continue "
-                "them, or choose another folder; nothing was overwritten")
-        return [], None
+            raise ExistingResultsError(out_dir, existing)
+        return []
+    summary_path = out_dir / results.SUMMARY_FILE
     if not summary_path.exists():
-        return [], None
+        return []
     with open(summary_path, encoding="utf-8") as stream:
         summary = json.load(stream)
     differences = scenario_differences(summary.get("scenario", {}), resolved)
@@ -293,9 +201,7 @@ def _previous_results(out_dir: Path, resolved: dict[str, Any], scenario_name: st
         raise ValueError(
             f"cannot resume the run in {str(out_dir)!r}: its scenario differs from this one "
             f"({listed}{more}); resume with the saved scenario or use another folder")
-    records = list(summary.get("epochs", []))
-    memory_path = out_dir / MEMORY_FILE
-    return records, memory_path if memory_path.exists() else None
+    return list(summary.get("epochs", []))
 
 
 # ---------------------------------------------------------------------- blow-up checks
@@ -380,6 +286,15 @@ def _simulate_epoch(simulator: Simulator, parts: LoopParts, epoch: int) -> None:
 
 
 # ---------------------------------------------------------------------- the harness
+def _replay_epochs(replays: str, first: int, last: int) -> set[int]:
+    """The epochs in ``first..last`` that get an offline replay under ``replays``."""
+    if replays == "all":
+        return set(range(first, last + 1))
+    if replays == "ends":
+        return {epoch for epoch in (1, last) if first <= epoch <= last}
+    return set()
+
+
 def run_epochs(
     scenario: Scenario,
     epochs: int,
@@ -388,50 +303,56 @@ def run_epochs(
     resume: bool = False,
     quiet: bool = False,
     scenario_name: str | None = None,
+    analysis: EpochAnalysis | None = None,
+    replays: str = "ends",
 ) -> list[dict[str, Any]]:
     """Run ``scenario``'s task until ``epochs`` epochs are complete; save after each one.
 
     Args:
-        scenario: a scenario with a task (``Scenario.task.arms``); not modified.
+        scenario: a validated scenario with a task (``Scenario.task.arms``), as
+            ``load_scenario`` returns it; not modified.
         epochs: total number of epochs (>= 1), counting those a resumed run already has.
-        out_dir: folder of the results (created if needed); see the module docstring.
-        meshcat: live view, and one offline HTML replay per epoch (``epoch_NNN.html``).
+        out_dir: the result folder (created if needed), see ``coupled_dmp.station.results``.
+        meshcat: live view; with it, offline HTML replays of the epochs ``replays`` names.
         resume: continue the run saved in ``out_dir``; without it, a folder that holds results
-            is refused.
+            is refused (:class:`ExistingResultsError`).
         quiet: no progress bar.
         scenario_name: the scenario's name, saved in the summary and used in messages.
+        analysis: the experiment's per-epoch metrics (merged into each record) and headline
+            (shown on the progress bar); None: the generic force figures only.
+        replays: ``"all"``, ``"ends"`` (the first and the last epoch) or ``"none"``.
 
     Returns:
         The records of all completed epochs (those of the saved run first), as in
         ``summary.json``.
 
     Raises:
-        ValueError: a bad scenario, task, gains, path, ``epochs`` or ``out_dir``, or a resume
-            that does not match; all before anything is simulated.
+        ValueError: bad ``epochs``, ``out_dir`` or ``replays``, a task whose gains or path are
+            refused, or a resume that does not match; all before anything is simulated.
         BlowUpError: an epoch left the safety limits or its simulation failed; the files of the
             completed epochs stay as they were.
     """
     label = scenario_name or "scenario"
     if isinstance(epochs, bool) or not isinstance(epochs, int) or epochs < 1:
         raise ValueError(f"epochs must be an integer >= 1, got {epochs!r}")
-    validate_scenario(scenario, label)
+    if replays not in REPLAY_CHOICES:
+        raise ValueError(f"replays must be one of {', '.join(REPLAY_CHOICES)}, got {replays!r}")
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise ValueError(f"out_dir must be a folder, got the file {str(out)!r}")
     resolved = yaml_load_data(yaml_dump_typed(scenario))
-    records, memory_path = (_previous_results(out, resolved, scenario_name, resume)
-                            if out.exists() else ([], None))
+    records = _previous_results(out, resolved, scenario_name, resume) if out.exists() else []
     plans = plan_task(scenario, label)
     diagram, parts = build_diagram(scenario, meshcat, label, plans)
     memories = {arm: loop.memory for arm, loop in parts.arms.items() if loop.memory is not None}
     if records and memories:
-        if memory_path is None:
-            raise ValueError(f"cannot resume the run in {str(out)!r}: {SUMMARY_FILE} lists "
-                             f"{len(records)} epochs but {MEMORY_FILE} is missing")
-        for arm, saved in load_memories(memory_path, len(records)).items():
+        memory_path = out / results.MEMORY_FILE
+        if not memory_path.exists():
+            raise ValueError(f"cannot resume the run in {str(out)!r}: {results.SUMMARY_FILE} "
+                             f"lists {len(records)} epochs but {results.MEMORY_FILE} is missing")
+        for arm, saved in results.load_memories(memory_path, len(records)).items():
             if arm in memories:
-                memories[arm].weights_ = saved.weights_
-                memories[arm].history_ = saved.history_
+                memories[arm].load_state(saved)
     out.mkdir(parents=True, exist_ok=True)
     summary: dict[str, Any] = {
         "scenario_name": scenario_name,
@@ -445,22 +366,24 @@ def run_epochs(
                  for arm, plan in plans.items()},
         "epochs": records,
     }
+    show = analysis.headline if analysis is not None else headline
     simulator = Simulator(diagram)
     ApplySimulatorConfig(scenario.simulator_config, simulator)
     context = simulator.get_mutable_context()
     first = len(records) + 1
+    replayed = _replay_epochs(replays, first, epochs) if meshcat is not None else set()
     with threadpool_limits(limits=1, user_api="blas"), tqdm(
         total=epochs, initial=min(len(records), epochs), file=sys.stderr, disable=quiet,
         unit="epoch", desc=label, dynamic_ncols=True,
     ) as bar:
         if records:
-            bar.set_postfix(_postfix(records[-1]))
+            bar.set_postfix(show(records[-1]))
         for epoch in range(first, epochs + 1):
             seed = int(scenario.sensor.seed) + epoch - 1
             parts.reset_epoch(context, sensor_seed=seed)
             simulator.Initialize()
-            if meshcat is not None:
-                from station.visualization import start_recording
+            if epoch in replayed:
+                from coupled_dmp.station.visualization import start_recording
 
                 start_recording(meshcat)
             wall = time.perf_counter()
@@ -468,7 +391,7 @@ def run_epochs(
             try:
                 _simulate_epoch(simulator, parts, epoch)
             except BaseException:
-                if meshcat is not None:
+                if epoch in replayed:
                     meshcat.StopRecording()
                 raise
             wall = time.perf_counter() - wall
@@ -478,28 +401,31 @@ def run_epochs(
             times, signals = parts.read_logs(context)
             record = epoch_record(scenario, epoch, context.get_time(), wall, seed, times,
                                   signals)
-            arrays = epoch_arrays(times, signals, parts.read_object_logs(context))
-            record.update(epoch_metrics(scenario, arrays))
-            save_npz(out / EPOCH_FILE.format(epoch), arrays)
+            arrays = results.epoch_arrays(times, signals, parts.read_object_logs(context))
+            if analysis is not None:
+                record.update(analysis.epoch_metrics(scenario, arrays))
+            results.save_npz(results.epoch_path(out, epoch), arrays)
             if memories:
-                save_npz(out / MEMORY_FILE, memory_arrays(memories, epoch))
-            if meshcat is not None:
-                from station.visualization import export_html
+                results.save_npz(out / results.MEMORY_FILE,
+                                 results.memory_arrays(memories, epoch))
+            if epoch in replayed:
+                from coupled_dmp.station.visualization import export_html
 
-                export_html(meshcat, out / REPLAY_FILE.format(epoch))
+                export_html(meshcat, results.replay_path(out, epoch))
             records.append(record)
-            save_json(out / SUMMARY_FILE, summary)
-            bar.set_postfix(_postfix(record))
+            results.save_json(out / results.SUMMARY_FILE, summary)
+            bar.set_postfix(show(record))
             bar.update(1)
     return records
 
 
 __all__ = [
     "BlowUpError",
-    "epoch_arrays",
+    "EpochAnalysis",
+    "ExistingResultsError",
+    "REPLAY_CHOICES",
     "epoch_record",
-    "load_memories",
-    "memory_arrays",
+    "headline",
     "run_epochs",
     "scenario_differences",
 ]

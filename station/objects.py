@@ -26,7 +26,7 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from controllers._validation import require_non_negative, require_positive
+from coupled_dmp.controllers._validation import require_non_negative, require_positive
 
 __all__ = [
     "DEFAULT_BOX_FRICTION",

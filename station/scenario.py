@@ -35,20 +35,24 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.yaml import yaml_load_file, yaml_load_typed
+import yaml
+from pydrake.common.yaml import yaml_load_data, yaml_load_file, yaml_load_typed
 from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 from pydrake.visualization import VisualizationConfig
 
-from controllers.coupling import FORCE_COUPLING_LEVELS
-from controllers.coupling_system import SCHEDULE_INTERPOLATIONS, SCHEDULE_VARIABLES
-from controllers.ilc import UPDATES as ILC_UPDATES
+from coupled_dmp.controllers.coupling import FORCE_COUPLING_LEVELS
+from coupled_dmp.controllers.force_sources import (
+    SCHEDULE_INTERPOLATIONS,
+    SCHEDULE_VARIABLES,
+)
+from coupled_dmp.controllers.ilc import UPDATES as ILC_UPDATES
+from coupled_dmp.models import NUM_ARM_JOINTS
 
 ARM_NAMES: tuple[str, ...] = ("left", "right")
 TOOL_KINDS: tuple[str, ...] = ("pad", "ball", "grip")
 HOLD_ATTACHMENTS: tuple[str, ...] = ("weld_joint", "weld_constraint")
 OBSTACLE_SHAPES: tuple[str, ...] = ("sphere", "box")
-NUM_ARM_JOINTS: int = 7
 CONTACT_MODELS: tuple[str, ...] = ("point", "hydroelastic", "hydroelastic_with_fallback")
 DISCRETE_CONTACT_APPROXIMATIONS: tuple[str, ...] = ("", "tamsi", "sap", "similar", "lagged")
 COUPLING_MODES: tuple[str, ...] = ("none", "environment", "virtual_spring", "measured_force")
@@ -262,7 +266,7 @@ class CouplingConfig:
 
 
 @dataclass
-class IlcConfig:
+class ILCConfig:
     """Learning of the coupling term F_c over epochs (Eqs. 22-24, ``controllers.ilc``)."""
 
     # Learn F_c (needs a coupling mode other than "none").
@@ -302,7 +306,7 @@ class ArmTaskConfig:
     # Its coupling.
     coupling: CouplingConfig = field(default_factory=CouplingConfig)
     # Learning of the coupling term.
-    ilc: IlcConfig = field(default_factory=IlcConfig)
+    ilc: ILCConfig = field(default_factory=ILCConfig)
     # Obstacle avoidance.
     obstacle_avoidance: ObstacleAvoidanceConfig = field(default_factory=ObstacleAvoidanceConfig)
 
@@ -330,7 +334,7 @@ class TaskConfig:
     # Blow-up limits.
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     # Experiment analysis adding metrics to each epoch's record and drawing the paper's figures:
-    # the name of a module ``station/analysis_<name>.py`` ("contact", "lift", "carry"); "" none.
+    # a name in ``coupled_dmp.experiments.registry.ANALYSES`` ("contact", "lift", "carry"); "" none.
     analysis: str = ""
 
 
@@ -389,10 +393,37 @@ class Scenario:
 # Loading.
 
 
+class MalformedYAMLError(ValueError):
+    """A scenario file or an overrides text that is not valid YAML.
+
+    Attributes:
+        source: the file's path, or ``"overrides text"``.
+    """
+
+    def __init__(self, source: str, error: yaml.YAMLError):
+        self.source = source
+        mark = getattr(error, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(error, "problem", None) or str(error).splitlines()[0]
+        super().__init__(f"malformed YAML in {source}{', ' + where if where else ''}: {problem}")
+
+
+def _read_yaml_file(filename: str | Path) -> object:
+    """The YAML document of ``filename``; ``FileNotFoundError`` naming a missing file and
+    :class:`MalformedYAMLError` naming the line of a malformed one."""
+    path = Path(filename)
+    if not path.is_file():
+        raise FileNotFoundError(f"no scenario file {str(path)!r}")
+    try:
+        return yaml_load_file(str(path))
+    except yaml.YAMLError as error:
+        raise MalformedYAMLError(str(path), error) from None
+
+
 def scenario_names(filename: str | Path | None = None) -> list[str]:
     """Names of the scenarios in ``filename`` (default: the package's ``scenarios.yaml``); keys
     starting with "_" are YAML anchors for reuse, not scenarios, and are left out."""
-    document = yaml_load_file(str(filename or SCENARIOS_FILE))
+    document = _read_yaml_file(filename or SCENARIOS_FILE)
     if not isinstance(document, collections.abc.Mapping):
         return []
     return [name for name in document if not str(name).startswith("_")]
@@ -415,9 +446,11 @@ def load_scenario(
     Raises:
         KeyError: unknown scenario name (the message lists the known ones) or unknown key.
         ValueError: a value of the wrong type or a bad value; the message names the key.
+            :class:`MalformedYAMLError` (a ``ValueError``) for YAML that does not parse.
+        FileNotFoundError: ``filename`` or ``overrides_file`` does not exist.
     """
     filename = Path(filename or SCENARIOS_FILE)
-    document = yaml_load_file(str(filename))
+    document = _read_yaml_file(filename)
     if not isinstance(document, collections.abc.Mapping):
         raise ValueError(f"{filename} must hold a mapping of named scenarios")
     if name not in document:
@@ -426,23 +459,29 @@ def load_scenario(
     check_yaml_against_schema(document[name], Scenario, name)
     scenario = _load_typed(name, dict(filename=str(filename), child_name=name, schema=Scenario))
     if overrides_file is not None:
-        overrides = yaml_load_file(str(overrides_file))
+        overrides = _read_yaml_file(overrides_file)
         check_yaml_against_schema(overrides, Scenario, f"{name} (overrides {overrides_file})")
         scenario = _load_typed(name, dict(filename=str(overrides_file), defaults=scenario))
     if overrides_text is not None and overrides_text.strip():
-        scenario = apply_overrides(scenario, overrides_text, name)
+        scenario = _merge_overrides(scenario, overrides_text, name)
     validate_scenario(scenario, name)
     return scenario
 
 
 def apply_overrides(scenario: Scenario, overrides_text: str, label: str = "scenario") -> Scenario:
-    """Returns a copy of ``scenario`` with the YAML mapping ``overrides_text`` merged over it.
-
-    ``scenario`` itself is left unchanged. Errors name ``label`` and the offending key.
+    """Returns a validated copy of ``scenario`` with the YAML mapping ``overrides_text`` merged
+    over it; ``scenario`` itself is left unchanged. Errors name ``label`` and the offending key.
     """
-    from pydrake.common.yaml import yaml_load_data
+    merged = _merge_overrides(scenario, overrides_text, label)
+    validate_scenario(merged, label)
+    return merged
 
-    overrides = yaml_load_data(overrides_text)
+
+def _merge_overrides(scenario: Scenario, overrides_text: str, label: str) -> Scenario:
+    try:
+        overrides = yaml_load_data(overrides_text)
+    except yaml.YAMLError as error:
+        raise MalformedYAMLError("overrides text", error) from None
     check_yaml_against_schema(overrides, Scenario, f"{label} (overrides)")
     return _load_typed(label, dict(data=overrides_text, defaults=scenario))
 
@@ -743,10 +782,8 @@ def _validate_task(scenario: Scenario) -> None:
     _positive("task.safety.max_force_n", task.safety.max_force_n)
     _positive("task.safety.max_joint_tracking_error_rad", task.safety.max_joint_tracking_error_rad)
     _positive("task.safety.max_ik_error_m", task.safety.max_ik_error_m)
-    if task.analysis:
-        from station.analysis import analysis_names
-
-        _one_of("task.analysis", task.analysis, tuple(analysis_names()))
+    _require(isinstance(task.analysis, str), "task.analysis", task.analysis,
+             "a string (an analysis name; coupled_dmp.experiments checks it before a run)")
     if not task.arms:
         return
     plant_rate = 1.0 / scenario.plant_config.time_step

@@ -60,15 +60,21 @@ from pydrake.multibody.plant import (
     CoulombFriction,
     MultibodyPlant,
 )
-from pydrake.multibody.tree import Frame, Joint, JointIndex, ModelInstanceIndex, RigidBody
+from pydrake.multibody.tree import (
+    Frame,
+    Joint,
+    JointIndex,
+    ModelInstanceIndex,
+    RigidBody,
+)
 from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder
 from pydrake.systems.primitives import StateInterpolatorWithDiscreteDerivative
 
-import models
-from station import objects
-from station.scenario import ArmConfig, Pose, Scenario, gain_vector, validate_scenario
-from station.sensors import WristSensors, WristSensorSpec
+from coupled_dmp import models
+from coupled_dmp.station import objects
+from coupled_dmp.station.scenario import ArmConfig, Pose, Scenario, gain_vector
+from coupled_dmp.station.sensors import WristSensors, WristSensorSpec
 
 IIWA_URL = f"package://{models.PACKAGE_NAME}/iiwa14.sdf"
 TOOL_URLS = {kind: f"package://{models.PACKAGE_NAME}/tools/{kind}.sdf"
@@ -322,10 +328,11 @@ def _held_object_pose(plant: MultibodyPlant, plant_context: Context, arm_name: s
 def make_station_parts(scenario: Scenario, meshcat: Meshcat | None = None) -> StationParts:
     """Builds the station (see the module docstring) and returns it with its handles.
 
-    ``scenario`` is validated and not modified. With ``meshcat``, adds the visualizers of
-    :func:`station.visualization.add_visualization` using ``scenario.visualization``.
+    ``scenario`` is trusted to be valid (``load_scenario`` validates what it loads; call
+    ``validate_scenario`` on one built by hand) and is not modified. With ``meshcat``, adds the
+    visualizers of :func:`coupled_dmp.station.visualization.add_visualization` using
+    ``scenario.visualization``.
     """
-    validate_scenario(scenario)
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
     parser = _parser(plant)
@@ -413,7 +420,7 @@ def make_station_parts(scenario: Scenario, meshcat: Meshcat | None = None) -> St
     builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
 
     if meshcat is not None:
-        from station.visualization import add_visualization
+        from coupled_dmp.station.visualization import add_visualization
 
         add_visualization(builder, plant, scene_graph, meshcat, scenario.visualization)
 

@@ -10,7 +10,7 @@
   optional via point (``motion.via_m``), and the fixed tool orientation (default: the tool's at
   q0); a given start or orientation must agree with the arm's initial pose (the arm starts
   there), within ``START_TOLERANCE_M`` and ``ORIENTATION_TOLERANCE_DEG``;
-- the 3-DOF ``Dmp`` fitted to the minimum-jerk demonstration from start to goal;
+- the 3-DOF ``DMP`` fitted to the minimum-jerk demonstration from start to goal;
 - the gain check of the Appendix (``controllers.stability.check_gains``) for every coupled arm,
   at the controller period;
 - the reachability of the uncoupled DMP path with the fixed orientation
@@ -30,11 +30,12 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame
 from pydrake.systems.framework import Context
 
-from controllers.diff_ik import require_reachable
-from controllers.dmp import Dmp, minimum_jerk
-from controllers.stability import GainCheck, check_gains
-from station.scenario import ArmTaskConfig, MotionConfig, Scenario, validate_scenario
-from station.station import make_controller_plant, tool_model_name
+from coupled_dmp.controllers.coupling import level_c2
+from coupled_dmp.controllers.dmp import DMP, minimum_jerk, minimum_jerk_via
+from coupled_dmp.controllers.stability import GainCheck, check_gains
+from coupled_dmp.station.kinematics import require_reachable
+from coupled_dmp.station.scenario import ArmTaskConfig, MotionConfig, Scenario
+from coupled_dmp.station.station import make_controller_plant, tool_model_name
 
 #: Sample rate of the minimum-jerk demonstrations the DMPs are fitted to (Hz).
 DEMONSTRATION_RATE_HZ = 1000.0
@@ -60,7 +61,7 @@ class ArmPlan:
         tool_frame: the tool's ``tool_tip`` frame in ``controller_plant``.
         start_m, goal_m: the DMP's start and goal (3,).
         orientation: the fixed tool orientation R_WT.
-        dmp: the fitted 3-DOF DMP (``DmpSystem`` steps this object).
+        dmp: the fitted 3-DOF DMP (``DMPSystem`` steps this object).
         gain_check: the passed ``check_gains`` result; None for an uncoupled arm or a leader.
     """
 
@@ -72,7 +73,7 @@ class ArmPlan:
     start_m: np.ndarray
     goal_m: np.ndarray
     orientation: RotationMatrix
-    dmp: Dmp
+    dmp: DMP
     gain_check: GainCheck | None
     _plant_context: Context
 
@@ -92,27 +93,33 @@ class ArmPlan:
         return positions
 
 
-def fit_motion_dmp(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray) -> Dmp:
-    """The 3-DOF DMP of ``motion`` fitted to its demonstration from ``start_m`` to ``goal_m``.
+def motion_goal(motion: MotionConfig, start_m: np.ndarray) -> np.ndarray:
+    """The DMP's goal (m, world): ``motion.goal_m``, or the start plus ``motion.displacement_m``."""
+    if motion.goal_m is not None:
+        return np.asarray(motion.goal_m, dtype=float)
+    return np.asarray(start_m, dtype=float) + np.asarray(motion.displacement_m, dtype=float)
 
-    The demonstration is the minimum-jerk path over ``motion.duration_s``, sampled at
-    ``DEMONSTRATION_RATE_HZ``; with ``motion.via_m`` two of them joined at rest: start to
-    ``via_m`` in ``via_time_s``, then ``via_m`` to the goal. The fit sets tau to the duration.
-    """
+
+def demonstration(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray,
+                  times_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(y, yd, ydd)`` (m, m/s, m/s^2; world), shape (n, 3), of ``motion``'s demonstration at
+    ``times_s``: minimum jerk from ``start_m`` to ``goal_m`` in ``motion.duration_s``, through
+    ``motion.via_m`` (at rest there) at ``motion.via_time_s`` when given."""
+    duration = float(motion.duration_s)
+    if motion.via_m is None:
+        return minimum_jerk(start_m, goal_m, duration, times_s)
+    return minimum_jerk_via(start_m, motion.via_m, float(motion.via_time_s), goal_m, duration,
+                            times_s)
+
+
+def fit_motion_dmp(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray) -> DMP:
+    """The 3-DOF DMP of ``motion`` fitted to its :func:`demonstration` from ``start_m`` to
+    ``goal_m``, sampled at ``DEMONSTRATION_RATE_HZ``; the fit sets tau to the duration."""
     duration = float(motion.duration_s)
     n_samples = max(round(duration * DEMONSTRATION_RATE_HZ), 2) + 1
     t = np.linspace(0.0, duration, n_samples)
-    if motion.via_m is None:
-        y, yd, ydd = minimum_jerk(start_m, goal_m, duration, t)
-    else:
-        # Each segment is held at its ends outside its own time span, so the sum minus the via
-        # point is the first segment until via_time_s and the second one after it.
-        via, via_time = np.asarray(motion.via_m, dtype=float), float(motion.via_time_s)
-        first = minimum_jerk(start_m, via, via_time, t)
-        second = minimum_jerk(via, goal_m, duration - via_time, t - via_time)
-        y = first[0] + second[0] - via
-        yd, ydd = first[1] + second[1], first[2] + second[2]
-    dmp = Dmp(3, n_kernels=motion.n_kernels, alpha_z=motion.alpha_z, beta_z=motion.beta_z,
+    y, yd, ydd = demonstration(motion, start_m, goal_m, t)
+    dmp = DMP(3, n_kernels=motion.n_kernels, alpha_z=motion.alpha_z, beta_z=motion.beta_z,
               alpha_x=motion.alpha_x)
     return dmp.fit(t, y, yd, ydd)
 
@@ -122,7 +129,7 @@ def plan_task(scenario: Scenario, label: str = "scenario",
     """Resolve and check the task of ``scenario``; one plan per arm in ``scenario.task.arms``.
 
     Args:
-        scenario: the scenario (validated here first; not modified).
+        scenario: a valid scenario (as ``load_scenario`` returns it; not modified).
         label: the scenario's name, for error messages.
         check_reachability: also run the reachability check of the DMP paths (~0.1-0.3 s per arm).
 
@@ -130,7 +137,6 @@ def plan_task(scenario: Scenario, label: str = "scenario",
         ValueError: a bad field (naming it and its value), gains that make the coupled loop
             unstable at the controller period, or a path point out of reach.
     """
-    validate_scenario(scenario, label)
     if not scenario.task.arms:
         raise ValueError(f"scenario {label!r}: task.arms is empty: the scenario has no task "
                          "to run (add task.arms.<arm>.motion ...)")
@@ -188,10 +194,7 @@ def _plan_arm(scenario: Scenario, arm_name: str, arm_task: ArmTaskConfig) -> Arm
                 f"{np.round(initial, 2).tolist()} deg, got {motion.orientation_rpy_deg!r}, "
                 f"{angle:.1f} deg away")
         orientation = given_rotation
-    if motion.goal_m is not None:
-        goal = np.asarray(motion.goal_m, dtype=float)
-    else:
-        goal = start + np.asarray(motion.displacement_m, dtype=float)
+    goal = motion_goal(motion, start)
     dmp = fit_motion_dmp(motion, start, goal)
     return ArmPlan(arm_name, arm_task, q0, plant, tool_frame, start, goal, orientation, dmp,
                    None, context)
@@ -210,7 +213,7 @@ def _check_gains(scenario: Scenario, arm_name: str, plan: ArmPlan) -> GainCheck 
                     and float(other_task.coupling.leader_follower) > 0.0):
                 coupled_pair = True
     motion = plan.task.motion
-    c2 = float(coupling.c2) if coupling.level == "velocity_acceleration" else 0.0
+    c2 = level_c2(coupling.level, coupling.c2)
     return check_gains(
         motion.alpha_z, motion.beta_z, motion.duration_s, leader_follower * float(coupling.c),
         float(coupling.stiffness_n_per_m), c2, dt=1.0 / scenario.controller_rate_hz,

@@ -1,0 +1,3 @@
+"""Drake LeafSystems that wrap the numpy core: ``DMPSystem`` (one DMP per arm, its pose output),
+``CouplingSystem`` with its force sources, and ``ILCMemorySystem`` (the learned coupling over the
+phase). They import Drake; the core in ``coupled_dmp.controllers`` does not."""

@@ -1,0 +1,383 @@
+"""``CouplingSystem``: the coupling terms (C_v, C_a) of one arm's DMP, from that arm's ports.
+
+One system per arm, with no central controller: an arm that is coupled to the other reads the
+other tool's pose (virtual spring) or its own wrist force (measured force along a carried object),
+never the other arm's DMP. Per coupled world axis, with ``lf`` this arm's leader-follower factor::
+
+    F    force on this tool along the axis (N), from the configured source:
+         MeasuredForce   the environment's (or the carried object's) force on the tool, world frame
+         VirtualSpring   F = k (d_d - (p - p_other)), Eq. (14) seen from this arm (Eq. 15 for the
+                         other: its own VirtualSpring with -d_d gives -F)
+         VirtualSurface  F = k d, Eq. (10), from ``coupling.virtual_environment_force``
+    e    = F - F_d                  force error (N), F_d from a ``ForceSchedule`` over time or phase
+    C    = lf (c e + F_c)           Eqs. (18)/(21) with Eq. (22); F_c the ILC's learned coupling (m)
+    C_v, C_a from ``ForceCoupling`` at its level: velocity (Eq. 9) C_v = C; velocity_acceleration
+         (Eqs. 11-13) C_v = C, C_a = c2 dC/dt (backward difference over one period, zero on the
+         first sample of an epoch); acceleration (Eq. 6) C_a = C.
+    C_a += obstacle avoidance (``coupling.ObstacleAvoidance``, all three axes) when configured.
+
+The force is signed so that ``c e`` pushes the tool away from the contact (Eq. 9): a force of the
+environment on the tool along +z (a table below the tool) with c > 0 moves the DMP up.
+Uncoupled axes (``coupled_axes`` False) get zero C and zero error; obstacle avoidance is not masked.
+
+Timing: the outputs are direct feedthrough of the inputs at the sample time ``t_k`` and of the
+state ``C_{k-1}``; a periodic discrete update at ``rate_hz`` (the DMP's rate) stores ``C_k``. The
+DMP's update at ``t_k`` therefore uses ``C_k`` and ``C_a = c2 (C_k - C_{k-1}) / dt``, exactly the
+core's order (``ForceCoupling`` called once per step with this step's force). Only the
+velocity_acceleration level uses ``C_{k-1}``; at the other levels nothing is stored, which saves
+a Python call per sample.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+from pydrake.systems.framework import Context, DiscreteValues, LeafSystem, ValueProducer
+
+from coupled_dmp.controllers._validation import as_finite_array, require_positive
+from coupled_dmp.controllers.coupling import (
+    ForceCoupling,
+    ObstacleAvoidance,
+    virtual_environment_force,
+)
+from coupled_dmp.controllers.force_sources import (
+    CARTESIAN_DOFS,
+    ForceSchedule,
+    ForceSource,
+    MeasuredForce,
+    VirtualSpring,
+    VirtualSurface,
+)
+from coupled_dmp.controllers.wrench import FORCE_W, WRENCH_SIZE
+
+
+# ---------------------------------------------------------------------- the system
+class CouplingSystem(LeafSystem):
+    """(C_v, C_a) and the force error e of one arm, from port inputs (see the module docstring).
+
+    Input ports, declared only when the configuration needs them (all then required):
+
+    - ``wrench`` (12): the station's ``<arm>.wrench`` (``coupled_dmp.controllers.wrench``), for ``MeasuredForce``.
+    - ``tool_pose`` (abstract ``RigidTransform`` X_WT, m): this tool, for ``VirtualSpring`` and
+      ``VirtualSurface``.
+    - ``other_tool_pose`` (abstract ``RigidTransform`` X_WT, m): the other arm's tool, for
+      ``VirtualSpring``.
+    - ``phase`` (1): the DMP phase x, for a ``ForceSchedule`` over the phase.
+    - ``learned_coupling`` (3): F_c (m) from ``ILCMemorySystem``, when ``learned_coupling=True``.
+    - ``dmp_position`` (3, m) and ``dmp_velocity`` (3, m/s): the DMP's ``position`` and
+      ``velocity`` outputs, when ``obstacle_avoidance`` is given.
+
+    Output ports (world frame, per axis):
+
+    - ``velocity_coupling`` (3): C_v (m).
+    - ``acceleration_coupling`` (3): C_a (m).
+    - ``error`` (3): e = F - F_d (N), zero on uncoupled axes, for the ILC to record (not scaled by
+      ``lf``: a leader with lf = 0 still reports its error).
+
+    State: ``previous_coupling`` (3, the last C, m) and ``has_previous`` (1, 0 or 1), written by
+    a periodic discrete update at ``rate_hz`` at the velocity_acceleration level (the only one
+    whose outputs depend on them; at the others they stay zero and there is no update);
+    ``reset(context)`` starts an epoch (zero derivative on its first sample).
+
+    Args:
+        force_coupling: the core's ``ForceCoupling`` with n_dofs = 3 (gains c in m/N, c2 in s,
+            and the level); copied, the copy's previous coupling is loaded from the context at
+            each evaluation.
+        rate_hz: controller rate (Hz), equal to the DMP's; the derivative uses dt = 1 / rate_hz.
+        force_source: ``MeasuredForce()``, ``VirtualSpring(...)`` or ``VirtualSurface(...)``.
+        desired_force: F_d (N, world): a scalar, a (3,) vector or a ``ForceSchedule``.
+        coupled_axes: boolean mask (3,) of the world axes that are coupled; all by default.
+        leader_follower: lf of this arm, in [0, 1]: 1 adapts, 0 leads (zero force coupling).
+        learned_coupling: declare the ``learned_coupling`` input and add F_c (needs c > 0: the
+            learned term enters ``ForceCoupling`` as the force F_c / c).
+        obstacle_avoidance: the core's ``ObstacleAvoidance`` for an arm that avoids obstacles.
+    """
+
+    def __init__(
+        self,
+        force_coupling: ForceCoupling,
+        rate_hz: float,
+        force_source: ForceSource,
+        desired_force: ForceSchedule | np.ndarray | float = 0.0,
+        coupled_axes: np.ndarray | tuple[bool, bool, bool] | None = None,
+        leader_follower: float = 1.0,
+        learned_coupling: bool = False,
+        obstacle_avoidance: ObstacleAvoidance | None = None,
+    ):
+        super().__init__()
+        if not isinstance(force_coupling, ForceCoupling):
+            raise ValueError(
+                f"force_coupling must be a ForceCoupling, got {type(force_coupling).__name__}"
+            )
+        if force_coupling.n_dofs != CARTESIAN_DOFS:
+            raise ValueError(
+                f"force_coupling must have n_dofs={CARTESIAN_DOFS}, got {force_coupling.n_dofs}"
+            )
+        if not isinstance(force_source, (MeasuredForce, VirtualSpring, VirtualSurface)):
+            raise ValueError(
+                "force_source must be MeasuredForce, VirtualSpring or VirtualSurface, got "
+                f"{type(force_source).__name__}"
+            )
+        if learned_coupling and force_coupling.c <= 0.0:
+            raise ValueError(
+                f"learned_coupling needs force_coupling.c > 0, got c={force_coupling.c!r}"
+            )
+        if obstacle_avoidance is not None and not isinstance(
+            obstacle_avoidance, ObstacleAvoidance
+        ):
+            raise ValueError(
+                "obstacle_avoidance must be an ObstacleAvoidance or None, got "
+                f"{type(obstacle_avoidance).__name__}"
+            )
+        self._rate_hz = require_positive("rate_hz", rate_hz)
+        self._time_step = 1.0 / self._rate_hz
+        self._force_source = force_source
+        self._desired_force = (
+            desired_force
+            if isinstance(desired_force, ForceSchedule)
+            else ForceSchedule.constant(desired_force)
+        )
+        self._coupled_axes = _axis_mask(coupled_axes)
+        self._leader_follower = _unit_interval("leader_follower", leader_follower)
+        self._learned_coupling = bool(learned_coupling)
+        self._obstacle_avoidance = obstacle_avoidance
+        self._force_coupling = copy.deepcopy(force_coupling)
+        # Floats for ``_calc_terms``: the mask, a constant F_d, the virtual spring's constants.
+        self._mask = self._coupled_axes.tolist()
+        self._constant_desired = (
+            self._desired_force.values[0].tolist()
+            if self._desired_force.breaks.size == 1
+            else None
+        )
+        if isinstance(force_source, VirtualSpring):
+            self._spring = (
+                force_source.stiffness.tolist(),
+                force_source.desired_distance.tolist(),
+            )
+        # Arm the copy: after any call its "has a previous value" flag stays set, so loading the
+        # previous coupling from the context (attribute ``coupling``) is all a later call needs.
+        self._force_coupling(np.zeros(CARTESIAN_DOFS), self._time_step)
+
+        prerequisites = {self.xd_ticket()}
+        self._wrench_port = None
+        self._tool_pose_port = None
+        self._other_tool_pose_port = None
+        if isinstance(force_source, MeasuredForce):
+            self._wrench_port = self.DeclareVectorInputPort("wrench", WRENCH_SIZE)
+            prerequisites.add(self._wrench_port.ticket())
+        else:
+            self._tool_pose_port = self.DeclareAbstractInputPort(
+                "tool_pose", AbstractValue.Make(RigidTransform())
+            )
+            prerequisites.add(self._tool_pose_port.ticket())
+            if isinstance(force_source, VirtualSpring):
+                self._other_tool_pose_port = self.DeclareAbstractInputPort(
+                    "other_tool_pose", AbstractValue.Make(RigidTransform())
+                )
+                prerequisites.add(self._other_tool_pose_port.ticket())
+        self._phase_port = None
+        if self._desired_force.variable == "phase":
+            self._phase_port = self.DeclareVectorInputPort("phase", 1)
+            prerequisites.add(self._phase_port.ticket())
+        elif self._desired_force.breaks.size > 1:
+            prerequisites.add(self.time_ticket())
+        self._learned_coupling_port = None
+        if self._learned_coupling:
+            self._learned_coupling_port = self.DeclareVectorInputPort(
+                "learned_coupling", CARTESIAN_DOFS
+            )
+            prerequisites.add(self._learned_coupling_port.ticket())
+        self._dmp_position_port = None
+        self._dmp_velocity_port = None
+        if obstacle_avoidance is not None:
+            self._dmp_position_port = self.DeclareVectorInputPort("dmp_position", CARTESIAN_DOFS)
+            self._dmp_velocity_port = self.DeclareVectorInputPort("dmp_velocity", CARTESIAN_DOFS)
+            prerequisites.add(self._dmp_position_port.ticket())
+            prerequisites.add(self._dmp_velocity_port.ticket())
+
+        self._previous_index = self.DeclareDiscreteState(CARTESIAN_DOFS)
+        self._has_previous_index = self.DeclareDiscreteState(1)
+        # Only C_a = c2 dC/dt needs the previous C; other levels store nothing (no Python call
+        # per sample for an update whose result no output reads).
+        self._uses_previous = self._force_coupling.level == "velocity_acceleration"
+        if self._uses_previous:
+            self.DeclarePeriodicDiscreteUpdateEvent(
+                period_sec=self._time_step, offset_sec=0.0, update=self._store_coupling
+            )
+
+        # One calculation per sample, rows [C_v, C_a, e, C] (lists of floats); the three outputs
+        # copy rows of it.
+        self._terms = self.DeclareCacheEntry(
+            "coupling terms [C_v, C_a, error, C]",
+            ValueProducer(
+                allocate=lambda: AbstractValue.Make([[0.0] * CARTESIAN_DOFS] * 4),
+                calc=self._calc_terms,
+            ),
+            prerequisites_of_calc=prerequisites,
+        )
+        terms_ticket = {self._terms.ticket()}
+        for row, name in enumerate(("velocity_coupling", "acceleration_coupling", "error")):
+            self.DeclareVectorOutputPort(
+                name,
+                CARTESIAN_DOFS,
+                lambda context, output, row=row: output.SetFromVector(
+                    self._terms.Eval(context)[row]
+                ),
+                prerequisites_of_calc=terms_ticket,
+            )
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def rate_hz(self) -> float:
+        """Controller rate (Hz)."""
+        return self._rate_hz
+
+    @property
+    def force_coupling(self) -> ForceCoupling:
+        """This system's copy of the core ``ForceCoupling`` (gains and level)."""
+        return self._force_coupling
+
+    # ------------------------------------------------------------------ epochs
+    def reset(self, context: Context) -> None:
+        """Start an epoch in ``context`` (this system's): forget the previous coupling."""
+        self.ValidateContext(context)
+        state = context.get_mutable_discrete_state()
+        state.get_mutable_vector(self._previous_index).SetZero()
+        state.get_mutable_vector(self._has_previous_index).SetAtIndex(0, 0.0)
+
+    # ------------------------------------------------------------------ callbacks
+    def _force(self, context: Context) -> np.ndarray:
+        source = self._force_source
+        if isinstance(source, MeasuredForce):
+            return self._wrench_port.Eval(context)[FORCE_W]
+        position = self._tool_pose_port.Eval(context).translation()
+        if isinstance(source, VirtualSpring):
+            other = self._other_tool_pose_port.Eval(context).translation()
+            return source.stiffness * (source.desired_distance - (position - other))
+        return virtual_environment_force(
+            position, source.surface, source.stiffness, source.free_side
+        )
+
+    def _calc_terms(self, context: Context, value: AbstractValue) -> None:
+        # The module docstring's formulas, those of ForceCoupling included, element by element on
+        # Python floats: the same operations in the same order as ``_calc_terms_with_core``, so
+        # the same numbers bit for bit. Between two plant steps every numpy call on a 3-vector
+        # runs from cold caches (~20 us each in the closed loop, the plant's next step included),
+        # so the controller sample stays clear of numpy's machinery.
+        if self._phase_port is not None:
+            desired = self._desired_force(float(self._phase_port.Eval(context)[0])).tolist()
+        elif self._constant_desired is not None:
+            desired = self._constant_desired
+        else:
+            desired = self._desired_force(context.get_time()).tolist()
+        mask = self._mask
+        error = [
+            force - wanted if coupled else 0.0
+            for force, wanted, coupled in zip(self._force_values(context), desired, mask)
+        ]
+        force_coupling = self._force_coupling
+        gain = force_coupling.c
+        drive = error
+        if self._learned_coupling:
+            # C = c e + F_c, fed to ForceCoupling (C = c * force) as the force e + F_c / c.
+            learned = self._learned_coupling_port.Eval(context).tolist()
+            drive = [
+                e + (f_c if coupled else 0.0) / gain
+                for e, f_c, coupled in zip(drive, learned, mask)
+            ]
+        leader_follower = self._leader_follower
+        coupling = [gain * (leader_follower * d) for d in drive]
+        if not math.isfinite(sum(coupling)):  # the core's checks name the culprit
+            self._calc_terms_with_core(context, value)
+            return
+        zeros = [0.0] * CARTESIAN_DOFS
+        if force_coupling.level == "velocity":
+            velocity, acceleration = coupling, zeros
+        elif force_coupling.level == "acceleration":
+            velocity, acceleration = zeros, coupling
+        else:
+            velocity, acceleration = coupling, zeros
+            if context.get_discrete_state(self._has_previous_index).GetAtIndex(0) > 0.0:
+                previous = context.get_discrete_state(self._previous_index).value().tolist()
+                step, c2 = self._time_step, force_coupling.c2
+                acceleration = [c2 * ((now - before) / step)
+                                for now, before in zip(coupling, previous)]
+        if self._obstacle_avoidance is not None:
+            avoidance = self._obstacle_avoidance(
+                self._dmp_position_port.Eval(context), self._dmp_velocity_port.Eval(context)
+            ).tolist()
+            acceleration = [a + o for a, o in zip(acceleration, avoidance)]
+        value.set_value([velocity, acceleration, error, coupling])
+
+    def _force_values(self, context: Context) -> list[float]:
+        """``_force`` as floats."""
+        source = self._force_source
+        if isinstance(source, MeasuredForce):
+            return self._wrench_port.Eval(context).tolist()[FORCE_W]
+        if isinstance(source, VirtualSpring):
+            stiffness, desired_distance = self._spring
+            position = self._tool_pose_port.Eval(context).translation().tolist()
+            other = self._other_tool_pose_port.Eval(context).translation().tolist()
+            return [k * (d - (p - q)) for k, d, p, q in
+                    zip(stiffness, desired_distance, position, other)]
+        return self._force(context).tolist()
+
+    def _calc_terms_with_core(self, context: Context, value: AbstractValue) -> None:
+        """``_calc_terms`` through the numpy core (``ForceCoupling``), with its checks."""
+        schedule = self._desired_force
+        if self._phase_port is not None:
+            desired = schedule(float(self._phase_port.Eval(context)[0]))
+        else:
+            desired = schedule(context.get_time())
+        mask = self._coupled_axes
+        error = np.where(mask, self._force(context) - desired, 0.0)
+        force_coupling = self._force_coupling
+        drive = error
+        if self._learned_coupling:
+            # C = c e + F_c, fed to ForceCoupling (C = c * force) as the force e + F_c / c.
+            learned = self._learned_coupling_port.Eval(context)
+            drive = error + np.where(mask, learned, 0.0) / force_coupling.c
+        drive = self._leader_follower * drive
+        if self._uses_previous:  # the other levels' outputs do not depend on it
+            if context.get_discrete_state(self._has_previous_index).GetAtIndex(0) > 0.0:
+                force_coupling.coupling = context.get_discrete_state(
+                    self._previous_index
+                ).value().copy()
+            else:
+                force_coupling.reset()
+        velocity_coupling, acceleration_coupling = force_coupling(drive, self._time_step)
+        if self._obstacle_avoidance is not None:
+            acceleration_coupling = acceleration_coupling + self._obstacle_avoidance(
+                self._dmp_position_port.Eval(context), self._dmp_velocity_port.Eval(context)
+            )
+        value.set_value([velocity_coupling.tolist(), acceleration_coupling.tolist(),
+                         error.tolist(), force_coupling.coupling.tolist()])
+
+    def _store_coupling(self, context: Context, discrete_state: DiscreteValues) -> None:
+        discrete_state.get_mutable_vector(self._previous_index).SetFromVector(
+            self._terms.Eval(context)[3]
+        )
+        discrete_state.get_mutable_vector(self._has_previous_index).SetAtIndex(0, 1.0)
+
+
+def _axis_mask(value: np.ndarray | tuple[bool, bool, bool] | None) -> np.ndarray:
+    if value is None:
+        return np.ones(CARTESIAN_DOFS, dtype=bool)
+    mask = np.asarray(value)
+    if mask.dtype != bool or mask.shape != (CARTESIAN_DOFS,):
+        raise ValueError(
+            f"coupled_axes must be a boolean array of shape ({CARTESIAN_DOFS},), got dtype "
+            f"{mask.dtype} and shape {mask.shape}"
+        )
+    return mask.copy()
+
+
+def _unit_interval(name: str, value: float) -> float:
+    number = float(as_finite_array(name, value, ()))
+    if not 0.0 <= number <= 1.0:
+        raise ValueError(f"{name} must lie in [0, 1], got {value!r}")
+    return number

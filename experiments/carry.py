@@ -1,0 +1,588 @@
+"""Analysis of the bimanual carry with obstacle avoidance (Gams et al., IROS 2013, Sec. IV-C).
+
+Two arms hold a rigid bar (as in the ``hold-bar`` station, a weld joint to the left grip and a
+SAP weld constraint to the right one, here with the grips pointing forward) while moving up on
+identical vertical paths; the left arm leads and avoids an obstacle (and in
+``bimanual-carry-two-obstacles`` the follower avoids one too), the right one follows through the
+force it measures along the bar, learned over epochs by ILC. This module is the scenarios'
+``task.analysis`` ("carry"), see ``station.analysis`` and ``station/scenarios.yaml``.
+
+Per epoch (:func:`epoch_metrics`, from the arrays of ``epoch_NNN.npz``):
+
+- ``peak_bar_force_N``: the largest |axial force| in the bar over the epoch. The axial force is
+  taken from both wrists: ``(F_L . a - F_R . a) / 2`` (N, compression positive), with ``F`` the
+  force of the bar on each tool (``<arm>.wrist_force_n``, world) and ``a`` the bar's axis (unit,
+  world, from the right grip to the left one: the line through the two measured grip positions,
+  see :func:`bar_axes`). The two wrists' readings along the axis differ by the mass beyond the
+  sensors (bar and grips) times its acceleration along it; their mean difference cancels that.
+- ``peak_torque_Nm``: the largest |torque about world z|, the mean of the two wrists' z torques
+  (``<arm>.wrist_torque_nm[:, 2]``, about each tool_tip, N m): the bar turning about the
+  vertical axis against the orientation both arms hold.
+- ``min_obstacle_clearance_m``: the smallest signed distance (m; negative = penetration, a
+  collision) between any geometry of the arms, tools and the bar and any obstacle over the epoch,
+  with ``obstacle_clearance_m`` per obstacle and the geometry and time of each minimum. Computed
+  exactly, not from a bounding shape: the logged joint positions (``<arm>.joint_positions_rad``,
+  at the controller samples) are set on a plant of the scenario's station (the bar follows the
+  grip it is welded to by a joint; a free bar takes its logged pose) and SceneGraph's
+  ``ComputeSignedDistancePairClosestPoints`` is asked for every (obstacle, geometry) pair, every
+  ``CLEARANCE_STRIDE_S`` of the epoch and then at every sample within ``CLEARANCE_REFINE_S`` of
+  each coarse sample that came within ``CLEARANCE_REFINE_M`` of the coarse minimum.
+- per arm (``carry_arms``): the peaks of its own axial force and z torque, and its largest
+  deviation from the original straight path in x and y (m, measured tool_tip); ``peak_bar_yaw_deg``
+  (the bar's turn about z from the y axis).
+
+:func:`draw_figures` draws ``<scenario name>.png`` (Fig. 8's y-z view of the paths beside
+Fig. 10's 3-D view, the force along the bar and the torque per epoch); :data:`TARGETS` and
+:func:`evaluate` serve ``bench/experiments.py``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle
+from matplotlib.ticker import MaxNLocator
+from pydrake.common.eigen_geometry import Quaternion
+from pydrake.common.yaml import yaml_dump_typed
+from pydrake.geometry import GeometryId, SceneGraph
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import ModelInstanceIndex, RigidBody
+from pydrake.systems.framework import Context, Diagram
+
+from coupled_dmp.experiments.plotting import FINAL_COLOUR, save_figure
+from coupled_dmp.experiments.targets import EPOCHS
+from coupled_dmp.station.scenario import Scenario
+from coupled_dmp.station.station import make_station_parts, tool_model_name
+from coupled_dmp.station.task import motion_goal
+
+#: The paper's targets, one line per scenario.
+TARGETS: dict[str, str] = {
+    "bimanual-carry": f"peak force along the bar in epoch {EPOCHS['bimanual-carry']} at most "
+    "25 % of epoch 1, and no collision with the obstacle (clearance > 0 in every epoch)",
+    "bimanual-carry-two-obstacles": "as bimanual-carry with both obstacles (peak bar force in "
+    f"epoch {EPOCHS['bimanual-carry-two-obstacles']} <= 25 % of epoch 1, no collision), and the "
+    "torque about the vertical axis reported per epoch",
+}
+#: Epoch whose peak force is compared with epoch 1's (the paper's 7 movements).
+TARGET_EPOCH = EPOCHS["bimanual-carry"]
+#: Largest allowed ratio of the peak bar force in ``TARGET_EPOCH`` to that in epoch 1.
+FORCE_RATIO_TARGET = 0.25
+#: Spacing of the coarse pass of the clearance computation (s).
+CLEARANCE_STRIDE_S = 0.1
+#: Half-width of the window around each coarse minimum searched at every sample (s).
+CLEARANCE_REFINE_S = 0.25
+#: Coarse samples within this of the coarse minimum (m) are all refined.
+CLEARANCE_REFINE_M = 0.005
+#: The bars drawn between the two grips in the path plots, every this many seconds (s).
+BAR_EVERY_S = 5.0
+#: Shift of each arm's path towards the centre in the y-z plot (m), as the paper's Fig. 8 does
+#: (0.2 m there) to make the small lateral deviations visible.
+PLOT_SHIFT_M = 0.3
+
+_LEADER_COLOUR = "tab:blue"
+_FOLLOWER_COLOUR = "tab:green"
+_ORIGINAL_COLOUR = "tab:red"
+
+
+# ---------------------------------------------------------------------- the station's geometry
+@dataclass
+class _ClearanceScene:
+    """A station plant and its SceneGraph, to evaluate poses and distances at logged joints."""
+
+    # The station Diagram (controllers included; only the plant and SceneGraph are used).
+    diagram: Diagram
+    # Its plant and SceneGraph, the Diagram's context and theirs inside it.
+    plant: MultibodyPlant
+    scene_graph: SceneGraph
+    context: Context
+    plant_context: Context
+    scene_graph_context: Context
+    # Model instance per arm.
+    arm_instances: dict[str, ModelInstanceIndex]
+    # Free bodies (their poses come from the epoch's arrays) by name.
+    free_bodies: dict[str, RigidBody]
+    # Proximity geometries of every obstacle, by obstacle name.
+    obstacle_geometries: dict[str, list[GeometryId]]
+    # Proximity geometries of the arms, tools and bars, with their names.
+    moving_geometries: list[tuple[GeometryId, str]]
+
+
+_SCENES: dict[str, _ClearanceScene] = {}
+
+
+def _scene(scenario: Scenario) -> _ClearanceScene:
+    """The clearance scene of ``scenario``, built once per distinct station."""
+    key = yaml_dump_typed(scenario)
+    if key in _SCENES:
+        return _SCENES[key]
+    parts = make_station_parts(scenario)
+    plant, scene_graph = parts.plant, parts.scene_graph
+    context = parts.diagram.CreateDefaultContext()
+    inspector = scene_graph.model_inspector()
+
+    def geometries(instance_name: str) -> list[GeometryId]:
+        """The proximity (collision) geometries of a model instance's bodies."""
+        instance = plant.GetModelInstanceByName(instance_name)
+        ids = []
+        for body_index in plant.GetBodyIndices(instance):
+            ids.extend(plant.GetCollisionGeometriesForBody(plant.get_body(body_index)))
+        return ids
+
+    def label(geometry: GeometryId) -> str:
+        """``<model instance>::<body>/<geometry>``, e.g. ``left::iiwa_link_7/shell``."""
+        body = plant.GetBodyFromFrameId(inspector.GetFrameId(geometry))
+        local = inspector.GetName(geometry).rpartition("::")[2]
+        return f"{plant.GetModelInstanceName(body.model_instance())}::{body.name()}/{local}"
+
+    moving = [(geometry, label(geometry))
+              for name in [*scenario.arms, *[tool_model_name(arm) for arm in scenario.arms],
+                           *scenario.bars]
+              for geometry in geometries(name)]
+    scene = _ClearanceScene(
+        diagram=parts.diagram,
+        plant=plant,
+        scene_graph=scene_graph,
+        context=context,
+        plant_context=plant.GetMyMutableContextFromRoot(context),
+        scene_graph_context=scene_graph.GetMyContextFromRoot(context),
+        arm_instances={arm: plant.GetModelInstanceByName(arm) for arm in scenario.arms},
+        free_bodies=dict(parts.free_bodies),
+        obstacle_geometries={name: geometries(name) for name in scenario.obstacles},
+        moving_geometries=moving,
+    )
+    _SCENES[key] = scene
+    return scene
+
+
+def _set_sample(scene: _ClearanceScene, arrays: dict[str, np.ndarray], index: int) -> None:
+    """Put the scene's plant at sample ``index`` of an epoch: joints and free objects' poses."""
+    plant, plant_context = scene.plant, scene.plant_context
+    for arm, instance in scene.arm_instances.items():
+        key = f"{arm}.joint_positions_rad"
+        if key in arrays:
+            plant.SetPositions(plant_context, instance, arrays[key][index])
+    for name, body in scene.free_bodies.items():
+        position_key, quaternion_key = f"{name}.position_m", f"{name}.quaternion_wxyz"
+        if position_key in arrays and quaternion_key in arrays:
+            quaternion = arrays[quaternion_key][index]
+            pose = RigidTransform(Quaternion(quaternion / np.linalg.norm(quaternion)),
+                                  arrays[position_key][index])
+            plant.SetFloatingBaseBodyPoseInWorldFrame(plant_context, body, pose)
+
+
+def _distances(scene: _ClearanceScene, arrays: dict[str, np.ndarray], index: int,
+               obstacle: str) -> tuple[float, str]:
+    """(smallest signed distance (m), the geometry's name) between ``obstacle`` and the arms,
+    tools and bars at sample ``index``."""
+    _set_sample(scene, arrays, index)
+    query = scene.scene_graph.get_query_output_port().Eval(scene.scene_graph_context)
+    best, best_name = math.inf, ""
+    for obstacle_geometry in scene.obstacle_geometries[obstacle]:
+        for geometry, name in scene.moving_geometries:
+            distance = query.ComputeSignedDistancePairClosestPoints(
+                obstacle_geometry, geometry).distance
+            if distance < best:
+                best, best_name = distance, name
+    return float(best), best_name
+
+
+def obstacle_clearances(scenario: Scenario, arrays: dict[str, np.ndarray]
+                        ) -> dict[str, dict[str, Any]]:
+    """Per obstacle of ``scenario``: its smallest clearance over the epoch ``arrays``.
+
+    Returns ``{obstacle: {"clearance_m": d, "geometry": name, "time_s": t}}``, ``d`` the signed
+    distance (m, negative inside) from the obstacle to the nearest geometry of the arms, tools
+    and bars (``name``, SceneGraph's), at the sample time ``t`` (s). See the module docstring for
+    the search (coarse every ``CLEARANCE_STRIDE_S``, then every sample near each minimum).
+    """
+    times = np.asarray(arrays["time_s"], dtype=float)
+    if not scenario.obstacles or times.size == 0:
+        return {}
+    scene = _scene(scenario)
+    period = float(np.median(np.diff(times))) if times.size > 1 else CLEARANCE_STRIDE_S
+    stride = max(int(round(CLEARANCE_STRIDE_S / period)), 1)
+    window = max(int(round(CLEARANCE_REFINE_S / period)), 1)
+    coarse = sorted(set(range(0, times.size, stride)) | {times.size - 1})
+    results = {}
+    for obstacle in scenario.obstacles:
+        values = {index: _distances(scene, arrays, index, obstacle) for index in coarse}
+        lowest = min(value for value, _ in values.values())
+        near = [index for index in coarse if values[index][0] <= lowest + CLEARANCE_REFINE_M]
+        for centre in near:
+            for index in range(max(centre - window, 0), min(centre + window + 1, times.size)):
+                if index not in values:
+                    values[index] = _distances(scene, arrays, index, obstacle)
+        best = min(values, key=lambda index: values[index][0])
+        distance, name = values[best]
+        results[obstacle] = {"clearance_m": distance, "geometry": name,
+                             "time_s": float(times[best])}
+    return results
+
+
+# ---------------------------------------------------------------------- epoch metrics
+def _arm_sides(arms: dict[str, Any]) -> tuple[str, str]:
+    """(arm holding the bar's ``left_grip``, arm holding its ``right_grip``) of a scenario's
+    ``arms``, given as ``ArmConfig``s or as their YAML mappings (``summary.json``)."""
+    sides = {}
+    for name, arm in arms.items():
+        hold = arm.get("hold") if isinstance(arm, dict) else arm.hold
+        if hold:
+            frame = hold["object_frame"] if isinstance(hold, dict) else hold.object_frame
+            sides[frame] = name
+    if set(sides) != {"left_grip", "right_grip"}:
+        raise ValueError("the carry analysis needs both grips of a bar held (arms.<arm>.hold), "
+                         f"got {sorted(sides)}")
+    return sides["left_grip"], sides["right_grip"]
+
+
+def bar_axes(arrays: dict[str, np.ndarray], left: str = "left",
+             right: str = "right") -> np.ndarray:
+    """The bar's axis (unit, world) at every sample, shape (n, 3), from the right grip to the
+    left one: the grips sit on the bar's axis (its local y) and hold it rigidly, so the line
+    through the two measured tool_tip positions (``<arm>.measured_position_m``) is the axis."""
+    gap = arrays[f"{left}.measured_position_m"] - arrays[f"{right}.measured_position_m"]
+    return gap / np.linalg.norm(gap, axis=1)[:, None]
+
+
+def bar_force_and_torque(arrays: dict[str, np.ndarray], axes: np.ndarray,
+                         left: str = "left", right: str = "right"
+                         ) -> tuple[np.ndarray, np.ndarray]:
+    """The bar's axial force (N, compression positive) and the torque about world z (N m), each
+    the mean of the two wrists, at every sample; shapes (n,).
+
+    Args:
+        arrays: an epoch's arrays (``<arm>.wrist_force_n``, ``<arm>.wrist_torque_nm``: the bar's
+            wrench on each tool, world frame, about its tool_tip).
+        axes: the bar's axis (unit, world, from the ``right`` grip to the ``left`` one), (n, 3).
+        left, right: the arms holding the bar's left and right grip.
+    """
+    along_left = np.einsum("ij,ij->i", arrays[f"{left}.wrist_force_n"], axes)
+    along_right = np.einsum("ij,ij->i", arrays[f"{right}.wrist_force_n"], axes)
+    torque = 0.5 * (arrays[f"{left}.wrist_torque_nm"][:, 2]
+                    + arrays[f"{right}.wrist_torque_nm"][:, 2])
+    return 0.5 * (along_left - along_right), torque
+
+
+def _path_deviation(points: np.ndarray, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """Offsets (m) of ``points`` (n, 3) from the straight line through ``start`` and ``goal``,
+    perpendicular to it, shape (n, 3)."""
+    direction = np.asarray(goal, dtype=float) - start
+    relative = points - start
+    length = float(np.linalg.norm(direction))
+    if length == 0.0:
+        return relative
+    unit = direction / length
+    return relative - np.outer(relative @ unit, unit)
+
+
+def _original_ends(scenario: Scenario, arm: str, arrays: dict[str, np.ndarray]
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Start and goal (m) of the arm's straight original path."""
+    motion = scenario.task.arms[arm].motion
+    start = (np.asarray(motion.start_m, dtype=float) if motion.start_m is not None
+             else np.asarray(arrays[f"{arm}.desired_position_m"][0], dtype=float))
+    return start, motion_goal(motion, start)
+
+
+def _peak(values: np.ndarray, times: np.ndarray) -> tuple[float, float]:
+    """(largest |value|, its time (s)); (0, 0) for no samples."""
+    if values.size == 0:
+        return 0.0, 0.0
+    index = int(np.argmax(np.abs(values)))
+    return float(abs(values[index])), float(times[index])
+
+
+def epoch_metrics(scenario: Scenario, arrays: dict[str, np.ndarray]) -> dict[str, Any]:
+    """The carry figures of one epoch (see the module docstring); JSON-able.
+
+    Args:
+        scenario: the ``Scenario`` the epoch ran (both grips of a bar held).
+        arrays: the epoch's arrays, as saved in ``epoch_NNN.npz``.
+    """
+    left, right = _arm_sides(scenario.arms)
+    times = np.asarray(arrays["time_s"], dtype=float)
+    axes = bar_axes(arrays, left, right)
+    axial, torque = bar_force_and_torque(arrays, axes, left, right)
+    peak_force, peak_force_time = _peak(axial, times)
+    peak_torque, peak_torque_time = _peak(torque, times)
+    yaw = np.degrees(np.arctan2(-axes[:, 0], axes[:, 1]))
+    metrics: dict[str, Any] = {
+        "peak_bar_force_N": peak_force,
+        "peak_bar_force_time_s": peak_force_time,
+        "rms_bar_force_N": float(np.sqrt(np.mean(axial**2))) if axial.size else 0.0,
+        "peak_torque_Nm": peak_torque,
+        "peak_torque_time_s": peak_torque_time,
+        "peak_bar_yaw_deg": _peak(yaw, times)[0],
+    }
+    arms: dict[str, Any] = {}
+    for arm in (left, right):
+        along = np.einsum("ij,ij->i", arrays[f"{arm}.wrist_force_n"], axes)
+        entry: dict[str, Any] = {
+            "peak_force_along_bar_N": _peak(along, times)[0],
+            "peak_torque_z_Nm": _peak(arrays[f"{arm}.wrist_torque_nm"][:, 2], times)[0],
+        }
+        if arm in scenario.task.arms:
+            deviation = _path_deviation(arrays[f"{arm}.measured_position_m"],
+                                        *_original_ends(scenario, arm, arrays))
+            entry["max_deviation_x_m"] = float(np.abs(deviation[:, 0]).max(initial=0.0))
+            entry["max_deviation_y_m"] = float(np.abs(deviation[:, 1]).max(initial=0.0))
+        arms[arm] = entry
+    metrics["carry_arms"] = arms
+    clearances = obstacle_clearances(scenario, arrays)
+    if clearances:
+        metrics["min_obstacle_clearance_m"] = min(entry["clearance_m"]
+                                                  for entry in clearances.values())
+        for key, field_name in (("obstacle_clearance_m", "clearance_m"),
+                                ("obstacle_clearance_geometry", "geometry"),
+                                ("obstacle_clearance_time_s", "time_s")):
+            metrics[key] = {name: entry[field_name] for name, entry in clearances.items()}
+    return metrics
+
+
+def headline(record: dict[str, Any]) -> dict[str, str]:
+    """The carry figures of an epoch record for the progress bar."""
+    line = {"peak bar force": f"{record['peak_bar_force_N']:.2f} N",
+            "torque z": f"{record['peak_torque_Nm']:.2f} N m"}
+    if "min_obstacle_clearance_m" in record:
+        line["clearance"] = f"{record['min_obstacle_clearance_m'] * 1000:.1f} mm"
+    return line
+
+
+# ---------------------------------------------------------------------- targets
+def evaluate(summary: dict[str, Any]) -> dict[str, tuple[float | bool, str, bool]]:
+    """The target of :data:`TARGETS` for the run of ``summary`` (``summary.json``).
+
+    Returns ``{scenario name: (ratio, description, met)}``: ``ratio`` the peak bar force of
+    epoch ``TARGET_EPOCH`` (or of the last epoch, if fewer ran) over that of epoch 1; met when
+    ``TARGET_EPOCH`` epochs ran, the ratio is at most ``FORCE_RATIO_TARGET`` and no epoch came
+    closer than 0 m to an obstacle. The description gives the forces, the clearance and the
+    torque about z of every epoch.
+    """
+    name = summary.get("scenario_name") or "carry"
+    records = summary.get("epochs", [])
+    if not records:
+        return {name: (False, "no completed epoch", False)}
+    by_epoch = {int(record["epoch"]): record for record in records}
+    last = by_epoch.get(TARGET_EPOCH, records[-1])
+    first_force = float(by_epoch.get(1, records[0])["peak_bar_force_N"])
+    last_force = float(last["peak_bar_force_N"])
+    ratio = last_force / first_force if first_force > 0.0 else math.inf
+    clearances = [float(record["min_obstacle_clearance_m"]) for record in records
+                  if "min_obstacle_clearance_m" in record]
+    lowest = min(clearances) if clearances else math.inf
+    torques = ", ".join(f"{float(record['peak_torque_Nm']):.2f}" for record in records)
+    description = (
+        f"peak force along the bar of epoch {last['epoch']} over epoch 1's ({last_force:.2f} N "
+        f"/ {first_force:.2f} N; smallest obstacle clearance over {len(records)} epochs "
+        f"{1000.0 * lowest:.1f} mm; peak torque about z per epoch [{torques}] N m)")
+    met = (int(last["epoch"]) >= TARGET_EPOCH and ratio <= FORCE_RATIO_TARGET
+           and lowest > 0.0)
+    return {name: (float(ratio), description, bool(met))}
+
+
+# ---------------------------------------------------------------------- figures
+def _scenario_arms_with_avoidance(scenario: dict[str, Any]) -> list[str]:
+    """The arms whose task avoids obstacles, from a scenario's YAML mapping."""
+    return [arm for arm, task in (scenario.get("task", {}).get("arms") or {}).items()
+            if (task.get("obstacle_avoidance") or {}).get("enabled")]
+
+
+def _epoch_colour(epoch_index: int, n_epochs: int, base: str) -> tuple[str, float]:
+    """(colour, alpha) of an epoch's line: the final one red, the others fading in."""
+    if epoch_index == n_epochs - 1:
+        return FINAL_COLOUR, 1.0
+    return base, 0.25 + 0.6 * epoch_index / max(n_epochs - 1, 1)
+
+
+def _shift(y: np.ndarray) -> np.ndarray:
+    """y (m) moved ``PLOT_SHIFT_M`` towards the centre (the y-z plot's presentation)."""
+    return y - np.sign(y) * PLOT_SHIFT_M
+
+
+def _bar_samples(times: np.ndarray) -> list[int]:
+    """Indices of the samples every ``BAR_EVERY_S`` (s), from 0 to the end."""
+    marks = np.arange(0.0, times[-1] + 1e-9, BAR_EVERY_S)
+    return sorted({int(np.argmin(np.abs(times - mark))) for mark in marks})
+
+
+def _draw_paths(axes: Axes, summary: dict[str, Any], epochs: list[dict[str, np.ndarray]],
+                left: str, right: str,
+                coordinates: Callable[[np.ndarray], tuple[np.ndarray, ...]],
+                path_width: float, labelled: bool) -> None:
+    """Both arms' measured paths of every epoch, their original (uncoupled) straight paths
+    dotted, and the bar every ``BAR_EVERY_S`` of the final epoch; ``coordinates`` maps points
+    (n, 3) in m to the plotted coordinate arrays (the view's projection)."""
+    n_epochs = len(epochs)
+    for arm, base in ((left, _LEADER_COLOUR), (right, _FOLLOWER_COLOUR)):
+        for index, arrays in enumerate(epochs):
+            colour, alpha = _epoch_colour(index, n_epochs, base)
+            label = None
+            if labelled and index == 0:
+                label = f"{arm} arm, epochs 1-{n_epochs - 1}" if n_epochs > 1 else f"{arm} arm"
+            elif labelled and index == n_epochs - 1:
+                label = f"{arm} arm, epoch {n_epochs} (final)"
+            axes.plot(*coordinates(arrays[f"{arm}.measured_position_m"]), color=colour,
+                      alpha=alpha, lw=path_width, label=label)
+        plan = summary.get("task", {}).get(arm)
+        if plan:
+            ends = np.array([plan["start_m"], plan["goal_m"]])
+            axes.plot(*coordinates(ends), color=_ORIGINAL_COLOUR, ls=":", lw=2.0,
+                      label="original paths" if labelled and arm == left else None)
+    final = epochs[-1]
+    for index in _bar_samples(final["time_s"]):
+        ends = np.array([final[f"{left}.measured_position_m"][index],
+                         final[f"{right}.measured_position_m"][index]])
+        axes.plot(*coordinates(ends), color="k", lw=1.0,
+                  label=f"bar every {BAR_EVERY_S:g} s (final epoch)"
+                  if labelled and index == 0 else None)
+
+
+def _draw_front_view(axes: Axes, summary: dict[str, Any], epochs: list[dict[str, np.ndarray]],
+                     left: str, right: str) -> None:
+    """Fig. 8, top: the paths in the y-z plane, each moved towards the centre."""
+    scenario = summary["scenario"]
+    _draw_paths(axes, summary, epochs, left, right,
+                lambda points: (_shift(points[:, 1]), points[:, 2]), 1.2, labelled=True)
+    for name, obstacle in (scenario.get("obstacles") or {}).items():
+        centre = np.asarray(obstacle["position_m"], dtype=float)
+        radius = float(obstacle.get("radius_m", 0.05))
+        axes.add_patch(_circle((_shift(centre[1:2])[0], centre[2]), radius))
+        axes.annotate(name, (_shift(centre[1:2])[0], centre[2] + radius), ha="center",
+                      va="bottom", fontsize=8)
+    points = np.vstack([arrays[f"{arm}.measured_position_m"] for arrays in epochs
+                        for arm in (left, right)])
+    lateral = np.abs(_shift(points[:, 1])).max() + 0.12
+    # Equal scales, and room below the paths for the legend.
+    axes.set_xlim(-lateral, lateral)
+    axes.set_ylim(points[:, 2].min() - 0.2, points[:, 2].max() + 0.05)
+    axes.set_aspect("equal", adjustable="box")
+    axes.set(xlabel=f"p_y (m), each path moved {PLOT_SHIFT_M:g} m towards the centre",
+             ylabel="p_z (m)", title="paths, front view (y-z plane)")
+    axes.legend(fontsize=7, loc="lower center", ncol=2)
+
+
+def _circle(centre: tuple[float, float], radius: float) -> Circle:
+    """An obstacle's outline in a 2-D view (m)."""
+    return Circle(centre, radius, facecolor="tab:orange", edgecolor="k", alpha=0.5)
+
+
+def _draw_3d_view(axes: Axes, summary: dict[str, Any], epochs: list[dict[str, np.ndarray]],
+                  left: str, right: str) -> None:
+    """Fig. 10, top: the paths in 3-D, the final epoch in red, the bar every 5 s."""
+    scenario = summary["scenario"]
+    _draw_paths(axes, summary, epochs, left, right,
+                lambda points: (points[:, 0], points[:, 1], points[:, 2]), 1.0, labelled=False)
+    u, v = np.meshgrid(np.linspace(0.0, 2.0 * np.pi, 16), np.linspace(0.0, np.pi, 9))
+    for obstacle in (scenario.get("obstacles") or {}).values():
+        centre = np.asarray(obstacle["position_m"], dtype=float)
+        radius = float(obstacle.get("radius_m", 0.05))
+        axes.plot_wireframe(centre[0] + radius * np.cos(u) * np.sin(v),
+                            centre[1] + radius * np.sin(u) * np.sin(v),
+                            centre[2] + radius * np.cos(v), color="tab:orange", lw=0.5)
+    # x spans a few centimetres, y and z most of a metre: x is stretched to show the
+    # deviations (the spheres look like ellipsoids).
+    xs = [arrays[f"{arm}.measured_position_m"][:, 0] for arrays in epochs for arm in (left, right)]
+    for obstacle in (scenario.get("obstacles") or {}).values():
+        radius = float(obstacle.get("radius_m", 0.05))
+        xs.append(np.asarray(obstacle["position_m"][0], dtype=float) + np.array([-radius, radius]))
+    x_values = np.concatenate([np.atleast_1d(values) for values in xs])
+    axes.set_xlim(x_values.min() - 0.02, x_values.max() + 0.02)
+    axes.set_box_aspect((0.8, 1.2, 1.0))
+    axes.xaxis.set_major_locator(MaxNLocator(4))
+    axes.set(xlabel="p_x (m)", ylabel="p_y (m)", zlabel="p_z (m)",
+             title="paths in 3-D, x stretched (final epoch red, original dotted)")
+    axes.view_init(elev=20.0, azim=-35.0)
+
+
+def _draw_over_time(axes: Axes, epochs: list[dict[str, np.ndarray]], series: list[np.ndarray],
+                    ylabel: str, title: str) -> None:
+    """One curve per epoch of ``series`` (same length as ``epochs``) over its time (s)."""
+    n_epochs = len(epochs)
+    for index, (arrays, values) in enumerate(zip(epochs, series, strict=True)):
+        colour, alpha = _epoch_colour(index, n_epochs, _LEADER_COLOUR)
+        label = None
+        if index == 0 and n_epochs > 1:
+            label = f"epochs 1-{n_epochs - 1} (darker: later)"
+        elif index == n_epochs - 1:
+            label = f"epoch {n_epochs} (final)"
+        axes.plot(arrays["time_s"], values, color=colour, alpha=alpha, lw=1.0, label=label)
+    axes.axhline(0.0, color="k", lw=0.5)
+    axes.set(xlabel="time t (s)", ylabel=ylabel, title=title)
+    axes.legend(fontsize=7)
+
+
+def draw_figures(out_dir: Path, summary: dict[str, Any],
+                 epochs: list[dict[str, np.ndarray]]) -> list[Path]:
+    """Draw ``<scenario name>.png`` into ``out_dir`` from a result folder's contents.
+
+    Top left, as the paper's Fig. 8: the tool paths of every epoch in the y-z plane (each arm's
+    moved ``PLOT_SHIFT_M`` towards the centre, as the paper does), the original straight paths
+    dotted red, the bar every ``BAR_EVERY_S`` of the final epoch, the obstacles; top right, as
+    Fig. 10: the same in 3-D. Middle: the bar's axial force and the torque about world z (means
+    of both wrists, see :func:`bar_force_and_torque`) over time, per epoch. Bottom: their peaks
+    and the obstacle clearances per epoch.
+
+    Args:
+        out_dir: folder to write into (the result folder).
+        summary: its ``summary.json``.
+        epochs: its epochs' arrays, in epoch order.
+    """
+    if not epochs:
+        raise ValueError(f"{out_dir} holds no completed epoch to draw")
+    scenario = summary["scenario"]
+    left, right = _arm_sides(scenario["arms"])
+    records = summary.get("epochs", [])
+    name = summary.get("scenario_name") or "carry"
+    series = [bar_force_and_torque(arrays, bar_axes(arrays, left, right), left, right)
+              for arrays in epochs]
+    figure = Figure(figsize=(12.0, 12.5), layout="constrained")
+    grid = figure.add_gridspec(3, 2, height_ratios=[1.5, 1.0, 0.8])
+    _draw_front_view(figure.add_subplot(grid[0, 0]), summary, epochs, left, right)
+    _draw_3d_view(figure.add_subplot(grid[0, 1], projection="3d"), summary, epochs, left, right)
+    _draw_over_time(figure.add_subplot(grid[1, 0]), epochs, [force for force, _ in series],
+                    "axial force (N), compression > 0",
+                    "force along the bar (mean of both wrists)")
+    _draw_over_time(figure.add_subplot(grid[1, 1]), epochs, [torque for _, torque in series],
+                    "torque about world z (N m)", "torque about the vertical axis "
+                    "(mean of both wrists)")
+    numbers = [int(record["epoch"]) for record in records] or list(range(1, len(epochs) + 1))
+    peaks = figure.add_subplot(grid[2, 0])
+    peaks.plot(numbers, [float(np.abs(force).max()) for force, _ in series], "o-",
+               color=_LEADER_COLOUR, label="peak |axial force| (N)")
+    peaks.plot(numbers, [float(np.abs(torque).max()) for _, torque in series], "s-",
+               color=_FOLLOWER_COLOUR, label="peak |torque about z| (N m)")
+    if len(series) >= 1:
+        target = FORCE_RATIO_TARGET * float(np.abs(series[0][0]).max())
+        peaks.axhline(target, color=FINAL_COLOUR, ls="--", lw=1.0,
+                      label=f"{100 * FORCE_RATIO_TARGET:.0f} % of epoch 1's peak force")
+    peaks.set(xlabel="epoch", ylabel="peak (N, N m)", title="peaks per epoch", ylim=(0, None),
+              xticks=numbers)
+    peaks.legend(fontsize=7)
+    clearance = figure.add_subplot(grid[2, 1])
+    obstacle_names = list(scenario.get("obstacles") or {})
+    for obstacle in obstacle_names:
+        values = [1000.0 * float(record.get("obstacle_clearance_m", {}).get(obstacle, np.nan))
+                  for record in records]
+        clearance.plot(numbers[:len(values)], values, "o-", label=f"{obstacle}")
+    clearance.axhline(0.0, color=FINAL_COLOUR, ls="--", lw=1.0, label="contact")
+    clearance.set(xlabel="epoch", ylabel="smallest clearance (mm)", xticks=numbers,
+                  title="obstacle clearance (arms, tools, bar; < 0 is a collision)")
+    if obstacle_names:
+        clearance.legend(fontsize=7)
+    headline = ""
+    if records and "peak_bar_force_N" in records[0]:
+        ratio = evaluate(summary)[name][0]
+        headline = (f": peak bar force {records[0]['peak_bar_force_N']:.1f} N (epoch 1) -> "
+                    f"{records[-1]['peak_bar_force_N']:.2f} N (epoch {records[-1]['epoch']}), "
+                    f"{100 * ratio:.1f} %")
+    avoiding = ", ".join(_scenario_arms_with_avoidance(scenario)) or "none"
+    figure.suptitle(f"{name}{headline}; obstacle avoidance: {avoiding}")
+    return [save_figure(figure, Path(out_dir) / f"{name}.png")]

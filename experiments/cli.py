@@ -1,0 +1,478 @@
+"""The ``coupled-dmp`` command line.
+
+Subcommands (each registered by an ``_add_<name>`` function that sets ``handler``):
+
+- ``figures --out DIR [--json] [--quiet] [--dt DT]``: run the paper's one-DOF experiments and
+  write one PNG per figure into DIR; with ``--json`` print one JSON document with their numbers.
+- ``stability --c C --k K [--alpha-z A] [--beta-z B] [--tau T] [--c2 C2] [--dt DT] [--json]``:
+  poles of the coupled pair for both coupling schemes, after the gain check of the Appendix.
+
+- ``run SCENARIO --epochs N --out DIR [--scenario-file F] [--scenario-text YAML] [--meshcat]
+  [--port P] [--replays all|ends|none] [--resume] [--quiet]``: run a named scenario's task for
+  N epochs with the epoch harness and the scenario's analysis, saving every epoch into DIR;
+  with ``--meshcat`` a live view on localhost (its URL is printed) and offline HTML replays.
+- ``list [--scenario-file F] [--json]``: the named scenarios.
+- ``plot DIR``: an experiment's figures from its result folder.
+- ``demo [--out DIR] [--epochs N] ...``: the bimanual carry with Meshcat and its figure.
+
+``figures`` and ``stability`` do not import Drake; the numpy core (and, for ``run`` and ``list``,
+Drake) is imported only inside the handlers, so ``--help`` is quick. Errors in the arguments (bad
+gains, bad scenarios included) go to stderr with exit status 2; a run stopped by a blow-up or
+another runtime failure exits with status 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any, Sequence
+
+PROGRAM = "coupled-dmp"
+EXIT_OK = 0
+EXIT_FAILURE = 1
+EXIT_USAGE = 2
+
+
+# ---------------------------------------------------------------------- figures
+def _add_figures(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "figures",
+        help="run the paper's 1-DOF experiments and write one PNG per figure",
+        description="Run Figs. 1, 2, 11 and the ILC and cooperative experiments; write "
+        "<key>.png for each into --out.",
+    )
+    parser.add_argument("--out", required=True, help="directory for the PNGs (created if needed)")
+    parser.add_argument(
+        "--json", action="store_true", help="print the numbers as one JSON document on stdout"
+    )
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--dt",
+        type=float,
+        default=None,
+        help="controller period (s) of the ILC and cooperative runs (default 0.002; Figs. 1-2 "
+        "always run at 1 ms)",
+    )
+    parser.set_defaults(handler=_run_figures)
+
+
+def _run_figures(arguments: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from tqdm import tqdm
+
+    from coupled_dmp.experiments import one_dof, one_dof_figures
+
+    out_dir = Path(arguments.out)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise ValueError(f"--out must be a directory, got the file {str(out_dir)!r}")
+    names = list(one_dof.FIGURES)
+    with tqdm(
+        total=len(names),
+        file=sys.stderr,
+        disable=arguments.json or arguments.quiet,
+        desc=names[0],
+        unit="figure",
+    ) as bar:
+
+        def advance(name: str) -> None:
+            bar.update(1)
+            following = names.index(name) + 1
+            if following < len(names):
+                bar.set_description(names[following])
+
+        results = one_dof.all_figures(series=True, dt=arguments.dt, progress=advance)
+    paths = one_dof_figures.draw_all(results, out_dir)
+    summary = {
+        name: {key: value for key, value in result.items() if key != "series"}
+        for name, result in results.items()
+    }
+    if arguments.json:
+        print(json.dumps(summary, allow_nan=False))
+    else:
+        for name, path in paths.items():
+            print(f"{name}: {path}")
+            print("  " + _brief(name, summary[name]))
+    return EXIT_OK
+
+
+def _brief(name: str, result: dict[str, Any]) -> str:
+    """One line of the headline numbers of an experiment."""
+    if name == "fig1":
+        return (f"min y {result['min_y_m']:.4f} m, final {result['final_y_m']:.4f} m, "
+                f"limit {result['limit_m']} m")
+    if name == "fig2":
+        return ", ".join(
+            f"{scheme}: peak {result[scheme]['peak_force_N']:.3f} N, overshoot "
+            f"{result[scheme]['overshoot_N']:.3f} N"
+            for scheme in ("velocity", "velocity_acceleration", "acceleration")
+        )
+    if name == "fig11":
+        return (f"max |imag| velocity+acceleration {result['velocity_acceleration_max_imag']:.3g}, "
+                f"acceleration only {result['acceleration_max_imag']:.3g} rad/s")
+    if name == "ilc_contact":
+        peaks = result["peak_force_N"]
+        return f"peak force epoch 1 {peaks[0]:.3f} N -> epoch {len(peaks)} {peaks[-1]:.3f} N"
+    if name == "ilc_desired_force":
+        errors = result["rms_error_N"]
+        return (f"RMS force error epoch 1 {errors[0]:.3f} N -> epoch {len(errors)} "
+                f"{errors[-1]:.3f} N")
+    if name == "cooperative":
+        return ", ".join(
+            f"{case}: max distance error {result[case]['max_distance_error_m'][0] * 1000:.2f} -> "
+            f"{result[case]['max_distance_error_m'][-1] * 1000:.3f} mm"
+            for case in ("lf_1_1", "lf_0_1")
+        )
+    return ""
+
+
+# ---------------------------------------------------------------------- stability
+def _add_stability(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "stability",
+        help="poles of the coupled pair (Appendix) for the given gains",
+        description="Check the gains (Eq. 15 signs, stability; with --dt the sampled loop) and "
+        "print the poles of the velocity+acceleration and of the acceleration-only scheme.",
+    )
+    parser.add_argument("--alpha-z", type=float, default=48.0, help="DMP gain alpha_z (default 48)")
+    parser.add_argument(
+        "--beta-z", type=float, default=None, help="DMP gain beta_z (default alpha_z / 4)"
+    )
+    parser.add_argument("--tau", type=float, default=1.0, help="temporal scaling tau (s)")
+    parser.add_argument("--c", type=float, required=True, help="force gain c (m/N)")
+    parser.add_argument("--k", type=float, required=True, help="spring stiffness k (N/m)")
+    parser.add_argument("--c2", type=float, default=0.0, help="acceleration-level gain c2 (s)")
+    parser.add_argument("--dt", type=float, default=None, help="controller period (s)")
+    parser.add_argument(
+        "--formula",
+        choices=("derived", "paper"),
+        default="derived",
+        help="A matrix: derived from Eqs. (16)-(21) (default) or Eq. (27) as printed",
+    )
+    parser.add_argument(
+        "--single",
+        action="store_true",
+        help="one DMP against an environment of stiffness k instead of the coupled pair",
+    )
+    parser.add_argument("--json", action="store_true", help="print one JSON document")
+    parser.set_defaults(handler=_run_stability)
+
+
+def _run_stability(arguments: argparse.Namespace) -> int:
+    from coupled_dmp.controllers import stability
+
+    beta_z = arguments.alpha_z / 4.0 if arguments.beta_z is None else arguments.beta_z
+    coupled_pair = not arguments.single
+    gains = (arguments.alpha_z, beta_z, arguments.tau, arguments.c, arguments.k, arguments.c2)
+    # The scheme a run would use is checked strictly: bad gains stop here, naming the gain.
+    proposed = stability.check_gains(
+        *gains, dt=arguments.dt, scheme="velocity_acceleration", formula=arguments.formula,
+        coupled_pair=coupled_pair,
+    )
+    comparison_poles = stability.eigenvalues(
+        arguments.alpha_z, beta_z, arguments.tau, arguments.c * arguments.k, arguments.c2,
+        scheme="acceleration", coupled_pair=coupled_pair,
+    )
+    report: dict[str, Any] = {
+        "velocity_acceleration": _pairs(proposed.eigenvalues),
+        "acceleration": _pairs(comparison_poles),
+        "formula": arguments.formula,
+        "coupled_pair": coupled_pair,
+    }
+    stable = bool(comparison_poles.real.max() < 0.0)
+    if arguments.dt is not None:
+        radius = stability.sampled_spectral_radius(
+            arguments.alpha_z, beta_z, arguments.tau, arguments.c * arguments.k, arguments.c2,
+            arguments.dt, scheme="acceleration", coupled_pair=coupled_pair,
+        )
+        stable = stable and radius < 1.0
+        report["sampled_spectral_radius"] = {
+            "velocity_acceleration": proposed.spectral_radius,
+            "acceleration": radius,
+        }
+        report["velocity_loop_gain"] = proposed.loop_gain
+        report["ck_limit"] = proposed.ck_limit
+    report["stable"] = stable
+    if arguments.json:
+        print(json.dumps(report, allow_nan=False))
+        return EXIT_OK
+    system = "coupled pair (2 c k)" if coupled_pair else "one DMP on a surface (c k)"
+    print(f"{system}, c k = {arguments.c * arguments.k:g}, c2 = {arguments.c2:g} s, "
+          f"tau = {arguments.tau:g} s, formula {arguments.formula}")
+    print(f"  velocity + acceleration poles (1/s): {_describe(proposed.eigenvalues)}")
+    print(f"  acceleration only poles (1/s):       {_describe(comparison_poles)}")
+    if arguments.dt is not None:
+        radii = report["sampled_spectral_radius"]
+        print(f"  sampled at dt = {arguments.dt:g} s: spectral radius "
+              f"{radii['velocity_acceleration']:.6f} (velocity + acceleration), "
+              f"{radii['acceleration']:.6f} (acceleration only); c k must stay below "
+              f"{proposed.ck_limit:.4g}")
+    print(f"  stable: {'yes' if stable else 'no (acceleration-only comparison scheme)'}")
+    return EXIT_OK
+
+
+def _pairs(poles) -> list[list[float]]:
+    return [[float(pole.real), float(pole.imag)] for pole in poles]
+
+
+def _describe(poles) -> str:
+    return ", ".join(f"{pole.real:.6g} {'+' if pole.imag >= 0 else '-'} {abs(pole.imag):.6g}j"
+                     for pole in poles)
+
+
+# ---------------------------------------------------------------------- run
+def _add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--scenario-file", default=None,
+                        help="YAML file of named scenarios (default: the package's)")
+    parser.add_argument("--scenario-text", default=None,
+                        help="YAML mapping merged over the scenario, e.g. "
+                        "'{controller_rate_hz: 30}'")
+
+
+def _add_run_arguments(parser: argparse.ArgumentParser, epochs_default: int | None,
+                       out_default: str | None) -> None:
+    """The arguments ``run`` and ``demo`` share."""
+    if epochs_default is None:
+        parser.add_argument("--epochs", type=int, required=True, help="total number of epochs")
+    else:
+        parser.add_argument("--epochs", type=int, default=epochs_default,
+                            help=f"total number of epochs (default {epochs_default}, as in the "
+                            "paper)")
+    if out_default is None:
+        parser.add_argument("--out", required=True,
+                            help="folder of the results (created if needed)")
+    else:
+        parser.add_argument("--out", default=out_default,
+                            help=f"folder of the results (default {out_default})")
+    parser.add_argument("--port", type=int, default=None,
+                        help="Meshcat's port (default: the first free one from 7000)")
+    parser.add_argument("--replays", choices=("all", "ends", "none"), default="ends",
+                        help="with Meshcat, which epochs get an offline HTML replay "
+                        "epoch_NNN.html (about 12 MB each): every one, the first and the last "
+                        "(default), or none")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue the run saved in --out after its last complete epoch")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar, no epoch lines")
+
+
+def _add_run(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "run",
+        help="run a scenario's coupled-DMP task for N epochs, saving every epoch",
+        description="Run the named scenario's task (DMPs, couplings, ILC) on the simulated "
+        "station epoch after epoch; after each one write epoch_NNN.npz, ilc_memory.npz and "
+        "summary.json into --out.",
+    )
+    parser.add_argument("scenario", help="name of the scenario (see: coupled-dmp list)")
+    _add_scenario_arguments(parser)
+    parser.add_argument("--meshcat", action="store_true",
+                        help="live view in Meshcat (localhost) and offline HTML replays")
+    _add_run_arguments(parser, epochs_default=None, out_default=None)
+    parser.set_defaults(handler=_run_epochs)
+
+
+def _load_scenario(arguments: argparse.Namespace, name: str) -> Any:
+    """The scenario the arguments name, with errors in the command line's words."""
+    from coupled_dmp.station.scenario import MalformedYAMLError, load_scenario
+
+    scenario_file = getattr(arguments, "scenario_file", None)
+    try:
+        return load_scenario(name, filename=scenario_file,
+                             overrides_text=getattr(arguments, "scenario_text", None))
+    except MalformedYAMLError as error:
+        flag = "--scenario-text" if error.source == "overrides text" else "--scenario-file"
+        raise ValueError(f"{flag}: {error}") from None
+    except FileNotFoundError as error:
+        raise ValueError(f"--scenario-file: {error}") from None
+
+
+def _run_task(arguments: argparse.Namespace, name: str, scenario: Any, meshcat: Any
+              ) -> list[dict[str, Any]]:
+    """Run ``scenario`` as the arguments say; errors in the command line's words."""
+    from pathlib import Path
+
+    from coupled_dmp.experiments.registry import analysis_for
+    from coupled_dmp.station.harness import ExistingResultsError, headline, run_epochs
+
+    if arguments.epochs < 1:
+        raise ValueError(f"--epochs must be at least 1, got {arguments.epochs}")
+    if Path(arguments.out).exists() and not Path(arguments.out).is_dir():
+        raise ValueError(f"--out must be a folder, got the file {arguments.out!r}")
+    analysis = analysis_for(scenario)
+    try:
+        records = run_epochs(scenario, arguments.epochs, arguments.out, meshcat=meshcat,
+                             resume=arguments.resume, quiet=arguments.quiet,
+                             scenario_name=name, analysis=analysis, replays=arguments.replays)
+    except ExistingResultsError as error:
+        listed = ", ".join(error.existing[:3]) + (" ..." if len(error.existing) > 3 else "")
+        raise ValueError(f"--out {arguments.out!r} already holds results ({listed}): pass "
+                         "--resume to continue them, or choose another --out; nothing was "
+                         "overwritten") from None
+    show = analysis.headline if analysis is not None else headline
+    if not arguments.quiet:
+        for record in records:
+            figures = ", ".join(f"{label} {value}" for label, value in show(record).items())
+            print(f"epoch {record['epoch']}: {figures} ({record['wall_time_s']:.0f} s for "
+                  f"{record['sim_time_s']:.1f} s simulated)")
+    return records
+
+
+def _start_meshcat(arguments: argparse.Namespace) -> Any:
+    from coupled_dmp.station.visualization import start_meshcat
+
+    meshcat = start_meshcat(arguments.port)
+    print(f"Meshcat: {meshcat.web_url()}", flush=True)
+    return meshcat
+
+
+def _report_files(arguments: argparse.Namespace, records: list[dict[str, Any]]) -> None:
+    from pathlib import Path
+
+    replays = sorted(Path(arguments.out).glob("epoch_*.html"))
+    print(f"results: {arguments.out} ({len(records)} epochs; summary.json, ilc_memory.npz, "
+          "epoch_NNN.npz)")
+    if replays:
+        print("replays (open in a browser, offline): "
+              + ", ".join(str(path) for path in replays))
+
+
+def _run_epochs(arguments: argparse.Namespace) -> int:
+    if arguments.port is not None and not arguments.meshcat:
+        raise ValueError("--port needs --meshcat")
+    scenario = _load_scenario(arguments, arguments.scenario)
+    meshcat = _start_meshcat(arguments) if arguments.meshcat else None
+    records = _run_task(arguments, arguments.scenario, scenario, meshcat)
+    _report_files(arguments, records)
+    return EXIT_OK
+
+
+# ---------------------------------------------------------------------- list
+def _add_list(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "list", help="the named scenarios, one line each",
+        description="Print every named scenario with its one-line description.")
+    parser.add_argument("--scenario-file", default=None,
+                        help="YAML file of named scenarios (default: the package's)")
+    parser.add_argument("--json", action="store_true",
+                        help="print one JSON list of {name, kind, analysis, description}")
+    parser.set_defaults(handler=_list_scenarios)
+
+
+def _list_scenarios(arguments: argparse.Namespace) -> int:
+    from coupled_dmp.station.scenario import MalformedYAMLError, scenario_names
+
+    try:
+        names = scenario_names(arguments.scenario_file)
+    except MalformedYAMLError as error:
+        raise ValueError(f"--scenario-file: {error}") from None
+    except FileNotFoundError as error:
+        raise ValueError(f"--scenario-file: {error}") from None
+    entries = []
+    for name in names:
+        scenario = _load_scenario(arguments, name)
+        entries.append({"name": name, "kind": "task" if scenario.task.arms else "station",
+                        "analysis": scenario.task.analysis or None,
+                        "description": scenario.description})
+    if arguments.json:
+        print(json.dumps(entries))
+        return EXIT_OK
+    width = max((len(entry["name"]) for entry in entries), default=0)
+    for entry in entries:
+        print(f"{entry['name']:{width}s}  [{entry['kind']}] "
+              f"{entry['description'] or '(no description)'}")
+    return EXIT_OK
+
+
+# ---------------------------------------------------------------------- plot
+def _add_plot(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "plot", help="draw an experiment's figures from a result folder",
+        description="Draw the paper-like figures of a result folder written by 'coupled-dmp "
+        "run' (its summary.json and epoch_NNN.npz alone), by the analysis its scenario names "
+        "(task.analysis), into the same folder.")
+    parser.add_argument("results", help="the result folder (holds summary.json)")
+    parser.set_defaults(handler=_plot_results)
+
+
+def _plot_results(arguments: argparse.Namespace) -> int:
+    from coupled_dmp.experiments.registry import draw_figures
+
+    try:
+        paths = draw_figures(arguments.results)
+    except FileNotFoundError as error:
+        raise ValueError(str(error)) from error
+    for path in paths:
+        print(path)
+    return EXIT_OK
+
+
+# ---------------------------------------------------------------------- demo
+#: The scenario ``demo`` runs: the bimanual carry around an obstacle (Sec. IV-C, Fig. 8).
+DEMO_SCENARIO = "bimanual-carry"
+
+
+def _add_demo(subparsers: argparse._SubParsersAction) -> None:
+    from coupled_dmp.experiments.targets import EPOCHS
+
+    parser = subparsers.add_parser(
+        "demo", help="two arms carry a bar around an obstacle and learn to (Meshcat, figures)",
+        description=f"Run {DEMO_SCENARIO} (Sec. IV-C: the left arm leads the bar around a ball, "
+        "the right one follows the force it measures along the bar and learns it by ILC) with "
+        "a live Meshcat view on localhost (its URL is printed); leave summary.json, "
+        "epoch_NNN.npz, offline replays of the first and last epoch and the paper-like figure "
+        f"{DEMO_SCENARIO}.png in --out.")
+    _add_run_arguments(parser, epochs_default=EPOCHS[DEMO_SCENARIO], out_default="results/demo")
+    # For the tests: a YAML mapping merged over the scenario (a shorter motion).
+    parser.add_argument("--scenario-text", default=None, help=argparse.SUPPRESS)
+    parser.set_defaults(handler=_run_demo)
+
+
+def _run_demo(arguments: argparse.Namespace) -> int:
+    from coupled_dmp.experiments.registry import draw_figures
+
+    scenario = _load_scenario(arguments, DEMO_SCENARIO)
+    records = _run_task(arguments, DEMO_SCENARIO, scenario, _start_meshcat(arguments))
+    for path in draw_figures(arguments.out):
+        print(f"figure: {path}")
+    _report_files(arguments, records)
+    return EXIT_OK
+
+
+# ---------------------------------------------------------------------- entry point
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every subcommand registered."""
+    from coupled_dmp import __version__
+
+    parser = argparse.ArgumentParser(
+        prog=PROGRAM,
+        description="Force-coupled and cooperative DMPs with iterative learning control "
+        "(Gams et al., IROS 2013).",
+    )
+    parser.add_argument("--version", action="version", version=f"{PROGRAM} {__version__}")
+    subparsers = parser.add_subparsers(dest="command", required=True, metavar="command")
+    for add in (_add_figures, _add_stability, _add_run, _add_list, _add_plot, _add_demo):
+        add(subparsers)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line with ``argv`` (``sys.argv[1:]`` if None); returns the exit status."""
+    parser = build_parser()
+    try:
+        arguments = parser.parse_args(argv)
+    except SystemExit as stop:  # argparse exits on --help and on usage errors
+        return int(stop.code or 0)
+    try:
+        return arguments.handler(arguments)
+    except (ValueError, KeyError) as error:
+        message = error.args[0] if isinstance(error, KeyError) and error.args else error
+        print(f"{PROGRAM} {arguments.command}: error: {message}", file=sys.stderr)
+        return EXIT_USAGE
+    except RuntimeError as error:  # a blown-up epoch, a Meshcat port in use, ...
+        print(f"{PROGRAM} {arguments.command}: error: {error}", file=sys.stderr)
+        return EXIT_FAILURE
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,163 @@
+"""The result folder of a run: its file names, how each is written and read.
+
+A run's folder holds, per completed epoch ``NNN`` (1-based, three digits), ``epoch_NNN.npz`` (the
+epoch's samples, :func:`epoch_arrays`) and, when asked for, ``epoch_NNN.html`` (an offline Meshcat
+replay); ``ilc_memory.npz`` (every arm's ILC memory, :func:`memory_arrays`); and
+``summary.json`` (the scenario, the task and one record per completed epoch). Every file is
+written atomically; ``summary.json`` is written last and is what says an epoch is complete.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from coupled_dmp.controllers.ilc import ILCMemory
+from coupled_dmp.controllers.wrench import FORCE_W, TORQUE_W
+from coupled_dmp.models import NUM_ARM_JOINTS
+
+SUMMARY_FILE = "summary.json"
+MEMORY_FILE = "ilc_memory.npz"
+EPOCH_FILE = "epoch_{:03d}.npz"
+EPOCH_GLOB = "epoch_*.npz"
+REPLAY_FILE = "epoch_{:03d}.html"
+
+
+def epoch_path(out_dir: str | os.PathLike[str], epoch: int) -> Path:
+    """``out_dir/epoch_NNN.npz`` of epoch ``epoch`` (1-based)."""
+    return Path(out_dir) / EPOCH_FILE.format(int(epoch))
+
+
+def replay_path(out_dir: str | os.PathLike[str], epoch: int) -> Path:
+    """``out_dir/epoch_NNN.html``, the replay of epoch ``epoch`` (1-based)."""
+    return Path(out_dir) / REPLAY_FILE.format(int(epoch))
+
+
+def saved_files(out_dir: str | os.PathLike[str]) -> list[str]:
+    """Names of the result files already in ``out_dir`` (summary, memory, epochs), sorted."""
+    out = Path(out_dir)
+    fixed = [name for name in (SUMMARY_FILE, MEMORY_FILE) if (out / name).exists()]
+    return fixed + sorted(path.name for path in out.glob(EPOCH_GLOB))
+
+
+# ---------------------------------------------------------------------- writing
+def _write_atomic(path: Path, write: Callable[[Any], None], mode: str = "wb") -> None:
+    """Write ``path`` through a temporary file in its folder and ``os.replace``."""
+    handle, temp_name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(handle, mode) as stream:
+            write(stream)
+        os.chmod(temp_name, 0o644)  # mkstemp's 0600 is for the temporary file only
+        os.replace(temp_name, path)
+    except BaseException:
+        Path(temp_name).unlink(missing_ok=True)
+        raise
+
+
+def save_npz(path: Path, arrays: dict[str, np.ndarray]) -> None:
+    """``np.savez`` of ``arrays`` to ``path``, atomically."""
+    _write_atomic(path, lambda stream: np.savez(stream, **arrays))
+
+
+def save_json(path: Path, document: dict[str, Any]) -> None:
+    """``document`` as indented JSON to ``path``, atomically (NaN and infinities refused)."""
+    _write_atomic(path, lambda stream: json.dump(document, stream, indent=1, allow_nan=False),
+                  mode="w")
+
+
+def memory_arrays(memories: dict[str, ILCMemory], epochs_completed: int) -> dict[str, np.ndarray]:
+    """Every arm's ``ILCMemory.to_arrays()`` under ``<arm>.<key>``, with the arm names and
+    ``epochs_completed``."""
+    arrays: dict[str, np.ndarray] = {
+        "arms": np.array(list(memories), dtype=str),
+        "epochs_completed": np.array(epochs_completed),
+    }
+    for arm, memory in memories.items():
+        for key, value in memory.to_arrays().items():
+            arrays[f"{arm}.{key}"] = value
+    return arrays
+
+
+def load_memories(path: Path, epochs_completed: int) -> dict[str, ILCMemory]:
+    """The memories saved by :func:`memory_arrays`, each cut back to ``epochs_completed``
+    updates (a memory saved after an epoch the summary does not list yet is rolled back)."""
+    with np.load(path, allow_pickle=False) as stored:
+        arrays = {key: stored[key] for key in stored.files}
+    memories = {}
+    for arm in [str(name) for name in arrays["arms"]]:
+        prefix = f"{arm}."
+        memory = ILCMemory.from_arrays(
+            {key[len(prefix):]: value for key, value in arrays.items() if key.startswith(prefix)})
+        if memory.n_epochs < epochs_completed:
+            raise ValueError(
+                f"{path} holds {memory.n_epochs} updates of the {arm} arm's memory, but "
+                f"{SUMMARY_FILE} lists {epochs_completed} completed epochs")
+        memory.load_state(memory, epochs_completed)
+        memories[arm] = memory
+    return memories
+
+
+# ---------------------------------------------------------------------- reading
+def read_results(out_dir: str | Path) -> tuple[dict[str, Any], list[dict[str, np.ndarray]]]:
+    """``summary.json`` and every completed epoch's arrays (in epoch order) of a result folder.
+
+    Raises ``FileNotFoundError`` naming the folder when it holds no ``summary.json``, or an epoch
+    file that the summary lists.
+    """
+    out = Path(out_dir)
+    summary_path = out / SUMMARY_FILE
+    if not summary_path.is_file():
+        raise FileNotFoundError(f"{out} holds no summary.json: not a coupled-dmp result folder")
+    summary = json.loads(summary_path.read_text())
+    epochs = []
+    for record in summary.get("epochs", []):
+        path = epoch_path(out, record["epoch"])
+        if not path.is_file():
+            raise FileNotFoundError(f"{path} is listed in summary.json but missing")
+        with np.load(path) as data:
+            epochs.append({key: data[key] for key in data.files})
+    return summary, epochs
+
+
+
+# ---------------------------------------------------------------------- an epoch's arrays
+def epoch_arrays(times: np.ndarray, signals: dict[str, dict[str, np.ndarray]],
+                 objects: dict[str, dict[str, np.ndarray]] | None = None
+                 ) -> dict[str, np.ndarray]:
+    """The arrays of ``epoch_NNN.npz``: ``time_s`` (n,) and per arm (``<arm>.<name>``):
+    ``phase`` (n,), ``desired_position_m`` and ``measured_position_m`` (n, 3, tool_tip in world),
+    ``wrist_force_n`` and ``wrist_torque_nm`` (n, 3, the environment's wrench on the tool about
+    tool_tip, world, as the controller read it), ``velocity_coupling_m`` and
+    ``acceleration_coupling_m`` (n, 3, C_v and C_a), ``force_error_n`` (n, 3, e = F - F_d),
+    ``learned_coupling_m`` (n, 3, F_c), ``joint_positions_rad``, ``joint_velocities_rad_s`` and
+    ``joint_command_rad`` (n, 7); per free object (``<object>.<name>``, from
+    ``LoopParts.read_object_logs``): ``position_m`` (n, 3) and ``quaternion_wxyz`` (n, 4), its
+    body frame in world. Sample k is at ``time_s[k]``, every controller period."""
+    arrays = {"time_s": times}
+    for arm, arm_signals in signals.items():
+        state = arm_signals["state"]
+        wrench = arm_signals["wrench"]
+        arrays.update({
+            f"{arm}.phase": arm_signals["phase"],
+            f"{arm}.desired_position_m": arm_signals["desired_position"],
+            f"{arm}.measured_position_m": arm_signals["measured_position"],
+            f"{arm}.wrist_force_n": wrench[:, FORCE_W],
+            f"{arm}.wrist_torque_nm": wrench[:, TORQUE_W],
+            f"{arm}.velocity_coupling_m": arm_signals["velocity_coupling"],
+            f"{arm}.acceleration_coupling_m": arm_signals["acceleration_coupling"],
+            f"{arm}.force_error_n": arm_signals["force_error"],
+            f"{arm}.learned_coupling_m": arm_signals["learned_coupling"],
+            f"{arm}.joint_positions_rad": state[:, :NUM_ARM_JOINTS],
+            f"{arm}.joint_velocities_rad_s": state[:, NUM_ARM_JOINTS:],
+            f"{arm}.joint_command_rad": arm_signals["joint_command"],
+        })
+    for name, object_signals in (objects or {}).items():
+        for key, values in object_signals.items():
+            arrays[f"{name}.{key}"] = values
+    return arrays

@@ -1,0 +1,198 @@
+"""Current-iteration ILC, Eqs. (22)-(24): the update laws, the encoding, persistence, bad input."""
+
+import numpy as np
+import pytest
+
+from coupled_dmp.controllers.basis import PhaseBasis
+from coupled_dmp.controllers.coupling import virtual_environment_force
+from coupled_dmp.controllers.dmp import DMP, minimum_jerk
+from coupled_dmp.controllers.ilc import ILCMemory
+
+
+def phase_samples(n, alpha_x=2.0):
+    return np.exp(-alpha_x * np.linspace(0.0, 1.0, n))
+
+
+@pytest.mark.parametrize(
+    "arguments, message",
+    [
+        (dict(q=0.0), "q must lie in \\(0, 1\\], got 0.0"),
+        (dict(q=1.01), "q must lie in \\(0, 1\\], got 1.01"),
+        (dict(q=-0.5), "q must lie in"),
+        (dict(l=0.0), "l must be > 0, got 0.0"),
+        (dict(l=-1.0), "l must be > 0"),
+        (dict(c=0.0), "c must be > 0, got 0.0"),
+        (dict(c=-0.5), "c must be > 0"),
+        (dict(update="integral"), "update must be one of"),
+        (dict(ridge=-1.0), "ridge must be >= 0"),
+        (dict(n_kernels=1), "n_kernels must be >= 2"),
+        (dict(n_dofs=0), "n_dofs must be >= 1"),
+    ],
+)
+def test_bad_parameters_name_the_argument(arguments, message):
+    settings = dict(n_dofs=1) | arguments
+    with pytest.raises(ValueError, match=message):
+        ILCMemory(**settings)
+
+
+def test_q_of_one_is_allowed():
+    assert ILCMemory(1, q=1.0).q == 1.0
+
+
+def test_coupling_is_feedback_plus_learned_term():
+    memory = ILCMemory(2, c=0.5)
+    np.testing.assert_allclose(memory.coupling([2.0, -4.0], 0.7), [1.0, -2.0])
+    memory.weights_[:] = [[0.1], [-0.2]]
+    np.testing.assert_allclose(memory.coupling([2.0, -4.0], 0.7), [1.1, -2.2])
+    np.testing.assert_allclose(memory.learned(np.array([0.9, 0.2])), [[0.1, -0.2]] * 2)
+    assert memory.coupling(0.0, 0.5).shape == (2,)
+
+
+def test_error_update_learns_a_sustained_force_that_holds_to_the_end():
+    memory = ILCMemory(1, q=0.9, l=2.0, c=0.5)
+    x = phase_samples(3000)
+    errors = np.full(3000, 4.0)
+    weights = memory.update(x, errors)
+    expected = 0.9 * 2.0 * 0.5 * 4.0
+    # A constant is representable on the unscaled (partition-of-unity) basis, at the end too and
+    # beyond it, where the phase keeps decaying.
+    for phase in (1.0, 0.5, x[-1], 1e-3, 0.0):
+        assert memory.learned(phase)[0] == pytest.approx(expected, rel=1e-4)
+    np.testing.assert_allclose(weights, memory.weights_)
+    assert not memory.basis.multiply_by_phase
+    # A phase-scaled basis (as for f(x)) could not hold it past the end.
+    scaled = PhaseBasis(memory.n_kernels, memory.alpha_x, multiply_by_phase=True)
+    held = scaled.evaluate(scaled.fit(x, np.full((3000, 1), expected), ridge=1e-6), 1e-3)
+    assert abs(held[0]) < 0.1 * expected
+
+
+def test_error_update_uses_the_next_sample_and_q_forgets():
+    memory = ILCMemory(1, n_kernels=10, q=0.8, l=1.0, c=0.5, ridge=0.0)
+    x = phase_samples(12)
+    errors = np.linspace(0.0, 11.0, 12) ** 2
+    memory.update(x, errors)
+    basis = PhaseBasis(10, 2.0, multiply_by_phase=False)
+    shifted = np.append(errors[1:], errors[-1])
+    np.testing.assert_allclose(memory.weights_, basis.fit(x, 0.8 * 0.5 * shifted[:, None]))
+    assert not np.allclose(memory.weights_, basis.fit(x, 0.8 * 0.5 * errors[:, None]))
+    # A second epoch with zero error only forgets: F_c,i = Q F_c,i-1.
+    before = memory.learned(x)
+    memory.update(x, np.zeros(12))
+    np.testing.assert_allclose(memory.learned(x), 0.8 * before, atol=1e-9)
+
+
+def test_derivative_update_is_eq_23_taken_literally():
+    memory = ILCMemory(1, q=0.99, l=1.0, c=0.5, update="derivative")
+    times = np.linspace(0.0, 5.0, 2000)
+    x = np.exp(-2.0 * times / 5.0)
+    with pytest.raises(ValueError, match="times must be given"):
+        memory.update(x, np.ones(2000))
+    # A sustained force has no derivative: nothing is learned.
+    memory.update(x, np.full(2000, 3.0), times)
+    assert np.max(np.abs(memory.weights_)) < 1e-9
+    # A ramp of 2 N/s is learned as Q L c 2 (in m/s, the unit mismatch of Eq. 23).
+    memory.update(x, 2.0 * times, times)
+    assert memory.learned(0.5)[0] == pytest.approx(0.99 * 0.5 * 2.0, rel=1e-4)
+
+
+def test_record_then_update_equals_update_with_arrays_and_history_is_kept():
+    rng = np.random.default_rng(3)
+    x = phase_samples(500)
+    errors = rng.normal(size=(500, 2)) + [1.0, -2.0]
+    recorded = ILCMemory(2)
+    for phase, error in zip(x, errors):
+        recorded.record(phase, error)
+    direct = ILCMemory(2)
+    np.testing.assert_allclose(recorded.update(), direct.update(x, errors))
+    assert recorded.n_epochs == 1
+    assert len(recorded.history_) == 2
+    np.testing.assert_array_equal(recorded.history_[0], np.zeros((2, 30)))
+    np.testing.assert_array_equal(recorded.history_[1], recorded.weights_)
+    # Samples are consumed by update.
+    with pytest.raises(ValueError, match="x_samples must hold at least 2 samples"):
+        recorded.update()
+
+
+def test_refit_filters_sensor_noise():
+    rng = np.random.default_rng(11)
+    memory = ILCMemory(1, c=0.5)
+    x = phase_samples(15000)
+    memory.update(x, rng.normal(0.0, 0.5, 15000))
+    # The per-sample input c * e has a standard deviation of 0.25 m and peaks near 1 m; the
+    # encoded term keeps a few hundredths.
+    assert np.max(np.abs(memory.learned(x))) < 0.05
+
+
+def test_to_arrays_round_trip_through_npz(tmp_path):
+    memory = ILCMemory(2, n_kernels=12, q=0.95, l=0.8, c=0.3, update="derivative", ridge=1e-5)
+    times = np.linspace(0.0, 1.0, 200)
+    memory.update(phase_samples(200), np.stack([times, -times], axis=1), times)
+    path = tmp_path / "memory.npz"
+    np.savez(path, **memory.to_arrays())
+    with np.load(path) as stored:
+        restored = ILCMemory.from_arrays(dict(stored))
+    assert (restored.n_dofs, restored.n_kernels, restored.update_rule) == (2, 12, "derivative")
+    assert (restored.q, restored.l, restored.c, restored.ridge) == (0.95, 0.8, 0.3, 1e-5)
+    np.testing.assert_array_equal(restored.weights_, memory.weights_)
+    assert len(restored.history_) == 2
+    np.testing.assert_array_equal(restored.history_[1], memory.history_[1])
+    arrays = memory.to_arrays()
+    del arrays["weights"]
+    with pytest.raises(ValueError, match="arrays is missing \\['weights'\\]"):
+        ILCMemory.from_arrays(arrays)
+    arrays = memory.to_arrays() | {"weights": np.zeros((3, 12))}
+    with pytest.raises(ValueError, match="weights must have shape \\(2, 12\\)"):
+        ILCMemory.from_arrays(arrays)
+
+
+def test_bad_samples_name_the_argument():
+    memory = ILCMemory(2)
+    x = phase_samples(10)
+    with pytest.raises(ValueError, match="error_samples must have shape \\(10, 2\\)"):
+        memory.update(x, np.zeros((10, 3)))
+    with pytest.raises(ValueError, match="x_samples must be finite"):
+        memory.update(np.append(x[:-1], np.nan), np.zeros((10, 2)))
+    with pytest.raises(ValueError, match="x_samples must be >= 0"):
+        memory.update(-x, np.zeros((10, 2)))
+    with pytest.raises(ValueError, match="given together"):
+        memory.update(x)
+    with pytest.raises(ValueError, match="times must be strictly increasing"):
+        memory.update(x, np.zeros((10, 2)), np.zeros(10))
+    with pytest.raises(ValueError, match="error must have shape \\(2\\)"):
+        memory.coupling([1.0, 2.0, 3.0], 0.5)
+    with pytest.raises(ValueError, match="x must be >= 0"):
+        memory.coupling([1.0, 2.0], -0.1)
+    with pytest.raises(ValueError, match="error must be finite"):
+        memory.record(0.5, [np.inf, 0.0])
+    memory.record(0.5, [0.0, 0.0])
+    with pytest.raises(ValueError, match="t must be given for every sample of an epoch or for none"):
+        memory.record(0.4, [0.0, 0.0], t=0.1)
+    memory.clear_samples()
+    assert memory.n_epochs == 0
+
+
+def run_contact_epochs(memory, n_epochs, dt=0.005, duration=4.0, surface=1.08, noise=0.0):
+    """A short Fig. 3 look-alike: min-jerk 1.35 m -> 1.0 m against a 1000 N/m surface."""
+    t = np.arange(0.0, duration + dt / 2, dt)
+    dmp = DMP(1, n_kernels=30, tau=duration).fit(t, *minimum_jerk(1.35, 1.0, duration, t))
+    rng = np.random.default_rng(0)
+    peaks = []
+    for _ in range(n_epochs):
+        dmp.reset()
+        forces = []
+        for k in range(t.size - 1):
+            force = virtual_environment_force(dmp.y[0], surface, 1000.0)
+            measured = force + noise * rng.standard_normal()
+            memory.record(dmp.x, measured, k * dt)
+            dmp.step(dt, memory.coupling(measured, dmp.x))
+            forces.append(force)
+        memory.update()
+        peaks.append(max(forces))
+    return peaks
+
+
+def test_error_update_drives_the_contact_force_down():
+    peaks = run_contact_epochs(ILCMemory(1), 6)
+    assert peaks[0] > 1.5
+    assert peaks[-1] < 0.2 * peaks[0]
+    assert all(later < earlier for earlier, later in zip(peaks[:3], peaks[1:4]))

@@ -1,0 +1,202 @@
+"""The bimanual carry (Sec. IV-C): its scenarios, station/analysis_carry.py, ``coupled-dmp demo``.
+
+The scenarios run here with their motion shortened to 3 s (0.1 m up), one epoch each; the
+analysis is checked on synthetic epochs whose answers are known.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from coupled_dmp.experiments import carry as analysis_carry
+from coupled_dmp.experiments.cli import main
+from coupled_dmp.experiments.registry import run_experiment
+from coupled_dmp.station import results
+from coupled_dmp.station.scenario import load_scenario
+from coupled_dmp.station.task import plan_task
+
+CARRY = "bimanual-carry"
+TWO_OBSTACLES = "bimanual-carry-two-obstacles"
+SHORT_MOTION = "{duration_s: 3.0, displacement_m: [0.0, 0.0, 0.1]}"
+SHORT = (f"{{task: {{settle_time_s: 0.3, arms: {{left: {{motion: {SHORT_MOTION}}}, "
+         f"right: {{motion: {SHORT_MOTION}}}}}}}}}")
+# At the start the bar's axis runs along y through the grips at (0.7, +-0.4, 0.75) m (its
+# radius is 0.02 m); nothing but the bar comes near its middle.
+BAR_MIDDLE_M = (0.7, 0.0, 0.75)
+
+
+def _synthetic_epoch(scenario, n: int = 51) -> dict[str, np.ndarray]:
+    """Both arms at rest at their initial joints; a bell-shaped compression of the bar (peak
+    12 N at t = 1 s) and a torque about z (peak -0.8 N m on each wrist at t = 1.5 s)."""
+    plans = plan_task(scenario, "synthetic", check_reachability=False)
+    times = np.linspace(0.0, 2.5, n)
+    compression = 12.0 * np.exp(-((times - 1.0) / 0.3) ** 2)
+    torque = -0.8 * np.exp(-((times - 1.5) / 0.3) ** 2)
+    arrays = {"time_s": times}
+    for arm, sign in (("left", 1.0), ("right", -1.0)):
+        plan = plans[arm]
+        force = np.zeros((n, 3))
+        force[:, 1] = sign * compression  # the bar pushes each grip outwards
+        force[:, 2] = -4.9  # half the bar's weight: not along the bar
+        wrench_torque = np.zeros((n, 3))
+        wrench_torque[:, 2] = torque
+        arrays.update({
+            f"{arm}.joint_positions_rad": np.tile(plan.q0, (n, 1)),
+            f"{arm}.measured_position_m": np.tile(plan.start_m, (n, 1)),
+            f"{arm}.desired_position_m": np.tile(plan.start_m, (n, 1)),
+            f"{arm}.wrist_force_n": force,
+            f"{arm}.wrist_torque_nm": wrench_torque,
+        })
+    return arrays
+
+
+def test_axial_force_is_compression_positive_and_torque_the_mean_of_the_wrists():
+    n = 4
+    yaw = np.radians(3.0)
+    axis = np.array([-np.sin(yaw), np.cos(yaw), 0.0])  # turned 3 deg about z from +y
+    arrays = {
+        "left.measured_position_m": np.tile(0.4 * axis, (n, 1)),
+        "right.measured_position_m": np.tile(-0.4 * axis, (n, 1)),
+        "left.wrist_force_n": np.outer([5.0, -2.0, 0.0, 1.0], axis) + [0.0, 0.0, -4.9],
+        "right.wrist_force_n": np.outer([-5.0, 2.0, 0.0, -3.0], axis) + [0.0, 0.0, -4.9],
+        "left.wrist_torque_nm": np.array([[0.0, 0.0, t] for t in (1.0, 0.0, -2.0, 0.5)]),
+        "right.wrist_torque_nm": np.array([[9.0, 0.0, t] for t in (3.0, 0.0, -4.0, 0.5)]),
+    }
+    axes = analysis_carry.bar_axes(arrays)
+    np.testing.assert_allclose(axes, np.tile(axis, (n, 1)), atol=1e-12)
+    axial, torque = analysis_carry.bar_force_and_torque(arrays, axes)
+    # Pushed apart at the ends: compression (+); pulled together: tension (-); the weight and
+    # the torque about x do not count.
+    np.testing.assert_allclose(axial, [5.0, -2.0, 0.0, 2.0], atol=1e-12)
+    np.testing.assert_allclose(torque, [2.0, 0.0, -3.0, 0.5], atol=1e-12)
+
+
+def test_epoch_metrics_of_a_synthetic_epoch_with_known_clearances():
+    # Balls of radius 0.04 m over the bar's middle, 0.16 m above its axis (clearance 0.1 m), and
+    # under it, 0.05 m below the axis (the bar's surface 0.01 m inside the ball).
+    x, y, z = BAR_MIDDLE_M
+    scenario = load_scenario(TWO_OBSTACLES, overrides_text=(
+        f"{{obstacles: {{ball: {{position_m: [{x}, {y}, {z + 0.16}]}}, "
+        f"foam: {{position_m: [{x}, {y}, {z - 0.05}]}}}}}}"))
+    arrays = _synthetic_epoch(scenario)
+    metrics = analysis_carry.epoch_metrics(scenario, arrays)
+    assert metrics["peak_bar_force_N"] == pytest.approx(12.0, abs=0.05)
+    assert metrics["peak_bar_force_time_s"] == pytest.approx(1.0, abs=0.03)
+    assert metrics["peak_torque_Nm"] == pytest.approx(0.8, abs=0.01)
+    assert metrics["peak_torque_time_s"] == pytest.approx(1.5, abs=0.03)
+    assert metrics["peak_bar_yaw_deg"] < 1e-3
+    for arm in ("left", "right"):
+        entry = metrics["carry_arms"][arm]
+        assert entry["peak_force_along_bar_N"] == pytest.approx(12.0, abs=0.05)
+        assert entry["max_deviation_x_m"] == entry["max_deviation_y_m"] == 0.0
+    assert metrics["obstacle_clearance_m"]["ball"] == pytest.approx(0.1, abs=1e-5)
+    assert metrics["obstacle_clearance_m"]["foam"] == pytest.approx(-0.01, abs=1e-5)
+    assert metrics["min_obstacle_clearance_m"] == metrics["obstacle_clearance_m"]["foam"]
+    assert metrics["obstacle_clearance_geometry"]["ball"].startswith("bar::")
+    assert metrics["obstacle_clearance_geometry"]["foam"].startswith("bar::")
+    json.dumps(metrics, allow_nan=False)  # JSON-able, as the summary needs
+
+
+def test_clearance_follows_the_logged_joints():
+    # The ball over the bar's middle; the left arm's joint 2 first lowers the bar towards it,
+    # then raises it back: the clearance is smallest at the middle sample, smaller than at rest.
+    x, y, z = BAR_MIDDLE_M
+    scenario = load_scenario(CARRY, overrides_text=f"{{obstacles: {{ball: {{position_m: "
+                             f"[{x}, {y}, {z - 0.16}]}}}}}}")
+    arrays = _synthetic_epoch(scenario, n=31)
+    arrays["left.joint_positions_rad"][:, 1] += 0.05 * np.sin(np.linspace(0.0, np.pi, 31))
+    result = analysis_carry.obstacle_clearances(scenario, arrays)["ball"]
+    assert result["time_s"] == pytest.approx(arrays["time_s"][15])
+    assert result["clearance_m"] < 0.1 - 0.005
+
+
+def _summary(peaks: list[float], clearance_m: float = 0.02) -> dict:
+    return {"scenario_name": CARRY, "epochs": [
+        {"epoch": index + 1, "peak_bar_force_N": peak, "peak_torque_Nm": 0.1,
+         "min_obstacle_clearance_m": clearance_m} for index, peak in enumerate(peaks)]}
+
+
+def test_evaluate_compares_epoch_seven_with_epoch_one():
+    ratio, description, met = analysis_carry.evaluate(
+        _summary([20.0, 10.0, 6.0, 4.0, 3.0, 2.0, 1.0]))[CARRY]
+    assert ratio == pytest.approx(0.05) and met
+    assert "(1.00 N / 20.00 N" in description and "20.0 mm" in description
+    assert not analysis_carry.evaluate(_summary([20.0, 10.0, 6.0, 6.0, 6.0, 6.0, 6.0]))[CARRY][2]
+    # A collision in any epoch misses the target, and so do fewer than seven epochs.
+    assert not analysis_carry.evaluate(_summary([20.0] + [1.0] * 6, clearance_m=-0.001))[CARRY][2]
+    ratio, _, met = analysis_carry.evaluate(_summary([20.0, 1.0]))[CARRY]
+    assert ratio == pytest.approx(0.05) and not met
+    assert set(analysis_carry.TARGETS) == {CARRY, TWO_OBSTACLES}
+
+
+@pytest.fixture(scope="module")
+def two_obstacles_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("carry_two_obstacles")
+    scenario = load_scenario(TWO_OBSTACLES, overrides_text=SHORT)
+    records = run_experiment(scenario, 1, out, quiet=True, scenario_name=TWO_OBSTACLES)
+    return out, records
+
+
+def test_a_short_two_obstacle_epoch_records_the_carry_figures(two_obstacles_run):
+    out, records = two_obstacles_run
+    (record,) = records
+    for key in ("peak_bar_force_N", "peak_torque_Nm", "min_obstacle_clearance_m"):
+        assert np.isfinite(record[key]), key
+    assert set(record["obstacle_clearance_m"]) == {"ball", "foam"}
+    assert record["min_obstacle_clearance_m"] > 0.0
+    saved = json.loads((out / "summary.json").read_text())["epochs"][0]
+    assert saved["peak_bar_force_N"] == record["peak_bar_force_N"]
+    with np.load(out / "epoch_001.npz") as data:
+        arrays = {key: data[key] for key in data.files}
+    # Newton along the rigid bar: the two wrists' forces along it add up to minus the mass
+    # beyond the sensors (the 1 kg bar and the two 0.5 kg grips) times its acceleration along
+    # the axis (second differences of the measured grip positions), while each reaches > 10 N.
+    axes = analysis_carry.bar_axes(arrays)
+    left = np.einsum("ij,ij->i", arrays["left.wrist_force_n"], axes)
+    right = np.einsum("ij,ij->i", arrays["right.wrist_force_n"], axes)
+    middle = 0.5 * (arrays["left.measured_position_m"] + arrays["right.measured_position_m"])
+    period = float(arrays["time_s"][1] - arrays["time_s"][0])
+    acceleration = (middle[2:] - 2.0 * middle[1:-1] + middle[:-2]) / period**2
+    along = np.einsum("ij,ij->i", acceleration, axes[1:-1])
+    assert np.abs(left).max() > 10.0
+    np.testing.assert_allclose((left + right)[1:-1], -2.0 * along, atol=0.3)
+    # The follower steers to -x around its ball (the leader's ball is level with its path).
+    assert np.min(arrays["right.desired_position_m"][:, 0] - arrays["right.desired_position_m"][
+        0, 0]) < -1e-3
+
+
+def test_plot_draws_the_figure_from_the_result_folder(two_obstacles_run, capsys):
+    out, _ = two_obstacles_run
+    assert main(["plot", str(out)]) == 0
+    figure = out / f"{TWO_OBSTACLES}.png"
+    assert capsys.readouterr().out.strip() == str(figure)
+    assert 20_000 < figure.stat().st_size < 300_000
+    summary, epochs = results.read_results(out)
+    assert analysis_carry.draw_figures(out, summary, epochs) == [figure]
+
+
+def test_demo_runs_the_carry_with_meshcat_and_leaves_figure_and_replays(tmp_path, capsys):
+    out = tmp_path / "demo"
+    status = main(["demo", "--epochs", "3", "--out", str(out), "--port", "0",
+                   "--scenario-text", SHORT])
+    printed = capsys.readouterr().out
+    assert status == 0, printed
+    assert "Meshcat: http://localhost:" in printed
+    # The epoch lines show the carry's own headline, the force along the bar.
+    summary = json.loads((out / "summary.json").read_text())
+    for record in summary["epochs"]:
+        assert (f"epoch {record['epoch']}: peak bar force {record['peak_bar_force_N']:.2f} N"
+                in printed)
+    names = {path.name for path in out.iterdir()}
+    # By default only the first and the last epoch get a replay, and the command says where.
+    assert {"summary.json", "epoch_003.npz", "epoch_001.html", "epoch_003.html",
+            f"{CARRY}.png"} <= names
+    assert "epoch_002.html" not in names
+    assert f"{out / 'epoch_001.html'}, {out / 'epoch_003.html'}" in printed
+    assert summary["scenario_name"] == CARRY
+    assert "min_obstacle_clearance_m" in summary["epochs"][0]
+    assert Path(out / "epoch_001.html").stat().st_size > 100_000

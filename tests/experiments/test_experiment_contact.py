@@ -1,0 +1,185 @@
+"""Section IV-A on the station: the contact-box and contact-force scenarios and their analysis.
+
+The full runs (10 and 9 epochs of 16 s) are far too long for the tests; here each scenario runs
+one epoch of a shortened motion (the same start and goal in 3 s instead of 15 s, with c scaled
+by the same factor, c / tau unchanged, so that the loop is as stiff as the full one's), and the
+analysis' metrics, figures and targets are checked on it and on synthetic arrays.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import matplotlib.image
+import numpy as np
+import pytest
+
+from coupled_dmp.experiments import contact as analysis_contact
+from coupled_dmp.experiments.cli import main
+from coupled_dmp.experiments.registry import run_experiment
+from coupled_dmp.station import results
+from coupled_dmp.station.scenario import load_scenario
+from coupled_dmp.station.task import plan_task
+
+SHORT_DURATION_S = 3.0
+#: The paper's motion: 1.35 -> 1.0 m; the box's top face at 1.08 m.
+START_Z_M, GOAL_Z_M, TOP_Z_M = 1.35, 1.0, 1.08
+
+
+def _crossing_fraction() -> float:
+    """s in [0, 1] where the minimum-jerk fraction 10 s^3 - 15 s^4 + 6 s^5 reaches the box top."""
+    fraction = (START_Z_M - TOP_Z_M) / (START_Z_M - GOAL_Z_M)
+    roots = np.roots([6.0, -15.0, 10.0, 0.0, 0.0, -fraction])
+    real = roots[np.abs(roots.imag) < 1e-12].real
+    return float(real[(real >= 0.0) & (real <= 1.0)][0])
+
+
+SHORT_CROSSING_S = round(_crossing_fraction() * SHORT_DURATION_S, 3)
+SHORT = {
+    "contact-box": (
+        f"task: {{settle_time_s: 0.3, arms: {{left: {{motion: {{duration_s: {SHORT_DURATION_S}}},"
+        " coupling: {c: 0.1}}}}"),
+    "contact-force": (
+        f"task: {{settle_time_s: 0.3, arms: {{left: {{motion: {{duration_s: {SHORT_DURATION_S}}},"
+        f" coupling: {{c: 0.1, desired_force: {{breaks: [0.0, {SHORT_CROSSING_S}]}}}}}}}}}}"),
+}
+
+
+# ---------------------------------------------------------------------- the named scenarios
+@pytest.mark.parametrize("name", ["contact-box", "contact-force"])
+def test_scenarios_keep_the_papers_motion_and_gains_and_pass_the_gain_check(name):
+    scenario = load_scenario(name)
+    task = scenario.task.arms["left"]
+    assert scenario.task.analysis == "contact"
+    assert task.motion.duration_s == 15.0 and task.motion.displacement_m == [0.0, 0.0, -0.35]
+    assert (task.coupling.c, task.ilc.q, task.ilc.l) == (0.5, 0.99, 1.0)
+    assert task.coupling.coupled_axes == [False, False, True] and task.ilc.enabled
+    plan = plan_task(scenario, name, check_reachability=False)["left"]
+    np.testing.assert_allclose(plan.start_m[2], START_Z_M, atol=1e-4)
+    np.testing.assert_allclose(plan.goal_m[2], GOAL_Z_M, atol=1e-4)
+    assert plan.gain_check is not None and plan.gain_check.spectral_radius < 1.0
+    assert analysis_contact.box_top_below(scenario, plan.start_m) == pytest.approx(TOP_Z_M)
+    start, source = analysis_contact.contact_phase_start(scenario, plan.start_m)
+    # Both scenarios' contact phase starts where the uncoupled motion meets the box top.
+    assert start == pytest.approx(_crossing_fraction() * 15.0, abs=2e-3)
+    assert source == ("desired-force schedule" if name == "contact-force"
+                      else "uncoupled motion reaches the box top")
+
+
+# ---------------------------------------------------------------------- metrics, synthetic
+def _synthetic_epoch(rate_hz: float = 200.0) -> dict[str, np.ndarray]:
+    """A contact-box-like epoch: the pad follows the paper's path down to 1.078 m; the force is
+    0 until 10 s, then 2 N with one 3 N sample at 10.5 s; F_d = 0, so e = F."""
+    times = np.arange(0.0, 16.0 + 0.5 / rate_hz, 1.0 / rate_hz)
+    s = np.clip(times / 15.0, 0.0, 1.0)
+    path = START_Z_M + (GOAL_Z_M - START_Z_M) * (10 * s**3 - 15 * s**4 + 6 * s**5)
+    position = np.tile([0.6, 0.4, 0.0], (times.size, 1))
+    position[:, 2] = np.maximum(path, 1.078)
+    force = np.zeros((times.size, 3))
+    force[times >= 10.0, 2] = 2.0
+    force[np.argmin(np.abs(times - 10.5)), 2] = 3.0
+    force[:, 0] = 0.7  # an uncoupled axis: ignored
+    error = force.copy()
+    error[:, :2] = 0.0
+    desired = np.tile([0.6, 0.4, START_Z_M], (times.size, 1))
+    return {"time_s": times, "left.wrist_force_n": force, "left.force_error_n": error,
+            "left.measured_position_m": position, "left.desired_position_m": desired}
+
+
+def test_epoch_metrics_of_synthetic_arrays():
+    arrays = _synthetic_epoch()
+    metrics = analysis_contact.epoch_metrics(load_scenario("contact-box"), arrays)
+    crossing = _crossing_fraction() * 15.0
+    times, force = arrays["time_s"], arrays["left.wrist_force_n"][:, 2]
+    in_phase = times >= crossing
+    assert metrics["contact_axis"] == "z"
+    assert metrics["contact_phase_start_s"] == pytest.approx(crossing, abs=1e-4)
+    assert metrics["contact_peak_force_N"] == 3.0
+    assert metrics["contact_peak_time_s"] == pytest.approx(10.5)
+    assert metrics["contact_onset_s"] == pytest.approx(10.0)
+    assert metrics["contact_rms_force_error_N"] == pytest.approx(
+        np.sqrt(np.mean(force[in_phase] ** 2)))
+    assert metrics["contact_mean_force_N"] == pytest.approx(force[in_phase].mean())
+    assert metrics["contact_desired_force_N"] == 0.0
+    assert metrics["contact_final_force_N"] == 2.0
+    assert metrics["contact_box_top_m"] == pytest.approx(TOP_Z_M)
+    assert metrics["contact_penetration_m"] == pytest.approx(0.002, abs=1e-9)
+    json.dumps(metrics, allow_nan=False)  # JSON-able, as the summary needs
+
+
+def test_epoch_metrics_with_a_desired_force_take_the_contact_phase_from_the_schedule():
+    arrays = _synthetic_epoch()
+    times = arrays["time_s"]
+    desired = np.where(times >= 9.814, 4.0, 0.0)
+    arrays["left.force_error_n"][:, 2] = arrays["left.wrist_force_n"][:, 2] - desired
+    metrics = analysis_contact.epoch_metrics(load_scenario("contact-force"), arrays)
+    in_phase = times >= 9.814
+    assert metrics["contact_phase_start_s"] == 9.814
+    assert metrics["contact_phase_source"] == "desired-force schedule"
+    assert metrics["contact_desired_force_N"] == pytest.approx(4.0)
+    expected = np.sqrt(np.mean(arrays["left.force_error_n"][in_phase, 2] ** 2))
+    assert metrics["contact_rms_force_error_N"] == pytest.approx(expected)
+
+
+def test_contact_analysis_refuses_a_scenario_without_an_environment_coupling():
+    with pytest.raises(ValueError, match="coupling.mode 'environment'"):
+        analysis_contact.contact_arm(load_scenario("bimanual-spring-short"))
+
+
+def test_evaluate_checks_the_target_epoch_and_ignores_other_scenarios():
+    def summary(name, key, values):
+        return {"scenario_name": name,
+                "epochs": [{"epoch": i + 1, key: v} for i, v in enumerate(values)]}
+
+    peaks = [2.0, 1.0, 0.8, 0.7, 0.6, 0.55, 0.5, 0.45, 0.42, 0.4]
+    ((value, text, met),) = analysis_contact.evaluate(
+        summary("contact-box", "contact_peak_force_N", peaks)).values()
+    assert value == pytest.approx(0.2) and met and "epoch 10" in text
+    ((value, _, met),) = analysis_contact.evaluate(
+        summary("contact-box", "contact_peak_force_N", peaks[:3])).values()
+    assert value == pytest.approx(0.4) and not met  # too few epochs, and above 25 %
+    errors = [1.6, 0.4, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.6]
+    ((value, _, met),) = analysis_contact.evaluate(
+        summary("contact-force", "contact_rms_force_error_N", errors)).values()
+    assert value == 0.6 and not met
+    assert analysis_contact.evaluate(summary("contact-short", "x", [1.0])) == {}
+    assert set(analysis_contact.TARGETS) == {"contact-box", "contact-force"}
+
+
+# ---------------------------------------------------------------------- one short epoch each
+@pytest.fixture(scope="module", params=["contact-box", "contact-force"])
+def short_run(request, tmp_path_factory):
+    name = request.param
+    out = tmp_path_factory.mktemp(name)
+    scenario = load_scenario(name, overrides_text=SHORT[name])
+    (record,) = run_experiment(scenario, 1, out, quiet=True, scenario_name=name)
+    return name, out, record
+
+
+def test_short_epoch_touches_the_box_and_records_the_contact_metrics(short_run):
+    name, _, record = short_run
+    assert record["contact_phase_start_s"] == pytest.approx(SHORT_CROSSING_S, abs=2e-3)
+    assert record["contact_peak_force_N"] > 1.0  # it really presses on the box
+    # The force coupling holds the pad within millimetres of the box top.
+    assert 0.0 < record["contact_penetration_m"] < 0.02
+    assert abs(record["contact_onset_s"] - SHORT_CROSSING_S) < 0.1
+    if name == "contact-force":
+        assert record["contact_desired_force_N"] == pytest.approx(4.0)
+    assert record["contact_rms_force_error_N"] > 0.0
+
+
+def test_short_epoch_figures_are_drawn_from_the_result_folder(short_run, capsys):
+    name, out, _ = short_run
+    assert main(["plot", str(out)]) == 0
+    printed = capsys.readouterr().out.split()
+    expected = [out / f"{name}.png", out / f"{name}_epochs.png"]
+    assert [Path(line) for line in printed] == expected
+    for path in expected:
+        image = matplotlib.image.imread(path)
+        assert image.shape[0] > 400 and image.shape[1] > 600
+        assert np.std(image[..., :3]) > 0.05  # not a blank canvas
+        assert path.stat().st_size < 300_000
+    summary, epochs = results.read_results(out)
+    ((_, _, met),) = analysis_contact.evaluate(summary).values()
+    assert met is False  # one epoch is never the paper's target

@@ -1,0 +1,386 @@
+"""Tests of the Drake station: scenarios, ports, holding, pressing, the held bar, the sensors.
+
+Headless and short: every simulation covers at most 2 s of simulated time.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pydrake.common.yaml import yaml_dump_typed
+from pydrake.math import RigidTransform
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+
+from coupled_dmp.station.box_press import fit_stiffness, press_box
+from coupled_dmp.station.scenario import (
+    Scenario,
+    apply_overrides,
+    load_scenario,
+    scenario_names,
+)
+from coupled_dmp.station.station import (
+    make_station,
+    make_station_parts,
+    set_initial_state,
+)
+
+REPOSITORY = Path(__file__).resolve().parents[2]
+# The box stiffness is documented in the layout notes (which may be merged into the README).
+STIFFNESS_DOCS = [REPOSITORY / "docs" / "station_layout.md", REPOSITORY / "README.md"]
+
+
+def _simulator(scenario: Scenario, positions: dict[str, np.ndarray] | None = None):
+    """Station, simulator and parts with each arm's command fixed at its initial positions."""
+    parts = make_station_parts(scenario)
+    station = parts.diagram
+    simulator = Simulator(station)
+    ApplySimulatorConfig(scenario.simulator_config, simulator)
+    context = simulator.get_mutable_context()
+    for arm_name, arm in scenario.arms.items():
+        command = arm.initial_positions_rad if positions is None else positions[arm_name]
+        station.GetInputPort(f"{arm_name}.position_command").FixValue(context, command)
+    set_initial_state(station, context, scenario)
+    simulator.Initialize()
+    return station, simulator, parts
+
+
+def _tool_position(station, context, arm_name: str) -> np.ndarray:
+    return station.GetOutputPort(f"{arm_name}.tool_pose").Eval(context).translation().copy()
+
+
+# ------------------------------------------------------------------------------------------------
+# Scenarios.
+
+
+def test_named_scenarios_are_listed():
+    assert {"free-air", "press-box", "hold-bar", "squeeze-box"} <= set(scenario_names())
+
+
+def test_scenario_defaults_follow_the_notes():
+    scenario = load_scenario("free-air")
+    assert scenario.plant_config.time_step == 1e-3
+    assert scenario.plant_config.discrete_contact_approximation == "sap"
+    assert scenario.plant_config.contact_model == "hydroelastic_with_fallback"
+    assert scenario.simulator_config.integration_scheme == "explicit_euler"
+    assert set(scenario.arms) == {"left", "right"}
+
+
+def test_overrides_merge_maps_and_leave_the_base_unchanged():
+    base = load_scenario("free-air")
+    before = yaml_dump_typed(base)
+    changed = apply_overrides(base, "arms: {left: {kp: [300, 300, 300, 300, 300, 300, 300]}}")
+    assert changed.arms["left"].kp == [300.0] * 7
+    assert changed.arms["right"].kp == base.arms["right"].kp
+    assert changed.arms["left"].tool == "pad"
+    assert yaml_dump_typed(base) == before
+
+
+def test_load_scenario_applies_override_text_and_file(tmp_path):
+    overrides = tmp_path / "overrides.yaml"
+    overrides.write_text("sensor: {seed: 7, sample_rate_hz: 100}\n")
+    scenario = load_scenario("free-air", overrides_file=overrides,
+                             overrides_text="sensor: {seed: 9}")
+    assert scenario.sensor.seed == 9
+    assert scenario.sensor.sample_rate_hz == 100.0
+
+
+def test_make_station_does_not_mutate_the_scenario():
+    scenario = load_scenario("hold-bar")
+    before = yaml_dump_typed(scenario)
+    make_station(scenario)
+    assert yaml_dump_typed(scenario) == before
+
+
+def test_unknown_scenario_name_lists_the_known_ones():
+    with pytest.raises(KeyError, match=r"unknown scenario 'no-such'.*free-air.*hold-bar"):
+        load_scenario("no-such")
+
+
+@pytest.mark.parametrize("overrides, error, pattern", [
+    ("arms: {left: {kpp: 3}}", KeyError, r"free-air \(overrides\)\.arms\.left\.kpp: unknown key"),
+    ("plant_config: {time_stepp: 0.001}", KeyError, r"plant_config\.time_stepp: unknown key"),
+    ("sensorr: {}", KeyError, r"free-air \(overrides\)\.sensorr: unknown key"),
+    ("arms: {left: {kp: fast}}", ValueError, r"arms\.left\.kp: expected .*got 'fast'"),
+    ("arms: {left: {base: {xyz_m: [0, a, 1]}}}", ValueError,
+     r"arms\.left\.base\.xyz_m\[1\]: expected a number"),
+    ("sensor: {seed: 1.5}", ValueError, r"sensor\.seed: expected an integer"),
+    ("arms: {left: {tool: hammer}}", ValueError, r"arms\.left\.tool must be one of .*'hammer'"),
+    ("arms: {left: {kd: -1}}", ValueError, r"arms\.left\.kd must be values >= 0, got -1"),
+    ("arms: {left: {ki: [1, 2]}}", ValueError, r"arms\.left\.ki must be a list of 7"),
+    ("arms: {left: {initial_positions_rad: [0, 0, 0]}}", ValueError,
+     r"arms\.left\.initial_positions_rad must be a list of 7 finite numbers, got \[0\.0"),
+    ("arms: {middle: {}}", ValueError, r"arms\.middle \(arm name\) must be one of 'left', 'right'"),
+    ("table: {size_xyz_m: [1, -1, 0.05]}", ValueError, r"table\.size_xyz_m must be 3 numbers > 0"),
+    ("boxes: {crate: {mass_kg: 0}}", ValueError,
+     r"boxes\.crate\.mass_kg must be a finite number > 0"),
+    ("obstacles: {ball: {shape: cone}}", ValueError, r"obstacles\.ball\.shape must be one of"),
+    ("sensor: {force_noise_std_n: -0.1}", ValueError, r"sensor\.force_noise_std_n must be"),
+    ("sensor: {sample_rate_hz: 5000}", ValueError, r"sensor\.sample_rate_hz must be <= the plant"),
+    ("simulator_config: {integration_scheme: leapfrog}", ValueError,
+     r"simulator_config\.integration_scheme must be one of"),
+    ("plant_config: {time_step: 0}", ValueError, r"plant_config\.time_step .*must be a finite"),
+])
+def test_bad_scenarios_raise_errors_naming_the_key(overrides, error, pattern):
+    with pytest.raises(error, match=pattern):
+        load_scenario("free-air", overrides_text=overrides)
+
+
+def test_a_weld_constraint_needs_sap():
+    with pytest.raises(ValueError, match=r"discrete_contact_approximation must be 'sap'"):
+        load_scenario("hold-bar", overrides_text="plant_config: {discrete_contact_approximation: "
+                                                 "lagged}")
+
+
+def test_holding_needs_a_grip_and_a_known_object():
+    with pytest.raises(ValueError, match=r"arms\.left\.tool must be 'grip' to hold"):
+        load_scenario("hold-bar", overrides_text="arms: {left: {tool: pad}}")
+    with pytest.raises(ValueError, match=r"arms\.left\.hold\.object_name must be one of 'bar'"):
+        load_scenario("hold-bar", overrides_text="arms: {left: {hold: {object_name: rod}}}")
+
+
+# ------------------------------------------------------------------------------------------------
+# Ports and building.
+
+
+def test_ports_exist_with_their_sizes():
+    station = make_station(load_scenario("hold-bar"))
+    assert station.get_name() == "station"
+    for arm_name in ("left", "right"):
+        assert station.GetInputPort(f"{arm_name}.position_command").size() == 7
+        assert station.GetOutputPort(f"{arm_name}.state").size() == 14
+        assert station.GetOutputPort(f"{arm_name}.wrench").size() == 12
+        assert station.GetOutputPort(f"{arm_name}.torque_commanded").size() == 7
+        context = station.CreateDefaultContext()
+        assert isinstance(station.GetOutputPort(f"{arm_name}.tool_pose").Eval(context),
+                          RigidTransform)
+    for name in ("contact_results", "body_poses", "reaction_forces", "query_object"):
+        assert station.HasOutputPort(name)
+    assert not station.HasOutputPort("bar.state")  # welded to the left grip by a joint
+    squeeze = make_station(load_scenario("squeeze-box"))
+    assert squeeze.GetOutputPort("box.state").size() == 13
+
+
+@pytest.mark.parametrize("name", scenario_names())
+def test_every_named_scenario_builds_and_simulates(name):
+    scenario = load_scenario(name)
+    station, simulator, _ = _simulator(scenario)
+    context = simulator.get_context()
+    start = {arm_name: _tool_position(station, context, arm_name) for arm_name in scenario.arms}
+    simulator.AdvanceTo(0.1)
+    for arm_name in scenario.arms:
+        state = station.GetOutputPort(f"{arm_name}.state").Eval(context)
+        assert np.all(np.isfinite(state))
+        assert np.linalg.norm(_tool_position(station, context, arm_name) - start[arm_name]) < 3e-3
+        assert np.all(np.isfinite(station.GetOutputPort(f"{arm_name}.wrench").Eval(context)))
+
+
+def test_ball_tools_obstacles_and_a_free_bar_build_and_simulate():
+    scenario = load_scenario("free-air", overrides_text=(
+        "arms: {left: {tool: ball}, right: {tool: ball}}\n"
+        "obstacles: {leader_obstacle: {shape: sphere, position_m: [0.7, 0.45, 1.0],"
+        " radius_m: 0.05}, follower_obstacle: {shape: box, position_m: [0.75, -0.4, 0.9],"
+        " size_xyz_m: [0.1, 0.1, 0.1]}}\n"
+        "bars: {rod: {pose: {xyz_m: [1.5, 0.0, 0.5]}}}"))
+    station, simulator, parts = _simulator(scenario)
+    assert set(parts.free_bodies) == {"rod"}
+    simulator.AdvanceTo(0.05)
+    assert station.GetOutputPort("rod.state").Eval(simulator.get_context())[6] < 0.5  # falls
+
+
+def test_initial_state_puts_the_tools_where_the_layout_says():
+    scenario = load_scenario("press-box")
+    station = make_station(scenario)
+    context = station.CreateDefaultContext()
+    set_initial_state(station, context, scenario)
+    X_WT = station.GetOutputPort("left.tool_pose").Eval(context)
+    np.testing.assert_allclose(X_WT.translation(), [0.6, 0.4, 1.35], atol=1e-5)
+    np.testing.assert_allclose(X_WT.rotation().matrix()[:, 2], [0.0, 0.0, -1.0], atol=1e-4)
+
+
+# ------------------------------------------------------------------------------------------------
+# Physics.
+
+
+def test_both_arms_hold_their_configuration_under_gravity():
+    scenario = load_scenario("free-air")
+    station, simulator, _ = _simulator(scenario)
+    context = simulator.get_context()
+    start = {arm_name: _tool_position(station, context, arm_name) for arm_name in scenario.arms}
+    simulator.AdvanceTo(2.0)
+    for arm_name in scenario.arms:
+        drift = np.linalg.norm(_tool_position(station, context, arm_name) - start[arm_name])
+        assert drift < 1e-3, f"{arm_name} tool drifted {drift * 1e3:.3f} mm"
+        # A tared sensor on a tool touching nothing reads (close to) zero.
+        wrench = station.GetOutputPort(f"{arm_name}.wrench").Eval(context)
+        assert np.max(np.abs(wrench)) < 1e-3
+
+
+def test_hold_bar_both_wrists_carry_the_bar_and_read_the_force_along_it():
+    scenario = load_scenario("hold-bar")
+    station, simulator, parts = _simulator(scenario)
+    context = simulator.get_context()
+    simulator.AdvanceTo(0.3)
+    left = station.GetOutputPort("left.wrench").Eval(context)[3:6]
+    right = station.GetOutputPort("right.wrench").Eval(context)[3:6]
+    weight = scenario.bars["bar"].mass_kg * 9.81
+    # Together the wrists carry the bar's weight, each about half of it.
+    assert left[2] + right[2] == pytest.approx(-weight, rel=0.01)
+    assert left[2] == pytest.approx(-weight / 2.0, rel=0.1)
+    # Spreading the grips by 1 cm pulls on the bar: the two wrists read equal and opposite forces
+    # along it (y), the left one pulled towards -y, the right one towards +y.
+    from coupled_dmp.station.kinematics import R_WT_DOWN, solve_arm_ik
+
+    positions = {}
+    for arm_name, sign in (("left", 1.0), ("right", -1.0)):
+        arm = scenario.arms[arm_name]
+        positions[arm_name] = solve_arm_ik(arm_name, arm, RigidTransform(
+            R_WT_DOWN, [0.6, sign * 0.405, 1.2]), q_nominal=np.asarray(arm.initial_positions_rad))
+    station, simulator, _ = _simulator(scenario, positions)
+    context = simulator.get_context()
+    simulator.AdvanceTo(0.5)
+    left = station.GetOutputPort("left.wrench").Eval(context)[3:6]
+    right = station.GetOutputPort("right.wrench").Eval(context)[3:6]
+    assert left[1] < -2.0 and right[1] > 2.0
+    assert left[1] == pytest.approx(-right[1], rel=0.02)
+
+
+def _documented_stiffness() -> float:
+    for path in STIFFNESS_DOCS:
+        if path.exists():
+            match = re.search(r"effective stiffness: ([0-9.e+]+) N/m", path.read_text())
+            if match:
+                return float(match.group(1))
+    raise AssertionError(f"no 'effective stiffness: ... N/m' line in any of {STIFFNESS_DOCS}")
+
+
+@pytest.fixture(scope="module")
+def press_record():
+    return press_box(load_scenario("press-box"))
+
+
+def test_pressing_the_box_wrist_force_matches_the_contact_results(press_record):
+    in_contact = press_record.contact_force_n > 2.0
+    assert in_contact.sum() > 100
+    assert press_record.wrist_force_n.max() > 35.0
+    np.testing.assert_allclose(press_record.wrist_force_n[in_contact],
+                               press_record.contact_force_n[in_contact], rtol=0.02)
+
+
+def test_pressing_the_box_measures_the_documented_stiffness(press_record):
+    # The simulation is deterministic, so the fit repeats to round-off on one Drake build; 3 %
+    # leaves room for other builds and solver versions (the IK start differs by ~1e-6 rad) while
+    # still catching a changed box or pad modulus (a factor of 2 moves it by ~30 % or more).
+    stiffness, _ = fit_stiffness(press_record)
+    assert stiffness == pytest.approx(_documented_stiffness(), rel=0.03)
+
+
+# ------------------------------------------------------------------------------------------------
+# Sensors.
+
+
+def _record_wrenches(overrides: str, duration_s: float = 0.3) -> np.ndarray:
+    scenario = apply_overrides(load_scenario("free-air"), overrides)
+    station, simulator, _ = _simulator(scenario)
+    context = simulator.get_context()
+    samples = []
+    for step in range(1, int(round(duration_s / 1e-3)) + 1):
+        simulator.AdvanceTo(step * 1e-3)
+        samples.append(station.GetOutputPort("left.wrench").Eval(context).copy())
+    return np.array(samples)
+
+
+def test_sensor_noise_is_seeded_sampled_and_biased():
+    noisy = ("sensor: {force_noise_std_n: 0.5, torque_noise_std_nm: 0.05, sample_rate_hz: 100,"
+             " seed: 3, force_bias_n: [0, 0, 1.0]}")
+    first = _record_wrenches(noisy)
+    again = _record_wrenches(noisy)
+    other = _record_wrenches(noisy.replace("seed: 3", "seed: 4"))
+    np.testing.assert_array_equal(first, again)
+    assert not np.allclose(first, other)
+    # Sample and hold at 100 Hz: 30 distinct readings in 0.3 s, each held for 10 plant steps.
+    changes = np.flatnonzero(np.any(np.diff(first, axis=0) != 0.0, axis=1))
+    assert len(changes) == 29
+    assert np.all(np.diff(changes) == 10)
+    held = first[changes + 1]
+    force_T, torque_T = held[:, 9:12], held[:, 6:9]
+    assert force_T[:, 2].mean() == pytest.approx(1.0, abs=0.3)   # bias, tool frame
+    assert force_T[:, :2].std() == pytest.approx(0.5, rel=0.3)
+    assert torque_T.std() == pytest.approx(0.05, rel=0.3)
+    # World and tool frame readings are the same wrench: equal norms.
+    np.testing.assert_allclose(np.linalg.norm(held[:, 3:6], axis=1),
+                               np.linalg.norm(force_T, axis=1), rtol=1e-9)
+
+
+def test_an_epoch_reset_repeats_the_run_exactly():
+    scenario = apply_overrides(load_scenario("hold-bar"),
+                               "sensor: {force_noise_std_n: 0.3, sample_rate_hz: 200, seed: 5}")
+    station, simulator, _ = _simulator(scenario)
+    context = simulator.get_mutable_context()
+    runs = []
+    for _ in range(2):
+        readings = []
+        for step in range(1, 101):
+            simulator.AdvanceTo(step * 1e-3)
+            readings.append(np.concatenate([
+                station.GetOutputPort("left.wrench").Eval(context),
+                station.GetOutputPort("right.state").Eval(context)]))
+        runs.append(np.array(readings))
+        context.SetTime(0.0)
+        set_initial_state(station, context, scenario)
+        simulator.Initialize()
+    np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def test_sensor_at_every_step_is_deterministic_and_noise_free_by_default():
+    clean = _record_wrenches("sensor: {sample_rate_hz: 0}", duration_s=0.05)
+    assert np.max(np.abs(clean)) < 1e-3
+    noisy = "sensor: {force_noise_std_n: 0.5, seed: 11}"
+    first = _record_wrenches(noisy, duration_s=0.05)
+    np.testing.assert_array_equal(first, _record_wrenches(noisy, duration_s=0.05))
+    # A new reading at every 1 ms plant step.
+    assert np.all(np.any(np.diff(first, axis=0) != 0.0, axis=1))
+
+
+def test_sensor_reading_is_the_quasi_static_wrench_on_the_tool():
+    # WristSensors folds the formula into two constant maps; check it against the formula itself,
+    # written out in world (minus the arm's wrench and the weight, about Jc, moved to T).
+    from pydrake.common.value import Value
+    from pydrake.math import RollPitchYaw
+    from pydrake.multibody.math import SpatialForce
+
+    from coupled_dmp.station.sensors import WristSensors, WristSensorSpec
+
+    rng = np.random.default_rng(2)
+
+    def pose():
+        return RigidTransform(RollPitchYaw(rng.uniform(-3, 3, 3)), rng.uniform(-0.2, 0.2, 3))
+
+    spec = WristSensorSpec("left", 1, 2, pose(), pose(), rng.uniform(-0.05, 0.05, 3), 0.8)
+    gravity = np.array([0.0, 0.0, -9.81])
+    bias = np.array([0.1, -0.2, 0.3, 1.0, -2.0, 0.5])
+    sensors = WristSensors([spec], gravity, 1e-3, force_bias_n=bias[3:], torque_bias_nm=bias[:3])
+    context = sensors.CreateDefaultContext()
+    for _ in range(20):
+        poses = [pose() for _ in range(3)]
+        forces = [SpatialForce(rng.normal(size=3), rng.normal(size=3) * 10) for _ in range(2)]
+        sensors.GetInputPort("body_poses").FixValue(context, Value[list[RigidTransform]](poses))
+        sensors.GetInputPort("reaction_forces").FixValue(
+            context, Value[list[SpatialForce]](forces))
+        X_WB = poses[spec.body_index]
+        R_WB = X_WB.rotation().matrix()
+        R_WJc = R_WB @ spec.X_BJc.rotation().matrix()
+        R_WT = R_WB @ spec.X_BT.rotation().matrix()
+        tau, f = forces[spec.joint_index].rotational(), forces[spec.joint_index].translational()
+        weight = spec.mass_kg * gravity
+        force_W = -(R_WJc @ f + weight)
+        p_JcBcm_W = R_WB @ (spec.p_BoBcm_B - spec.X_BJc.translation())
+        p_JcT_W = R_WB @ (spec.X_BT.translation() - spec.X_BJc.translation())
+        torque_W = -(R_WJc @ tau + np.cross(p_JcBcm_W, weight)) - np.cross(p_JcT_W, force_W)
+        reading_T = np.concatenate([R_WT.T @ torque_W, R_WT.T @ force_W]) + bias
+        expected = np.concatenate([R_WT @ reading_T[:3], R_WT @ reading_T[3:], reading_T])
+        np.testing.assert_allclose(sensors.GetOutputPort("left.wrench").Eval(context), expected,
+                                   rtol=0, atol=1e-12)
+
