@@ -3,10 +3,11 @@
 Run: ``python bench/experiments.py [--out results/experiments] [--only NAME ...] [--resume]``
 (after ``pip install -e .``). Not part of the tests: the full runs take minutes each.
 
-For every scenario it runs ``station.harness.run_epochs`` with the paper's number of epochs into
-``OUT/<scenario>``, draws the figures (``station.analysis.draw_figures``), and prints per scenario
-the target, the figure reached, whether the target is met, and the wall time per epoch against
-the simulated time of an epoch (the real-time rate of the whole closed loop).
+For every scenario it runs ``coupled_dmp.experiments.registry.run_experiment`` with the paper's
+number of epochs (``coupled_dmp.experiments.targets``) into ``OUT/<scenario>``, draws the
+figures, and prints per scenario the target, the figure reached, whether the target is met, and
+the wall time per epoch against the simulated time of an epoch (the real-time rate of the whole
+closed loop).
 """
 
 from __future__ import annotations
@@ -17,30 +18,23 @@ import sys
 import time
 from pathlib import Path
 
-from coupled_dmp.experiments.registry import draw_figures, load_analysis
-from coupled_dmp.station.harness import run_epochs
+from coupled_dmp.experiments import registry
+from coupled_dmp.experiments.registry import analysis_for, draw_figures
+from coupled_dmp.experiments.targets import EPOCHS as EXPERIMENTS
+from coupled_dmp.station.results import SUMMARY_FILE
 from coupled_dmp.station.scenario import load_scenario
-
-#: Scenario name -> number of epochs, as in the paper's Section IV.
-EXPERIMENTS: dict[str, int] = {
-    "contact-box": 10,
-    "contact-force": 9,
-    "bimanual-lift": 5,
-    "bimanual-carry": 7,
-    "bimanual-carry-two-obstacles": 7,
-}
 
 
 def run_experiment(name: str, epochs: int, out_dir: Path, resume: bool) -> list[str]:
     """Run one experiment and return its report lines."""
     scenario = load_scenario(name)
-    module = load_analysis(scenario.task.analysis)
+    module = analysis_for(scenario)
     started = time.perf_counter()
-    records = run_epochs(scenario, epochs, out_dir, resume=resume, quiet=False,
-                         scenario_name=name)
+    records = registry.run_experiment(scenario, epochs, out_dir, resume=resume, quiet=False,
+                                      scenario_name=name)
     wall = time.perf_counter() - started
     draw_figures(out_dir)
-    summary = json.loads((out_dir / "summary.json").read_text())
+    summary = json.loads((out_dir / SUMMARY_FILE).read_text())
     lines = []
     for label, (reached, description, met) in module.evaluate(summary).items():
         target = module.TARGETS.get(label, "")

@@ -6,8 +6,8 @@ the tests.
 
 For each scene and controller rate, in one process:
 
-- ``loop``: the Diagram of ``station.diagram.build_diagram`` (DMPs, couplings, ILC, differential
-  IK, command filters, logs), one epoch from ``reset_epoch`` as the harness runs it (first epoch:
+- ``loop``: the Diagram of ``coupled_dmp.station.control_loop.build_diagram`` (DMPs, couplings,
+  ILC, differential IK, command filters, logs), one epoch from ``reset_epoch`` as the harness runs it (first epoch:
   the ILC memory is empty);
 - ``station``: the station alone in the same scene (``make_station_parts``), each arm driven by a
   C++ ``TrajectorySource`` replaying the loop's own joint command (first-order hold through the

@@ -1,8 +1,10 @@
-"""coupled-dmp controllers: the paper's DMP, coupling and ILC core, and its Drake LeafSystems.
+"""coupled-dmp's core: the paper's DMP, coupling and ILC in numpy and scipy, without Drake.
 
-The numpy/scipy core (``basis``, ``dmp``, ``coupling``, ``cooperative``, ``ilc``, ``stability``,
-``experiments``) imports no Drake; the LeafSystems (``dmp_system``, ``coupling_system``,
-``ilc_memory_system``, ``diff_ik``) do, and are imported from their modules.
+Modules: ``basis`` (phase kernels), ``dmp`` (the DMP and its demonstrations), ``coupling``
+(Eqs. 6-13 and obstacle avoidance), ``force_sources`` (what a coupling reads as its force, and
+the desired-force schedule), ``cooperative`` (two coupled DMPs, Eqs. 14-21), ``ilc`` (Eqs.
+22-24), ``stability`` (the Appendix and the sampled loop), ``wrench`` (the wrist wrench layout).
+The Drake LeafSystems that wrap them are in ``coupled_dmp.controllers.systems``.
 
 Notation (Gams et al., IROS 2013; equation numbers are the paper's):
 

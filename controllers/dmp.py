@@ -15,13 +15,9 @@ forcing term and the couplings, matrix exponential of the 2x2 system), with ``f`
 phase of the middle of the step. That makes the closed-loop ``step`` and the vectorised
 ``rollout`` agree to round-off, and both follow the continuous system to O(dt^2).
 
-Speed: ``step`` caches, for the current (dt, tau), one 4x4 map from ``[y, z, u_z, C_v]`` to
-``[y, z, yd, ydd]`` after the step, re-validating ``dt`` only when it changes; it checks its
-couplings with a shape test up front and one finiteness test of the result, raising before the
-state changes. The kernels are evaluated here rather than through ``PhaseBasis.features``:
-the same values (to round-off, and below 1e-150 set to that floor), without the subnormal
-numbers that slow every later product down tenfold. ``fit`` solves the normal equations by
-Cholesky when they are well conditioned and falls back to ``lstsq`` otherwise.
+``step`` caches one 4x4 map per (dt, tau) from ``[y, z, u_z, C_v]`` to ``[y, z, yd, ydd]``
+after the step and raises on bad couplings before the state changes; ``fit`` solves the normal
+equations by Cholesky, falling back to ``lstsq`` when they are badly conditioned.
 """
 
 from __future__ import annotations

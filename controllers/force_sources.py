@@ -36,8 +36,9 @@ class MeasuredForce:
     """F = the force the environment (a surface, or a carried object) exerts on the tool (N).
 
     Read from the station's ``<arm>.wrench`` output (its world-frame force,
-    ``coupled_dmp.controllers.wrench.FORCE_W``). For a rigidly carried object this is the force along the object
-    of the paper's Section IV-C; for contact with the environment that of Section IV-A.
+    ``coupled_dmp.controllers.wrench.FORCE_W``). For a rigidly carried object this is the force
+    along the object of the paper's Section IV-C; for contact with the environment that of
+    Section IV-A.
     """
 
 

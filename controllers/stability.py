@@ -1,69 +1,12 @@
 """Stability of force-coupled DMPs: the Appendix of Gams et al. (IROS 2013), Eqs. (25)-(31).
 
-The model
----------
-Two one-DOF DMPs with the forcing terms left out (they are bounded and vanish with the phase),
-joined by the virtual spring of Eq. (14) and tracked perfectly (``p_i = y_i``)::
-
-    tau z1' = alpha_z (beta_z (g1 - y1) - z1) + c2 C12'       tau y1' = z1 + C12
-    tau z2' = alpha_z (beta_z (g2 - y2) - z2) + c2 C21'       tau y2' = z2 + C21
-    C12 = c k (d_d - e) = -C21,   e = y1 - y2,   l_f1 = l_f2 = 1.
-
-Subtracting the two DMPs, with ``w = z1 - z2``, gives ``tau e' = w + 2 C12`` and
-``tau w' = alpha_z (beta_z (g1 - g2 - e) - w) - 2 c2 c k e'``. Eliminating ``w`` (differentiate
-the first line, substitute the second and then ``w = tau e' - 2 C12``)::
-
-    tau^2 e'' + (alpha_z tau + 2 c k (c2 + tau)) e' + alpha_z (beta_z + 2 c k) e = const,
-
-so the characteristic polynomial is ``s^2 + a1 s + a0`` with
-
-    velocity + acceleration:  a1 = (alpha_z tau + 2 c k (c2 + tau)) / tau^2
-                              a0 = (alpha_z beta_z + 2 alpha_z c k) / tau^2
-    acceleration only:        a1 = alpha_z / tau
-      (C12 = c F added to tau z' alone, Eq. 6)
-                              a0 = (alpha_z beta_z + 2 c k) / tau^2
-    velocity only:            the first pair with c2 = 0.
-
-``F = k (d_d - e)`` is linear in ``e``, so the force has the same poles (the Appendix writes the
-state in ``F``). ``A = [[-a1, 1], [-a0, 0]]`` is the controllable canonical form of Eq. (27).
-One DMP pressing on an environment of stiffness ``k`` (Eq. 10) is the same loop with ``c k``
-in place of ``2 c k`` (``coupled_pair=False``).
-
-Discrepancy with the paper
---------------------------
-The printed Eq. (27) has the same ``a1`` but ``a0 = (alpha_z beta_z tau + 2 c k) / tau^2``. That
-expression mixes units (``alpha_z beta_z tau`` against ``c k``), and it drops the factor
-``alpha_z`` on ``2 c k``: a velocity-level coupling acts on ``y`` through ``z = tau y' - C``, so
-the spring term reaches the ``e`` equation through the DMP's own damping ``alpha_z``. Simulating
-the pair with ``DMP`` objects (``tests/test_stability.py``) follows the derived polynomial, not
-the printed one. ``formula="paper"`` reproduces Eq. (27) as printed (velocity + acceleration
-scheme of the pair only; the paper prints no matrix for the other cases). With
-``alpha_z = 4 beta_z`` the derived discriminant is
-``a1^2 - 4 a0 = 4 c k (alpha_z tau (c2 - tau) + c k (c2 + tau)^2) / tau^4``: for ``c2 >= tau``
-the poles of the velocity + acceleration scheme are real for every ``c k >= 0``, which is Fig. 11
-(left); for acceleration only the discriminant is ``-8 c k / tau^2``, so the poles are complex
-with imaginary part ``sqrt(8 c k) / (2 tau)`` (Fig. 11, right). Both formulas agree on Fig. 11's
-claim (max imaginary part 0 for velocity + acceleration) but not on the poles: with
-``c2 = tau`` the derived ones are exactly ``-alpha_z / (2 tau)`` and
-``-alpha_z / (2 tau) - 4 c k / tau``, so the slow pole stays at -24/s for tau = 1, whereas the
-printed matrix puts it near ``-a0 / a1``, about -0.5/s at ``c k = 10000``.
-
-The sampled loop
-----------------
-A controller computes ``C_n`` from the positions at the start of a step and holds it over the step
-(as ``DMP.step`` does, exact zero-order hold), and ``C'`` as the backward difference
-``(C_n - C_{n-1}) / dt``. With ``s = dt / tau`` small against the DMP's own rate
-(``alpha_z s << 1``), the error obeys ``e_{n+1} = (1 - p - p q / 2) e_n + (p q / 2) e_{n-1} + v_n``,
-``v_{n+1} = v_n - p q (e_n - e_{n-1})``, with ``p = m c k dt / tau`` (``m = 2`` for the pair,
-1 against an environment) and ``q = c2 / tau``; its characteristic polynomial is
-``z^2 - (1 - p - p q / 2) z + p q / 2`` and Jury's test gives
-
-    p = m c k dt / tau < 2     and     p q = m c k c2 dt / tau^2 < 2.
-
-``check_gains`` uses the exact spectral radius of the sampled loop (the full ZOH matrices, no
-small-``s`` assumption) and quotes these bounds in its message. For the acceleration-only
-scheme the held coupling acts like a one-step delay on an undamped spring and eats into the
-DMP's damping; the same small-``s`` analysis gives ``m c k dt / tau < 2 alpha_z``.
+Two 1-DOF DMPs joined by the virtual spring of Eq. (14) (or one DMP on an environment of
+stiffness ``k``, ``coupled_pair=False``), forcing terms left out, tracked perfectly. Their
+distance error has the characteristic polynomial ``s^2 + a1 s + a0``; ``formula="derived"``
+(default) is derived from Eqs. (16)-(21), ``formula="paper"`` is Eq. (27) as printed.
+:func:`check_gains` also checks the loop sampled at the controller period (zero-order hold of
+the coupling). Units: tau and c2 in s, c in m/N, k in N/m, dt in s, poles in 1/s. The derivation
+and where it differs from the printed Appendix are in ``docs/stability.md``.
 """
 
 from __future__ import annotations

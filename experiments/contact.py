@@ -118,7 +118,7 @@ def uncoupled_motion(scenario: Scenario | dict[str, Any], start_m: np.ndarray,
     """The contact arm's uncoupled motion (m, world), shape (n, 3), at ``times_s`` (s): the
     minimum-jerk demonstration from ``start_m`` to the goal (``motion.goal_m``, or the start
     plus ``motion.displacement_m``) in ``motion.duration_s``, through ``motion.via_m`` at
-    ``motion.via_time_s`` when the scenario has one (as ``station.task.fit_motion_dmp``)."""
+    ``motion.via_time_s`` when the scenario has one (``coupled_dmp.station.task.demonstration``)."""
     arm, _ = contact_arm(scenario)
     motion = MotionConfig(**_scenario_mapping(scenario)["task"]["arms"][arm]["motion"])
     return demonstration(motion, start_m, motion_goal(motion, start_m),

@@ -4,7 +4,7 @@ Two arms squeeze a free box between their pad tools (held by friction only, not 
 it on DMPs whose original goals differ: the left hand's ends higher and further forward than the
 right hand's. A virtual spring (Eq. 14) between the measured tool positions couples the DMPs in
 x (forward) and z (up), both arms adapting (lf = 1, 1), learned over the epochs by ILC. This
-module is the scenario's ``task.analysis`` ("lift"), see ``station.analysis``.
+module is the scenario's ``task.analysis`` ("lift"), see ``coupled_dmp.experiments.registry``.
 
 Per epoch (:func:`epoch_metrics`, from the arrays of ``epoch_NNN.npz``; frames: world, positions
 of the tools' ``tool_tip`` from the logged joint positions, the box's body frame from its logged
@@ -53,8 +53,8 @@ from coupled_dmp.experiments.targets import EPOCHS
 SCENARIO_NAME = "bimanual-lift"
 #: The targets, one line per scenario.
 TARGETS: dict[str, str] = {
-    SCENARIO_NAME: f"after {EPOCHS[SCENARIO_NAME]} epochs the hands end at a common height and depth (final left - "
-    "right difference below 1 cm in z and in x), the box ends level (tilt below 2 deg), and the "
+    SCENARIO_NAME: f"after {EPOCHS[SCENARIO_NAME]} epochs the hands end at a common height and "
+    "depth (final left - right difference below 1 cm in z and in x), the box ends level (tilt below 2 deg), and the "
     "box is dropped in no epoch",
 }
 #: Epoch at which the targets are judged (the paper's 5 movements).
@@ -176,7 +176,7 @@ def lift_metrics(arrays: dict[str, np.ndarray], object_name: str = "box") -> dic
 
 
 def epoch_metrics(scenario: Any, arrays: dict[str, np.ndarray]) -> dict[str, Any]:
-    """The lift figures of one epoch (see the module docstring) for ``station.analysis``.
+    """The lift figures of one epoch (see the module docstring) for ``coupled_dmp.experiments.registry``.
 
     Args:
         scenario: the run's ``Scenario`` (its one free box is the lifted object).
@@ -239,8 +239,8 @@ def _scenario_from_summary(summary: dict[str, Any]) -> Any:
 
 def original_paths(summary: dict[str, Any], times: np.ndarray) -> dict[str, np.ndarray]:
     """Each arm's uncoupled DMP path (m, world), shape (len(times), 3), at ``times`` (s): the
-    saved DMP fitted again to its demonstration (``station.task.fit_motion_dmp``) and rolled out
-    without coupling, held at its last value after the rollout's end."""
+    saved DMP fitted again to its demonstration (``coupled_dmp.station.task.fit_motion_dmp``) and
+    rolled out without coupling, held at its last value after the rollout's end."""
     from coupled_dmp.station.task import fit_motion_dmp
 
     scenario = _scenario_from_summary(summary)

@@ -2,7 +2,7 @@
 
 Each function runs one figure or experiment and returns a plain dict of numbers and lists
 (JSON-able). With ``series=True`` the dict also holds ``"series"``: the numpy time series the
-plots in ``controllers.figures`` are drawn from (not JSON-able; pop it first).
+plots in ``coupled_dmp.experiments.one_dof_figures`` are drawn from (not JSON-able; pop it first).
 
 - ``fig1``: external limit, Eqs. (7)-(8).
 - ``fig2``: force coupling at the velocity level, both levels, and the acceleration level only.
@@ -13,7 +13,7 @@ plots in ``controllers.figures`` are drawn from (not JSON-able; pop it first).
 - ``cooperative``: two coupled DMPs whose goals differ, learned to a common trajectory (Fig. 7).
 
 Units: positions in m, forces in N, times in s. Every gain set is passed through
-``controllers.stability.check_gains`` for its controller period before it runs.
+``coupled_dmp.controllers.stability.check_gains`` for its controller period before it runs.
 
 Step size: Figs. 1 and 2 run at 1 ms. The ILC and cooperative runs default to 2 ms (7 500 steps
 per 15 s epoch; the stretch before first contact runs open loop, see ``_contact_epochs``): at

@@ -1,52 +1,11 @@
 """The closed loop: the station driven by one coupled DMP per arm, with ILC and logging.
 
-:func:`build_diagram` wires, per arm with a task (``Scenario.task.arms``)::
-
-    DMPSystem --pose X_WT--> diff IK --q--> moving average --> station <arm>.position_command
-        ^                                                               |
-        | C_v, C_a                                                      | <arm>.wrench,
-    CouplingSystem <-------------- held (ZeroOrderHold) -------------- <arm>.tool_pose,
-        ^      | error e                                                <other>.tool_pose
-        | F_c  v
-    ILCMemorySystem <-- phase (DMPSystem)
-
-Arms without a task hold their initial joint positions. The two arms run independently, with no
-central controller: an arm's coupling reads only its own wrist and tool ports and, for the
-virtual spring, the other tool's measured pose (the station's ``<other>.tool_pose``).
-
-Rates: the DMP, coupling, ILC and the differential IK run at ``Scenario.controller_rate_hz``
-(``r``, any rate up to the plant's; the paper's robot ran at 30 Hz); the plant and the station's
-joint controllers at the plant rate (1 kHz). Between controller samples the joint command is the
-moving average of the IK's staircase over one controller period, taken at the plant rate (C++:
-a ``DiscreteTimeDelay`` and a ``LinearSystem`` accumulator, see :class:`CommandFilter`): that
-is the linear interpolation between successive IK samples, so the station's interpolator sees
-a continuous command with a piecewise constant velocity instead of a jump every ``1 / r`` (a jump
-would reach the joint torques through its derivative). It delays the command by one controller
-period; at r = plant rate it is left out.
-
-Sampling: the station outputs a coupling reads (``<arm>.wrench``, ``<arm>.tool_pose``) pass
-through C++ ``ZeroOrderHold``s at ``r``, each sampling ``HOLD_LEAD`` plant steps (a thousandth
-of a step) before a controller sample ``t_k``: after the plant's last step before ``t_k``, before
-any step at ``t_k``. At ``t_k`` every controller system then reads the station as it was just
-before ``t_k``, and the value the logs and the ILC record at ``t_k`` (publish events, which Drake
-handles before the updates at ``t_k``) is the same one, so each Python calculation runs once per
-sample instead of twice. This holds at any rate, also where ``1 / r`` is not a whole number of
-plant steps (30 Hz). The lead is far above rounding: Drake finds a periodic event's next time as
-``offset + ceil((t - offset) / period) period``, and with holds offset by a whole plant step (an
-earlier version) ``t - offset`` sometimes rounded up past an integer at a plant step, so that the
-hold skipped a sample (at 200 Hz the coupling at 0.04 s reused the 0.034 s wrench). At ``r`` =
-plant rate the holds sample at ``t_k`` (offset 0, where that rounding cannot skip) together with
-the plant's step, and the controllers read the previous sample: the same station state, after
-the step at ``t_k - h``.
-
-Python on the per-step path: none (the station's wrist sensors are read only at ``r``). The three
-controller systems per arm are Python but run at ``r``; the IK, the holds, the filter and the
-logging (``Multiplexer`` and ``VectorLogSink``) are C++.
-
-Logging: per arm one ``VectorLogSink`` at ``r`` records the vector laid out by ``LOG_LAYOUT``;
-:meth:`LoopParts.read_logs` splits it, and adds the measured tool positions from the logged joint
-positions by the forward kinematics of the arm's controller plant (the same kinematics the
-station's ``<arm>.tool_pose`` uses), so no pose conversion runs during the simulation.
+:func:`build_diagram` wires, per arm with a task, ``DMPSystem`` (desired tool pose X_WT, world)
+-> differential IK -> a moving average of the joint command (rad) -> the station's
+``<arm>.position_command``, with ``CouplingSystem`` and ``ILCMemorySystem`` reading the station's
+``<arm>.wrench`` and tool poses through holds sampled just before each controller sample. The
+controllers run at ``Scenario.controller_rate_hz``, the plant at 1 kHz; each arm logs
+``LOG_LAYOUT`` at the controller rate. Rates, sampling and logs: ``docs/control_loop.md``.
 """
 
 from __future__ import annotations
@@ -347,10 +306,10 @@ def build_diagram(
 
     Args:
         scenario: a scenario with a task; validated, not modified.
-        meshcat: draw the station into it (``station.visualization.add_visualization``).
+        meshcat: draw the station into it (``coupled_dmp.station.visualization.add_visualization``).
         label: the scenario's name, for error messages.
-        plans: the task already resolved by ``station.task.plan_task`` (which checks gains and
-            reachability); resolved here when omitted.
+        plans: the task already resolved by ``coupled_dmp.station.task.plan_task`` (which checks
+            gains and reachability); resolved here when omitted.
 
     Returns:
         The Diagram (no free input ports) and its :class:`LoopParts`.

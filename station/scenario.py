@@ -17,7 +17,7 @@ never mutates a scenario passed in (Drake's loader deep-copies its ``defaults``)
 
 The task (``Scenario.task``: per arm a DMP, its coupling, the ILC and obstacle avoidance, plus the
 epoch's settle time and safety limits) is checked here as configuration only; what needs the
-arms' kinematics (start poses, reachability) and the gain check run in ``station.task``.
+arms' kinematics (start poses, reachability) and the gain check run in ``coupled_dmp.station.task``.
 
 To extend the scenario, add a field with a default and a one-line comment to :class:`Scenario`
 (or to one of its parts), and a check to :func:`validate_scenario`. This module does
@@ -128,7 +128,7 @@ class BoxConfig:
     size_xyz_m: list[float] = field(default_factory=lambda: [0.3, 0.3, 0.2])
     # Mass (kg).
     mass_kg: float = 1.0
-    # Hydroelastic modulus (Pa); sets the contact stiffness (see station/README_layout.md).
+    # Hydroelastic modulus (Pa); sets the contact stiffness (see docs/station_layout.md).
     hydroelastic_modulus_pa: float = 1e6
     # Coulomb friction coefficient (static and dynamic).
     friction: float = 0.9
@@ -225,7 +225,7 @@ class MotionConfig:
 
 @dataclass
 class ForceScheduleConfig:
-    """Desired force F_d over time or over the DMP phase (``controllers.coupling_system``)."""
+    """Desired force F_d over time or over the DMP phase (``coupled_dmp.controllers.force_sources``)."""
 
     # "time" (s since the epoch's start) or "phase" (1 at the start, falling towards 0).
     variable: str = "time"
@@ -267,7 +267,7 @@ class CouplingConfig:
 
 @dataclass
 class ILCConfig:
-    """Learning of the coupling term F_c over epochs (Eqs. 22-24, ``controllers.ilc``)."""
+    """Learning of the coupling term F_c over epochs (Eqs. 22-24, ``coupled_dmp.controllers.ilc``)."""
 
     # Learn F_c (needs a coupling mode other than "none").
     enabled: bool = False
@@ -385,7 +385,7 @@ class Scenario:
     controller_rate_hz: float = 100.0
     # One line saying what the scenario is for (``coupled-dmp list`` prints it).
     description: str = ""
-    # The DMP/coupling/ILC task run by ``station.harness.run_epochs``.
+    # The DMP/coupling/ILC task run by ``coupled_dmp.station.harness.run_epochs``.
     task: TaskConfig = field(default_factory=TaskConfig)
 
 

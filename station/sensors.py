@@ -13,7 +13,7 @@ and in the tool frame T. Inertial forces of the tool when it accelerates are rea
 sensor. ``<arm>.tool_pose`` (abstract ``RigidTransform``) is ``X_WT``.
 
 Timing: with ``sample_rate_hz = 0`` the wrench is computed when it is evaluated (no per-step cost
-when nobody reads it); the noise sample is indexed by the plant step ``round(t / time_step)``.
+when nobody reads it); the noise sample is indexed by the plant step ``floor(t / time_step)``.
 With a rate ``r > 0`` a periodic discrete update samples it at t = k / r and holds it. After
 ``simulator.AdvanceTo(t)`` the output holds the sample taken at the last multiple of ``1 / r``
 strictly before t: Drake's simulator performs the events due at t itself when it next advances.
@@ -125,9 +125,7 @@ class WristSensors(LeafSystem):
         self._R_BT = [spec.X_BT.rotation().matrix() for spec in self._specs]
         self._maps = [_wrench_maps(spec) for spec in self._specs]
         # The same constants as Python floats for ``_world_and_tool`` (rows of the maps and
-        # of R_BT): a reading runs between plant steps, where every numpy call on a small array
-        # starts from cold caches (~20 us each in the closed loop, the plant's next step
-        # included), so it stays clear of numpy's machinery.
+        # of R_BT), which keeps numpy's per-call cost off a reading (README, Performance).
         self._float_constants = [
             (reaction_map.tolist(), weight_map.tolist(), weight_W.tolist(), R_BT.tolist())
             for (reaction_map, weight_map), weight_W, R_BT in zip(

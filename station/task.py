@@ -1,7 +1,7 @@
 """The scenario's task resolved against the arms' kinematics, and checked before anything runs.
 
 :func:`plan_task` turns ``Scenario.task`` (configuration, already checked by
-``station.scenario.validate_scenario``) into one :class:`ArmPlan` per arm with a task:
+``coupled_dmp.station.scenario.validate_scenario``) into one :class:`ArmPlan` per arm with a task:
 
 - the arm's initial joint positions ``q0`` and a controller plant of the arm alone (the station's
   ``make_controller_plant``: same base weld, same tool), whose forward kinematics give the tool's
@@ -11,10 +11,11 @@
   q0); a given start or orientation must agree with the arm's initial pose (the arm starts
   there), within ``START_TOLERANCE_M`` and ``ORIENTATION_TOLERANCE_DEG``;
 - the 3-DOF ``DMP`` fitted to the minimum-jerk demonstration from start to goal;
-- the gain check of the Appendix (``controllers.stability.check_gains``) for every coupled arm,
-  at the controller period;
+- the gain check of the Appendix (``coupled_dmp.controllers.stability.check_gains``) for every
+  coupled arm, at the controller period;
 - the reachability of the uncoupled DMP path with the fixed orientation
-  (``controllers.diff_ik.require_reachable`` on ``REACHABILITY_POINTS`` points and the goal).
+  (``coupled_dmp.station.kinematics.require_reachable`` on ``REACHABILITY_POINTS`` points and
+  the goal).
 
 Every failure raises ``ValueError`` naming the scenario, the dotted field and the value.
 Frames: positions are of the tool's ``tool_tip`` frame T in world W (m).
@@ -180,7 +181,7 @@ def _plan_arm(scenario: Scenario, arm_name: str, arm_task: ArmTaskConfig) -> Arm
                 f"{path}.start_m must lie within {START_TOLERANCE_M} m of the tool position at "
                 f"arms.{arm_name}.initial_positions_rad, {np.round(start, 4).tolist()} m (the arm "
                 f"starts there), got {motion.start_m!r}, {gap:.3f} m away: leave start_m out or "
-                "set initial_positions_rad to reach it (python -m station.layout)")
+                "set initial_positions_rad to reach it (python tools/solve_postures.py)")
         start = given
     orientation = X_WT0.rotation()
     if motion.orientation_rpy_deg is not None:

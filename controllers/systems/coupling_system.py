@@ -61,7 +61,8 @@ class CouplingSystem(LeafSystem):
 
     Input ports, declared only when the configuration needs them (all then required):
 
-    - ``wrench`` (12): the station's ``<arm>.wrench`` (``coupled_dmp.controllers.wrench``), for ``MeasuredForce``.
+    - ``wrench`` (12): the station's ``<arm>.wrench`` (layout in ``coupled_dmp.controllers.wrench``),
+      for ``MeasuredForce``.
     - ``tool_pose`` (abstract ``RigidTransform`` X_WT, m): this tool, for ``VirtualSpring`` and
       ``VirtualSurface``.
     - ``other_tool_pose`` (abstract ``RigidTransform`` X_WT, m): the other arm's tool, for
@@ -265,9 +266,8 @@ class CouplingSystem(LeafSystem):
     def _calc_terms(self, context: Context, value: AbstractValue) -> None:
         # The module docstring's formulas, those of ForceCoupling included, element by element on
         # Python floats: the same operations in the same order as ``_calc_terms_with_core``, so
-        # the same numbers bit for bit. Between two plant steps every numpy call on a 3-vector
-        # runs from cold caches (~20 us each in the closed loop, the plant's next step included),
-        # so the controller sample stays clear of numpy's machinery.
+        # the same numbers bit for bit; plain floats keep numpy's per-call cost off the
+        # controller sample (README, Performance).
         if self._phase_port is not None:
             desired = self._desired_force(float(self._phase_port.Eval(context)[0])).tolist()
         elif self._constant_desired is not None:

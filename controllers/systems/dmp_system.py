@@ -1,4 +1,4 @@
-"""``DMPSystem``: a Drake LeafSystem that runs one Cartesian DMP (``controllers.dmp.DMP``).
+"""``DMPSystem``: a Drake LeafSystem that runs one Cartesian DMP (``coupled_dmp.controllers.dmp.DMP``).
 
 One system per arm. It holds the DMP's state in the context and advances it with the numpy
 core's ``DMP.step`` in a periodic discrete update at the controller rate, so its samples are the
@@ -42,7 +42,8 @@ class DMPSystem(LeafSystem):
     - ``phase`` (1): the phase x (unitless, 1 at the start, decaying to 0).
     - ``pose`` (abstract ``RigidTransform``, X_WT): ``position`` with the fixed tool orientation
       ``R_WT`` given at construction; only declared when ``orientation`` is given. For
-      differential IK (``controllers.diff_ik``) and for the virtual spring of ``CouplingSystem``.
+      differential IK (``coupled_dmp.station.kinematics``) and for the virtual spring of
+      ``CouplingSystem``.
 
     State: four discrete groups, ``position`` y (3, m), ``scaled_velocity`` z = tau ydot (3, m),
     ``phase`` x (1) and ``velocity`` (3, m/s); one periodic discrete update at ``rate_hz`` writes

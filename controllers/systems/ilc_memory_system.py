@@ -1,6 +1,6 @@
 """``ILCMemorySystem``: the ILC's learned coupling F_c(x) during an epoch and its samples.
 
-One system per coupled arm, wrapping the core's ``controllers.ilc.ILCMemory``:
+One system per coupled arm, wrapping the core's ``coupled_dmp.controllers.ilc.ILCMemory``:
 
 - during an epoch it outputs ``F_c(x)`` (``ILCMemory.learned``) at the DMP phase on its input,
   and records the samples ``(t, x, e)`` at its rate;
