@@ -7,7 +7,7 @@ the tests.
 For each scene and controller rate, in one process:
 
 - ``loop``: the Diagram of ``coupled_dmp.station.control_loop.build_diagram`` (DMPs, couplings,
-  ILC, differential IK, command filters, logs), one epoch from ``reset_epoch`` as the harness runs it (first epoch:
+  ILC, differential IK, command filters, logs), one epoch from ``start_epoch`` as the harness runs it (first epoch:
   the ILC memory is empty);
 - ``station``: the station alone in the same scene (``make_station_parts``), each arm driven by a
   C++ ``TrajectorySource`` replaying the loop's own joint command (first-order hold through the
@@ -41,6 +41,7 @@ from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 from threadpoolctl import threadpool_limits
 
+from coupled_dmp.controllers.wrench import FORCE_W
 from coupled_dmp.station.control_loop import build_diagram
 from coupled_dmp.station.scenario import Scenario, apply_overrides, load_scenario
 from coupled_dmp.station.station import make_station_parts, set_initial_state
@@ -78,12 +79,12 @@ class LoopRun:
 
     def run(self, ends_s: list[float]) -> list[tuple[float, float]]:
         context = self.simulator.get_mutable_context()
-        self.parts.reset_epoch(context)
+        self.parts.start_epoch(context)
         self.simulator.Initialize()
         timing = _timed(self.simulator, ends_s)
         times, signals = self.parts.read_logs(context)
         self.commands = {name: (times, arm["joint_command"]) for name, arm in signals.items()}
-        force = np.max([np.linalg.norm(arm["wrench"][:, 3:6], axis=1) for arm in signals.values()],
+        force = np.max([np.linalg.norm(arm["wrench"][:, FORCE_W], axis=1) for arm in signals.values()],
                        axis=0)
         touching = np.flatnonzero(force > CONTACT_FORCE_N)
         self.contact_s = float(times[touching[0]]) if touching.size else None

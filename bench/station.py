@@ -46,6 +46,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import TrajectorySource, ZeroOrderHold
 from pydrake.trajectories import PiecewisePolynomial
 
+from coupled_dmp.controllers.wrench import FORCE_W_Z
 from coupled_dmp.station.kinematics import R_WT_DOWN, solve_arm_ik
 from coupled_dmp.station.scenario import Scenario, apply_overrides, load_scenario
 from coupled_dmp.station.station import make_station_parts, set_initial_state
@@ -188,7 +189,7 @@ def run(scene: Scene, integrator: str, duration_s: float,
             tracking_error = max(tracking_error,
                                  float(np.max(np.abs(q - reference.value(t).ravel()))))
         if scene.name == "pressing":
-            forces.append(station.GetOutputPort("left.wrench").Eval(station_context)[5])
+            forces.append(station.GetOutputPort("left.wrench").Eval(station_context)[FORCE_W_Z])
     wall = time.perf_counter() - start
     cpu = time.process_time() - start_cpu
     result = {"rate": duration_s / wall, "cpu_rate": duration_s / cpu, "wall": wall,

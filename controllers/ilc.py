@@ -151,8 +151,8 @@ class ILCMemory:
         self._x.append(x)
         self._errors.append(error)
 
-    def clear_samples(self) -> None:
-        """Forget the samples recorded in this epoch."""
+    def start_epoch(self) -> None:
+        """Start an epoch: forget the samples recorded so far."""
         self._x, self._errors, self._times = [], [], []
 
     # ------------------------------------------------------------------ between epochs
@@ -204,7 +204,7 @@ class ILCMemory:
         targets = self.q * (self.basis.evaluate(self.weights_, x) + self.l * self.c * innovation)
         self.weights_ = self.basis.fit(x, targets, ridge=self.ridge)
         self.history_.append(self.weights_.copy())
-        self.clear_samples()
+        self.start_epoch()
         return self.weights_.copy()
 
     # ------------------------------------------------------------------ persistence
@@ -237,7 +237,7 @@ class ILCMemory:
                              f"memory's updates), got {n_epochs!r}")
         self.history_ = [entry.copy() for entry in saved.history_[:count + 1]]
         self.weights_ = self.history_[-1].copy()
-        self.clear_samples()
+        self.start_epoch()
 
     @classmethod
     def from_arrays(cls, arrays: dict[str, np.ndarray]) -> "ILCMemory":

@@ -48,6 +48,7 @@ from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from coupled_dmp.experiments.plotting import FINAL_COLOUR, save_figure
 from coupled_dmp.experiments.targets import EPOCHS
+from coupled_dmp.station.scenario import ARM_NAMES
 
 #: The scenario this analysis was written for.
 SCENARIO_NAME = "bimanual-lift"
@@ -74,7 +75,6 @@ LIFT_FRACTION = 0.5
 VIEW_ELEVATION_DEG = 14.0
 VIEW_AZIMUTH_DEG = 12.0
 
-_ARMS = ("left", "right")
 _ORIGINAL_COLOUR = "black"
 
 
@@ -135,7 +135,7 @@ def lift_metrics(arrays: dict[str, np.ndarray], object_name: str = "box") -> dic
     Raises:
         ValueError: an array is missing, or the epoch holds no sample.
     """
-    keys = [f"{arm}.{name}" for arm in _ARMS for name in ("measured_position_m",
+    keys = [f"{arm}.{name}" for arm in ARM_NAMES for name in ("measured_position_m",
                                                           "wrist_force_n")]
     keys += [f"{object_name}.position_m", f"{object_name}.quaternion_wxyz"]
     _require_arrays(arrays, keys)
@@ -245,7 +245,7 @@ def original_paths(summary: dict[str, Any], times: np.ndarray) -> dict[str, np.n
 
     scenario = _scenario_from_summary(summary)
     paths = {}
-    for arm in _ARMS:
+    for arm in ARM_NAMES:
         resolved = summary["task"][arm]
         rate = float(resolved["controller_rate_hz"])
         dmp = fit_motion_dmp(scenario.task.arms[arm].motion, np.asarray(resolved["start_m"]),
@@ -351,7 +351,7 @@ class _ArmKinematics:
         from coupled_dmp.station.station import make_controller_plant, tool_model_name
 
         self._plants = {}
-        for arm in _ARMS:
+        for arm in ARM_NAMES:
             plant = make_controller_plant(arm, scenario.arms[arm])
             instance = plant.GetModelInstanceByName(arm)
             frames = [plant.GetBodyByName(f"iiwa_link_{link}", instance).body_frame()
@@ -386,7 +386,7 @@ def _uncoupled_goal_joints(kinematics: _ArmKinematics, scenario: Any, summary: d
     from coupled_dmp.station.kinematics import solve_arm_ik
 
     joints: dict[str, np.ndarray | None] = {}
-    for arm in _ARMS:
+    for arm in ARM_NAMES:
         q0 = np.asarray(summary["task"][arm]["initial_positions_rad"], dtype=float)
         goal_pose = kinematics.tool_pose(arm, q0)
         goal_pose.set_translation(np.asarray(summary["task"][arm]["goal_m"], dtype=float))
@@ -411,7 +411,7 @@ def _draw_scene(ax: Any, kinematics: _ArmKinematics, scenario: Any, object_name:
             _cuboid_faces(top - [0.0, 0.0, size[2] / 2.0], np.eye(3), size),
             facecolor=(0.6, 0.6, 0.6, 0.25), edgecolor=(0.4, 0.4, 0.4, 0.5), linewidth=0.5))
     pads = []
-    for arm in _ARMS:
+    for arm in ARM_NAMES:
         q = joints.get(arm)
         if q is None:
             continue
@@ -459,7 +459,7 @@ def _draw_snapshots(path: Path, summary: dict[str, Any], epochs: list[dict[str, 
     for index, arrays in enumerate(epochs):
         record = summary["epochs"][index]
         ax = figure.add_subplot(rows, columns, index + 2, projection="3d")
-        joints = {arm: arrays[f"{arm}.joint_positions_rad"][-1] for arm in _ARMS}
+        joints = {arm: arrays[f"{arm}.joint_positions_rad"][-1] for arm in ARM_NAMES}
         box_pose = (arrays[f"{object_name}.position_m"][-1],
                     arrays[f"{object_name}.quaternion_wxyz"][-1:])
         _draw_scene(ax, kinematics, scenario, object_name, joints, box_pose)

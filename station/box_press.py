@@ -27,6 +27,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
+from coupled_dmp.controllers.wrench import FORCE_W_Z
 from coupled_dmp.station.kinematics import R_WT_DOWN, solve_arm_ik
 from coupled_dmp.station.scenario import Scenario, apply_overrides, load_scenario
 from coupled_dmp.station.station import (
@@ -122,7 +123,7 @@ def press_box(
         simulator.AdvanceTo(hold_s + k * sample_period_s)
         times.append(context.get_time())
         depths.append(box_top_rest_m - pose_port.Eval(station_context).translation()[2])
-        wrist.append(wrench_port.Eval(station_context)[5])
+        wrist.append(wrench_port.Eval(station_context)[FORCE_W_Z])
         contact.append(contact_force_on_body(
             plant, inspector, results_port.Eval(station_context), tool_body)[2])
     return PressRecord(np.array(times), np.array(depths), np.array(wrist), np.array(contact),

@@ -155,10 +155,11 @@ class ArmLoop:
 
 @dataclass
 class LoopParts:
-    """Handles into the Diagram of :func:`build_diagram`, and the epoch reset."""
+    """Handles into the Diagram of :func:`build_diagram` (or of a builder given to
+    :func:`add_control_loop`), and the start of an epoch."""
 
-    # The whole closed loop.
-    diagram: Diagram
+    # The whole Diagram the loop is in (its root); None until built.
+    diagram: Diagram | None
     # The scenario it was built from.
     scenario: Scenario
     # The station inside it, with its handles.
@@ -184,7 +185,7 @@ class LoopParts:
         longest = max(float(loop.plan.task.motion.duration_s) for loop in self.arms.values())
         return longest + float(self.scenario.task.settle_time_s)
 
-    def reset_epoch(self, context: Context, sensor_seed: int | None = None) -> None:
+    def start_epoch(self, context: Context, sensor_seed: int | None = None) -> None:
         """Put the whole loop into the state an epoch starts from, at time 0.
 
         Resets every state to its default, then the station to the scenario's initial state
@@ -210,10 +211,10 @@ class LoopParts:
                     0).set_value(pose)
         for loop in self.arms.values():
             q0 = loop.plan.q0
-            loop.dmp.set_initial_state(loop.dmp.GetMyMutableContextFromRoot(context),
+            loop.dmp.start_epoch(loop.dmp.GetMyMutableContextFromRoot(context),
                                        loop.plan.start_m)
             if loop.coupling is not None:
-                loop.coupling.reset(loop.coupling.GetMyMutableContextFromRoot(context))
+                loop.coupling.start_epoch(loop.coupling.GetMyMutableContextFromRoot(context))
             loop.diff_ik.SetPositions(loop.diff_ik.GetMyMutableContextFromRoot(context), q0)
             if loop.command_filter is not None:
                 loop.command_filter.set_initial_value(context, q0)
@@ -302,10 +303,10 @@ def build_diagram(
     label: str = "scenario",
     plans: dict[str, ArmPlan] | None = None,
 ) -> tuple[Diagram, LoopParts]:
-    """Build the closed loop of ``scenario`` (see the module docstring).
+    """Build the closed loop of ``scenario`` (see the module docstring) as a Diagram of its own.
 
     Args:
-        scenario: a scenario with a task; validated, not modified.
+        scenario: a valid scenario with a task (as ``load_scenario`` returns it), not modified.
         meshcat: draw the station into it (``coupled_dmp.station.visualization.add_visualization``).
         label: the scenario's name, for error messages.
         plans: the task already resolved by ``coupled_dmp.station.task.plan_task`` (which checks
@@ -315,7 +316,29 @@ def build_diagram(
         The Diagram (no free input ports) and its :class:`LoopParts`.
 
     Raises:
-        ValueError: a bad scenario or task (see ``plan_task``), before anything is built.
+        ValueError: a task whose gains or path are refused (``plan_task``), before anything is
+            built.
+    """
+    builder = DiagramBuilder()
+    parts = add_control_loop(builder, scenario, meshcat, label, plans)
+    parts.diagram = builder.Build()
+    parts.diagram.set_name("coupled_dmp_loop")
+    return parts.diagram, parts
+
+
+def add_control_loop(
+    builder: DiagramBuilder,
+    scenario: Scenario,
+    meshcat: Meshcat | None = None,
+    label: str = "scenario",
+    plans: dict[str, ArmPlan] | None = None,
+) -> LoopParts:
+    """Add the station and every arm's loop of ``scenario`` to a builder of the caller's own.
+
+    The caller may add systems of its own and connect them to the station's output ports
+    (``parts.station.diagram.GetOutputPort("left.wrench")``, ...), then builds the Diagram and
+    sets ``parts.diagram`` to it before :meth:`LoopParts.start_epoch`. Arguments as for
+    :func:`build_diagram`; returns the :class:`LoopParts` with ``diagram`` None.
     """
     if plans is None:
         plans = plan_task(scenario, label)
@@ -324,7 +347,6 @@ def build_diagram(
     plant_step = float(scenario.plant_config.time_step)
     taps = round(period / plant_step)
     station_parts = make_station_parts(scenario, meshcat)
-    builder = DiagramBuilder()
     station = builder.AddSystem(station_parts.diagram)
     samples = _StationSamples(builder, station, period, hold_offset_s(period, plant_step))
     zeros = builder.AddNamedSystem("zeros", ConstantVectorSource(np.zeros(3))).get_output_port()
@@ -346,10 +368,7 @@ def build_diagram(
             f"{object_name}.log", VectorLogSink(13, period))
         builder.Connect(station.GetOutputPort(f"{object_name}.state"),
                         object_logs[object_name].get_input_port())
-    diagram = builder.Build()
-    diagram.set_name("coupled_dmp_loop")
-    return diagram, LoopParts(diagram, scenario, station_parts, loops, holding, samples.holds,
-                              object_logs)
+    return LoopParts(None, scenario, station_parts, loops, holding, samples.holds, object_logs)
 
 
 def _add_arm_loop(

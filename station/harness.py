@@ -380,7 +380,7 @@ def run_epochs(
             bar.set_postfix(show(records[-1]))
         for epoch in range(first, epochs + 1):
             seed = int(scenario.sensor.seed) + epoch - 1
-            parts.reset_epoch(context, sensor_seed=seed)
+            parts.start_epoch(context, sensor_seed=seed)
             simulator.Initialize()
             if epoch in replayed:
                 from coupled_dmp.station.visualization import start_recording

@@ -1,13 +1,14 @@
 """The Drake station: two iiwa14 arms on pedestals with tools, objects and wrist sensors.
 
-:func:`make_station` builds, from a :class:`~station.scenario.Scenario`, one Diagram named
-``"station"`` in the manipulation course's ``MakeHardwareStation`` style: code that drives it sees
+:func:`make_station` builds, from a :class:`~coupled_dmp.station.scenario.Scenario`, one Diagram
+named ``"station"`` in the manipulation course's ``MakeHardwareStation`` style: code that drives it sees
 only its exported ports. Inside: one discrete MultibodyPlant (the scenario's
 ``MultibodyPlantConfig``: 1 ms, SAP, hydroelastic with fallback) with the arms welded to their
 pedestals, the tools welded to ``iiwa_flange`` (these welds are the wrist sensors), table, boxes,
 bars and obstacles; a SceneGraph; per arm a ``StateInterpolatorWithDiscreteDerivative`` feeding an
 ``InverseDynamicsController`` on a controller plant of its own (that arm and its tool only); and
-one :class:`~station.sensors.WristSensors` system, the only Python system on the per-step path.
+one :class:`~coupled_dmp.station.sensors.WristSensors` system, the only Python system on the
+per-step path.
 
 Exported ports (sizes; units; frames):
 
@@ -16,7 +17,7 @@ Exported ports (sizes; units; frames):
 - ``<arm>.tool_pose`` (abstract ``RigidTransform``): ``X_WT`` of the tool's ``tool_tip`` frame.
 - ``<arm>.wrench`` (12; N m, N): ``[torque_W, force_W, torque_T, force_T]``, the wrench the
   environment applies to the tool about ``tool_tip``, as a tared wrist sensor reads it, in world
-  and in the tool frame (see :mod:`station.sensors`).
+  and in the tool frame (see :mod:`coupled_dmp.station.sensors`).
 - ``<arm>.torque_commanded`` (7; N m): the controller's joint torques.
 - ``<object>.state`` (13) for every free object (boxes, bars not welded to a tool): the plant's
   [quaternion wxyz, p_WB (m), w_WB (rad/s), v_WB (m/s)].
@@ -73,7 +74,7 @@ from pydrake.systems.primitives import StateInterpolatorWithDiscreteDerivative
 
 from coupled_dmp import models
 from coupled_dmp.station import objects
-from coupled_dmp.station.scenario import ArmConfig, Pose, Scenario, gain_vector
+from coupled_dmp.station.scenario import ARM_NAMES, ArmConfig, Pose, Scenario, gain_vector
 from coupled_dmp.station.sensors import WristSensors, WristSensorSpec
 
 IIWA_URL = f"package://{models.PACKAGE_NAME}/iiwa14.sdf"
@@ -141,7 +142,7 @@ def station_handles(station: Diagram) -> StationParts:
     plant = station.GetSubsystemByName("plant")
     scene_graph = station.GetSubsystemByName("scene_graph")
     parts = StationParts(station, plant, scene_graph, station.GetSubsystemByName("wrist_sensors"))
-    for arm_name in ("left", "right"):
+    for arm_name in ARM_NAMES:
         if not plant.HasModelInstanceNamed(arm_name):
             continue
         arm = plant.GetModelInstanceByName(arm_name)
@@ -331,7 +332,8 @@ def make_station_parts(scenario: Scenario, meshcat: Meshcat | None = None) -> St
     ``scenario`` is trusted to be valid (``load_scenario`` validates what it loads; call
     ``validate_scenario`` on one built by hand) and is not modified. With ``meshcat``, adds the
     visualizers of :func:`coupled_dmp.station.visualization.add_visualization` using
-    ``scenario.visualization``.
+    ``scenario.visualization`` and points its camera at the arms and objects
+    (:func:`coupled_dmp.station.visualization.set_scenario_camera`).
     """
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
@@ -420,9 +422,10 @@ def make_station_parts(scenario: Scenario, meshcat: Meshcat | None = None) -> St
     builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
 
     if meshcat is not None:
-        from coupled_dmp.station.visualization import add_visualization
+        from coupled_dmp.station.visualization import add_visualization, set_scenario_camera
 
         add_visualization(builder, plant, scene_graph, meshcat, scenario.visualization)
+        set_scenario_camera(meshcat, scenario)
 
     diagram = builder.Build()
     diagram.set_name("station")

@@ -243,7 +243,7 @@ class CouplingSystem(LeafSystem):
         return self._force_coupling
 
     # ------------------------------------------------------------------ epochs
-    def reset(self, context: Context) -> None:
+    def start_epoch(self, context: Context) -> None:
         """Start an epoch in ``context`` (this system's): forget the previous coupling."""
         self.ValidateContext(context)
         state = context.get_mutable_discrete_state()

@@ -54,7 +54,7 @@ class DMPSystem(LeafSystem):
     one ``DMP``, and it reads the DMP's parameters (weights, goal, tau) live, so a harness may
     change them between epochs. ``dmp.t`` is left as the core's step leaves it; it is not state.
     A new context starts at ``dmp.y0`` as it was at construction (Drake fixes default states
-    then); start every epoch with ``set_initial_state``.
+    then); start every epoch with ``start_epoch``.
 
     Args:
         dmp: a fitted 3-DOF ``DMP`` (tool position, m, world frame).
@@ -127,7 +127,7 @@ class DMPSystem(LeafSystem):
         return self._time_step
 
     # ------------------------------------------------------------------ epochs
-    def set_initial_state(
+    def start_epoch(
         self,
         context: Context,
         y0: np.ndarray | None = None,

@@ -167,7 +167,7 @@ def test_bad_samples_name_the_argument():
     memory.record(0.5, [0.0, 0.0])
     with pytest.raises(ValueError, match="t must be given for every sample of an epoch or for none"):
         memory.record(0.4, [0.0, 0.0], t=0.1)
-    memory.clear_samples()
+    memory.start_epoch()
     assert memory.n_epochs == 0
 
 

@@ -127,7 +127,7 @@ def test_dmp_system_reset_repeats_the_epoch_and_pose_keeps_the_orientation():
     finals = []
     for _ in range(2):
         context.SetTime(0.0)
-        system.set_initial_state(system_context)
+        system.start_epoch(system_context)
         simulator.Initialize()
         simulator.AdvanceTo(0.5)
         finals.append(system.get_state(system_context))
@@ -185,7 +185,7 @@ def test_force_derivative_enters_at_the_acceleration_level_and_reset_forgets_it(
     velocity, acceleration, _ = _terms(system, context)
     np.testing.assert_allclose(velocity, [0.0, 0.0, c * 5.0], atol=1e-15)
     np.testing.assert_allclose(acceleration, [0.0, 0.0, c2 * c * (5.0 - 2.0) / dt], rtol=1e-12)
-    system.reset(context)
+    system.start_epoch(context)
     assert np.all(_terms(system, context)[1] == 0.0)
 
 
@@ -515,8 +515,8 @@ def test_epochs_of_dmp_coupling_and_ilc_equal_the_core_loop():
     n_steps = int(round(duration * rate_hz))
     for _ in range(n_epochs):
         context.SetTime(0.0)
-        dmp_system.set_initial_state(dmp_system.GetMyMutableContextFromRoot(context))
-        coupling.reset(coupling.GetMyMutableContextFromRoot(context))
+        dmp_system.start_epoch(dmp_system.GetMyMutableContextFromRoot(context))
+        coupling.start_epoch(coupling.GetMyMutableContextFromRoot(context))
         simulator.Initialize()
         simulator.AdvanceTo(n_steps / rate_hz)
         ilc.end_epoch(ilc.GetMyMutableContextFromRoot(context))

@@ -11,6 +11,10 @@ WebGL without a GPU: ``--use-angle=swiftshader --enable-unsafe-swiftshader`` (AN
 SwiftShader, Chromium's CPU renderer). ``--disable-gpu`` alone still renders, through an
 automatic software fallback that Chromium logs as deprecated; ``--use-gl=swiftshader`` gives a
 blank page.
+
+Where Chromium or ChromeDriver is missing, the browser tests skip, saying why; under CI
+(environment variable ``CI`` is ``"true"``, as ``.ci/run`` and CI services set it) they fail
+instead, so that a green CI run always means the view really rendered.
 """
 
 from __future__ import annotations
@@ -21,6 +25,8 @@ import fcntl
 import io
 import ipaddress
 import json
+import math
+import os
 import re
 import shutil
 import socket
@@ -56,18 +62,21 @@ from pydrake.systems.framework import DiagramBuilder
 from coupled_dmp.station.scenario import load_scenario
 from coupled_dmp.station.station import make_station, set_initial_state
 from coupled_dmp.station.visualization import (
+    MESHCAT_VERTICAL_FOV_DEG,
     MeshcatPortInUseError,
     add_visualization,
     export_html,
     remote_script_sources,
+    scenario_camera_pose,
+    scenario_view_points,
+    set_scenario_camera,
     start_meshcat,
     start_recording,
 )
 
 RUN_DURATION_S = 0.25
-# Oblique view of both arms from the front right, in Drake's z-up world frame.
-CAMERA_IN_WORLD = [1.9, -1.2, 1.9]
-CAMERA_TARGET_IN_WORLD = [0.3, 0.0, 1.2]
+# The scenario of `coupled-dmp demo`: two arms holding a bar between them, a ball above it.
+SCENARIO = "bimanual-carry"
 VIEWPORT = (1024, 768)
 CHROMIUM_FLAGS = [
     "--headless",
@@ -137,8 +146,11 @@ def _non_loopback_ipv4_addresses() -> list[str]:
 # ------------------------------------------------------------------------------ the runs
 
 def _simulate_station(meshcat: Meshcat) -> None:
-    """Builds the free-air station drawn in ``meshcat`` and holds it for a short recorded run."""
-    scenario = load_scenario("free-air")
+    """Builds the carry station drawn in ``meshcat`` and holds it for a short recorded run.
+
+    The camera is whatever ``make_station`` set: the test does not set it.
+    """
+    scenario = load_scenario(SCENARIO)
     station = make_station(scenario, meshcat)
     simulator = Simulator(station)
     ApplySimulatorConfig(scenario.simulator_config, simulator)
@@ -147,8 +159,6 @@ def _simulate_station(meshcat: Meshcat) -> None:
         station.GetInputPort(f"{arm_name}.position_command").FixValue(
             context, np.asarray(arm.initial_positions_rad, float))
     set_initial_state(station, context, scenario)
-    meshcat.SetCameraPose(camera_in_world=CAMERA_IN_WORLD,
-                          target_in_world=CAMERA_TARGET_IN_WORLD)
     start_recording(meshcat)
     simulator.Initialize()
     simulator.AdvanceTo(RUN_DURATION_S)
@@ -247,7 +257,7 @@ def test_a_recorded_run_exports_a_self_contained_html_replay(recorded_run):
     assert html_path.is_file() and html_path.suffix == ".html"
     assert html_path.stat().st_size > 100_000
     html = html_path.read_text(encoding="utf-8")
-    assert not re.search(r"""<script[^>]*\bsrc\s*=\s*["']?\s*(https?:)?//""", html, re.I)
+    assert not re.search(r"""<script[^>]*\bsrc\s*=\s*["']?\s*(https?:)?//""", html, re.IGNORECASE)
     assert remote_script_sources(html) == []
     assert "embedded-json" in html  # the scene and its animation travel inside the file
     assert [p.name for p in html_path.parent.iterdir()] == [html_path.name]  # no temp files
@@ -258,6 +268,87 @@ def test_remote_scripts_are_found():
             '</script><script type="module">import {X} from "http://example.org/x.js";</script>')
     assert remote_script_sources(html) == ["https://cdn.example.org/three.js",
                                            "http://example.org/x.js"]
+
+
+# ------------------------------------------------------------------------------ the camera
+
+def _camera_frame(p_WC: np.ndarray, p_WT: np.ndarray) -> tuple[np.ndarray, np.ndarray,
+                                                               np.ndarray]:
+    """Unit vectors (world) of the view: forward (to the target), right and up on the screen."""
+    forward = (p_WT - p_WC) / np.linalg.norm(p_WT - p_WC)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    return forward, right, np.cross(right, forward)
+
+
+@pytest.mark.parametrize("name", [SCENARIO, "bimanual-carry-two-obstacles", "free-air",
+                                  "press-box", "bimanual-lift"])
+def test_the_camera_frames_every_arm_and_object_of_the_scenario(name):
+    scenario = load_scenario(name)
+    p_WC, p_WT = scenario_camera_pose(scenario)
+    points = scenario_view_points(scenario)
+    assert np.all((points.min(axis=0) <= p_WT) & (p_WT <= points.max(axis=0)))
+    assert p_WC[0] > points[:, 0].max() + 0.3, "the camera should stand in front (+x)"
+    assert p_WC[2] > p_WT[2] + 0.3, "the camera should look down on the station"
+    forward, right, up = _camera_frame(p_WC, p_WT)
+    azimuth_deg = math.degrees(math.atan2(-forward[1], -forward[0]))
+    assert -40.0 < azimuth_deg < -10.0, "the camera should stand a little to the right arm's side"
+    # Every point inside the vertical field of view, both ways (so a square page holds it too).
+    depth = (points - p_WC) @ forward
+    assert np.all(depth > 0.2)
+    half_fov = math.radians(MESHCAT_VERTICAL_FOV_DEG / 2)
+    for axis in (right, up):
+        assert np.all(np.abs(np.arctan2((points - p_WC) @ axis, depth)) < half_fov)
+    # Facing the arms, the left arm (+y) is on the right of the picture, well apart.
+    bearing = {arm_name: math.degrees(math.atan2((np.asarray(arm.base.xyz_m) - p_WC) @ right,
+                                                 (np.asarray(arm.base.xyz_m) - p_WC) @ forward))
+               for arm_name, arm in scenario.arms.items()}
+    if len(bearing) == 2:
+        assert bearing["left"] - bearing["right"] > 15.0, bearing
+    if scenario.bars:  # a bar (along y) seen from the side, not end-on
+        assert abs(forward[1]) < math.cos(math.radians(60.0))
+
+
+_MESHCAT_COMMAND = re.compile(r'fetch\("data:application/octet-binary;base64,([A-Za-z0-9+/=]+)"\)')
+
+
+def _msgpack_vector(values: np.ndarray) -> bytes:
+    """A 3-vector as Meshcat's msgpack encodes it: fixarray of three float64s."""
+    return b"\x93" + b"".join(b"\xcb" + struct.pack(">d", value) for value in values)
+
+
+def _three_js(p_W: np.ndarray) -> np.ndarray:
+    """A point of Drake's z-up world in the y-up frame of Meshcat's camera (three.js)."""
+    return np.array([p_W[0], p_W[2], -p_W[1]])
+
+
+def _assert_camera_commands(html: str, p_WC: np.ndarray, p_WT: np.ndarray, label: str) -> None:
+    """``html`` (Meshcat's page) sets the camera's position to p_WC and its target to p_WT."""
+    commands = [base64.b64decode(data) for data in _MESHCAT_COMMAND.findall(html)]
+    positions = [c for c in commands if b"/Cameras/default/rotated/<object>" in c
+                 and b"position" in c]
+    targets = [c for c in commands if b"set_target" in c]
+    assert positions and targets, f"{label}: no camera commands in the page"
+    assert _msgpack_vector(_three_js(p_WC)) in positions[-1], f"{label}: camera position"
+    assert _msgpack_vector(_three_js(p_WT)) in targets[-1], f"{label}: camera target"
+
+
+def test_the_station_sets_the_camera_and_the_replay_opens_on_it(recorded_run):
+    meshcat, html_path = recorded_run
+    p_WC, p_WT = scenario_camera_pose(load_scenario(SCENARIO))
+    # What Meshcat keeps (and sends to every browser that connects), and the exported replay.
+    _assert_camera_commands(meshcat.StaticHtml(), p_WC, p_WT, "live state")
+    _assert_camera_commands(html_path.read_text(encoding="utf-8"), p_WC, p_WT, "replay")
+
+
+def test_set_scenario_camera_returns_the_pose_it_sets():
+    meshcat = start_meshcat(port=0)
+    scenario = load_scenario("free-air")
+    p_WC, p_WT = set_scenario_camera(meshcat, scenario)
+    expected = scenario_camera_pose(scenario)
+    np.testing.assert_array_equal(p_WC, expected[0])
+    np.testing.assert_array_equal(p_WT, expected[1])
+    _assert_camera_commands(meshcat.StaticHtml(), p_WC, p_WT, "free-air")
 
 
 # --------------------------------------------------------------------------- the browser
@@ -347,13 +438,67 @@ class _WebDriver:
             self._process.wait()
 
 
+def _find_browser() -> tuple[str, str]:
+    """Paths of Chromium and ChromeDriver on ``PATH``.
+
+    Where either is missing: a skip saying which, or, when the environment variable ``CI`` is
+    ``"true"``, a failure, since CI must run the real-browser tests rather than pass without them.
+    """
+    found = {"chromium": shutil.which("chromium") or shutil.which("chromium-browser"),
+             "chromedriver": shutil.which("chromedriver")}
+    missing = [name for name, path in found.items() if path is None]
+    if missing:
+        reason = (f"{' and '.join(missing)} not found on PATH; install Debian's packages: "
+                  f"apt-get install chromium chromium-driver")
+        if os.environ.get("CI") == "true":
+            pytest.fail(f"{reason}. CI=true: the real-browser tests must run in CI, not skip",
+                        pytrace=False)
+        pytest.skip(reason)
+    return found["chromium"], found["chromedriver"]
+
+
+def _fake_executable(folder: Path, name: str) -> Path:
+    """An executable file ``folder/name`` that does nothing, for ``shutil.which`` to find."""
+    path = folder / name
+    path.write_text("#!/bin/sh\n")
+    path.chmod(0o755)
+    return path
+
+
+@pytest.mark.parametrize("ci, outcome", [("true", pytest.fail.Exception),
+                                         ("false", pytest.skip.Exception),
+                                         (None, pytest.skip.Exception)])
+@pytest.mark.parametrize("present", [(), ("chromium",), ("chromedriver",)])
+def test_a_missing_browser_fails_under_ci_and_skips_elsewhere(monkeypatch, tmp_path, ci, outcome,
+                                                              present):
+    for name in present:
+        _fake_executable(tmp_path, name)
+    monkeypatch.setenv("PATH", str(tmp_path))
+    if ci is None:
+        monkeypatch.delenv("CI", raising=False)
+    else:
+        monkeypatch.setenv("CI", ci)
+    missing = {"chromium", "chromedriver"} - set(present)
+    with pytest.raises(outcome) as raised:
+        _find_browser()
+    message = str(raised.value)
+    assert all(name in message for name in missing) and "apt-get install" in message
+    assert ("CI=true" in message) == (ci == "true")
+
+
+def test_a_browser_on_path_is_found_with_or_without_ci(monkeypatch, tmp_path):
+    chromium = _fake_executable(tmp_path, "chromium")
+    chromedriver = _fake_executable(tmp_path, "chromedriver")
+    monkeypatch.setenv("PATH", str(tmp_path))
+    for ci in ("true", "false"):
+        monkeypatch.setenv("CI", ci)
+        assert _find_browser() == (str(chromium), str(chromedriver))
+
+
 @pytest.fixture
 def browser(tmp_path) -> Iterator[_WebDriver]:
-    """A fresh headless Chromium (own profile folder), or a skip where none is installed."""
-    chromium = shutil.which("chromium") or shutil.which("chromium-browser")
-    chromedriver = shutil.which("chromedriver")
-    if chromium is None or chromedriver is None:
-        pytest.skip("chromium not installed: apt-get install chromium chromium-driver")
+    """A fresh headless Chromium (own profile folder); see ``_find_browser`` where none is."""
+    chromium, chromedriver = _find_browser()
     driver = _WebDriver(chromedriver, chromium, tmp_path / "chromium-profile")
     yield driver
     driver.close()
@@ -382,27 +527,96 @@ def _assert_both_arms_visible(image: np.ndarray, reference: np.ndarray, label: s
     assert changed.mean() > 0.03, f"{label}: only {changed.mean():.2%} of pixels show the arms"
 
 
-def test_headless_chromium_shows_both_arms_live_and_in_the_replay(recorded_run, browser,
-                                                                  tmp_path):
+_CAMERA_IN_PAGE = ("return [viewer.camera.position.toArray(), viewer.controls.target.toArray(), "
+                   "viewer.camera.fov];")
+_ARM_NODES = {"left": ("left", "left_tool"), "right": ("right", "right_tool")}
+
+
+def _show(browser: _WebDriver, nodes: tuple[str, ...], visible: bool) -> None:
+    """Shows or hides ``/drake/illustration/<node>`` in the page and waits for two new frames."""
+    browser.run(f"""
+        for (const node of {json.dumps(list(nodes))}) {{
+            viewer.set_property(['drake', 'illustration', node], 'visible', {json.dumps(visible)});
+        }}
+        viewer.set_dirty?.();
+        window.__drawn = false;
+        requestAnimationFrame(() => requestAnimationFrame(() => {{ window.__drawn = true; }}));
+    """)
+    browser.wait_for("return window.__drawn === true;", "the page to draw")
+
+
+def _screenshot_without(browser: _WebDriver, nodes: tuple[str, ...], path: Path) -> np.ndarray:
+    """A screenshot with ``nodes`` of the illustration hidden (then shown again)."""
+    _show(browser, nodes, False)
+    try:
+        return browser.screenshot(path)
+    finally:
+        _show(browser, nodes, True)
+
+
+def _steady_screenshot(browser: _WebDriver, path: Path) -> np.ndarray:
+    """A screenshot once two in a row agree (the background, say, can change after loading)."""
+    previous = browser.screenshot(path)
+    deadline = time.monotonic() + BROWSER_TIMEOUT_S
+    while time.monotonic() < deadline:
+        time.sleep(0.2)
+        image = browser.screenshot(path)
+        if _changed(image, previous).mean() < 1e-3:
+            return image
+        previous = image
+    raise AssertionError(f"the page did not settle for {path.name}")
+
+
+def _changed(image: np.ndarray, other: np.ndarray) -> np.ndarray:
+    """Mask of the pixels that differ clearly between two screenshots."""
+    return np.abs(image - other).max(axis=2) > 40
+
+
+def _assert_the_page_frames_the_scenario(browser: _WebDriver, folder: Path, label: str) -> None:
+    """The page opened on the scenario's camera and shows both arms apart and the bar across.
+
+    Screenshots of the page as it is and with each arm, both arms and the bar hidden (in the
+    page): each arm alone accounts for a similar area (neither hides the other), the left arm
+    (+y) to the right of the right one, and the bar spans a good part of the picture's width.
+    """
+    position, target, fov_deg = browser.run(_CAMERA_IN_PAGE)
+    p_WC, p_WT = scenario_camera_pose(load_scenario(SCENARIO))
+    np.testing.assert_allclose(position, _three_js(p_WC), atol=1e-9, err_msg=label)
+    np.testing.assert_allclose(target, _three_js(p_WT), atol=1e-9, err_msg=label)
+    assert fov_deg == MESHCAT_VERTICAL_FOV_DEG, label
+
+    browser.run("viewer.animator?.pause?.();")  # hold one frame of a replay for the comparisons
+    full = _steady_screenshot(browser, folder / f"{label}.png")
+    without_arms = _screenshot_without(browser, _ARM_NODES["left"] + _ARM_NODES["right"],
+                                       folder / f"{label}_without_arms.png")
+    _assert_both_arms_visible(full, without_arms, label)
+    width = full.shape[1]
+    areas, centres = {}, {}
+    for arm_name, nodes in _ARM_NODES.items():
+        arm = _changed(full, _screenshot_without(browser, nodes,
+                                                 folder / f"{label}_without_{arm_name}.png"))
+        areas[arm_name] = int(arm.sum())
+        centres[arm_name] = float(np.nonzero(arm)[1].mean()) / width if arm.any() else math.nan
+    assert min(areas.values()) > 0.02 * full.shape[0] * width, f"{label}: arm areas {areas}"
+    assert min(areas.values()) > 0.4 * max(areas.values()), f"{label}: arm areas {areas}"
+    assert centres["left"] - centres["right"] > 0.15, f"{label}: arm centres {centres}"
+    bar = _changed(full, _screenshot_without(browser, ("bar",),
+                                             folder / f"{label}_without_bar.png"))
+    columns = np.nonzero(bar.any(axis=0))[0]
+    assert bar.sum() > 500 and columns.size > 0.2 * width, (
+        f"{label}: the bar covers {int(bar.sum())} pixels in {columns.size} columns")
+
+
+def test_headless_chromium_opens_live_and_replay_on_the_scenario_camera(recorded_run, browser,
+                                                                        tmp_path):
     meshcat, html_path = recorded_run
 
     browser.open(meshcat.web_url())
     browser.wait_for(_ARMS_LOADED, "the live page to receive both arms")
     assert browser.run(_PROXIMITY_HIDDEN), "collision geometry should start hidden"
-    live = browser.screenshot(tmp_path / "live.png")
-
-    # The same page and camera with the illustration layer (arms, tools, pedestals) hidden.
-    meshcat.SetProperty("/drake/illustration", "visible", False)
-    try:
-        browser.wait_for(f"return {_SCENE_NODE.format('illustration')}.object.visible === false;",
-                         "the arms to be hidden")
-        empty = browser.screenshot(tmp_path / "live_without_arms.png")
-    finally:
-        meshcat.SetProperty("/drake/illustration", "visible", True)
-    _assert_both_arms_visible(live, empty, "live page")
+    _assert_the_page_frames_the_scenario(browser, tmp_path, "live")
 
     browser.open(html_path.as_uri())
     browser.wait_for(_ARMS_LOADED, "the replay to build both arms")
     assert browser.run(_PROXIMITY_HIDDEN), "collision geometry should start hidden"
-    replay = browser.screenshot(tmp_path / "replay.png")
-    _assert_both_arms_visible(replay, empty, "exported replay")
+    _assert_the_page_frames_the_scenario(browser, tmp_path, "replay")
