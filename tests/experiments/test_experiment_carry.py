@@ -1,12 +1,14 @@
 """The bimanual carry (Sec. IV-C): its scenarios, station/analysis_carry.py, ``coupled-dmp demo``.
 
-The scenarios run here with their motion shortened to 3 s (0.1 m up), one epoch each; the
-analysis is checked on synthetic epochs whose answers are known.
+The scenarios run here with their motion shortened to 3 s (0.1 m up), one epoch each, and with
+their full 0.5 m rise in 5 s over four epochs each, to see the ILC learn; the analysis is checked
+on synthetic epochs whose answers are known.
 """
 
 from __future__ import annotations
 
 import json
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +26,16 @@ TWO_OBSTACLES = "bimanual-carry-two-obstacles"
 SHORT_MOTION = "{duration_s: 3.0, displacement_m: [0.0, 0.0, 0.1]}"
 SHORT = (f"{{task: {{settle_time_s: 0.3, arms: {{left: {{motion: {SHORT_MOTION}}}, "
          f"right: {{motion: {SHORT_MOTION}}}}}}}}}")
+# The paper's 0.5 m rise past the obstacles in 5 s instead of 20 s. The avoidance term enters
+# tau zdot in proportion to the velocity, so the path's deflection scales with gamma / tau:
+# gamma = 2e4 s * 5 / 20 keeps the deflection of the 20 s run. c and the ILC gains are the
+# scenarios' own. The peak bar forces of its first four epochs (measured 38.54, 16.58, 7.34,
+# 3.44 N; two obstacles 33.57, 12.91, 5.13, 2.10 N) are within 1-8 % of the full runs' (README:
+# 38.86, 17.01, 7.66, 3.63 N; 34.00, 13.34, 5.42, 2.28 N).
+FAST_MOTION = "motion: {duration_s: 5.0}, obstacle_avoidance: {gamma: 5000}"
+FAST = (f"{{task: {{settle_time_s: 0.3, arms: {{left: {{{FAST_MOTION}}}, "
+        f"right: {{{FAST_MOTION}}}}}}}}}")
+FAST_EPOCHS = 4
 # At the start the bar's axis runs along y through the grips at (0.7, +-0.4, 0.75) m (its
 # radius is 0.02 m); nothing but the bar comes near its middle.
 BAR_MIDDLE_M = (0.7, 0.0, 0.75)
@@ -144,14 +156,29 @@ def two_obstacles_run(tmp_path_factory):
 def test_a_short_two_obstacle_epoch_records_the_carry_figures(two_obstacles_run):
     out, records = two_obstacles_run
     (record,) = records
-    for key in ("peak_bar_force_N", "peak_torque_Nm", "min_obstacle_clearance_m"):
-        assert np.isfinite(record[key]), key
     assert set(record["obstacle_clearance_m"]) == {"ball", "foam"}
-    assert record["min_obstacle_clearance_m"] > 0.0
+    assert record["min_obstacle_clearance_m"] == min(record["obstacle_clearance_m"].values())
+    # The follower's grip comes closest to its foam (measured 30.1 mm); the leader's ball, 0.15 m
+    # above the top of this short path, stays further away (91 mm in bimanual-carry).
+    assert 0.0 < record["obstacle_clearance_m"]["foam"] < record["obstacle_clearance_m"]["ball"]
     saved = json.loads((out / "summary.json").read_text())["epochs"][0]
     assert saved["peak_bar_force_N"] == record["peak_bar_force_N"]
     with np.load(out / "epoch_001.npz") as data:
         arrays = {key: data[key] for key in data.files}
+    # The headline figures recomputed from the saved wrenches: the axial force is the mean of
+    # the two wrists' forces along the line between the grips (compression +), the torque the
+    # mean of their torques about z. Measured 17.1 N and 5.07 N m.
+    gap = arrays["left.measured_position_m"] - arrays["right.measured_position_m"]
+    unit = gap / np.linalg.norm(gap, axis=1)[:, None]
+    axial = 0.5 * np.einsum("ij,ij->i",
+                            arrays["left.wrist_force_n"] - arrays["right.wrist_force_n"], unit)
+    torque = 0.5 * (arrays["left.wrist_torque_nm"][:, 2] + arrays["right.wrist_torque_nm"][:, 2])
+    assert record["peak_bar_force_N"] == pytest.approx(np.abs(axial).max(), rel=1e-9)
+    assert record["peak_torque_Nm"] == pytest.approx(np.abs(torque).max(), rel=1e-9)
+    assert record["peak_bar_force_N"] > 10.0
+    # The follower's detour turns the bar about z: measured 5.07 N m (0.89 N m in
+    # bimanual-carry, without the foam).
+    assert record["peak_torque_Nm"] > 2.0
     # Newton along the rigid bar: the two wrists' forces along it add up to minus the mass
     # beyond the sensors (the 1 kg bar and the two 0.5 kg grips) times its acceleration along
     # the axis (second differences of the measured grip positions), while each reaches > 10 N.
@@ -177,6 +204,37 @@ def test_plot_draws_the_figure_from_the_result_folder(two_obstacles_run, capsys)
     assert 20_000 < figure.stat().st_size < 300_000
     summary, epochs = results.read_results(out)
     assert analysis_carry.draw_figures(out, summary, epochs) == [figure]
+
+
+@pytest.fixture(scope="module", params=[CARRY, TWO_OBSTACLES])
+def fast_run(request, tmp_path_factory):
+    name = request.param
+    out = tmp_path_factory.mktemp(f"{name}_epochs")
+    scenario = load_scenario(name, overrides_text=FAST)
+    records = run_experiment(scenario, FAST_EPOCHS, out, quiet=True, scenario_name=name)
+    return name, out, tuple(records)
+
+
+def test_the_follower_learns_to_carry_the_bar_without_squeezing_it(fast_run):
+    name, out, records = fast_run
+    peaks = [record["peak_bar_force_N"] for record in records]
+    # The peak force along the bar falls in every epoch (measured 38.54, 16.58, 7.34, 3.44 N;
+    # two obstacles 33.57, 12.91, 5.13, 2.10 N): the follower's ILC learns the leader's detour.
+    # Epoch 4 / epoch 1 measured 0.089 and 0.063; the paper's target is 0.25 in epoch 7, here
+    # at most 0.15 already in epoch 4.
+    assert all(later < earlier for earlier, later in pairwise(peaks)), peaks
+    assert peaks[-1] <= 0.15 * peaks[0], peaks
+    assert peaks[0] > 20.0  # epoch 1 really squeezes the bar (measured 38.5 / 33.6 N)
+    # Every epoch passes its obstacles without touching them (smallest clearance measured
+    # 19.7 and 16.0 mm) and close by (at most 29.6 and 16.9 mm): the 0.5 m rise reaches them.
+    for record in records:
+        assert 0.0 < record["min_obstacle_clearance_m"] < 0.04, record["epoch"]
+    summary, _ = results.read_results(out)
+    ratio, description, met = analysis_carry.evaluate(summary)[name]
+    assert ratio == pytest.approx(peaks[-1] / peaks[0])
+    assert f"epoch {FAST_EPOCHS} over epoch 1's" in description
+    # Force ratio and clearance within the target, but 4 of its 7 epochs: not met.
+    assert FAST_EPOCHS < analysis_carry.TARGET_EPOCH and met is False
 
 
 def test_demo_runs_the_carry_with_meshcat_and_leaves_figure_and_replays(tmp_path, capsys):

@@ -1,14 +1,16 @@
 """Section IV-A on the station: the contact-box and contact-force scenarios and their analysis.
 
 The full runs (10 and 9 epochs of 16 s) are far too long for the tests; here each scenario runs
-one epoch of a shortened motion (the same start and goal in 3 s instead of 15 s, with c scaled
-by the same factor, c / tau unchanged, so that the loop is as stiff as the full one's), and the
-analysis' metrics, figures and targets are checked on it and on synthetic arrays.
+four epochs of a shortened motion (the same start and goal in 3 s instead of 15 s, with c scaled
+by the same factor, c / tau unchanged, so that the loop is as stiff as the full one's): the
+analysis' metrics, figures and targets are checked on its first epoch and on synthetic arrays,
+and the learning over the four epochs on all of them.
 """
 
 from __future__ import annotations
 
 import json
+from itertools import pairwise
 from pathlib import Path
 
 import matplotlib.image
@@ -147,14 +149,34 @@ def test_evaluate_checks_the_target_epoch_and_ignores_other_scenarios():
     assert set(analysis_contact.TARGETS) == {"contact-box", "contact-force"}
 
 
-# ---------------------------------------------------------------------- one short epoch each
+# ---------------------------------------------------------------------- four short epochs each
+#: Epochs of each shortened run: enough to see the ILC learn, fewer than either target epoch.
+SHORT_EPOCHS = 4
+
+
+@pytest.fixture(scope="module")
+def short_runs(tmp_path_factory):
+    """name -> (result folder, records) of SHORT_EPOCHS shortened epochs, each run only once."""
+    runs = {}
+
+    def run(name):
+        if name not in runs:
+            out = tmp_path_factory.mktemp(name)
+            scenario = load_scenario(name, overrides_text=SHORT[name])
+            records = run_experiment(scenario, SHORT_EPOCHS, out, quiet=True,
+                                     scenario_name=name)
+            runs[name] = (out, tuple(records))
+        return runs[name]
+
+    return run
+
+
 @pytest.fixture(scope="module", params=["contact-box", "contact-force"])
-def short_run(request, tmp_path_factory):
+def short_run(request, short_runs):
+    """(name, result folder, the record of the first, still unlearned, epoch)."""
     name = request.param
-    out = tmp_path_factory.mktemp(name)
-    scenario = load_scenario(name, overrides_text=SHORT[name])
-    (record,) = run_experiment(scenario, 1, out, quiet=True, scenario_name=name)
-    return name, out, record
+    out, records = short_runs(name)
+    return name, out, records[0]
 
 
 def test_short_epoch_touches_the_box_and_records_the_contact_metrics(short_run):
@@ -166,7 +188,21 @@ def test_short_epoch_touches_the_box_and_records_the_contact_metrics(short_run):
     assert abs(record["contact_onset_s"] - SHORT_CROSSING_S) < 0.1
     if name == "contact-force":
         assert record["contact_desired_force_N"] == pytest.approx(4.0)
-    assert record["contact_rms_force_error_N"] > 0.0
+
+
+def test_short_epoch_rms_error_is_that_of_the_measured_force(short_run):
+    # The RMS error recomputed from the saved wrist force and the scenario's own F_d schedule
+    # (0 N, or 4 N from the crossing on), not from the logged error the analysis reads.
+    name, out, record = short_run
+    with np.load(out / "epoch_001.npz") as data:
+        times, force = data["time_s"], data["left.wrist_force_n"][:, 2]
+    in_phase = times >= SHORT_CROSSING_S - 1e-9
+    desired = 4.0 if name == "contact-force" else 0.0
+    expected = np.sqrt(np.mean((force[in_phase] - desired) ** 2))
+    assert record["contact_rms_force_error_N"] == pytest.approx(expected, rel=1e-9)
+    # Unlearned, the feedback alone leaves a large error: measured 7.78 N (contact-box) and
+    # 7.43 N (contact-force), far above contact-force's 0.5 N target.
+    assert record["contact_rms_force_error_N"] > 2.0
 
 
 def test_short_epoch_figures_are_drawn_from_the_result_folder(short_run, capsys):
@@ -180,6 +216,39 @@ def test_short_epoch_figures_are_drawn_from_the_result_folder(short_run, capsys)
         assert image.shape[0] > 400 and image.shape[1] > 600
         assert np.std(image[..., :3]) > 0.05  # not a blank canvas
         assert path.stat().st_size < 300_000
-    summary, epochs = results.read_results(out)
-    ((_, _, met),) = analysis_contact.evaluate(summary).values()
-    assert met is False  # one epoch is never the paper's target
+
+
+def test_contact_box_peak_force_falls_every_epoch(short_runs):
+    out, records = short_runs("contact-box")
+    peaks = [record["contact_peak_force_N"] for record in records]
+    # Measured 9.85, 5.21, 4.01, 3.70 N: the ILC lowers the peak in every epoch (an ILC that
+    # learned nothing would repeat epoch 1's 9.85 N).
+    assert all(later < earlier for earlier, later in pairwise(peaks)), peaks
+    # Epoch 4 / epoch 1 measured 0.376 (the full run, 15 s: 0.20 after 4 epochs): at most 0.5.
+    assert peaks[-1] <= 0.5 * peaks[0], peaks
+    # The pad stays on the box top: the deepest point of epoch 4 measured 1.5 mm below it, less
+    # than epoch 1's 8.4 mm.
+    assert records[-1]["contact_penetration_m"] < 0.5 * records[0]["contact_penetration_m"]
+    summary, _ = results.read_results(out)
+    ((ratio, text, met),) = analysis_contact.evaluate(summary).values()
+    # Fewer epochs than the target's 10: epoch 4 is judged, and not met (its 0.376 is also
+    # above the 0.25 target).
+    assert ratio == pytest.approx(peaks[-1] / peaks[0]) and "epoch 4" in text
+    assert met is False
+
+
+def test_contact_force_rms_error_falls_below_half_a_newton(short_runs):
+    out, records = short_runs("contact-force")
+    errors = [record["contact_rms_force_error_N"] for record in records]
+    # Measured 7.43, 1.08, 0.376, 0.311 N: falling in every epoch, epoch 4 at 4 % of epoch 1.
+    assert all(later < earlier for earlier, later in pairwise(errors)), errors
+    assert errors[-1] <= 0.1 * errors[0], errors
+    # Epoch 4's error is under the paper's 0.5 N (measured 0.311 N) and its mean force close
+    # to F_d = 4 N (measured 4.11 N; epoch 1: 11.1 N).
+    assert errors[-1] < 0.5
+    assert records[-1]["contact_mean_force_N"] == pytest.approx(4.0, abs=0.25)
+    summary, _ = results.read_results(out)
+    ((value, text, met),) = analysis_contact.evaluate(summary).values()
+    # Below 0.5 N, but in epoch 4 of the target's 9: not met.
+    assert value == pytest.approx(errors[-1]) and "epoch 4" in text
+    assert met is False

@@ -39,22 +39,40 @@ def cooperative():
     return experiments.cooperative()
 
 
+def _rest_gap_m(gamma: float, beta_z: float = 12.0) -> float:
+    """Where the Fig. 1 DMP comes to rest above its goal, the limit at 0.9 m: the attractor's
+    velocity beta_z * gap balances the repulsion 1 / (gamma gap^3) of Eq. (8)."""
+    return (beta_z * gamma) ** -0.25
+
+
 def test_fig1_stops_short_of_the_limit(fig1):
-    assert fig1["limit_m"] == 0.9
-    assert fig1["min_y_m"] > fig1["limit_m"] + 0.01
-    assert fig1["final_y_m"] > fig1["limit_m"] + 0.01
+    limit_m = 0.9  # the goal of the 1.3 -> 0.9 m descent, where the limit sits
+    assert fig1["min_y_m"] > limit_m + 0.01
+    assert fig1["final_y_m"] > limit_m + 0.01
+    # It comes to rest where the repulsion balances the attractor: gap 30.21 mm for gamma =
+    # 1e5 (measured 30.23 mm) and 16.99 mm for a ten times steeper limit (measured 17.01 mm).
+    assert fig1["final_y_m"] - limit_m == pytest.approx(_rest_gap_m(1e5), rel=5e-3)
+    steep = experiments.fig1(gamma=1e6)
+    assert steep["final_y_m"] - limit_m == pytest.approx(_rest_gap_m(1e6), rel=5e-3)
+    # Far from the limit the coupled motion is the uncoupled one (the first 2 s within 0.03 mm).
+    series = fig1["series"]
+    np.testing.assert_allclose(series["y"][:2000], series["y_uncoupled"][:2000], atol=1e-4)
     assert fig1["uncoupled_final_y_m"] == pytest.approx(0.9, abs=1e-4)
     assert fig1["series"]["y"].shape == fig1["series"]["t"].shape == (5001,)
 
 
 def test_fig2_velocity_acceleration_damps_the_overshoot(fig2):
-    assert fig2["c"] == 0.5
     velocity, both, acceleration = (fig2[s] for s in experiments.FIG2_SCHEMES)
-    for scheme in (velocity, both, acceleration):
+    for name in experiments.FIG2_SCHEMES:
+        scheme = fig2[name]
         assert set(scheme) == {"peak_force_N", "final_force_N", "overshoot_N", "max_penetration_m"}
-        assert scheme["overshoot_N"] == pytest.approx(
-            scheme["peak_force_N"] - scheme["final_force_N"]
-        )
+        # The figures are those of the simulated force curve (the obstacle at 1.0 m, 1000 N/m).
+        force, y = fig2["series"][name]["force"], fig2["series"][name]["y"]
+        np.testing.assert_allclose(force, 1000.0 * np.clip(1.0 - y, 0.0, None), atol=1e-9)
+        assert scheme["peak_force_N"] == pytest.approx(force.max())
+        assert scheme["final_force_N"] == pytest.approx(force[-1])
+    # Velocity level: the force peaks mid-run (measured at 4.47 s) and falls back 0.043 N.
+    assert np.argmax(fig2["series"]["velocity"]["force"]) < 0.5 * fig2["series"]["t"].size
     assert velocity["overshoot_N"] > 0.02
     assert both["overshoot_N"] < 0.1 * velocity["overshoot_N"]
     assert acceleration["max_penetration_m"] > 10 * velocity["max_penetration_m"]
@@ -64,6 +82,18 @@ def test_fig2_velocity_acceleration_damps_the_overshoot(fig2):
     assert velocity["final_force_N"] == pytest.approx(100.0 * 12 / (12 + 500), rel=2e-3)
     assert both["final_force_N"] == pytest.approx(100.0 * 12 / (12 + 500), rel=2e-3)
     assert acceleration["final_force_N"] == pytest.approx(100.0 * 576 / (576 + 500), rel=2e-3)
+
+
+def test_fig2_settles_where_its_gain_puts_the_fixed_point():
+    # Half the gain, c k = 250: the fixed points move to 4.580 N (velocity level, measured
+    # 4.5804 N) and 69.73 N (acceleration level, measured 69.738 N), about twice and 1.3 times
+    # the c = 0.5 forces.
+    result = experiments.fig2(c=0.25)
+    assert result["velocity"]["final_force_N"] == pytest.approx(100.0 * 12 / (12 + 250), rel=2e-3)
+    assert result["velocity_acceleration"]["final_force_N"] == pytest.approx(
+        100.0 * 12 / (12 + 250), rel=2e-3)
+    assert result["acceleration"]["final_force_N"] == pytest.approx(
+        100.0 * 576 / (576 + 250), rel=2e-3)
 
 
 def test_fig2_refuses_gains_the_sampled_loop_cannot_take():
@@ -83,9 +113,6 @@ def test_fig11_root_locus():
 
 
 def test_ilc_contact_reduces_the_peak_force(ilc_contact):
-    for key in ("peak_force_N", "peak_force_noisy_N", "peak_force_derivative_N"):
-        assert len(ilc_contact[key]) == 10
-        assert all(np.isfinite(ilc_contact[key]))
     peaks = ilc_contact["peak_force_N"]
     assert peaks[0] > 1.5
     assert peaks[-1] <= 0.2 * peaks[0]
@@ -95,6 +122,11 @@ def test_ilc_contact_reduces_the_peak_force(ilc_contact):
     onsets = ilc_contact["contact_onset_s"]
     assert all(later >= earlier for earlier, later in zip(onsets, onsets[1:]))
     assert onsets[-1] > onsets[0]
+    # It learns to touch lightly, not to leave the box: the final force falls from 1.87 N to
+    # 0.021 N (measured) with the tool still 0.02 mm into the box top at 1.08 m.
+    final_forces, final_y = ilc_contact["final_force_N"], ilc_contact["final_y_m"]
+    assert 0.0 < final_forces[-1] < 0.05 * final_forces[0]
+    assert experiments.BOX_SURFACE_M - 1e-3 < final_y[-1] < experiments.BOX_SURFACE_M
 
 
 def test_derivative_update_does_not_learn_a_light_contact(ilc_contact):
@@ -114,7 +146,12 @@ def test_ilc_desired_force_tracks_4_newton(ilc_desired_force):
     assert errors[-1] <= 0.5
     assert errors[0] > 3 * errors[-1]
     assert ilc_desired_force["final_force_N"][-1] == pytest.approx(4.0, abs=0.1)
-    assert ilc_desired_force["contact_start_s"] == pytest.approx(9.8, abs=0.1)
+    # F_d starts where the uncoupled motion reaches the box top: on the minimum-jerk path
+    # 1.35 -> 1.0 m in 15 s, 10 s^3 - 15 s^4 + 6 s^5 = 0.27 / 0.35 at s = 0.65427, 9.814 s
+    # (the fitted DMP's first 2 ms sample at or below it: 9.816 s, measured).
+    roots = np.roots([6.0, -15.0, 10.0, 0.0, 0.0, -0.27 / 0.35])
+    crossing = 15.0 * min(r.real for r in roots if abs(r.imag) < 1e-12 and 0 <= r.real <= 1)
+    assert ilc_desired_force["contact_start_s"] == pytest.approx(crossing, abs=0.004)
 
 
 def test_cooperative_error_falls_every_epoch_and_the_leader_does_not_move(cooperative):

@@ -30,7 +30,7 @@ def _start_epoch(scenario):
     simulator = Simulator(diagram)
     ApplySimulatorConfig(scenario.simulator_config, simulator)
     context = simulator.get_mutable_context()
-    parts.reset_epoch(context)
+    parts.start_epoch(context)
     simulator.Initialize()
     return parts, simulator, context
 
@@ -198,36 +198,74 @@ def test_a_desired_force_over_the_phase_reaches_the_force_error(tmp_path):
                                       epoch["left.wrist_force_n"][:, 2] - desired)
 
 
-def test_measured_force_along_a_held_bar_couples_the_follower(tmp_path):
-    coupling = ("coupling: {mode: measured_force, coupled_axes: [false, true, false], c: 0.001,"
-                " stiffness_n_per_m: 1000")
+def _hold_bar_epoch(out_dir, follower):
+    """One epoch of the hold-bar station: the leader (left, lf = 0) rises 3 cm and moves 2 cm
+    to +y, away from the follower, in 1 s; the follower (right) rises 3 cm, its coupling and
+    ILC given by ``follower`` (YAML). Returns the record and the epoch's arrays."""
+    leader_coupling = ("{mode: measured_force, coupled_axes: [false, true, false], c: 0.005,"
+                       " stiffness_n_per_m: 1000, leader_follower: 0.0}")
     overrides = (
         "{controller_rate_hz: 100, task: {settle_time_s: 0.1, arms: {"
-        f"left: {{motion: {{displacement_m: [0, 0, 0.03], duration_s: 1.0}}, {coupling},"
-        " leader_follower: 0.0}},"
-        f" right: {{motion: {{displacement_m: [0, 0, 0.03], duration_s: 1.0}}, {coupling}}},"
-        " ilc: {enabled: true}}}}}")
-    records = harness.run_epochs(load_scenario("hold-bar", overrides_text=overrides), 1,
-                                 tmp_path, quiet=True)
-    assert records[0]["peak_force_N"] > 1.0  # the bar's weight, at least
-    with np.load(tmp_path / "epoch_001.npz") as epoch:
-        force = epoch["right.wrist_force_n"]
-        np.testing.assert_array_equal(epoch["right.force_error_n"][:, 1], force[:, 1])
-        assert not np.any(epoch["right.force_error_n"][:, [0, 2]])
-        assert not np.any(epoch["left.velocity_coupling_m"])  # the leader
+        "left: {motion: {displacement_m: [0, 0.02, 0.03], duration_s: 1.0},"
+        f" coupling: {leader_coupling}}},"
+        " right: {motion: {displacement_m: [0, 0, 0.03], duration_s: 1.0},"
+        f" {follower}}}}}}}}}")
+    (record,) = harness.run_epochs(load_scenario("hold-bar", overrides_text=overrides), 1,
+                                   out_dir, quiet=True)
+    with np.load(out_dir / "epoch_001.npz") as epoch:
+        return record, {key: epoch[key] for key in epoch.files}
 
 
-def test_reset_epoch_clears_every_arms_samples():
+def test_measured_force_along_a_held_bar_couples_the_follower(tmp_path):
+    c = 0.005
+    record, coupled = _hold_bar_epoch(
+        tmp_path / "coupled", "coupling: {mode: measured_force, coupled_axes: [false, true,"
+        f" false], c: {c}, stiffness_n_per_m: 1000}}, ilc: {{enabled: true}}")
+    _, uncoupled = _hold_bar_epoch(tmp_path / "uncoupled",
+                                   "coupling: {mode: none}, ilc: {enabled: false}")
+    assert record["peak_force_N"] > 1.0  # the bar's weight, at least
+    force = coupled["right.wrist_force_n"]
+    error = coupled["right.force_error_n"]
+    np.testing.assert_array_equal(error[:, 1], force[:, 1])
+    assert not np.any(error[:, [0, 2]])
+    assert not np.any(coupled["left.velocity_coupling_m"])  # the leader
+    # The leader pulls the bar away: the follower measures up to 20 N along y (34 N uncoupled),
+    # and its coupling is c times that force (the ILC's learned term is zero in epoch 1), on y
+    # only: measured up to 0.10 m.
+    velocity_coupling = coupled["right.velocity_coupling_m"]
+    assert not np.any(coupled["right.learned_coupling_m"])
+    np.testing.assert_allclose(velocity_coupling[:, 1], c * force[:, 1], rtol=1e-12, atol=1e-15)
+    assert not np.any(velocity_coupling[:, [0, 2]])
+    assert velocity_coupling[:, 1].max() > 0.05
+    # So the follower's DMP moves towards the leader along y (measured 8.2 mm by the end; 0 with
+    # no coupling), its grip with it (measured 14.1 mm against 10.0 mm uncoupled, where only the
+    # arm's compliance lets the bar drag it), and the bar is pulled less (measured 20.0 N
+    # against 34.1 N).
+    shift = coupled["right.desired_position_m"][-1] - coupled["right.desired_position_m"][0]
+    assert shift[1] > 0.005
+    assert not np.any(uncoupled["right.desired_position_m"][:, 1]
+                      - uncoupled["right.desired_position_m"][0, 1])
+    moved = {name: arrays["right.measured_position_m"][-1, 1]
+             - arrays["right.measured_position_m"][0, 1]
+             for name, arrays in (("coupled", coupled), ("uncoupled", uncoupled))}
+    assert moved["coupled"] > moved["uncoupled"] + 0.003, moved
+    assert force[:, 1].max() < 0.75 * uncoupled["right.wrist_force_n"][:, 1].max()
+    # The leader's own path is not coupled: its DMP output is the same in both runs.
+    np.testing.assert_allclose(coupled["left.desired_position_m"],
+                               uncoupled["left.desired_position_m"], atol=1e-12)
+
+
+def test_start_epoch_clears_every_arms_samples():
     scenario = load_scenario("bimanual-spring-short")
     diagram, parts = build_diagram(scenario)
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
-    parts.reset_epoch(context)
+    parts.start_epoch(context)
     simulator.Initialize()
     simulator.AdvanceTo(0.05)
     for loop in parts.arms.values():
         assert loop.ilc.samples(loop.ilc.GetMyContextFromRoot(context))[0].size > 0
-    parts.reset_epoch(context)
+    parts.start_epoch(context)
     for loop in parts.arms.values():
         assert loop.ilc.samples(loop.ilc.GetMyContextFromRoot(context))[0].size == 0
         assert loop.log.GetLog(loop.log.GetMyContextFromRoot(context)).num_samples() == 0
