@@ -12,7 +12,6 @@ interrupted and resumed run gives the same memories as an uninterrupted one.
 
 from __future__ import annotations
 
-import json
 import os
 import sys
 import time
@@ -186,11 +185,9 @@ def _previous_results(out_dir: Path, resolved: dict[str, Any], scenario_name: st
         if existing:
             raise ExistingResultsError(out_dir, existing)
         return []
-    summary_path = out_dir / results.SUMMARY_FILE
-    if not summary_path.exists():
+    if not (out_dir / results.SUMMARY_FILE).exists():
         return []
-    with open(summary_path, encoding="utf-8") as stream:
-        summary = json.load(stream)
+    summary = results.read_summary(out_dir)
     differences = scenario_differences(summary.get("scenario", {}), resolved)
     saved_name = summary.get("scenario_name")
     if scenario_name is not None and saved_name is not None and saved_name != scenario_name:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+import zipfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -86,43 +87,91 @@ def memory_arrays(memories: dict[str, ILCMemory], epochs_completed: int) -> dict
 
 def load_memories(path: Path, epochs_completed: int) -> dict[str, ILCMemory]:
     """The memories saved by :func:`memory_arrays`, each cut back to ``epochs_completed``
-    updates (a memory saved after an epoch the summary does not list yet is rolled back)."""
-    with np.load(path, allow_pickle=False) as stored:
-        arrays = {key: stored[key] for key in stored.files}
+    updates (a memory saved after an epoch the summary does not list yet is rolled back).
+
+    Raises :class:`CorruptResultError` naming ``path`` when it cannot be read or does not hold
+    every arm's memory with at least ``epochs_completed`` updates.
+    """
+    arrays = _read_npz(path)
+    if "arms" not in arrays:
+        raise CorruptResultError(f"{path} holds no 'arms': not a coupled-dmp memory file; "
+                                 "nothing was changed")
     memories = {}
     for arm in [str(name) for name in arrays["arms"]]:
         prefix = f"{arm}."
-        memory = ILCMemory.from_arrays(
-            {key[len(prefix):]: value for key, value in arrays.items() if key.startswith(prefix)})
+        try:
+            memory = ILCMemory.from_arrays({key[len(prefix):]: value
+                                            for key, value in arrays.items()
+                                            if key.startswith(prefix)})
+        except ValueError as error:
+            raise CorruptResultError(f"{path}: the {arm} arm's memory cannot be rebuilt "
+                                     f"({error}); nothing was changed") from None
         if memory.n_epochs < epochs_completed:
-            raise ValueError(
+            raise CorruptResultError(
                 f"{path} holds {memory.n_epochs} updates of the {arm} arm's memory, but "
-                f"{SUMMARY_FILE} lists {epochs_completed} completed epochs")
+                f"{SUMMARY_FILE} lists {epochs_completed} completed epochs; nothing was changed")
         memory.load_state(memory, epochs_completed)
         memories[arm] = memory
     return memories
 
 
 # ---------------------------------------------------------------------- reading
-def read_results(out_dir: str | Path) -> tuple[dict[str, Any], list[dict[str, np.ndarray]]]:
-    """``summary.json`` and every completed epoch's arrays (in epoch order) of a result folder.
+class CorruptResultError(ValueError):
+    """A result file that cannot be read back: truncated, corrupted, or not of this format."""
 
-    Raises ``FileNotFoundError`` naming the folder when it holds no ``summary.json``, or an epoch
-    file that the summary lists.
+
+def read_summary(out_dir: str | Path) -> dict[str, Any]:
+    """The ``summary.json`` of a result folder.
+
+    Raises ``FileNotFoundError`` naming the folder when it holds none, and
+    :class:`CorruptResultError` naming the file when it is not valid JSON or its epoch records
+    are not numbered 1, 2, ... in order.
     """
     out = Path(out_dir)
-    summary_path = out / SUMMARY_FILE
-    if not summary_path.is_file():
-        raise FileNotFoundError(f"{out} holds no summary.json: not a coupled-dmp result folder")
-    summary = json.loads(summary_path.read_text())
+    path = out / SUMMARY_FILE
+    if not path.is_file():
+        raise FileNotFoundError(f"{out} holds no {SUMMARY_FILE}: not a coupled-dmp result folder")
+    try:
+        summary = json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as error:
+        raise CorruptResultError(f"{path} cannot be read ({error}): truncated or corrupted; "
+                                 "nothing was changed") from None
+    records = summary.get("epochs") if isinstance(summary, dict) else None
+    if not isinstance(records, list) or any(
+            not isinstance(record, dict) or record.get("epoch") != number
+            for number, record in enumerate(records, start=1)):
+        raise CorruptResultError(f"{path} is not a coupled-dmp summary (it needs a list 'epochs' "
+                                 "of records numbered 1, 2, ...); nothing was changed")
+    return summary
+
+
+def read_results(out_dir: str | Path) -> tuple[dict[str, Any], list[dict[str, np.ndarray]]]:
+    """:func:`read_summary` and every completed epoch's arrays (in epoch order) of a result
+    folder.
+
+    Raises ``FileNotFoundError`` naming the folder when it holds no ``summary.json``, or an epoch
+    file that the summary lists; :class:`CorruptResultError` naming a file that cannot be read.
+    """
+    out = Path(out_dir)
+    summary = read_summary(out)
     epochs = []
-    for record in summary.get("epochs", []):
+    for record in summary["epochs"]:
         path = epoch_path(out, record["epoch"])
         if not path.is_file():
-            raise FileNotFoundError(f"{path} is listed in summary.json but missing")
-        with np.load(path) as data:
-            epochs.append({key: data[key] for key in data.files})
+            raise FileNotFoundError(f"{path} is listed in {SUMMARY_FILE} but missing")
+        epochs.append(_read_npz(path))
     return summary, epochs
+
+
+def _read_npz(path: Path) -> dict[str, np.ndarray]:
+    """Every array of the ``.npz`` file ``path``; :class:`CorruptResultError` naming it when it
+    is truncated or corrupted."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return {key: data[key] for key in data.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as error:
+        raise CorruptResultError(f"{path} cannot be read ({error}): truncated or corrupted; "
+                                 "nothing was changed") from None
 
 
 

@@ -5,29 +5,15 @@ import os
 import re
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
-from matplotlib.image import imread
 
 from coupled_dmp.experiments.cli import main
 
-REPOSITORY = Path(__file__).resolve().parents[2]
 FIGURE_KEYS = ["fig1", "fig2", "fig11", "ilc_contact", "ilc_desired_force", "cooperative"]
 # A coarse controller period keeps the smoke runs short (Figs. 1-2 always run at 1 ms).
 QUICK_DT = "0.01"
-
-
-def assert_real_png(path):
-    assert path.stat().st_size > 10_000
-    image = imread(path)
-    assert image.shape[0] > 300 and image.shape[1] > 300
-    # Not blank: many distinct colours and some dark (axes, text) pixels.
-    pixels = image[..., :3].reshape(-1, 3)
-    codes = np.round(pixels * 15).astype(int) @ np.array([256, 16, 1])
-    assert np.unique(codes).size > 20
-    assert np.mean(pixels.sum(axis=1) < 1.0) > 0.001
 
 
 def test_stability_json(capsys):
@@ -79,7 +65,7 @@ def test_usage_errors_return_status_two(capsys):
     assert main(["--help"]) == 0
 
 
-def test_figures_json_and_pngs(tmp_path, capsys):
+def test_figures_json_and_pngs(tmp_path, capsys, assert_real_png):
     out_dir = tmp_path / "figures"
     code = main(["figures", "--out", str(out_dir), "--json", "--dt", QUICK_DT])
     captured = capsys.readouterr()
@@ -101,7 +87,8 @@ def test_figures_refuses_a_file_as_out(tmp_path, capsys):
     assert "--out must be a directory" in capsys.readouterr().err
 
 
-def test_figures_human_readable_with_progress_on_stderr(tmp_path, capsys, monkeypatch):
+def test_figures_human_readable_with_progress_on_stderr(tmp_path, capsys, monkeypatch,
+                                                        assert_real_png):
     # Two quick experiments stand in for all six: this checks the printing, not the physics.
     from coupled_dmp.experiments import one_dof as experiments
 

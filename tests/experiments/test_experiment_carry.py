@@ -18,6 +18,7 @@ from coupled_dmp.experiments import carry as analysis_carry
 from coupled_dmp.experiments.cli import main
 from coupled_dmp.experiments.registry import run_experiment
 from coupled_dmp.station import results
+from coupled_dmp.station.results import read_summary
 from coupled_dmp.station.scenario import load_scenario
 from coupled_dmp.station.task import plan_task
 
@@ -161,7 +162,7 @@ def test_a_short_two_obstacle_epoch_records_the_carry_figures(two_obstacles_run)
     # The follower's grip comes closest to its foam (measured 30.1 mm); the leader's ball, 0.15 m
     # above the top of this short path, stays further away (91 mm in bimanual-carry).
     assert 0.0 < record["obstacle_clearance_m"]["foam"] < record["obstacle_clearance_m"]["ball"]
-    saved = json.loads((out / "summary.json").read_text())["epochs"][0]
+    saved = read_summary(out)["epochs"][0]
     assert saved["peak_bar_force_N"] == record["peak_bar_force_N"]
     with np.load(out / "epoch_001.npz") as data:
         arrays = {key: data[key] for key in data.files}
@@ -245,7 +246,7 @@ def test_demo_runs_the_carry_with_meshcat_and_leaves_figure_and_replays(tmp_path
     assert status == 0, printed
     assert "Meshcat: http://localhost:" in printed
     # The epoch lines show the carry's own headline, the force along the bar.
-    summary = json.loads((out / "summary.json").read_text())
+    summary = read_summary(out)
     for record in summary["epochs"]:
         assert (f"epoch {record['epoch']}: peak bar force {record['peak_bar_force_N']:.2f} N"
                 in printed)

@@ -13,7 +13,6 @@ import json
 from itertools import pairwise
 from pathlib import Path
 
-import matplotlib.image
 import numpy as np
 import pytest
 
@@ -205,16 +204,16 @@ def test_short_epoch_rms_error_is_that_of_the_measured_force(short_run):
     assert record["contact_rms_force_error_N"] > 2.0
 
 
-def test_short_epoch_figures_are_drawn_from_the_result_folder(short_run, capsys):
+def test_short_epoch_figures_are_drawn_from_the_result_folder(short_run, capsys,
+                                                              assert_real_png):
     name, out, _ = short_run
     assert main(["plot", str(out)]) == 0
     printed = capsys.readouterr().out.split()
     expected = [out / f"{name}.png", out / f"{name}_epochs.png"]
     assert [Path(line) for line in printed] == expected
     for path in expected:
-        image = matplotlib.image.imread(path)
+        image = assert_real_png(path)
         assert image.shape[0] > 400 and image.shape[1] > 600
-        assert np.std(image[..., :3]) > 0.05  # not a blank canvas
         assert path.stat().st_size < 300_000
 
 

@@ -11,7 +11,7 @@ import pytest
 from coupled_dmp.experiments import lift as analysis_lift
 from coupled_dmp.experiments.cli import main
 from coupled_dmp.experiments.registry import run_experiment
-from coupled_dmp.station.results import read_results
+from coupled_dmp.station.results import read_results, read_summary
 from coupled_dmp.station.scenario import load_scenario
 
 # bimanual-lift shortened: the same 2 cm grasp in 0.8 s, then a 1.6 s lift to goals 3 / 4 cm
@@ -152,7 +152,7 @@ def short_lift(tmp_path_factory):
 
 def test_the_short_lift_keeps_the_box_and_couples_from_the_first_epoch(short_lift):
     out, records = short_lift
-    summary = json.loads((out / "summary.json").read_text())
+    summary = read_summary(out)
     record = summary["epochs"][0]
     assert record == records[0]
     for key in ("final_height_difference_m", "final_forward_difference_m",
@@ -216,7 +216,7 @@ def test_the_lift_learns_a_common_height_and_meets_its_target_on_epoch_five(fast
         assert record["object_lift_m"] > 0.1
     assert records[0]["final_object_tilt_deg"] > analysis_lift.TILT_TARGET_DEG
     assert records[-1]["final_object_tilt_deg"] < 0.5
-    summary = json.loads((out / "summary.json").read_text())
+    summary = read_summary(out)
     reached, description, met = analysis_lift.evaluate(summary)["bimanual-lift"]
     assert met is True
     assert reached == pytest.approx(max(heights[-1], forwards[-1]))

@@ -5,7 +5,6 @@ Short task scenarios of station/scenarios.yaml, 3.5 s of simulated time per epoc
 
 from __future__ import annotations
 
-import json
 import re
 from pathlib import Path
 
@@ -15,7 +14,7 @@ import pytest
 from coupled_dmp.experiments.cli import main
 from coupled_dmp.station import harness
 from coupled_dmp.station.harness import BlowUpError, run_epochs
-from coupled_dmp.station.results import load_memories
+from coupled_dmp.station.results import load_memories, read_summary
 from coupled_dmp.station.scenario import apply_overrides, load_scenario
 from coupled_dmp.station.task import fit_motion_dmp, plan_task
 
@@ -24,10 +23,6 @@ ARRAY_NAMES = ("phase", "desired_position_m", "measured_position_m", "wrist_forc
                "wrist_torque_nm", "velocity_coupling_m", "acceleration_coupling_m",
                "force_error_n", "learned_coupling_m", "joint_positions_rad",
                "joint_velocities_rad_s", "joint_command_rad")
-
-
-def _summary(out_dir: Path) -> dict:
-    return json.loads((out_dir / "summary.json").read_text())
 
 
 def _weights(out_dir: Path) -> dict[str, np.ndarray]:
@@ -66,7 +61,7 @@ def test_every_epoch_is_saved_with_its_samples_memory_and_summary(contact_run):
     out_dir, records = contact_run
     assert {path.name for path in out_dir.iterdir()} == {
         "epoch_001.npz", "epoch_002.npz", "epoch_003.npz", "ilc_memory.npz", "summary.json"}
-    summary = _summary(out_dir)
+    summary = read_summary(out_dir)
     assert summary["scenario_name"] == "contact-short"
     assert summary["scenario"]["task"]["arms"]["left"]["coupling"]["mode"] == "environment"
     assert summary["epochs"] == records
@@ -217,11 +212,11 @@ def test_cli_list_and_run(tmp_path, capsys):
                  "--scenario-text", "{controller_rate_hz: 30}"])
     captured = capsys.readouterr()
     assert code == 0, captured.err
-    record = _summary(out_dir)["epochs"][0]
+    record = read_summary(out_dir)["epochs"][0]
     assert f"epoch 1: peak |F| {record['peak_force_N']:.2f} N" in captured.out
     assert f"results: {out_dir}" in captured.out
     assert (out_dir / "epoch_001.npz").exists() and (out_dir / "summary.json").exists()
-    assert _summary(out_dir)["scenario"]["controller_rate_hz"] == 30.0
+    assert read_summary(out_dir)["scenario"]["controller_rate_hz"] == 30.0
 
 
 @pytest.mark.parametrize("arguments, message", [

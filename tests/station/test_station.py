@@ -27,10 +27,6 @@ from coupled_dmp.station.station import (
     set_initial_state,
 )
 
-REPOSITORY = Path(__file__).resolve().parents[2]
-# The box stiffness is documented in the layout notes (which may be merged into the README).
-STIFFNESS_DOCS = [REPOSITORY / "docs" / "station_layout.md", REPOSITORY / "README.md"]
-
 
 def _simulator(scenario: Scenario, positions: dict[str, np.ndarray] | None = None):
     """Station, simulator and parts with each arm's command fixed at its initial positions."""
@@ -247,13 +243,12 @@ def test_hold_bar_both_wrists_carry_the_bar_and_read_the_force_along_it():
     assert left[1] == pytest.approx(-right[1], rel=0.02)
 
 
-def _documented_stiffness() -> float:
-    for path in STIFFNESS_DOCS:
-        if path.exists():
-            match = re.search(r"effective stiffness: ([0-9.e+]+) N/m", path.read_text())
-            if match:
-                return float(match.group(1))
-    raise AssertionError(f"no 'effective stiffness: ... N/m' line in any of {STIFFNESS_DOCS}")
+def _documented_stiffness(repository: Path) -> float:
+    """The box stiffness docs/station_layout.md states."""
+    document = repository / "docs" / "station_layout.md"
+    match = re.search(r"effective stiffness: ([0-9.e+]+) N/m", document.read_text())
+    assert match, f"no 'effective stiffness: ... N/m' line in {document}"
+    return float(match.group(1))
 
 
 @pytest.fixture(scope="module")
@@ -269,12 +264,12 @@ def test_pressing_the_box_wrist_force_matches_the_contact_results(press_record):
                                press_record.contact_force_n[in_contact], rtol=0.02)
 
 
-def test_pressing_the_box_measures_the_documented_stiffness(press_record):
+def test_pressing_the_box_measures_the_documented_stiffness(press_record, repository):
     # The simulation is deterministic, so the fit repeats to round-off on one Drake build; 3 %
     # leaves room for other builds and solver versions (the IK start differs by ~1e-6 rad) while
     # still catching a changed box or pad modulus (a factor of 2 moves it by ~30 % or more).
     stiffness, _ = fit_stiffness(press_record)
-    assert stiffness == pytest.approx(_documented_stiffness(), rel=0.03)
+    assert stiffness == pytest.approx(_documented_stiffness(repository), rel=0.03)
 
 
 # ------------------------------------------------------------------------------------------------
