@@ -80,9 +80,11 @@ class PhaseBasis:
         """
         design = self.features(np.asarray(x, dtype=float))
         targets = np.asarray(targets, dtype=float)
+        # Weights in C order, as they are when loaded back from a file: a resumed run then sums
+        # in the same order, bit for bit.
         if ridge > 0.0:
             gram = design.T @ design
             gram[np.diag_indices_from(gram)] += ridge * np.trace(gram) / self.n_kernels
-            return np.linalg.solve(gram, design.T @ targets).T
+            return np.ascontiguousarray(np.linalg.solve(gram, design.T @ targets).T)
         weights, *_ = np.linalg.lstsq(design, targets, rcond=None)
-        return weights.T
+        return np.ascontiguousarray(weights.T)

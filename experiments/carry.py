@@ -65,6 +65,8 @@ from coupled_dmp.station.station import make_station_parts, tool_model_name
 from coupled_dmp.station.task import motion_goal
 
 #: The paper's targets, one line per scenario.
+#: The figures of an epoch record a sweep's table shows (``coupled_dmp.experiments.sweep``).
+SWEEP_FIGURES = ("peak_bar_force_N", "peak_torque_Nm", "min_obstacle_clearance_m")
 TARGETS: dict[str, str] = {
     "bimanual-carry": f"peak force along the bar in epoch {EPOCHS['bimanual-carry']} at most "
     "25 % of epoch 1, and no collision with the obstacle (clearance > 0 in every epoch)",

@@ -11,6 +11,8 @@ Subcommands (each registered by an ``_add_<name>`` function that sets ``handler`
   [--port P] [--replays all|ends|none] [--resume] [--quiet]``: run a named scenario's task for
   N epochs with the epoch harness and the scenario's analysis, saving every epoch into DIR;
   with ``--meshcat`` a live view on localhost (its URL is printed) and offline HTML replays.
+- ``sweep SCENARIO --set KEY=V1,V2,... [--set ...] --epochs N --out DIR [--workers K]
+  [--scheduler ADDRESS] [--resume]``: the scenario at every point of the product of the axes.
 - ``list [--scenario-file F] [--json]``: the named scenarios.
 - ``plot DIR``: an experiment's figures from its result folder.
 - ``demo [--out DIR] [--epochs N] ...``: the bimanual carry with Meshcat and its figure.
@@ -294,6 +296,7 @@ def _run_task(arguments: argparse.Namespace, name: str, scenario: Any, meshcat: 
 
     from coupled_dmp.experiments.registry import analysis_for
     from coupled_dmp.station.harness import ExistingResultsError, headline, run_epochs
+    from coupled_dmp.station.results import FolderInUseError
 
     if arguments.epochs < 1:
         raise ValueError(f"--epochs must be at least 1, got {arguments.epochs}")
@@ -304,6 +307,8 @@ def _run_task(arguments: argparse.Namespace, name: str, scenario: Any, meshcat: 
         records = run_epochs(scenario, arguments.epochs, arguments.out, meshcat=meshcat,
                              resume=arguments.resume, quiet=arguments.quiet,
                              scenario_name=name, analysis=analysis, replays=arguments.replays)
+    except FolderInUseError as error:
+        raise ValueError(f"--out: {error}") from None
     except ExistingResultsError as error:
         listed = ", ".join(error.existing[:3]) + (" ..." if len(error.existing) > 3 else "")
         raise ValueError(f"--out {arguments.out!r} already holds results ({listed}): pass "
@@ -344,6 +349,61 @@ def _run_epochs(arguments: argparse.Namespace) -> int:
     meshcat = _start_meshcat(arguments) if arguments.meshcat else None
     records = _run_task(arguments, arguments.scenario, scenario, meshcat)
     _report_files(arguments, records)
+    return EXIT_OK
+
+
+# ---------------------------------------------------------------------- sweep
+def _add_sweep(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "sweep", help="run a scenario at every point of a product of overrides, in parallel",
+        description="Run the named scenario at every point of the product of the --set axes "
+        "(dotted scenario keys), each into OUT/point_NNN, on a local process pool (one "
+        "simulation per core) or a Dask cluster; write OUT/sweep.csv, OUT/sweep.json (one row "
+        "per point: overrides, headline figures of the first and last epoch, target met, wall "
+        "time) and OUT/sweep.png.")
+    parser.add_argument("scenario", help="name of the scenario (see: coupled-dmp list)")
+    parser.add_argument("--set", dest="axes", action="append", required=True,
+                        metavar="KEY=V1,V2,...",
+                        help="a swept scenario key and its values (YAML), e.g. "
+                        "task.arms.left.coupling.c=0.2,0.5; repeat for a product")
+    parser.add_argument("--epochs", type=int, required=True, help="epochs of every point")
+    parser.add_argument("--out", required=True, help="folder of the sweep (created if needed)")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="points run at once on this machine (default: one per core)")
+    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                        help="run the points on the Dask scheduler at ADDRESS (tcp://host:port; "
+                        "pip install \"coupled-dmp[cluster]\")")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue the sweep saved in --out, skipping complete points")
+    _add_scenario_arguments(parser)
+    parser.add_argument("--quiet", action="store_true", help="no line per finished point")
+    parser.set_defaults(handler=_run_sweep)
+
+
+def _run_sweep(arguments: argparse.Namespace) -> int:
+    from coupled_dmp.experiments import sweep
+    from coupled_dmp.station.results import FolderInUseError
+
+    axes = [sweep.parse_axis(text) for text in arguments.axes]
+    _load_scenario(arguments, arguments.scenario)  # the base scenario, errors in our words
+
+    def report(row: dict[str, Any]) -> None:
+        if not arguments.quiet:
+            settings = ", ".join(f"{key}={value}" for key, value in row["overrides"].items())
+            verdict = {True: "target met", False: "target not met", None: ""}[row["target_met"]]
+            print(f"{row['folder']} ({settings}): {row['status']}"
+                  f"{', ' + verdict if verdict else ''}, {row['wall_time_s']:.0f} s", flush=True)
+
+    try:
+        rows = sweep.run_sweep(arguments.scenario, axes, arguments.epochs, arguments.out,
+                               workers=arguments.workers, scheduler=arguments.scheduler,
+                               resume=arguments.resume, scenario_file=arguments.scenario_file,
+                               base_text=arguments.scenario_text, progress=report)
+    except FolderInUseError as error:
+        raise ValueError(f"--out: {error}") from None
+    met = sum(1 for row in rows if row["target_met"])
+    print(f"sweep: {arguments.out} ({len(rows)} points, target met at {met}; "
+          f"{sweep.SWEEP_CSV}, {sweep.SWEEP_JSON}, {sweep.SWEEP_PLOT})")
     return EXIT_OK
 
 
@@ -451,7 +511,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"{PROGRAM} {__version__}")
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="command")
-    for add in (_add_figures, _add_stability, _add_run, _add_list, _add_plot, _add_demo):
+    for add in (_add_figures, _add_stability, _add_run, _add_sweep, _add_list, _add_plot,
+                _add_demo):
         add(subparsers)
     return parser
 

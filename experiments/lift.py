@@ -53,6 +53,9 @@ from coupled_dmp.station.scenario import ARM_NAMES
 #: The scenario this analysis was written for.
 SCENARIO_NAME = "bimanual-lift"
 #: The targets, one line per scenario.
+#: The figures of an epoch record a sweep's table shows (``coupled_dmp.experiments.sweep``).
+SWEEP_FIGURES = ("final_height_difference_m", "final_forward_difference_m", "final_object_tilt_deg",
+                 "object_dropped")
 TARGETS: dict[str, str] = {
     SCENARIO_NAME: f"after {EPOCHS[SCENARIO_NAME]} epochs the hands end at a common height and "
     "depth (final left - right difference below 1 cm in z and in x), the box ends level (tilt below 2 deg), and the "

@@ -12,6 +12,7 @@ interrupted and resumed run gives the same memories as an uninterrupted one.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
 import time
@@ -325,7 +326,9 @@ def run_epochs(
 
     Raises:
         ValueError: bad ``epochs``, ``out_dir`` or ``replays``, a task whose gains or path are
-            refused, or a resume that does not match; all before anything is simulated.
+            refused, a resume that does not match, or a saved file that cannot be read
+            (``results.CorruptResultError``); all before anything is simulated or written.
+        results.FolderInUseError: another run holds ``out_dir``'s lock.
         BlowUpError: an epoch left the safety limits or its simulation failed; the files of the
             completed epochs stay as they were.
     """
@@ -338,9 +341,26 @@ def run_epochs(
     if out.exists() and not out.is_dir():
         raise ValueError(f"out_dir must be a folder, got the file {str(out)!r}")
     resolved = yaml_load_data(yaml_dump_typed(scenario))
-    records = _previous_results(out, resolved, scenario_name, resume) if out.exists() else []
-    plans = plan_task(scenario, label)
-    diagram, parts = build_diagram(scenario, meshcat, label, plans)
+    with contextlib.ExitStack() as held:
+        if out.exists():
+            held.enter_context(results.RunLock(out))
+            _previous_results(out, resolved, scenario_name, resume)
+        plans = plan_task(scenario, label)
+        diagram, parts = build_diagram(scenario, meshcat, label, plans)
+        if not out.exists():
+            out.mkdir(parents=True, exist_ok=True)
+            held.enter_context(results.RunLock(out))
+        return _run_locked(scenario, epochs, out, meshcat, resume, quiet, scenario_name, label,
+                           analysis, replays, resolved, plans, diagram, parts)
+
+
+def _run_locked(scenario: Scenario, epochs: int, out: Path, meshcat: Meshcat | None,
+                resume: bool, quiet: bool, scenario_name: str | None, label: str,
+                analysis: EpochAnalysis | None, replays: str, resolved: dict[str, Any],
+                plans: dict[str, Any], diagram: Any, parts: LoopParts) -> list[dict[str, Any]]:
+    """The epochs of :func:`run_epochs`, run while this process holds ``out``'s lock."""
+    # Read again under the lock: it is what another run can no longer change.
+    records = _previous_results(out, resolved, scenario_name, resume)
     memories = {arm: loop.memory for arm, loop in parts.arms.items() if loop.memory is not None}
     if records and memories:
         memory_path = out / results.MEMORY_FILE
@@ -350,7 +370,6 @@ def run_epochs(
         for arm, saved in results.load_memories(memory_path, len(records)).items():
             if arm in memories:
                 memories[arm].load_state(saved)
-    out.mkdir(parents=True, exist_ok=True)
     summary: dict[str, Any] = {
         "scenario_name": scenario_name,
         "scenario": resolved,

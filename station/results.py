@@ -5,13 +5,17 @@ epoch's samples, :func:`epoch_arrays`) and, when asked for, ``epoch_NNN.html`` (
 replay); ``ilc_memory.npz`` (every arm's ILC memory, :func:`memory_arrays`); and
 ``summary.json`` (the scenario, the task and one record per completed epoch). Every file is
 written atomically; ``summary.json`` is written last and is what says an epoch is complete.
+While a run writes into the folder it holds ``.lock`` (:class:`RunLock`); a file that cannot be
+read back is refused naming it (:class:`CorruptResultError`).
 """
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import tempfile
+import time
 import zipfile
 from collections.abc import Callable
 from pathlib import Path
@@ -27,6 +31,8 @@ SUMMARY_FILE = "summary.json"
 MEMORY_FILE = "ilc_memory.npz"
 EPOCH_FILE = "epoch_{:03d}.npz"
 EPOCH_GLOB = "epoch_*.npz"
+#: Held by the run writing into the folder (see :class:`RunLock`).
+LOCK_FILE = ".lock"
 REPLAY_FILE = "epoch_{:03d}.html"
 
 
@@ -47,6 +53,65 @@ def saved_files(out_dir: str | os.PathLike[str]) -> list[str]:
     return fixed + sorted(path.name for path in out.glob(EPOCH_GLOB))
 
 
+# ---------------------------------------------------------------------- one run at a time
+class FolderInUseError(RuntimeError):
+    """Another run holds the result folder's lock."""
+
+
+class RunLock:
+    """An exclusive lock on a result folder for the life of one run.
+
+    ``flock`` on ``out_dir/.lock`` (the run's pid and start time written in it), taken without
+    waiting: a second run into the same folder is refused at once with
+    :class:`FolderInUseError`. The operating system releases it when the process ends in any
+    way, SIGKILL included; :meth:`release` (or leaving the ``with`` block) also removes the file.
+    """
+
+    def __init__(self, out_dir: str | os.PathLike[str]):
+        self.path = Path(out_dir) / LOCK_FILE
+        self._handle: Any = None
+
+    def acquire(self) -> "RunLock":
+        """Take the lock; :class:`FolderInUseError` naming the holder if another run has it."""
+        while self._handle is None:
+            handle = open(self.path, "a+", encoding="utf-8")
+            try:
+                fcntl.flock(handle.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                handle.seek(0)
+                holder = handle.read().strip() or "unknown"
+                handle.close()
+                raise FolderInUseError(
+                    f"{self.path.parent} is in use by another run ({holder}); wait for it to "
+                    "end or choose another folder; nothing was changed") from None
+            try:
+                same = os.fstat(handle.fileno()).st_ino == os.stat(self.path).st_ino
+            except FileNotFoundError:
+                same = False  # the holder removed it between our open and our lock
+            if not same:
+                handle.close()
+                continue
+            handle.seek(0)
+            handle.truncate()
+            handle.write(f"pid {os.getpid()}, started {time.strftime('%Y-%m-%d %H:%M:%S')}")
+            handle.flush()
+            self._handle = handle
+        return self
+
+    def release(self) -> None:
+        """Remove the lock file and release the lock (nothing when not held)."""
+        if self._handle is not None:
+            self.path.unlink(missing_ok=True)
+            self._handle.close()
+            self._handle = None
+
+    def __enter__(self) -> "RunLock":
+        return self.acquire()
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.release()
+
+
 # ---------------------------------------------------------------------- writing
 def _write_atomic(path: Path, write: Callable[[Any], None], mode: str = "wb") -> None:
     """Write ``path`` through a temporary file in its folder and ``os.replace``."""
@@ -64,6 +129,11 @@ def _write_atomic(path: Path, write: Callable[[Any], None], mode: str = "wb") ->
 def save_npz(path: Path, arrays: dict[str, np.ndarray]) -> None:
     """``np.savez`` of ``arrays`` to ``path``, atomically."""
     _write_atomic(path, lambda stream: np.savez(stream, **arrays))
+
+
+def write_text(path: Path, text: str) -> None:
+    """``text`` to ``path``, atomically."""
+    _write_atomic(path, lambda stream: stream.write(text), mode="w")
 
 
 def save_json(path: Path, document: dict[str, Any]) -> None:
