@@ -308,7 +308,7 @@ def run_sweep(
         rows = {row["point"]: row for row in _previous_rows(out, spec, resume)}
         pending = [task for task in tasks if task.index not in rows]
         _write_tables(out, spec, list(rows.values()))
-        for row in _execute(pending, workers, scheduler):
+        for row in run_points(pending, workers, scheduler):
             rows[row["point"]] = row
             _write_tables(out, spec, list(rows.values()))
             if progress is not None:
@@ -318,9 +318,11 @@ def run_sweep(
     return ordered
 
 
-def _execute(tasks: list[PointTask], workers: int | None,
-             scheduler: str | None) -> Iterable[dict[str, Any]]:
-    """The rows of ``tasks`` as they finish, on Dask or on a local process pool."""
+def run_points(tasks: list[PointTask], workers: int | None,
+               scheduler: str | None) -> Iterable[dict[str, Any]]:
+    """Run ``tasks`` (:func:`run_point` each) on the Dask scheduler at ``scheduler`` or on a
+    local pool of ``workers`` processes (default one per core); yields their rows as they
+    finish."""
     if not tasks:
         return
     if scheduler is not None:

@@ -154,13 +154,13 @@ def test_a_resumed_sweep_skips_complete_points_and_finishes_the_others(pooled, t
     (point / "epoch_002.npz").unlink()
 
     ran = []
-    execute = sweep._execute
+    execute = sweep.run_points
 
     def recording(tasks, workers, scheduler):
         ran.extend(task.index for task in tasks)
         return execute(tasks, workers, scheduler)
 
-    monkeypatch.setattr(sweep, "_execute", recording)
+    monkeypatch.setattr(sweep, "run_points", recording)
     with pytest.raises(ValueError, match=r"already holds a sweep .*pass --resume"):
         sweep.run_sweep(SCENARIO, AXES, EPOCHS, out, base_text=BASE)
     with pytest.raises(ValueError, match=r"cannot resume the sweep .*epochs differ"):

@@ -1,0 +1,120 @@
+"""Where learning holds: each paper experiment with one condition changed at a time.
+
+Run: ``python bench/robustness.py [--out results/robustness] [--workers 2] [--only NAME ...]
+[--resume]`` (after ``pip install -e .``); about half an hour with 2 workers on a 2-core machine.
+
+Every experiment of ``coupled_dmp.experiments.targets`` runs its paper epoch count with one
+change from the named scenario per point: the environment's stiffness (the box's hydroelastic
+modulus x0.5, x2, x4; the held bar is rigid), the controller rate (30 and 1000 Hz against 200 Hz),
+the wrist sensor's force noise (0.5 and 1.0 N std), the box's friction (0.5, 0.7 against 0.9),
+the object's mass (0.5 and 2 kg against 1 kg) and the obstacles' positions (+-3 cm). All points
+run in one process pool (``coupled_dmp.experiments.sweep.run_points``), each into
+``OUT/<scenario>/<condition>``; the script prints one Markdown table (condition, target figure,
+met or not) and writes it with the rows to ``OUT/robustness.json``. A resumed run skips the
+points whose folders are complete.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from coupled_dmp.experiments import sweep
+from coupled_dmp.experiments.targets import EPOCHS
+
+#: The box of the contact experiments (Pa) and of the lift.
+CONTACT_MODULUS_PA = 2.27e4
+LIFT_MODULUS_PA = 1.0e6
+
+
+def _stiffness(modulus_pa: float) -> list[tuple[str, str, str]]:
+    return [(f"stiffness x{factor:g}", "boxes.box.hydroelastic_modulus_pa",
+             f"{factor * modulus_pa:g}") for factor in (0.5, 2.0, 4.0)]
+
+
+RATE = [("rate 30 Hz", "controller_rate_hz", "30"), ("rate 1000 Hz", "controller_rate_hz", "1000")]
+NOISE = [(f"noise {sigma} N", "sensor.force_noise_std_n", sigma) for sigma in ("0.5", "1.0")]
+FRICTION = [(f"friction {mu}", "boxes.box.friction", mu) for mu in ("0.5", "0.7")]
+BOX_MASS = [(f"mass {mass} kg", "boxes.box.mass_kg", mass) for mass in ("0.5", "2.0")]
+BAR_MASS = [(f"mass {mass} kg", "bars.bar.mass_kg", mass) for mass in ("0.5", "2.0")]
+BALL = [("ball y -3 cm", "obstacles.ball.position_m", "[0.7, 0.42, 1.0]"),
+        ("ball y +3 cm", "obstacles.ball.position_m", "[0.7, 0.48, 1.0]")]
+FOAM = [("foam x -3 cm", "obstacles.foam.position_m", "[0.72, -0.4, 0.9]"),
+        ("foam x +3 cm", "obstacles.foam.position_m", "[0.78, -0.4, 0.9]")]
+
+#: Scenario -> its conditions: (label, dotted key, YAML value).
+GRID: dict[str, list[tuple[str, str, str]]] = {
+    "contact-box": _stiffness(CONTACT_MODULUS_PA) + RATE + NOISE,
+    "contact-force": _stiffness(CONTACT_MODULUS_PA) + RATE + NOISE,
+    "bimanual-lift": _stiffness(LIFT_MODULUS_PA) + RATE + NOISE + FRICTION + BOX_MASS,
+    "bimanual-carry": RATE + NOISE + BAR_MASS + BALL,
+    "bimanual-carry-two-obstacles": RATE + NOISE + BAR_MASS + BALL + FOAM,
+}
+
+
+def _folder_name(label: str) -> str:
+    return "".join(character if character.isalnum() or character in ".-" else "_"
+                   for character in label)
+
+
+def _describe(row: dict) -> str:
+    if row["status"] != "complete":
+        return f"{row['status']}: {(row['error'] or '').splitlines()[0][:160]}"
+    value = row["target_value"]
+    shown = "-" if value is None else f"{value:.4g}"
+    return f"{shown} ({'met' if row['target_met'] else 'NOT met'})"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default="results/robustness", help="folder of the results")
+    parser.add_argument("--workers", type=int, default=None, help="processes (default: cores)")
+    parser.add_argument("--only", nargs="*", default=None, choices=sorted(GRID),
+                        help="only these experiments")
+    parser.add_argument("--resume", action="store_true", help="keep complete points")
+    arguments = parser.parse_args(argv)
+    out = Path(arguments.out)
+    if out.exists() and not arguments.resume and any(out.iterdir()):
+        parser.error(f"--out {out} is not empty: pass --resume or choose another folder")
+    tasks, labels = [], {}
+    for scenario_name in arguments.only or list(GRID):
+        for label, key, value in GRID[scenario_name]:
+            index = len(tasks) + 1
+            folder = out / scenario_name / _folder_name(label)
+            tasks.append(sweep.PointTask(index, scenario_name, None, None, {key: value},
+                                         EPOCHS[scenario_name], str(folder)))
+            labels[index] = (scenario_name, label)
+    for task in tasks:  # every point's scenario, checked before anything runs
+        sweep.load_point_scenario(task)
+    started = time.perf_counter()
+    rows = {}
+    for row in sweep.run_points(tasks, arguments.workers, None):
+        rows[row["point"]] = row
+        scenario_name, label = labels[row["point"]]
+        print(f"{scenario_name:30s} {label:16s} {_describe(row)}  "
+              f"[{row['wall_time_s']:.0f} s]", flush=True)
+    elapsed = time.perf_counter() - started
+    lines = ["| experiment | condition | target figure (met?) | epoch 1 -> last |",
+             "| --- | --- | --- | --- |"]
+    for task in tasks:
+        row = rows[task.index]
+        scenario_name, label = labels[task.index]
+        figures = "; ".join(
+            f"{key} {row['first'][key]:.3g} -> {row['last'][key]:.3g}"
+            for key in row["first"] if isinstance(row["first"][key], float))
+        lines.append(f"| {scenario_name} | {label} | {_describe(row)} | {figures} |")
+    table = "\n".join(lines)
+    print(f"\n{table}\n\n{len(tasks)} points in {elapsed / 60:.1f} min wall")
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "robustness.json").write_text(json.dumps(
+        {"rows": [rows[task.index] | {"scenario": labels[task.index][0],
+                                      "condition": labels[task.index][1]} for task in tasks],
+         "table": table, "wall_time_s": elapsed}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
