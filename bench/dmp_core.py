@@ -26,6 +26,11 @@ e.g. ``OPENBLAS_NUM_THREADS=2 python bench/dmp_core.py`` to measure with threads
 
 Targets: our open-loop rollout and our learning at least 10x faster than movement_primitives,
 our closed-loop step no slower than its fastest step.
+
+A second table runs the pose task: the same positions with an orientation turning 70 deg about
+one axis (minimum jerk, 15 s), ``PoseDMP.fit`` / ``step(dt)`` against movement_primitives'
+``CartesianDMP.imitate`` / ``step`` (its default RK4 and quaternion step functions). Targets:
+learning at least 5x faster, the step no slower.
 """
 
 from __future__ import annotations
@@ -45,6 +50,13 @@ from typing import Callable
 import numpy as np
 
 from coupled_dmp.controllers.dmp import DMP, minimum_jerk
+from coupled_dmp.controllers.orientation import (
+    PoseDMP,
+    minimum_jerk_orientation,
+    quaternion_exp,
+    quaternion_multiply,
+    rotation_vector_between,
+)
 
 DT = 0.001
 DURATION = 15.0
@@ -52,6 +64,10 @@ N_KERNELS = 50
 START = np.array([1.35, 0.0, 0.3])
 GOAL = np.array([1.0, 0.2, 0.5])
 N_STEPS = int(round(DURATION / DT))
+#: The pose task's orientations: 70 deg about a tilted axis, over the same 15 s.
+START_Q = quaternion_exp(np.array([0.1, -0.2, 0.3]))
+GOAL_Q = quaternion_multiply(quaternion_exp(np.array([1.0, 2.0, -0.5]) / np.sqrt(5.25)
+                                            * np.radians(70.0) / 2.0), START_Q)
 
 
 @dataclass
@@ -232,6 +248,7 @@ def main(argv: list[str] | None = None) -> int:
     print()
     print(f"plain numpy Euler loop / our step: {best['euler'] / best['step']:.2f}")
     if not peer_rows:
+        pose(repeats)
         return 0
     ratios = [
         ("learning", best["mp learning"] / best["fit"], 10.0),
@@ -244,7 +261,60 @@ def main(argv: list[str] | None = None) -> int:
     for name, ratio, target in ratios:
         verdict = "meets" if ratio >= target else "MISSES"
         print(f"  {name:34s} {ratio:7.2f}x   target >= {target:g}x: {verdict}")
+    pose(repeats)
     return 0
+
+
+def pose(repeats: int) -> None:
+    """The pose task (position and orientation) against movement_primitives' CartesianDMP."""
+    try:
+        from movement_primitives.dmp import CartesianDMP
+    except ImportError as error:
+        print(f"\npose DMP: movement_primitives' CartesianDMP not importable ({error}); skipped")
+        return
+    t, y = demonstration()
+    q = minimum_jerk_orientation(START_Q, GOAL_Q, DURATION, t)[0]
+    ours = PoseDMP(n_kernels=N_KERNELS).fit(t, y, q)
+    theirs = CartesianDMP(execution_time=DURATION, dt=DT, n_weights_per_dim=N_KERNELS,
+                          int_dt=DT, alpha_y=48.0, beta_y=12.0)
+    demonstrated = np.hstack([y, q])
+    theirs.imitate(t, demonstrated)
+
+    def our_steps() -> np.ndarray:
+        ours.reset()
+        path = np.empty((N_STEPS, 4))
+        for k in range(N_STEPS):
+            path[k] = ours.step(DT)[1]
+        return path
+
+    def their_steps() -> np.ndarray:
+        theirs.reset()
+        state, velocity = theirs.start_y.copy(), np.zeros(6)
+        path = np.empty((N_STEPS, 4))
+        for k in range(N_STEPS):
+            state, velocity = theirs.step(state, velocity)
+            path[k] = state[3:]
+        return path
+
+    timings = measure({"our fit": lambda: ours.fit(t, y, q),
+                       "their fit": lambda: theirs.imitate(t, demonstrated),
+                       "our step": our_steps, "their step": their_steps}, repeats)
+    errors = {name: np.degrees(np.linalg.norm(rotation_vector_between(path, q[1:]), axis=1))
+              for name, path in (("ours", our_steps()), ("theirs", their_steps()))}
+    print(f"\npose DMP (3-DOF position + unit-quaternion orientation, the same task, 70 deg "
+          f"about one axis in {DURATION:g} s); best (median) of {repeats}")
+    print(f"{'':40s} {'learning ms':>18s} {'step us/step':>18s} {'RMS deg step':>14s}")
+    print(f"{'coupled-dmp PoseDMP':40s} {timings['our fit'].per(1, 1e3):>18s} "
+          f"{timings['our step'].per(N_STEPS, 1e6):>18s} "
+          f"{np.sqrt(np.mean(errors['ours'] ** 2)):14.4f}")
+    print(f"{'movement_primitives CartesianDMP':40s} {timings['their fit'].per(1, 1e3):>18s} "
+          f"{timings['their step'].per(N_STEPS, 1e6):>18s} "
+          f"{np.sqrt(np.mean(errors['theirs'] ** 2)):14.4f}")
+    learning = timings["their fit"].best / timings["our fit"].best
+    step = timings["their step"].best / timings["our step"].best
+    print(f"ratios, CartesianDMP / ours: learning {learning:.2f}x (target >= 5x: "
+          f"{'meets' if learning >= 5.0 else 'MISSES'}), step {step:.2f}x (target >= 1x: "
+          f"{'meets' if step >= 1.0 else 'MISSES'})")
 
 
 if __name__ == "__main__":

@@ -3,7 +3,8 @@
 Modules: ``basis`` (phase kernels), ``dmp`` (the DMP and its demonstrations), ``coupling``
 (Eqs. 6-13 and obstacle avoidance), ``force_sources`` (what a coupling reads as its force, and
 the desired-force schedule), ``cooperative`` (two coupled DMPs, Eqs. 14-21), ``ilc`` (Eqs.
-22-24), ``stability`` (the Appendix and the sampled loop), ``wrench`` (the wrist wrench layout).
+22-24), ``stability`` (the Appendix and the sampled loop), ``orientation`` (unit-quaternion
+DMPs and the pose DMP on one phase), ``wrench`` (the wrist wrench layout).
 The Drake LeafSystems that wrap them are in ``coupled_dmp.controllers.systems``.
 
 Notation (Gams et al., IROS 2013; equation numbers are the paper's):
@@ -28,6 +29,7 @@ from coupled_dmp.controllers.coupling import (
 )
 from coupled_dmp.controllers.dmp import DMP, Rollout, minimum_jerk
 from coupled_dmp.controllers.ilc import ILCMemory
+from coupled_dmp.controllers.orientation import OrientationDMP, PoseDMP
 from coupled_dmp.controllers.stability import check_gains, eigenvalues, root_locus
 
 __all__ = [
@@ -37,7 +39,9 @@ __all__ = [
     "ForceCoupling",
     "ILCMemory",
     "ObstacleAvoidance",
+    "OrientationDMP",
     "PhaseBasis",
+    "PoseDMP",
     "Rollout",
     "check_gains",
     "eigenvalues",
