@@ -97,3 +97,13 @@ def require_increasing(name: str, times: np.ndarray) -> None:
             f"{name} must be strictly increasing, got {name}[{index}]={times[index]!r} "
             f"followed by {name}[{index + 1}]={times[index + 1]!r}"
         )
+
+
+def as_sample_times(name: str, times: object, minimum: int = 3) -> np.ndarray:
+    """``times`` as a float array (n,) of at least ``minimum`` strictly increasing, finite
+    sample times (s); ``ValueError`` naming ``name`` otherwise."""
+    array = as_finite_array(name, times, (None,))
+    if array.size < minimum:
+        raise ValueError(f"{name} must hold at least {minimum} samples, got {array.size}")
+    require_increasing(name, array)
+    return array

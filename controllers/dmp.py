@@ -32,7 +32,7 @@ from scipy.signal import lfilter
 from coupled_dmp.controllers._validation import (
     as_dof_vector,
     as_finite_array,
-    require_increasing,
+    as_sample_times,
     require_int_at_least,
     require_positive,
 )
@@ -140,10 +140,7 @@ class DMP:
         Sets ``tau`` to the demonstration's duration, ``y0`` to its first and ``goal`` to its
         last sample. Returns ``self``.
         """
-        t = as_finite_array("t", t, (None,))
-        if t.size < 3:
-            raise ValueError(f"t must hold at least 3 samples, got {t.size}")
-        require_increasing("t", t)
+        t = as_sample_times("t", t)
         y = self._as_samples("y", y, t.size)
         yd = np.gradient(y, t, axis=0, edge_order=2) if yd is None else self._as_samples(
             "yd", yd, t.size

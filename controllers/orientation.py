@@ -24,7 +24,7 @@ import numpy as np
 
 from coupled_dmp.controllers._validation import (
     as_finite_array,
-    require_increasing,
+    as_sample_times,
     require_int_at_least,
     require_positive,
 )
@@ -148,10 +148,7 @@ class OrientationDMP:
         Sets ``tau`` to the demonstration's duration, ``q0`` to its first and ``goal`` to its
         last sample. Returns ``self``.
         """
-        t = as_finite_array("t", t, (None,))
-        if t.size < 3:
-            raise ValueError(f"t must hold at least 3 samples, got {t.size}")
-        require_increasing("t", t)
+        t = as_sample_times("t", t)
         q = as_unit_quaternion("q", q)
         if q.shape != (t.size, 4):
             raise ValueError(f"q must have shape ({t.size}, 4), got {q.shape}")
