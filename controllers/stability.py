@@ -412,3 +412,34 @@ def check_gains(
         spectral_radius=radius,
         ck_limit=limit,
     )
+
+
+def check_rotational_gains(
+    alpha_z: float,
+    beta_z: float,
+    tau: float,
+    c_rot: float,
+    k_rot: float,
+    c2: float = 0.0,
+    dt: float | None = None,
+    scheme: str = "velocity",
+) -> GainCheck:
+    """``check_gains`` for an orientation DMP coupled to a measured torque about one axis.
+
+    Linearised about its goal, each axis of the orientation DMP (``OrientationDMP``, the rotation
+    vector in place of ``y``) is the position DMP's loop: ``c_rot`` (rad/(N m)) scales the torque
+    into ``C`` added to ``eta = tau omega`` (or to ``tau eta'``), ``k_rot`` (N m/rad) is the
+    rotational stiffness the tool turns against (the environment's in series with the arm's),
+    and one DMP meets its environment (``coupled_pair=False``). Errors name ``c_rot`` and
+    ``k_rot``.
+    """
+    for name, value in (("c_rot", c_rot), ("k_rot", k_rot)):
+        if require_finite(name, value) < 0.0:
+            raise ValueError(f"{name} must be >= 0, got {value!r}: with a negative one the torque "
+                             "coupling turns the tool into what resists it, not away")
+    try:
+        return check_gains(alpha_z, beta_z, tau, c_rot, k_rot, c2, dt=dt, scheme=scheme,
+                           coupled_pair=False)
+    except ValueError as error:
+        raise ValueError(f"rotational loop, c_rot = {c_rot!r} rad/(N m) with k_rot = {k_rot!r} "
+                         f"N m/rad (c, k below): {error}") from None

@@ -149,3 +149,78 @@ def test_bad_gains_are_refused_naming_them():
         OrientationDMP(n_kernels=1)
     with pytest.raises(ValueError, match=r"velocity_coupling must have shape \(6,\)"):
         PoseDMP().step(1e-3, velocity_coupling=np.zeros(3))
+
+
+# ---------------------------------------------------------------------- torque coupling and ILC
+#: A torsional stop about world z, 10 deg from the start: past it the environment applies
+#: tau_z = -k_rot (theta_z - 10 deg) (N m) to the tool, turning it back.
+STOP_RAD = math.radians(10.0)
+
+
+def _turning_dmp(duration_s: float) -> OrientationDMP:
+    """A DMP demonstrated turning 20 deg about world z from START in ``duration_s``."""
+    goal = quaternion_multiply(quaternion_exp(np.array([0.0, 0.0, math.radians(20.0) / 2.0])),
+                               START)
+    times = np.linspace(0.0, duration_s, int(round(duration_s * 1000)) + 1)
+    q, omega, omega_dot = minimum_jerk_orientation(START, goal, duration_s, times)
+    return OrientationDMP(n_kernels=30).fit(times, q, omega, omega_dot)
+
+
+def _stop_torque(q: np.ndarray, k_rot: float) -> float:
+    angle = rotation_vector_between(START, q)[2]
+    return -k_rot * (angle - STOP_RAD) if angle > STOP_RAD else 0.0
+
+
+@pytest.mark.parametrize("fraction, settles", [(0.8, True), (1.2, False)])
+def test_the_rotational_loop_is_stable_where_check_rotational_gains_says(fraction, settles):
+    from coupled_dmp.controllers.stability import check_rotational_gains
+
+    dt, k_rot = 0.01, 50.0
+    limit = check_rotational_gains(48.0, 12.0, 1.0, 1e-3, k_rot, dt=dt).ck_limit
+    c_rot = fraction * limit / k_rot
+    if not settles:
+        with pytest.raises(ValueError, match=r"rotational loop, c_rot = .* rad/\(N m\) with "
+                           r"k_rot = 50\.0 N m/rad .*sampled loop is unstable"):
+            check_rotational_gains(48.0, 12.0, 1.0, c_rot, k_rot, dt=dt)
+    dmp = _turning_dmp(1.0)
+    angles = []
+    for _ in range(300):
+        torque = _stop_torque(dmp.q, k_rot)
+        dmp.step(dt, velocity_coupling=[0.0, 0.0, c_rot * torque])
+        angles.append(math.degrees(rotation_vector_between(START, dmp.q)[2]))
+    swing = np.ptp(angles[-50:])
+    # Measured: 5e-6 deg at 0.8 of the limit, 1.6 deg at 1.2 of it.
+    assert (swing < 1e-3) if settles else (swing > 0.5), swing
+
+
+def test_ilc_learns_a_torque_coupling_away_over_the_phase():
+    from coupled_dmp.controllers.ilc import ILCMemory
+
+    dt, k_rot, c_rot, duration_s = 0.005, 20.0, 0.5, 5.0
+    dmp = _turning_dmp(duration_s)
+    memory = ILCMemory(1, n_kernels=30, c=c_rot)
+    peaks = []
+    for _ in range(5):
+        dmp.reset()
+        memory.start_epoch()
+        peak = 0.0
+        for _ in range(int(round(1.2 * duration_s / dt))):
+            torque = _stop_torque(dmp.q, k_rot)  # e = tau - tau_d with tau_d = 0
+            coupling = memory.coupling(torque, dmp.x)[0]
+            memory.record(dmp.x, torque)
+            dmp.step(dt, velocity_coupling=[0.0, 0.0, coupling])
+            peak = max(peak, abs(torque))
+        memory.update()
+        peaks.append(peak)
+    # Measured: 1.918, 1.064, 0.599, 0.346, 0.207 N m.
+    assert all(later < earlier for earlier, later in zip(peaks, peaks[1:])), peaks
+    assert peaks[0] > 1.5 and peaks[-1] < 0.25 * peaks[0], peaks
+
+
+def test_check_rotational_gains_names_its_gains():
+    from coupled_dmp.controllers.stability import check_rotational_gains
+
+    with pytest.raises(ValueError, match=r"c_rot must be >= 0, got -0\.1"):
+        check_rotational_gains(48.0, 12.0, 1.0, -0.1, 10.0)
+    with pytest.raises(ValueError, match=r"k_rot must be >= 0, got -5"):
+        check_rotational_gains(48.0, 12.0, 1.0, 0.1, -5.0)
