@@ -7,8 +7,8 @@ the tests.
 For each scene and controller rate, in one process:
 
 - ``loop``: the Diagram of ``coupled_dmp.station.control_loop.build_diagram`` (DMPs, couplings,
-  ILC, differential IK, command filters, logs), one epoch from ``start_epoch`` as the harness runs it (first epoch:
-  the ILC memory is empty);
+  ILC, differential IK, command filters, logs), one epoch from ``start_epoch`` as the harness
+  runs it (first epoch: the ILC memory is empty);
 - ``station``: the station alone in the same scene (``make_station_parts``), each arm driven by a
   C++ ``TrajectorySource`` replaying the loop's own joint command (first-order hold through the
   logged controller samples, which is what the loop's moving average sends), so it meets the same
@@ -84,8 +84,8 @@ class LoopRun:
         timing = _timed(self.simulator, ends_s)
         times, signals = self.parts.read_logs(context)
         self.commands = {name: (times, arm["joint_command"]) for name, arm in signals.items()}
-        force = np.max([np.linalg.norm(arm["wrench"][:, FORCE_W], axis=1) for arm in signals.values()],
-                       axis=0)
+        force = np.max([np.linalg.norm(arm["wrench"][:, FORCE_W], axis=1)
+                        for arm in signals.values()], axis=0)
         touching = np.flatnonzero(force > CONTACT_FORCE_N)
         self.contact_s = float(times[touching[0]]) if touching.size else None
         return timing

@@ -204,7 +204,8 @@ class DMP:
         return (self.weights_ @ kernels) * (x / total)
 
     # ------------------------------------------------------------------ closed loop
-    def reset(self, y0: np.ndarray | float | None = None, yd0: np.ndarray | float | None = None) -> None:
+    def reset(self, y0: np.ndarray | float | None = None,
+              yd0: np.ndarray | float | None = None) -> None:
         """Set the state to the start: y = y0, z = tau * yd0 (zero by default), x = 1, t = 0."""
         if y0 is not None:
             self.set_start(y0)

@@ -232,7 +232,8 @@ class ILCMemory:
             raise ValueError(f"saved memory has shape {(saved.n_dofs, saved.n_kernels)}, this "
                              f"one {(self.n_dofs, self.n_kernels)} (n_dofs, n_kernels)")
         count = saved.n_epochs if n_epochs is None else n_epochs
-        if isinstance(count, bool) or not isinstance(count, int) or not 0 <= count <= saved.n_epochs:
+        if (isinstance(count, bool) or not isinstance(count, int)
+                or not 0 <= count <= saved.n_epochs):
             raise ValueError(f"n_epochs must be an integer in [0, {saved.n_epochs}] (the saved "
                              f"memory's updates), got {n_epochs!r}")
         self.history_ = [entry.copy() for entry in saved.history_[:count + 1]]

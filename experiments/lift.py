@@ -58,8 +58,8 @@ SWEEP_FIGURES = ("final_height_difference_m", "final_forward_difference_m", "fin
                  "object_dropped")
 TARGETS: dict[str, str] = {
     SCENARIO_NAME: f"after {EPOCHS[SCENARIO_NAME]} epochs the hands end at a common height and "
-    "depth (final left - right difference below 1 cm in z and in x), the box ends level (tilt below 2 deg), and the "
-    "box is dropped in no epoch",
+    "depth (final left - right difference below 1 cm in z and in x), the box ends level (tilt "
+    "below 2 deg), and the box is dropped in no epoch",
 }
 #: Epoch at which the targets are judged (the paper's 5 movements).
 TARGET_EPOCH = EPOCHS[SCENARIO_NAME]
@@ -179,7 +179,7 @@ def lift_metrics(arrays: dict[str, np.ndarray], object_name: str = "box") -> dic
 
 
 def epoch_metrics(scenario: Any, arrays: dict[str, np.ndarray]) -> dict[str, Any]:
-    """The lift figures of one epoch (see the module docstring) for ``coupled_dmp.experiments.registry``.
+    """The lift figures of one epoch (see the module docstring), for the registry.
 
     Args:
         scenario: the run's ``Scenario`` (its one free box is the lifted object).

@@ -1,4 +1,4 @@
-"""One PNG per experiment of ``coupled_dmp.experiments.one_dof``, drawn with matplotlib's Agg canvas.
+"""One PNG per experiment of ``coupled_dmp.experiments.one_dof``, on matplotlib's Agg canvas.
 
 Every function takes the dict an experiment returns with ``series=True`` and a path. Figures
 are built on ``matplotlib.figure.Figure`` with an Agg canvas, so importing this module neither

@@ -225,7 +225,7 @@ class MotionConfig:
 
 @dataclass
 class ForceScheduleConfig:
-    """Desired force F_d over time or over the DMP phase (``coupled_dmp.controllers.force_sources``)."""
+    """Desired force F_d over time or over the DMP phase (``controllers.force_sources``)."""
 
     # "time" (s since the epoch's start) or "phase" (1 at the start, falling towards 0).
     variable: str = "time"
@@ -267,7 +267,7 @@ class CouplingConfig:
 
 @dataclass
 class ILCConfig:
-    """Learning of the coupling term F_c over epochs (Eqs. 22-24, ``coupled_dmp.controllers.ilc``)."""
+    """Learning of the coupling term F_c over epochs (Eqs. 22-24, ``controllers.ilc``)."""
 
     # Learn F_c (needs a coupling mode other than "none").
     enabled: bool = False

@@ -1,8 +1,8 @@
 """The Drake station: two iiwa14 arms on pedestals with tools, objects and wrist sensors.
 
-:func:`make_station` builds, from a :class:`~coupled_dmp.station.scenario.Scenario`, one Diagram
-named ``"station"`` in the manipulation course's ``MakeHardwareStation`` style: code that drives it sees
-only its exported ports. Inside: one discrete MultibodyPlant (the scenario's
+:func:`make_station` builds, from a :class:`~coupled_dmp.station.scenario.Scenario`, one
+Diagram named ``"station"`` in the manipulation course's ``MakeHardwareStation`` style: code that
+drives it sees only its exported ports. Inside: one discrete MultibodyPlant (the scenario's
 ``MultibodyPlantConfig``: 1 ms, SAP, hydroelastic with fallback) with the arms welded to their
 pedestals, the tools welded to ``iiwa_flange`` (these welds are the wrist sensors), table, boxes,
 bars and obstacles; a SceneGraph; per arm a ``StateInterpolatorWithDiscreteDerivative`` feeding an

@@ -61,8 +61,8 @@ class CouplingSystem(LeafSystem):
 
     Input ports, declared only when the configuration needs them (all then required):
 
-    - ``wrench`` (12): the station's ``<arm>.wrench`` (layout in ``coupled_dmp.controllers.wrench``),
-      for ``MeasuredForce``.
+    - ``wrench`` (12): the station's ``<arm>.wrench`` (layout in
+      ``coupled_dmp.controllers.wrench``), for ``MeasuredForce``.
     - ``tool_pose`` (abstract ``RigidTransform`` X_WT, m): this tool, for ``VirtualSpring`` and
       ``VirtualSurface``.
     - ``other_tool_pose`` (abstract ``RigidTransform`` X_WT, m): the other arm's tool, for

@@ -1,4 +1,4 @@
-"""``DMPSystem``: a Drake LeafSystem that runs one Cartesian DMP (``coupled_dmp.controllers.dmp.DMP``).
+"""``DMPSystem``: a Drake LeafSystem that runs one Cartesian DMP (the core's ``DMP``).
 
 One system per arm. It holds the DMP's state in the context and advances it with the numpy
 core's ``DMP.step`` in a periodic discrete update at the controller rate, so its samples are the

@@ -107,8 +107,8 @@ def test_figures_human_readable_with_progress_on_stderr(tmp_path, capsys, monkey
 
 def test_console_module_in_a_subprocess(tmp_path):
     environment = dict(os.environ)
-    command = [sys.executable, "-m", "coupled_dmp.experiments.cli", "stability", "--c", "0.5", "--k", "1000",
-               "--c2", "1", "--json"]
+    command = [sys.executable, "-m", "coupled_dmp.experiments.cli", "stability", "--c", "0.5",
+               "--k", "1000", "--c2", "1", "--json"]
     completed = subprocess.run(
         command, capture_output=True, text=True, env=environment, cwd=tmp_path, timeout=120
     )
