@@ -20,8 +20,9 @@ pointing down, moves 1.35 m -> 1.07 m onto the box whose top is at 1.08 m, force
 with c = 0.01 m/N and F_d = 0, one epoch (the ILC learns only between epochs).
 ``WristForceLogger`` is a LeafSystem written here: at its own rate it records the station's
 wrist force (``left.wrench``, world frame) and, as a cross-check, the contact force on the pad
-computed from the plant's contact results. The script simulates the 1.8 s epoch with Drake's ``Simulator`` and saves the
-log (``times_s``, ``wrist_force_n``, ``contact_force_n``, ``final_port_force_n``) to ``--out``.
+computed from the plant's contact results. The script simulates the 1.8 s epoch with Drake's
+``Simulator`` and saves the log (``times_s``, ``wrist_force_n``, ``contact_force_n``,
+``final_port_force_n``) to ``--out``.
 """
 
 from __future__ import annotations
