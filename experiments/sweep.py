@@ -268,7 +268,7 @@ def run_sweep(
             ``scheduler``.
         scheduler: address of a Dask distributed scheduler (``tcp://host:port``) to run the
             points on instead (needs ``pip install "coupled-dmp[cluster]"`` here and on the
-            workers).
+            workers, and ``out_dir`` on a file system the workers share).
         resume: continue the sweep saved in ``out_dir`` (same axes, epochs and scenario).
         scenario_file, base_text: the scenario file and a YAML mapping merged over the scenario
             for every point.
@@ -294,8 +294,10 @@ def run_sweep(
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out must be a folder, got the file {str(out)!r}")
     points = sweep_points(axes)
+    # Absolute paths: a Dask worker may run elsewhere (the folder must then be shared with it).
+    scenario_file = None if scenario_file is None else str(Path(scenario_file).resolve())
     tasks = [PointTask(index, scenario_name, scenario_file, base_text, point, epochs,
-                       str(out / point_folder(index)))
+                       str(out.resolve() / point_folder(index)))
              for index, point in enumerate(points, start=1)]
     from coupled_dmp.experiments.registry import analysis_for
     from coupled_dmp.station.results import RunLock
