@@ -5,6 +5,7 @@ Force sources, each giving F (N, world, per axis) on the tool:
 
 - ``MeasuredForce``: the force the environment or a carried object exerts on the tool, as the
   wrist sensor measures it;
+- ``MeasuredTorque``: the torque it exerts about the tool's tip, for orientation couplings;
 - ``VirtualSpring``: ``F = k (d_d - (p - p_other))``, Eq. (14) seen from this arm;
 - ``VirtualSurface``: ``F = k d``, Eq. (10), a virtual elastic surface.
 
@@ -39,6 +40,15 @@ class MeasuredForce:
     ``coupled_dmp.controllers.wrench.FORCE_W``). For a rigidly carried object this is the force
     along the object of the paper's Section IV-C; for contact with the environment that of
     Section IV-A.
+    """
+
+
+@dataclass(frozen=True)
+class MeasuredTorque:
+    """tau = the torque the environment (or a carried object) exerts on the tool about its tip
+    (N m, world frame), as the wrist sensor measures it (``coupled_dmp.controllers.wrench.
+    TORQUE_W``): the source of an orientation coupling, whose ``C`` is in rad (added to
+    ``eta = tau omega`` of an ``OrientationDMP``) and whose gain ``c`` is in rad/(N m).
     """
 
 
@@ -95,7 +105,7 @@ class VirtualSurface:
         )
 
 
-ForceSource = MeasuredForce | VirtualSpring | VirtualSurface
+ForceSource = MeasuredForce | MeasuredTorque | VirtualSpring | VirtualSurface
 
 
 # ---------------------------------------------------------------------- desired force

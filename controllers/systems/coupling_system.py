@@ -6,6 +6,8 @@ never the other arm's DMP. Per coupled world axis, with ``lf`` this arm's leader
 
     F    force on this tool along the axis (N), from the configured source:
          MeasuredForce   the environment's (or the carried object's) force on the tool, world frame
+         MeasuredTorque  its torque about the tool's tip (N m, world): an orientation coupling,
+                         C in rad, c in rad/(N m)
          VirtualSpring   F = k (d_d - (p - p_other)), Eq. (14) seen from this arm (Eq. 15 for the
                          other: its own VirtualSpring with -d_d gives -F)
          VirtualSurface  F = k d, Eq. (10), from ``coupling.virtual_environment_force``
@@ -49,10 +51,11 @@ from coupled_dmp.controllers.force_sources import (
     ForceSchedule,
     ForceSource,
     MeasuredForce,
+    MeasuredTorque,
     VirtualSpring,
     VirtualSurface,
 )
-from coupled_dmp.controllers.wrench import FORCE_W, WRENCH_SIZE
+from coupled_dmp.controllers.wrench import FORCE_W, TORQUE_W, WRENCH_SIZE
 
 
 # ---------------------------------------------------------------------- the system
@@ -62,7 +65,7 @@ class CouplingSystem(LeafSystem):
     Input ports, declared only when the configuration needs them (all then required):
 
     - ``wrench`` (12): the station's ``<arm>.wrench`` (layout in
-      ``coupled_dmp.controllers.wrench``), for ``MeasuredForce``.
+      ``coupled_dmp.controllers.wrench``), for ``MeasuredForce`` and ``MeasuredTorque``.
     - ``tool_pose`` (abstract ``RigidTransform`` X_WT, m): this tool, for ``VirtualSpring`` and
       ``VirtualSurface``.
     - ``other_tool_pose`` (abstract ``RigidTransform`` X_WT, m): the other arm's tool, for
@@ -82,14 +85,15 @@ class CouplingSystem(LeafSystem):
     State: ``previous_coupling`` (3, the last C, m) and ``has_previous`` (1, 0 or 1), written by
     a periodic discrete update at ``rate_hz`` at the velocity_acceleration level (the only one
     whose outputs depend on them; at the others they stay zero and there is no update);
-    ``reset(context)`` starts an epoch (zero derivative on its first sample).
+    ``start_epoch(context)`` starts an epoch (zero derivative on its first sample).
 
     Args:
         force_coupling: the core's ``ForceCoupling`` with n_dofs = 3 (gains c in m/N, c2 in s,
             and the level); copied, the copy's previous coupling is loaded from the context at
             each evaluation.
         rate_hz: controller rate (Hz), equal to the DMP's; the derivative uses dt = 1 / rate_hz.
-        force_source: ``MeasuredForce()``, ``VirtualSpring(...)`` or ``VirtualSurface(...)``.
+        force_source: ``MeasuredForce()``, ``MeasuredTorque()``, ``VirtualSpring(...)`` or
+            ``VirtualSurface(...)``.
         desired_force: F_d (N, world): a scalar, a (3,) vector or a ``ForceSchedule``.
         coupled_axes: boolean mask (3,) of the world axes that are coupled; all by default.
         leader_follower: lf of this arm, in [0, 1]: 1 adapts, 0 leads (zero force coupling).
@@ -118,10 +122,11 @@ class CouplingSystem(LeafSystem):
             raise ValueError(
                 f"force_coupling must have n_dofs={CARTESIAN_DOFS}, got {force_coupling.n_dofs}"
             )
-        if not isinstance(force_source, (MeasuredForce, VirtualSpring, VirtualSurface)):
+        if not isinstance(force_source,
+                          (MeasuredForce, MeasuredTorque, VirtualSpring, VirtualSurface)):
             raise ValueError(
-                "force_source must be MeasuredForce, VirtualSpring or VirtualSurface, got "
-                f"{type(force_source).__name__}"
+                "force_source must be MeasuredForce, MeasuredTorque, VirtualSpring or "
+                f"VirtualSurface, got {type(force_source).__name__}"
             )
         if learned_coupling and force_coupling.c <= 0.0:
             raise ValueError(
@@ -167,7 +172,8 @@ class CouplingSystem(LeafSystem):
         self._wrench_port = None
         self._tool_pose_port = None
         self._other_tool_pose_port = None
-        if isinstance(force_source, MeasuredForce):
+        self._wrench_part = TORQUE_W if isinstance(force_source, MeasuredTorque) else FORCE_W
+        if isinstance(force_source, (MeasuredForce, MeasuredTorque)):
             self._wrench_port = self.DeclareVectorInputPort("wrench", WRENCH_SIZE)
             prerequisites.add(self._wrench_port.ticket())
         else:
@@ -253,8 +259,8 @@ class CouplingSystem(LeafSystem):
     # ------------------------------------------------------------------ callbacks
     def _force(self, context: Context) -> np.ndarray:
         source = self._force_source
-        if isinstance(source, MeasuredForce):
-            return self._wrench_port.Eval(context)[FORCE_W]
+        if isinstance(source, (MeasuredForce, MeasuredTorque)):
+            return self._wrench_port.Eval(context)[self._wrench_part]
         position = self._tool_pose_port.Eval(context).translation()
         if isinstance(source, VirtualSpring):
             other = self._other_tool_pose_port.Eval(context).translation()
@@ -316,8 +322,8 @@ class CouplingSystem(LeafSystem):
     def _force_values(self, context: Context) -> list[float]:
         """``_force`` as floats."""
         source = self._force_source
-        if isinstance(source, MeasuredForce):
-            return self._wrench_port.Eval(context).tolist()[FORCE_W]
+        if isinstance(source, (MeasuredForce, MeasuredTorque)):
+            return self._wrench_port.Eval(context).tolist()[self._wrench_part]
         if isinstance(source, VirtualSpring):
             stiffness, desired_distance = self._spring
             position = self._tool_pose_port.Eval(context).translation().tolist()

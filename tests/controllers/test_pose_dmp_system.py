@@ -133,3 +133,28 @@ def test_the_arm_follows_the_pose_dmps_orientation_through_the_differential_ik()
     # and settling on its goal (0.0001 deg at 2.5 s).
     assert turned == pytest.approx(30.0, abs=0.05), turned
     assert max(lags) < 1.0 and lags[-1] < 0.01, lags
+
+
+@pytest.mark.parametrize("level, c2", [("velocity", 0.0), ("velocity_acceleration", 0.3)])
+def test_a_measured_torque_couples_the_orientation_on_its_axes(level, c2):
+    from coupled_dmp.controllers.coupling import ForceCoupling
+    from coupled_dmp.controllers.force_sources import MeasuredTorque
+    from coupled_dmp.controllers.systems.coupling_system import CouplingSystem
+    from coupled_dmp.controllers.wrench import FORCE_W, TORQUE_W
+
+    c_rot = 0.05  # rad/(N m)
+    system = CouplingSystem(ForceCoupling(c_rot, c2, level=level, n_dofs=3), RATE_HZ,
+                            MeasuredTorque(), desired_force=[0.0, 0.0, 1.0],
+                            coupled_axes=[False, False, True])
+    context = system.CreateDefaultContext()
+    wrench = np.zeros(12)
+    wrench[TORQUE_W] = [0.7, -0.4, 3.0]  # N m, world
+    wrench[FORCE_W] = [10.0, 20.0, 30.0]  # N: not read by a torque coupling
+    system.GetInputPort("wrench").FixValue(context, wrench)
+    error = system.GetOutputPort("error").Eval(context)
+    np.testing.assert_allclose(error, [0.0, 0.0, 2.0])  # tau - tau_d on z only
+    velocity = system.GetOutputPort("velocity_coupling").Eval(context)
+    np.testing.assert_allclose(velocity, [0.0, 0.0, c_rot * 2.0])  # rad
+    acceleration = system.GetOutputPort("acceleration_coupling").Eval(context)
+    # The first sample of an epoch has no previous coupling: no derivative term yet.
+    np.testing.assert_allclose(acceleration, 0.0)
