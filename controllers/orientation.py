@@ -331,6 +331,8 @@ class PoseDMP:
         self.position = DMP(3, n_kernels=n_kernels, alpha_z=alpha_z, beta_z=beta_z,
                             alpha_x=alpha_x)
         self.orientation = OrientationDMP(n_kernels, alpha_z, beta_z, alpha_x)
+        # The position's velocity after the last step, (z + C_v) / tau (m/s).
+        self.velocity = np.zeros(3)
 
     def fit(self, t: np.ndarray, p: np.ndarray, q: np.ndarray) -> "PoseDMP":
         """Learn both from one demonstration: positions ``p`` (n, 3; m) and orientations ``q``
@@ -340,9 +342,10 @@ class PoseDMP:
         return self
 
     def reset(self) -> None:
-        """Both DMPs to their starts, the phase to 1."""
+        """Both DMPs to their starts at rest, the phase to 1."""
         self.position.reset()
         self.orientation.reset()
+        self.velocity = np.zeros(3)
 
     @property
     def x(self) -> float:
@@ -358,7 +361,8 @@ class PoseDMP:
         c_a = np.zeros(6) if acceleration_coupling is None else _pose_coupling(
             "acceleration_coupling", acceleration_coupling)
         phase = self.position.x
-        self.position.step(dt, velocity_coupling=c_v[:3], acceleration_coupling=c_a[:3])
+        _, self.velocity, _ = self.position.step(dt, velocity_coupling=c_v[:3],
+                                                 acceleration_coupling=c_a[:3])
         q = self.orientation.step(dt, c_v[3:], c_a[3:], x=phase)
         return self.position.y.copy(), q
 

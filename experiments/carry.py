@@ -73,11 +73,18 @@ TARGETS: dict[str, str] = {
     "bimanual-carry-two-obstacles": "as bimanual-carry with both obstacles (peak bar force in "
     f"epoch {EPOCHS['bimanual-carry-two-obstacles']} <= 25 % of epoch 1, no collision), and the "
     "torque about the vertical axis reported per epoch",
+    "bimanual-carry-two-obstacles-torque": "as bimanual-carry-two-obstacles (peak bar force in "
+    f"epoch {EPOCHS['bimanual-carry-two-obstacles-torque']} <= 25 % of epoch 1, no collision), "
+    "and the peak torque about z of that epoch <= 25 % of epoch 1's",
 }
 #: Epoch whose peak force is compared with epoch 1's (the paper's 7 movements).
 TARGET_EPOCH = EPOCHS["bimanual-carry"]
 #: Largest allowed ratio of the peak bar force in ``TARGET_EPOCH`` to that in epoch 1.
 FORCE_RATIO_TARGET = 0.25
+#: Scenarios whose orientation is coupled to the torque: their peak torque about z in
+#: ``TARGET_EPOCH`` must also fall to at most ``TORQUE_RATIO_TARGET`` of epoch 1's.
+TORQUE_TARGET_SCENARIOS = ("bimanual-carry-two-obstacles-torque",)
+TORQUE_RATIO_TARGET = 0.25
 #: Spacing of the coarse pass of the clearance computation (s).
 CLEARANCE_STRIDE_S = 0.1
 #: Half-width of the window around each coarse minimum searched at every sample (s).
@@ -366,8 +373,9 @@ def evaluate(summary: dict[str, Any]) -> dict[str, tuple[float | bool, str, bool
     Returns ``{scenario name: (ratio, description, met)}``: ``ratio`` the peak bar force of
     epoch ``TARGET_EPOCH`` (or of the last epoch, if fewer ran) over that of epoch 1; met when
     ``TARGET_EPOCH`` epochs ran, the ratio is at most ``FORCE_RATIO_TARGET`` and no epoch came
-    closer than 0 m to an obstacle. The description gives the forces, the clearance and the
-    torque about z of every epoch.
+    closer than 0 m to an obstacle, and for ``TORQUE_TARGET_SCENARIOS`` also the peak torque
+    about z of that epoch at most ``TORQUE_RATIO_TARGET`` of epoch 1's. The description gives
+    the forces, the clearance and the torque about z of every epoch.
     """
     name = summary.get("scenario_name") or "carry"
     records = summary.get("epochs", [])
@@ -388,6 +396,12 @@ def evaluate(summary: dict[str, Any]) -> dict[str, tuple[float | bool, str, bool
         f"{1000.0 * lowest:.1f} mm; peak torque about z per epoch [{torques}] N m)")
     met = (int(last["epoch"]) >= TARGET_EPOCH and ratio <= FORCE_RATIO_TARGET
            and lowest > 0.0)
+    if name in TORQUE_TARGET_SCENARIOS:
+        first_torque = float(by_epoch.get(1, records[0])["peak_torque_Nm"])
+        torque_ratio = float(last["peak_torque_Nm"]) / first_torque if first_torque > 0 else 1.0
+        description += (f"; peak torque about z of epoch {last['epoch']} over epoch 1's "
+                        f"{torque_ratio:.3f}")
+        met = met and torque_ratio <= TORQUE_RATIO_TARGET
     return {name: (float(ratio), description, bool(met))}
 
 

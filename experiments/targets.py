@@ -29,6 +29,12 @@ PAPER_EXPERIMENTS: tuple[PaperExperiment, ...] = (
     PaperExperiment("bimanual-carry-two-obstacles", 7, "Sec. IV-C, Fig. 10"),
 )
 
+#: Experiments beyond the paper, run the same way.
+EXTENDED_EXPERIMENTS: tuple[PaperExperiment, ...] = (
+    PaperExperiment("bimanual-carry-two-obstacles-torque", 7,
+                    "beyond Sec. IV-C: the grips' yaw coupled to the measured torque"),
+)
+
 #: Scenario name -> epochs of its experiment.
 EPOCHS: dict[str, int] = {experiment.scenario: experiment.epochs
-                          for experiment in PAPER_EXPERIMENTS}
+                          for experiment in PAPER_EXPERIMENTS + EXTENDED_EXPERIMENTS}

@@ -31,12 +31,14 @@ from coupled_dmp.controllers.coupling import ForceCoupling, ObstacleAvoidance, l
 from coupled_dmp.controllers.force_sources import (
     ForceSchedule,
     MeasuredForce,
+    MeasuredTorque,
     VirtualSpring,
 )
 from coupled_dmp.controllers.ilc import ILCMemory
 from coupled_dmp.controllers.systems.coupling_system import CouplingSystem
 from coupled_dmp.controllers.systems.dmp_system import DMPSystem
 from coupled_dmp.controllers.systems.ilc_memory_system import ILCMemorySystem
+from coupled_dmp.controllers.systems.pose_dmp_system import PoseDMPSystem
 from coupled_dmp.models import NUM_ARM_JOINTS
 from coupled_dmp.station.kinematics import add_differential_ik
 from coupled_dmp.station.scenario import ArmTaskConfig, Scenario
@@ -146,11 +148,24 @@ class ArmLoop:
     ilc: ILCMemorySystem | None
     # The log of ``LOG_LAYOUT``.
     log: VectorLogSink
+    # With a pose DMP: the orientation's coupling to the measured torque, and its ILC.
+    torque_coupling: CouplingSystem | None = None
+    torque_ilc: ILCMemorySystem | None = None
 
     @property
     def memory(self) -> ILCMemory | None:
         """The ILC's memory (weights carried from epoch to epoch), None without learning."""
         return None if self.ilc is None else self.ilc.memory
+
+    def memories(self) -> dict[str, ILCMemory]:
+        """Every memory of this arm by the name it is saved under: ``<arm>`` for the force
+        coupling's, ``<arm>_torque`` for the torque coupling's."""
+        named = {self.plan.name: self.ilc, f"{self.plan.name}_torque": self.torque_ilc}
+        return {key: system.memory for key, system in named.items() if system is not None}
+
+    def learning_systems(self) -> list[ILCMemorySystem]:
+        """The arm's ILC systems."""
+        return [system for system in (self.ilc, self.torque_ilc) if system is not None]
 
 
 @dataclass
@@ -213,14 +228,15 @@ class LoopParts:
             q0 = loop.plan.q0
             loop.dmp.start_epoch(loop.dmp.GetMyMutableContextFromRoot(context),
                                        loop.plan.start_m)
-            if loop.coupling is not None:
-                loop.coupling.start_epoch(loop.coupling.GetMyMutableContextFromRoot(context))
+            for coupling in (loop.coupling, loop.torque_coupling):
+                if coupling is not None:
+                    coupling.start_epoch(coupling.GetMyMutableContextFromRoot(context))
             loop.diff_ik.SetPositions(loop.diff_ik.GetMyMutableContextFromRoot(context), q0)
             if loop.command_filter is not None:
                 loop.command_filter.set_initial_value(context, q0)
             loop.log.GetMutableLog(loop.log.GetMyMutableContextFromRoot(context)).Clear()
-            if loop.ilc is not None:
-                loop.ilc.start_epoch(loop.ilc.GetMyMutableContextFromRoot(context))
+            for ilc in loop.learning_systems():
+                ilc.start_epoch(ilc.GetMyMutableContextFromRoot(context))
         for log in self.object_logs.values():
             log.GetMutableLog(log.GetMyMutableContextFromRoot(context)).Clear()
 
@@ -384,8 +400,11 @@ def _add_arm_loop(
     name = plan.name
     task = plan.task
     rate_hz = float(scenario.controller_rate_hz)
-    dmp = builder.AddNamedSystem(f"{name}.dmp",
-                                 DMPSystem(plan.dmp, rate_hz, orientation=plan.orientation))
+    if plan.pose_dmp is None:
+        dmp = builder.AddNamedSystem(f"{name}.dmp",
+                                     DMPSystem(plan.dmp, rate_hz, orientation=plan.orientation))
+    else:
+        dmp = builder.AddNamedSystem(f"{name}.dmp", PoseDMPSystem(plan.pose_dmp, rate_hz))
     diff_ik = add_differential_ik(builder, plan.controller_plant, plan.tool_frame_name,
                                   1.0 / rate_hz, plan.q0, name=f"{name}.diff_ik")
     builder.Connect(dmp.GetOutputPort("pose"), diff_ik.GetInputPort("X_AE_desired"))
@@ -420,6 +439,10 @@ def _add_arm_loop(
             builder.Connect(ilc.GetOutputPort("learned_coupling"),
                             coupling.GetInputPort("learned_coupling"))
 
+    torque_coupling, torque_ilc = (_add_torque_coupling(builder, samples, dmp, task, name,
+                                                        rate_hz)
+                                   if plan.pose_dmp is not None else (None, None))
+
     sizes = [size for _, size in LOG_LAYOUT]
     mux = builder.AddNamedSystem(f"{name}.log_signals", Multiplexer(sizes))
     sources = [
@@ -435,7 +458,37 @@ def _add_arm_loop(
         builder.Connect(source, mux.get_input_port(index))
     log = builder.AddNamedSystem(f"{name}.log", VectorLogSink(sum(sizes), 1.0 / rate_hz))
     builder.Connect(mux.get_output_port(0), log.get_input_port())
-    return ArmLoop(plan, dmp, diff_ik, command_filter, coupling, ilc, log)
+    return ArmLoop(plan, dmp, diff_ik, command_filter, coupling, ilc, log, torque_coupling,
+                   torque_ilc)
+
+
+def _add_torque_coupling(builder: DiagramBuilder, samples: _StationSamples, dmp: PoseDMPSystem,
+                         task: ArmTaskConfig, name: str, rate_hz: float
+                         ) -> tuple[CouplingSystem, ILCMemorySystem | None]:
+    """The orientation's coupling to the measured wrist torque (and its ILC) of a pose DMP."""
+    rotation = task.orientation_coupling
+    coupling = builder.AddNamedSystem(f"{name}.torque_coupling", CouplingSystem(
+        ForceCoupling(float(rotation.c), level_c2(rotation.level, rotation.c2),
+                      level=rotation.level, n_dofs=3),
+        rate_hz, MeasuredTorque(),
+        desired_force=np.asarray(rotation.desired_torque_nm, dtype=float),
+        coupled_axes=np.asarray(rotation.coupled_axes, dtype=bool),
+        learned_coupling=rotation.learn))
+    builder.Connect(samples.port(f"{name}.wrench"), coupling.GetInputPort("wrench"))
+    for port_name in ("velocity_coupling", "acceleration_coupling"):
+        builder.Connect(coupling.GetOutputPort(port_name),
+                        dmp.GetInputPort(f"angular_{port_name}"))
+    ilc = None
+    if rotation.learn:
+        memory = ILCMemory(3, n_kernels=task.ilc.n_kernels, alpha_x=task.motion.alpha_x,
+                           q=task.ilc.q, l=task.ilc.l, c=float(rotation.c),
+                           update=task.ilc.update)
+        ilc = builder.AddNamedSystem(f"{name}.torque_ilc", ILCMemorySystem(memory, rate_hz))
+        builder.Connect(dmp.GetOutputPort("phase"), ilc.GetInputPort("phase"))
+        builder.Connect(coupling.GetOutputPort("error"), ilc.GetInputPort("error"))
+        builder.Connect(ilc.GetOutputPort("learned_coupling"),
+                        coupling.GetInputPort("learned_coupling"))
+    return coupling, ilc
 
 
 def _coupling_system(scenario: Scenario, task: ArmTaskConfig,

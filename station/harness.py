@@ -361,15 +361,16 @@ def _run_locked(scenario: Scenario, epochs: int, out: Path, meshcat: Meshcat | N
     """The epochs of :func:`run_epochs`, run while this process holds ``out``'s lock."""
     # Read again under the lock: it is what another run can no longer change.
     records = _previous_results(out, resolved, scenario_name, resume)
-    memories = {arm: loop.memory for arm, loop in parts.arms.items() if loop.memory is not None}
+    memories = {name: memory for loop in parts.arms.values()
+                for name, memory in loop.memories().items()}
     if records and memories:
         memory_path = out / results.MEMORY_FILE
         if not memory_path.exists():
             raise ValueError(f"cannot resume the run in {str(out)!r}: {results.SUMMARY_FILE} "
                              f"lists {len(records)} epochs but {results.MEMORY_FILE} is missing")
-        for arm, saved in results.load_memories(memory_path, len(records)).items():
-            if arm in memories:
-                memories[arm].load_state(saved)
+        for name, saved in results.load_memories(memory_path, len(records)).items():
+            if name in memories:
+                memories[name].load_state(saved)
     summary: dict[str, Any] = {
         "scenario_name": scenario_name,
         "scenario": resolved,
@@ -412,8 +413,8 @@ def _run_locked(scenario: Scenario, epochs: int, out: Path, meshcat: Meshcat | N
                 raise
             wall = time.perf_counter() - wall
             for loop in parts.arms.values():
-                if loop.ilc is not None:
-                    loop.ilc.end_epoch(loop.ilc.GetMyMutableContextFromRoot(context))
+                for ilc in loop.learning_systems():
+                    ilc.end_epoch(ilc.GetMyMutableContextFromRoot(context))
             times, signals = parts.read_logs(context)
             record = epoch_record(scenario, epoch, context.get_time(), wall, seed, times,
                                   signals)

@@ -298,6 +298,30 @@ class ObstacleAvoidanceConfig:
 
 
 @dataclass
+class OrientationCouplingConfig:
+    """The tool's orientation coupled to the torque it measures about its tip (the arm's DMP is
+    then a pose DMP, ``controllers.orientation.PoseDMP``, holding the orientation it starts
+    with unless coupled); C = c (tau - tau_d) on the coupled axes."""
+
+    # Couple the orientation.
+    enabled: bool = False
+    # World axes [x, y, z] whose measured torque turns the tool about them.
+    coupled_axes: list[bool] = field(default_factory=lambda: [False, False, True])
+    # Gain c_rot (rad/(N m)), > 0 when enabled.
+    c: float = 0.05
+    # Acceleration-level gain c2 (s), used by level "velocity_acceleration" only.
+    c2: float = 0.0
+    # "velocity" (added to eta = tau omega), "velocity_acceleration" or "acceleration".
+    level: str = "velocity"
+    # Desired torque tau_d [x, y, z] (N m, world) on the coupled axes.
+    desired_torque_nm: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    # Rotational stiffness k_rot the tool turns against (N m/rad), for the gain check only.
+    stiffness_nm_per_rad: float = 100.0
+    # Learn the coupling by ILC, with the arm's ``ilc`` settings (q, l, n_kernels, update).
+    learn: bool = False
+
+
+@dataclass
 class ArmTaskConfig:
     """What one arm does in every epoch."""
 
@@ -309,6 +333,9 @@ class ArmTaskConfig:
     ilc: ILCConfig = field(default_factory=ILCConfig)
     # Obstacle avoidance.
     obstacle_avoidance: ObstacleAvoidanceConfig = field(default_factory=ObstacleAvoidanceConfig)
+    # The orientation coupled to the measured torque.
+    orientation_coupling: OrientationCouplingConfig = field(
+        default_factory=OrientationCouplingConfig)
 
 
 @dataclass
@@ -869,6 +896,26 @@ def _validate_task(scenario: Scenario) -> None:
         _positive(f"{ipath}.l", ilc.l)
         _integer_at_least(f"{ipath}.n_kernels", ilc.n_kernels, 2)
         _one_of(f"{ipath}.update", ilc.update, ILC_UPDATES)
+
+        rotation = arm_task.orientation_coupling
+        rpath = f"{path}.orientation_coupling"
+        raxes = rotation.coupled_axes
+        _require(isinstance(raxes, list) and len(raxes) == 3
+                 and all(isinstance(v, bool) for v in raxes),
+                 f"{rpath}.coupled_axes", raxes, "a list of 3 booleans [x, y, z]")
+        _one_of(f"{rpath}.level", rotation.level, FORCE_COUPLING_LEVELS)
+        _non_negative(f"{rpath}.c2", rotation.c2)
+        _finite_vector(f"{rpath}.desired_torque_nm", rotation.desired_torque_nm, 3)
+        _non_negative(f"{rpath}.stiffness_nm_per_rad", rotation.stiffness_nm_per_rad)
+        if rotation.enabled:
+            _positive(f"{rpath}.c", rotation.c)
+            _require(any(raxes), f"{rpath}.coupled_axes", raxes,
+                     "at least one true axis when enabled")
+        else:
+            _non_negative(f"{rpath}.c", rotation.c)
+        if rotation.learn:
+            _require(bool(rotation.enabled), f"{rpath}.learn", rotation.learn,
+                     f"false while {rpath}.enabled is false (there is no coupling to learn)")
 
         avoidance = arm_task.obstacle_avoidance
         opath = f"{path}.obstacle_avoidance"

@@ -330,6 +330,43 @@ bimanual-carry-two-obstacles:
         ilc: {enabled: true}
         obstacle_avoidance: {<<: *carry_avoidance, obstacles: [foam]}
 
+# Beyond the paper: the two-obstacle carry with both grips' orientation about the vertical axis
+# coupled to the torque each wrist measures about world z, and learned by ILC beside the follower's
+# bar-axis force coupling. The bar is held rigidly at both ends, so its yaw is set by both grips:
+# the follower's detour in -x asks the bar to turn (2.4-2.6 deg), and with one grip holding its
+# orientation the bar is bent between them (4.6 N m about z). Both arms therefore comply; the
+# leader still leads in position (lf = 0 there). c = 0.15 rad/(N m); stiffness_nm_per_rad:
+# 4.6 N m at 2.5 deg of bar yaw, about 105 N m/rad, for the gain check only. Margin: the same
+# carry in 5 s learns at c / tau up to 2.7x this one's and breaks down (bar force ~180 N) at 4x,
+# although check_rotational_gains (perfect tracking) accepts both: the arm's servo is in the loop.
+_carry_yaw: &carry_yaw
+  enabled: true
+  coupled_axes: [false, false, true]
+  c: 0.15
+  level: velocity
+  stiffness_nm_per_rad: 105.0
+  learn: true
+
+bimanual-carry-two-obstacles-torque:
+  <<: *carry_station
+  description: "as bimanual-carry-two-obstacles, with both grips' yaw coupled to the measured torque about z and learned"
+  obstacles:
+    ball: {shape: sphere, position_m: [0.7, 0.45, 1.0], radius_m: 0.04}
+    foam: {shape: sphere, position_m: [0.75, -0.4, 0.9], radius_m: 0.04}
+  task:
+    analysis: carry
+    settle_time_s: 1.0
+    arms:
+      left:
+        <<: *carry_leader
+        orientation_coupling: *carry_yaw
+      right:
+        motion: *carry_motion
+        coupling: *carry_coupling
+        ilc: {enabled: true}
+        obstacle_avoidance: {<<: *carry_avoidance, obstacles: [foam]}
+        orientation_coupling: *carry_yaw
+
 # ------------------------------------------------------------------------------------------------
 # Section IV-A, contact with the environment (station/analysis_contact.py: contact metrics per
 # epoch, Figs. 3 and 5 from a result folder with `coupled-dmp plot DIR`).

@@ -33,7 +33,8 @@ from pydrake.systems.framework import Context
 
 from coupled_dmp.controllers.coupling import level_c2
 from coupled_dmp.controllers.dmp import DMP, minimum_jerk, minimum_jerk_via
-from coupled_dmp.controllers.stability import GainCheck, check_gains
+from coupled_dmp.controllers.orientation import PoseDMP
+from coupled_dmp.controllers.stability import GainCheck, check_gains, check_rotational_gains
 from coupled_dmp.station.kinematics import require_reachable
 from coupled_dmp.station.scenario import ArmTaskConfig, MotionConfig, Scenario
 from coupled_dmp.station.station import make_controller_plant, tool_model_name
@@ -77,6 +78,10 @@ class ArmPlan:
     dmp: DMP
     gain_check: GainCheck | None
     _plant_context: Context
+    # With ``orientation_coupling.enabled``: the pose DMP (its position DMP is ``dmp``; its
+    # orientation DMP holds ``orientation`` unless coupled) and the rotational gain check.
+    pose_dmp: PoseDMP | None = None
+    rotational_gain_check: GainCheck | None = None
 
     @property
     def tool_frame_name(self) -> str:
@@ -155,6 +160,18 @@ def plan_task(scenario: Scenario, label: str = "scenario",
                 f"scenario {label!r}: task.arms.{arm_name}.coupling: {error} (Appendix gain "
                 f"check at the controller period 1/{scenario.controller_rate_hz:g} s, tau = "
                 f"motion.duration_s, k = coupling.stiffness_n_per_m)") from error
+        rotation = plan.task.orientation_coupling
+        if rotation.enabled:
+            motion = plan.task.motion
+            try:
+                plan.rotational_gain_check = check_rotational_gains(
+                    motion.alpha_z, motion.beta_z, motion.duration_s, float(rotation.c),
+                    float(rotation.stiffness_nm_per_rad), level_c2(rotation.level, rotation.c2),
+                    dt=1.0 / scenario.controller_rate_hz, scheme=rotation.level)
+            except ValueError as error:
+                raise ValueError(
+                    f"scenario {label!r}: task.arms.{arm_name}.orientation_coupling: {error} "
+                    f"(k_rot = orientation_coupling.stiffness_nm_per_rad)") from error
         if check_reachability:
             _require_reachable_path(plan, label)
     return plans
@@ -197,8 +214,25 @@ def _plan_arm(scenario: Scenario, arm_name: str, arm_task: ArmTaskConfig) -> Arm
         orientation = given_rotation
     goal = motion_goal(motion, start)
     dmp = fit_motion_dmp(motion, start, goal)
-    return ArmPlan(arm_name, arm_task, q0, plant, tool_frame, start, goal, orientation, dmp,
+    plan = ArmPlan(arm_name, arm_task, q0, plant, tool_frame, start, goal, orientation, dmp,
                    None, context)
+    if arm_task.orientation_coupling.enabled:
+        plan.pose_dmp = _held_orientation_pose_dmp(motion, dmp, orientation)
+    return plan
+
+
+def _held_orientation_pose_dmp(motion: MotionConfig, dmp: DMP,
+                               orientation: RotationMatrix) -> PoseDMP:
+    """A pose DMP whose position DMP is ``dmp`` and whose orientation DMP holds
+    ``orientation`` (fitted to a demonstration that keeps it), on the same phase."""
+    pose = PoseDMP(n_kernels=motion.n_kernels, alpha_z=motion.alpha_z, beta_z=motion.beta_z,
+                   alpha_x=motion.alpha_x)
+    pose.position = dmp
+    duration = float(motion.duration_s)
+    times = np.linspace(0.0, duration, max(round(duration * DEMONSTRATION_RATE_HZ), 2) + 1)
+    held = np.tile(orientation.ToQuaternion().wxyz(), (times.size, 1))
+    pose.orientation.fit(times, held, np.zeros((times.size, 3)), np.zeros((times.size, 3)))
+    return pose
 
 
 def _check_gains(scenario: Scenario, arm_name: str, plan: ArmPlan) -> GainCheck | None:

@@ -51,7 +51,10 @@ def test_the_system_steps_the_core_bit_for_bit():
     acceleration = np.array([0.0, 0.1, 0.0, 0.2, 0.0, 0.0])
     builder = DiagramBuilder()
     system = builder.AddSystem(PoseDMPSystem(system_dmp, RATE_HZ))
-    for port, value in (("velocity_coupling", velocity), ("acceleration_coupling", acceleration)):
+    for port, value in (("velocity_coupling", velocity[:3]),
+                        ("angular_velocity_coupling", velocity[3:]),
+                        ("acceleration_coupling", acceleration[:3]),
+                        ("angular_acceleration_coupling", acceleration[3:])):
         source = builder.AddSystem(ConstantVectorSource(value))
         builder.Connect(source.get_output_port(), system.GetInputPort(port))
     diagram = builder.Build()
@@ -65,6 +68,8 @@ def test_the_system_steps_the_core_bit_for_bit():
         position, orientation = core.step(1.0 / RATE_HZ, velocity, acceleration)
     system_context = system.GetMyContextFromRoot(context)
     np.testing.assert_array_equal(system.GetOutputPort("position").Eval(system_context), position)
+    np.testing.assert_array_equal(system.GetOutputPort("velocity").Eval(system_context),
+                                  core.velocity)
     np.testing.assert_array_equal(system.GetOutputPort("orientation").Eval(system_context),
                                   orientation)
     assert system.GetOutputPort("phase").Eval(system_context)[0] == core.x
@@ -92,8 +97,9 @@ def test_the_arm_follows_the_pose_dmps_orientation_through_the_differential_ik()
     builder = DiagramBuilder()
     station = builder.AddSystem(parts.diagram)
     dmp = builder.AddSystem(PoseDMPSystem(pose_dmp, RATE_HZ))
-    zeros = builder.AddSystem(ConstantVectorSource(np.zeros(6)))
-    for port in ("velocity_coupling", "acceleration_coupling"):
+    zeros = builder.AddSystem(ConstantVectorSource(np.zeros(3)))
+    for port in ("velocity_coupling", "angular_velocity_coupling", "acceleration_coupling",
+                 "angular_acceleration_coupling"):
         builder.Connect(zeros.get_output_port(), dmp.GetInputPort(port))
     period = 1.0 / RATE_HZ
     diff_ik = add_differential_ik(builder, plant, f"{tool_model_name(arm_name)}::tool_tip",

@@ -259,3 +259,35 @@ def test_demo_runs_the_carry_with_meshcat_and_leaves_figure_and_replays(tmp_path
     assert summary["scenario_name"] == CARRY
     assert "min_obstacle_clearance_m" in summary["epochs"][0]
     assert Path(out / "epoch_001.html").stat().st_size > 100_000
+
+
+TORQUE = "bimanual-carry-two-obstacles-torque"
+# The FAST run with the grips' yaw coupling at the same c / tau as the 20 s scenario's
+# (0.15 rad/(N m) * 5 s / 20 s).
+TORQUE_FAST_ARM = f"{FAST_MOTION}, orientation_coupling: {{c: 0.0375}}"
+TORQUE_FAST = (f"{{task: {{settle_time_s: 0.3, arms: {{left: {{{TORQUE_FAST_ARM}}}, "
+               f"right: {{{TORQUE_FAST_ARM}}}}}}}}}")
+
+
+def test_the_grips_yaw_coupling_learns_the_torque_about_z_away(tmp_path):
+    scenario = load_scenario(TORQUE, overrides_text=TORQUE_FAST)
+    records = run_experiment(scenario, FAST_EPOCHS, tmp_path, quiet=True, scenario_name=TORQUE)
+    torques = [record["peak_torque_Nm"] for record in records]
+    forces = [record["peak_bar_force_N"] for record in records]
+    # Measured 3.716, 2.839, 2.246, 1.809 N m (without the yaw coupling the two-obstacle carry
+    # keeps 4.6 N m in every epoch) and bar forces 29.54, 10.64, 4.59, 2.53 N.
+    assert all(later < earlier for earlier, later in pairwise(torques)), torques
+    assert torques[-1] <= 0.6 * torques[0], torques
+    assert all(later < earlier for earlier, later in pairwise(forces)), forces
+    assert forces[-1] <= 0.15 * forces[0], forces
+    for record in records:
+        assert record["min_obstacle_clearance_m"] > 0.0, record["epoch"]
+    # Both memories are saved: the follower's bar force and each grip's torque.
+    with np.load(tmp_path / results.MEMORY_FILE) as stored:
+        assert sorted(str(name) for name in stored["arms"]) == ["left_torque", "right",
+                                                                 "right_torque"]
+        assert np.abs(stored["left_torque.weights"][2]).max() > 0.0
+        assert np.abs(stored["left_torque.weights"][:2]).max() == 0.0  # only z is coupled
+    ratio, description, met = analysis_carry.evaluate(read_summary(tmp_path))[TORQUE]
+    assert f"peak torque about z of epoch {FAST_EPOCHS} over epoch 1's" in description
+    assert met is False  # 4 of its 7 epochs
