@@ -1,4 +1,5 @@
-"""The paper's five experiments on the simulated iiwa pair, with their epoch counts and targets.
+"""The paper's five experiments (and those beyond it) on the simulated iiwa pair, with their
+epoch counts and targets.
 
 Run: ``python bench/experiments.py [--out results/experiments] [--only NAME ...] [--resume]``
 (after ``pip install -e .``). Not part of the tests: the full runs take minutes each.
