@@ -24,6 +24,7 @@ from coupled_dmp.station.task import plan_task
 
 CARRY = "bimanual-carry"
 TWO_OBSTACLES = "bimanual-carry-two-obstacles"
+TORQUE = "bimanual-carry-two-obstacles-torque"
 SHORT_MOTION = "{duration_s: 3.0, displacement_m: [0.0, 0.0, 0.1]}"
 SHORT = (f"{{task: {{settle_time_s: 0.3, arms: {{left: {{motion: {SHORT_MOTION}}}, "
          f"right: {{motion: {SHORT_MOTION}}}}}}}}}")
@@ -143,7 +144,23 @@ def test_evaluate_compares_epoch_seven_with_epoch_one():
     assert not analysis_carry.evaluate(_summary([20.0] + [1.0] * 6, clearance_m=-0.001))[CARRY][2]
     ratio, _, met = analysis_carry.evaluate(_summary([20.0, 1.0]))[CARRY]
     assert ratio == pytest.approx(0.05) and not met
-    assert set(analysis_carry.TARGETS) == {CARRY, TWO_OBSTACLES}
+    assert set(analysis_carry.TARGETS) == {CARRY, TWO_OBSTACLES, TORQUE}
+
+
+def test_evaluate_of_the_torque_carry_also_needs_the_torque_to_fall():
+    forces = [20.0, 10.0, 6.0, 4.0, 3.0, 2.0, 1.0]
+    summary = {"scenario_name": TORQUE, "epochs": [
+        {"epoch": index + 1, "peak_bar_force_N": force, "peak_torque_Nm": torque,
+         "min_obstacle_clearance_m": 0.02}
+        for index, (force, torque) in enumerate(zip(forces, [4.0] * 6 + [0.8]))]}
+    ratio, description, met = analysis_carry.evaluate(summary)[TORQUE]
+    assert met and ratio == pytest.approx(0.05)
+    assert "peak torque about z of epoch 7 over epoch 1's 0.200" in description
+    summary["epochs"][-1]["peak_torque_Nm"] = 1.2  # 30 % of epoch 1's
+    assert analysis_carry.evaluate(summary)[TORQUE][2] is False
+    # The bar force and clearance target alone does not look at the torque.
+    summary["scenario_name"] = TWO_OBSTACLES
+    assert analysis_carry.evaluate(summary)[TWO_OBSTACLES][2] is True
 
 
 @pytest.fixture(scope="module")
@@ -261,7 +278,6 @@ def test_demo_runs_the_carry_with_meshcat_and_leaves_figure_and_replays(tmp_path
     assert Path(out / "epoch_001.html").stat().st_size > 100_000
 
 
-TORQUE = "bimanual-carry-two-obstacles-torque"
 # The FAST run with the grips' yaw coupling at the same c / tau as the 20 s scenario's
 # (0.15 rad/(N m) * 5 s / 20 s).
 TORQUE_FAST_ARM = f"{FAST_MOTION}, orientation_coupling: {{c: 0.0375}}"
