@@ -17,7 +17,6 @@ from __future__ import annotations
 import csv
 import io
 import itertools
-import json
 import math
 import multiprocessing
 import os
@@ -230,11 +229,9 @@ def _previous_rows(out: Path, spec: dict[str, Any], resume: bool) -> list[dict[s
     if not resume:
         raise ValueError(f"--out {str(out)!r} already holds a sweep ({SWEEP_JSON}): pass --resume "
                          "to continue it, or choose another --out; nothing was overwritten")
-    try:
-        saved = json.loads(path.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as error:
-        raise ValueError(f"{path} cannot be read ({error}): truncated or corrupted; nothing "
-                         "was changed") from None
+    from coupled_dmp.station.results import read_json
+
+    saved = read_json(path)
     differing = [key for key in spec if saved.get(key) != spec[key]]
     if differing:
         raise ValueError(f"cannot resume the sweep in {str(out)!r}: its "

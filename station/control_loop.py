@@ -430,14 +430,8 @@ def _add_arm_loop(
         coupling_outputs = [coupling.GetOutputPort(port_name) for port_name in (
             "velocity_coupling", "acceleration_coupling", "error")]
         if task.ilc.enabled:
-            memory = ILCMemory(3, n_kernels=task.ilc.n_kernels, alpha_x=task.motion.alpha_x,
-                               q=task.ilc.q, l=task.ilc.l, c=task.coupling.c,
-                               update=task.ilc.update)
-            ilc = builder.AddNamedSystem(f"{name}.ilc", ILCMemorySystem(memory, rate_hz))
-            builder.Connect(dmp.GetOutputPort("phase"), ilc.GetInputPort("phase"))
-            builder.Connect(coupling.GetOutputPort("error"), ilc.GetInputPort("error"))
-            builder.Connect(ilc.GetOutputPort("learned_coupling"),
-                            coupling.GetInputPort("learned_coupling"))
+            ilc = _add_ilc(builder, f"{name}.ilc", task, float(task.coupling.c), rate_hz, dmp,
+                           coupling)
 
     torque_coupling, torque_ilc = (_add_torque_coupling(builder, samples, dmp, task, name,
                                                         rate_hz)
@@ -478,17 +472,24 @@ def _add_torque_coupling(builder: DiagramBuilder, samples: _StationSamples, dmp:
     for port_name in ("velocity_coupling", "acceleration_coupling"):
         builder.Connect(coupling.GetOutputPort(port_name),
                         dmp.GetInputPort(f"angular_{port_name}"))
-    ilc = None
-    if rotation.learn:
-        memory = ILCMemory(3, n_kernels=task.ilc.n_kernels, alpha_x=task.motion.alpha_x,
-                           q=task.ilc.q, l=task.ilc.l, c=float(rotation.c),
-                           update=task.ilc.update)
-        ilc = builder.AddNamedSystem(f"{name}.torque_ilc", ILCMemorySystem(memory, rate_hz))
-        builder.Connect(dmp.GetOutputPort("phase"), ilc.GetInputPort("phase"))
-        builder.Connect(coupling.GetOutputPort("error"), ilc.GetInputPort("error"))
-        builder.Connect(ilc.GetOutputPort("learned_coupling"),
-                        coupling.GetInputPort("learned_coupling"))
+    ilc = (_add_ilc(builder, f"{name}.torque_ilc", task, float(rotation.c), rate_hz, dmp,
+                    coupling) if rotation.learn else None)
     return coupling, ilc
+
+
+def _add_ilc(builder: DiagramBuilder, system_name: str, task: ArmTaskConfig, c: float,
+             rate_hz: float, dmp: DMPSystem | PoseDMPSystem,
+             coupling: CouplingSystem) -> ILCMemorySystem:
+    """An ILCMemorySystem (the arm's ``ilc`` settings, gain ``c``) learning ``coupling``'s
+    error over ``dmp``'s phase and feeding the learned term back to it."""
+    memory = ILCMemory(3, n_kernels=task.ilc.n_kernels, alpha_x=task.motion.alpha_x,
+                       q=task.ilc.q, l=task.ilc.l, c=c, update=task.ilc.update)
+    ilc = builder.AddNamedSystem(system_name, ILCMemorySystem(memory, rate_hz))
+    builder.Connect(dmp.GetOutputPort("phase"), ilc.GetInputPort("phase"))
+    builder.Connect(coupling.GetOutputPort("error"), ilc.GetInputPort("error"))
+    builder.Connect(ilc.GetOutputPort("learned_coupling"),
+                    coupling.GetInputPort("learned_coupling"))
+    return ilc
 
 
 def _coupling_system(scenario: Scenario, task: ArmTaskConfig,

@@ -190,6 +190,16 @@ class CorruptResultError(ValueError):
     """A result file that cannot be read back: truncated, corrupted, or not of this format."""
 
 
+def read_json(path: Path) -> Any:
+    """The JSON document of ``path``; :class:`CorruptResultError` naming it when it is not
+    valid JSON (truncated or corrupted)."""
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as error:
+        raise CorruptResultError(f"{path} cannot be read ({error}): truncated or corrupted; "
+                                 "nothing was changed") from None
+
+
 def read_summary(out_dir: str | Path) -> dict[str, Any]:
     """The ``summary.json`` of a result folder.
 
@@ -201,11 +211,7 @@ def read_summary(out_dir: str | Path) -> dict[str, Any]:
     path = out / SUMMARY_FILE
     if not path.is_file():
         raise FileNotFoundError(f"{out} holds no {SUMMARY_FILE}: not a coupled-dmp result folder")
-    try:
-        summary = json.loads(path.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as error:
-        raise CorruptResultError(f"{path} cannot be read ({error}): truncated or corrupted; "
-                                 "nothing was changed") from None
+    summary = read_json(path)
     records = summary.get("epochs") if isinstance(summary, dict) else None
     if not isinstance(records, list) or any(
             not isinstance(record, dict) or record.get("epoch") != number
