@@ -29,11 +29,17 @@ Per epoch (:func:`epoch_metrics`, from the arrays of ``epoch_NNN.npz``):
   ``CLEARANCE_STRIDE_S`` of the epoch and then at every sample within ``CLEARANCE_REFINE_S`` of
   each coarse sample that came within ``CLEARANCE_REFINE_M`` of the coarse minimum.
 - per arm (``carry_arms``): the peaks of its own axial force and z torque, and its largest
-  deviation from the original straight path in x and y (m, measured tool_tip); ``peak_bar_yaw_deg``
-  (the bar's turn about z from the y axis).
+  deviation from the original straight path in x and y (m, measured tool_tip), and the largest
+  and the final turn of its grip about world z from the epoch's start (``peak_grip_turn_z_deg``,
+  ``final_grip_turn_z_deg``, deg, see :func:`grip_turns`) and the largest turn its joint command
+  asks for (``peak_commanded_turn_z_deg``; the rigid bar turns both grips alike, and the gap
+  between a grip's commanded and measured turn is what its wrist's torque about z comes from); ``peak_bar_yaw_deg`` (the bar's turn
+  about z from the y axis).
 
 :func:`draw_figures` draws ``<scenario name>.png`` (Fig. 8's y-z view of the paths beside
-Fig. 10's 3-D view, the force along the bar and the torque per epoch); :data:`TARGETS` and
+Fig. 10's 3-D view, the force along the bar and the torque per epoch) and, when an arm's
+orientation is coupled to the torque, ``<scenario name>_orientation.png`` (each grip's turn about
+z over time per epoch, and the torque and the turns per epoch); :data:`TARGETS` and
 :func:`evaluate` serve ``bench/experiments.py``.
 """
 
@@ -60,6 +66,7 @@ from pydrake.systems.framework import Context, Diagram
 
 from coupled_dmp.experiments.plotting import FINAL_COLOUR, save_figure
 from coupled_dmp.experiments.targets import EPOCHS
+from coupled_dmp.station.results import saved_scenario
 from coupled_dmp.station.scenario import Scenario
 from coupled_dmp.station.station import make_station_parts, tool_model_name
 from coupled_dmp.station.task import motion_goal
@@ -281,6 +288,62 @@ def bar_force_and_torque(arrays: dict[str, np.ndarray], axes: np.ndarray,
     return 0.5 * (along_left - along_right), torque
 
 
+#: The logged joints :func:`grip_turns` reads, by what they are.
+GRIP_JOINTS = {"measured": "joint_positions_rad", "commanded": "joint_command_rad"}
+
+
+def grip_turns(scenario: Scenario, arrays: dict[str, np.ndarray],
+               joints: str = "measured") -> dict[str, np.ndarray]:
+    """Each arm's tool turn about world z from its first measured sample (deg, shape (n,)): the
+    z component of the rotation vector of R_WT(t) R_WT0^T, with R_WT the orientation of the
+    arm's ``tool_tip`` (world frame) at the logged joints on the scenario's station plant and
+    R_WT0 its measured orientation at the first sample.
+
+    Args:
+        scenario: the ``Scenario`` the epoch ran.
+        arrays: the epoch's arrays.
+        joints: "measured" (``<arm>.joint_positions_rad``: where the grip is) or "commanded"
+            (``<arm>.joint_command_rad``: the IK's solution of the pose DMP, where the
+            controller puts it; the gap to the measured turn is what the wrist's torque about z
+            comes from). Arms without those joints logged are left out.
+    """
+    if joints not in GRIP_JOINTS:
+        raise ValueError(f"joints must be one of {sorted(GRIP_JOINTS)}, got {joints!r}")
+    scene = _scene(scenario)
+    plant, plant_context = scene.plant, scene.plant_context
+    turns = {}
+    for arm, instance in scene.arm_instances.items():
+        key = f"{arm}.{GRIP_JOINTS[joints]}"
+        measured = f"{arm}.{GRIP_JOINTS['measured']}"
+        if key not in arrays or measured not in arrays or len(arrays[key]) == 0:
+            continue
+        frame = plant.GetFrameByName("tool_tip",
+                                     plant.GetModelInstanceByName(tool_model_name(arm)))
+        plant.SetPositions(plant_context, instance, np.asarray(arrays[measured][0], dtype=float))
+        start = frame.CalcPoseInWorld(plant_context).rotation().matrix()
+        rotations = []
+        for q in np.asarray(arrays[key], dtype=float):
+            plant.SetPositions(plant_context, instance, q)
+            rotations.append(frame.CalcPoseInWorld(plant_context).rotation().matrix())
+        relative = np.einsum("nij,kj->nik", np.asarray(rotations), start)
+        turns[arm] = np.degrees(_rotation_vectors(relative)[:, 2])
+    return turns
+
+
+def _rotation_vectors(rotations: np.ndarray) -> np.ndarray:
+    """Rotation vectors (rad, axis times angle) of rotation matrices, shape (n, 3, 3) -> (n, 3);
+    angles below pi (the tool turns here stay far below that)."""
+    cosine = np.clip((np.trace(rotations, axis1=1, axis2=2) - 1.0) / 2.0, -1.0, 1.0)
+    angle = np.arccos(cosine)
+    skew = np.stack([rotations[:, 2, 1] - rotations[:, 1, 2],
+                     rotations[:, 0, 2] - rotations[:, 2, 0],
+                     rotations[:, 1, 0] - rotations[:, 0, 1]], axis=1)
+    sine = np.sin(angle)
+    # angle / (2 sin angle) -> 1/2 as the angle -> 0.
+    scale = np.where(sine > 1e-9, angle / np.maximum(2.0 * sine, 1e-300), 0.5)
+    return skew * scale[:, None]
+
+
 def _path_deviation(points: np.ndarray, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
     """Offsets (m) of ``points`` (n, 3) from the straight line through ``start`` and ``goal``,
     perpendicular to it, shape (n, 3)."""
@@ -333,6 +396,8 @@ def epoch_metrics(scenario: Scenario, arrays: dict[str, np.ndarray]) -> dict[str
         "peak_bar_yaw_deg": _peak(yaw, times)[0],
     }
     arms: dict[str, Any] = {}
+    turns = grip_turns(scenario, arrays)
+    commanded_turns = grip_turns(scenario, arrays, "commanded")
     for arm in (left, right):
         along = np.einsum("ij,ij->i", arrays[f"{arm}.wrist_force_n"], axes)
         entry: dict[str, Any] = {
@@ -344,6 +409,11 @@ def epoch_metrics(scenario: Scenario, arrays: dict[str, np.ndarray]) -> dict[str
                                         *_original_ends(scenario, arm, arrays))
             entry["max_deviation_x_m"] = float(np.abs(deviation[:, 0]).max(initial=0.0))
             entry["max_deviation_y_m"] = float(np.abs(deviation[:, 1]).max(initial=0.0))
+        if arm in turns:
+            entry["peak_grip_turn_z_deg"] = _peak(turns[arm], times)[0]
+            entry["final_grip_turn_z_deg"] = float(turns[arm][-1])
+        if arm in commanded_turns:
+            entry["peak_commanded_turn_z_deg"] = _peak(commanded_turns[arm], times)[0]
         arms[arm] = entry
     metrics["carry_arms"] = arms
     clearances = obstacle_clearances(scenario, arrays)
@@ -602,4 +672,63 @@ def draw_figures(out_dir: Path, summary: dict[str, Any],
                     f"{100 * ratio:.1f} %")
     avoiding = ", ".join(_scenario_arms_with_avoidance(scenario)) or "none"
     figure.suptitle(f"{name}{headline}; obstacle avoidance: {avoiding}")
-    return [save_figure(figure, Path(out_dir) / f"{name}.png")]
+    paths = [save_figure(figure, Path(out_dir) / f"{name}.png")]
+    coupled = [arm for arm, task in (scenario.get("task", {}).get("arms") or {}).items()
+               if (task.get("orientation_coupling") or {}).get("enabled")]
+    if coupled:
+        paths.append(_draw_orientation(Path(out_dir) / f"{name}_orientation.png", summary,
+                                       epochs, [left, right], coupled, series))
+    return paths
+
+
+def _largest(values: np.ndarray | None) -> float:
+    """max |values|; NaN for none."""
+    return float(np.abs(values).max()) if values is not None and len(values) else math.nan
+
+
+def _draw_orientation(path: Path, summary: dict[str, Any], epochs: list[dict[str, np.ndarray]],
+                      arms: list[str], coupled: list[str],
+                      series: list[tuple[np.ndarray, np.ndarray]]) -> Path:
+    """The grips' orientation paths: each arm's commanded grip turn about world z from the
+    epoch's start over time (deg, :func:`grip_turns`) per epoch, with the measured one of the
+    last epoch; below, the peak torque about z and each grip's peak commanded and measured turn
+    per epoch."""
+    scenario = saved_scenario(summary)
+    turns = [grip_turns(scenario, arrays) for arrays in epochs]
+    commanded = [grip_turns(scenario, arrays, "commanded") for arrays in epochs]
+    records = summary.get("epochs", [])
+    numbers = [int(record["epoch"]) for record in records][:len(epochs)]
+    numbers = numbers or list(range(1, len(epochs) + 1))
+    figure = Figure(figsize=(12.0, 7.5), layout="constrained")
+    grid = figure.add_gridspec(2, 2)
+    for column, arm in enumerate(arms):
+        state = "yaw coupled" if arm in coupled else "yaw held"
+        axes = figure.add_subplot(grid[0, column])
+        _draw_over_time(axes, epochs, [commanded_turn.get(arm, np.zeros(len(arrays["time_s"])))
+                                       for commanded_turn, arrays in zip(commanded, epochs,
+                                                                         strict=True)],
+                        "turn about world z (deg)",
+                        f"{arm} grip ({state}): commanded turn per epoch")
+        final_turn = turns[-1].get(arm)
+        if final_turn is not None:
+            axes.plot(epochs[-1]["time_s"], final_turn, color="k", ls="--", lw=1.0,
+                      label=f"measured, epoch {numbers[-1]}")
+            axes.legend(fontsize=7)
+    torque = figure.add_subplot(grid[1, 0])
+    torque.plot(numbers, [float(np.abs(values).max()) for _, values in series], "s-",
+                color=_FOLLOWER_COLOUR, label="peak |torque about z| (N m)")
+    torque.set(xlabel="epoch", ylabel="peak torque (N m)", ylim=(0, None), xticks=numbers,
+               title="torque about the vertical axis per epoch (mean of both wrists)")
+    torque.legend(fontsize=7)
+    final = figure.add_subplot(grid[1, 1])
+    for arm, colour in zip(arms, (_LEADER_COLOUR, _FOLLOWER_COLOUR), strict=True):
+        final.plot(numbers, [_largest(turn.get(arm)) for turn in commanded], "o-", color=colour,
+                   label=f"{arm} grip, commanded")
+        final.plot(numbers, [_largest(turn.get(arm)) for turn in turns], "x:", color=colour,
+                   label=f"{arm} grip, measured")
+    final.set(xlabel="epoch", ylabel="peak |turn about world z| (deg)", xticks=numbers,
+              ylim=(0, None), title="largest turn per epoch (the bar turns both grips alike)")
+    final.legend(fontsize=7)
+    name = summary.get("scenario_name") or "carry"
+    figure.suptitle(f"{name}: the grips' orientation about the vertical axis, per epoch")
+    return save_figure(figure, path)

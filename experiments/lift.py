@@ -48,6 +48,7 @@ from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from coupled_dmp.experiments.plotting import FINAL_COLOUR, save_figure
 from coupled_dmp.experiments.targets import EPOCHS
+from coupled_dmp.station.results import saved_scenario
 from coupled_dmp.station.scenario import ARM_NAMES
 
 #: The scenario this analysis was written for.
@@ -231,22 +232,13 @@ def evaluate(summary: dict[str, Any]) -> dict[str, tuple[float | bool, str, bool
 
 
 # ---------------------------------------------------------------------- figures
-def _scenario_from_summary(summary: dict[str, Any]) -> Any:
-    """The run's ``Scenario`` rebuilt from the resolved copy ``summary.json`` holds."""
-    from pydrake.common.yaml import yaml_dump, yaml_load_typed
-
-    from coupled_dmp.station.scenario import Scenario
-
-    return yaml_load_typed(schema=Scenario, data=yaml_dump(summary["scenario"]))
-
-
 def original_paths(summary: dict[str, Any], times: np.ndarray) -> dict[str, np.ndarray]:
     """Each arm's uncoupled DMP path (m, world), shape (len(times), 3), at ``times`` (s): the
     saved DMP fitted again to its demonstration (``coupled_dmp.station.task.fit_motion_dmp``) and
     rolled out without coupling, held at its last value after the rollout's end."""
     from coupled_dmp.station.task import fit_motion_dmp
 
-    scenario = _scenario_from_summary(summary)
+    scenario = saved_scenario(summary)
     paths = {}
     for arm in ARM_NAMES:
         resolved = summary["task"][arm]
@@ -449,7 +441,7 @@ def _draw_scene(ax: Any, kinematics: _ArmKinematics, scenario: Any, object_name:
 
 def _draw_snapshots(path: Path, summary: dict[str, Any], epochs: list[dict[str, np.ndarray]],
                     object_name: str) -> Path:
-    scenario = _scenario_from_summary(summary)
+    scenario = saved_scenario(summary)
     kinematics = _ArmKinematics(scenario)
     panels = len(epochs) + 1
     columns = min(panels, 3)
@@ -499,7 +491,7 @@ def draw_figures(out_dir: Path, summary: dict[str, Any],
         raise ValueError(f"{out_dir} holds no completed epoch to draw")
     out = Path(out_dir)
     name = summary.get("scenario_name") or SCENARIO_NAME
-    object_name = _object_name(_scenario_from_summary(summary))
+    object_name = _object_name(saved_scenario(summary))
     return [
         _draw_distances(out / f"{name}_distances.png", summary, epochs),
         _draw_snapshots(out / f"{name}_snapshots.png", summary, epochs, object_name),

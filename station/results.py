@@ -26,6 +26,7 @@ import numpy as np
 from coupled_dmp.controllers.ilc import ILCMemory
 from coupled_dmp.controllers.wrench import FORCE_W, TORQUE_W
 from coupled_dmp.models import NUM_ARM_JOINTS
+from coupled_dmp.station.scenario import Scenario
 
 SUMMARY_FILE = "summary.json"
 MEMORY_FILE = "ilc_memory.npz"
@@ -219,6 +220,13 @@ def read_summary(out_dir: str | Path) -> dict[str, Any]:
         raise CorruptResultError(f"{path} is not a coupled-dmp summary (it needs a list 'epochs' "
                                  "of records numbered 1, 2, ...); nothing was changed")
     return summary
+
+
+def saved_scenario(summary: dict[str, Any]) -> Scenario:
+    """The run's ``Scenario``, rebuilt from the resolved copy its ``summary.json`` holds."""
+    from pydrake.common.yaml import yaml_dump, yaml_load_typed
+
+    return yaml_load_typed(schema=Scenario, data=yaml_dump(summary["scenario"]))
 
 
 def read_results(out_dir: str | Path) -> tuple[dict[str, Any], list[dict[str, np.ndarray]]]:

@@ -307,3 +307,28 @@ def test_the_grips_yaw_coupling_learns_the_torque_about_z_away(tmp_path):
     ratio, description, met = analysis_carry.evaluate(read_summary(tmp_path))[TORQUE]
     assert f"peak torque about z of epoch {FAST_EPOCHS} over epoch 1's" in description
     assert met is False  # 4 of its 7 epochs
+    # The grips' orientation: the rigid bar turns both grips alike, by the bar's own yaw (from
+    # the grip positions; measured 2.70, 2.67, 2.68, 2.70 deg, the grips' FK orientations agree
+    # to 0.0005 deg), in every epoch; what the learning changes is the turn the joint command
+    # asks for, which grows towards it (measured left 1.32, 1.85, 2.13, 2.30 deg, right 0.35,
+    # 0.46, 0.83, 1.17 deg): the gap the torque comes from closes.
+    for record in records:
+        for arm in ("left", "right"):
+            measured = record["carry_arms"][arm]["peak_grip_turn_z_deg"]
+            assert measured == pytest.approx(record["peak_bar_yaw_deg"], abs=0.01)
+            assert measured > 2.0
+    for arm in ("left", "right"):
+        commanded = [record["carry_arms"][arm]["peak_commanded_turn_z_deg"] for record in records]
+        assert all(later > earlier for earlier, later in pairwise(commanded)), (arm, commanded)
+        assert commanded[-1] < records[-1]["carry_arms"][arm]["peak_grip_turn_z_deg"]
+    # `coupled-dmp plot` draws the grips' orientation paths beside the carry's figure.
+    assert main(["plot", str(tmp_path)]) == 0
+    for name in (f"{TORQUE}.png", f"{TORQUE}_orientation.png"):
+        assert 20_000 < (tmp_path / name).stat().st_size < 400_000, name
+
+
+def test_grip_turns_names_a_wrong_joints_choice():
+    scenario = load_scenario(TORQUE)
+    with pytest.raises(ValueError, match=r"joints must be one of \['commanded', 'measured'\], "
+                                         r"got 'desired'"):
+        analysis_carry.grip_turns(scenario, {}, "desired")
