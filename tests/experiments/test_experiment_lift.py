@@ -216,6 +216,14 @@ def test_the_lift_learns_a_common_height_and_meets_its_target_on_epoch_five(fast
         assert record["object_lift_m"] > 0.1
     assert records[0]["final_object_tilt_deg"] > analysis_lift.TILT_TARGET_DEG
     assert records[-1]["final_object_tilt_deg"] < 0.5
+    # The box pivots on the pads' small patches: its tilt is that of the line between the pad
+    # centres, atan(dz / distance across), in every epoch (measured within 0.06 deg; README,
+    # "Why there is no bimanual-lift-level", and tools/lift_tilt_probe.py).
+    _, epochs = read_results(out)
+    for record, arrays in zip(records, epochs, strict=True):
+        gap = arrays["left.measured_position_m"][-1] - arrays["right.measured_position_m"][-1]
+        line = math.degrees(math.atan2(abs(gap[2]), float(np.linalg.norm(gap[:2]))))
+        assert record["final_object_tilt_deg"] == pytest.approx(line, abs=0.1), record["epoch"]
     summary = read_summary(out)
     reached, description, met = analysis_lift.evaluate(summary)["bimanual-lift"]
     assert met is True
