@@ -7,9 +7,11 @@ from the arm's published link offsets (axes z, y, z, -y, z, y, z in the base fra
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
-from pydrake.geometry import SceneGraph
+from pydrake.geometry import Box, Capsule, Cylinder, SceneGraph, Sphere
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import (
@@ -22,6 +24,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from coupled_dmp import models
+from coupled_dmp.models.coverage import distance_outside, distance_outside_union
 from coupled_dmp.station import objects
 
 IIWA_URL = f"package://{models.PACKAGE_NAME}/iiwa14.sdf"
@@ -187,14 +190,80 @@ def test_joint_limits_are_the_public_values():
         assert actuator.effort_limit() == pytest.approx(EFFORT_LIMITS_NM[i])
 
 
-def test_arm_mass_and_reflected_inertia_are_plausible():
+def test_arm_mass_and_reflected_inertia_are_drakes():
     plant, _, arm = _welded_arm()
     total_mass = sum(plant.get_body(index).default_mass() for index in plant.GetBodyIndices(arm))
     assert 28.0 < total_mass < 33.0  # iiwa 14: about 30 kg with its base
-    for name in ARM_JOINTS:
+    # Drake's iiwa 14: rotor inertia 1.321e-4 kg m^2 (joints 1-5), 4.54e-5 (joints 6-7), gear
+    # ratio 160 (joint 5: 100).
+    rotor = [1.321e-4] * 5 + [4.54e-5] * 2
+    gear = [160.0, 160.0, 160.0, 160.0, 100.0, 160.0, 160.0]
+    for name, inertia, ratio in zip(ARM_JOINTS, rotor, gear, strict=True):
         actuator = plant.GetJointActuatorByName(name, arm)
-        assert actuator.default_gear_ratio() == pytest.approx(160.0)
-        assert 0.1 <= actuator.default_reflected_inertia() <= 1.0
+        assert actuator.default_gear_ratio() == pytest.approx(ratio)
+        assert actuator.default_rotor_inertia() == pytest.approx(inertia)
+
+
+# Drake's iiwa 14 (RobotLocomotion models, iiwa_description): M(q) at five postures and a sample
+# of each link's collision-mesh vertices, written by tools/drake_iiwa_reference.py.
+DRAKE_REFERENCE = Path(__file__).resolve().parents[1] / "data" / "drake_iiwa14_reference.npz"
+
+
+@pytest.fixture(scope="module")
+def drake_reference():
+    with np.load(DRAKE_REFERENCE) as stored:
+        return {key: stored[key] for key in stored.files}
+
+
+def test_the_mass_matrix_is_drakes_at_every_reference_posture(drake_reference):
+    plant, _, _ = _welded_arm()
+    context = plant.CreateDefaultContext()
+    postures = drake_reference["postures_rad"]
+    assert postures.shape == (5, 7)
+    for q, expected in zip(postures, drake_reference["mass_matrices"], strict=True):
+        plant.SetPositions(context, q)
+        mass_matrix = plant.CalcMassMatrix(context)
+        # Within 3 % (Frobenius norm of the difference); measured 6e-16: the same numbers.
+        assert (np.linalg.norm(mass_matrix - expected) / np.linalg.norm(expected)
+                < 0.03), q
+        # The reflected rotor inertia is most of the diagonal (3.38 kg m^2 on joints 1-4).
+        assert np.diag(expected)[0] > 3.38
+
+
+def test_the_collision_primitives_cover_drakes_collision_meshes(drake_reference):
+    plant, scene_graph, arm = _welded_arm()
+    inspector = scene_graph.model_inspector()
+    for link in range(8):
+        body = plant.GetBodyByName(f"iiwa_link_{link}", arm)
+        primitives = [(inspector.GetPoseInFrame(geometry), inspector.GetShape(geometry))
+                      for geometry in plant.GetCollisionGeometriesForBody(body)]
+        vertices = drake_reference[f"link_{link}_vertices"]
+        assert len(vertices) > 1000
+        outside = distance_outside_union(vertices, primitives)
+        # At least 95 % of the vertices within 5 mm of the primitives (measured 99.75 % on
+        # link 0, 99.95 % on link 3, all of them on the others; the farthest 6.4 mm out).
+        assert np.mean(outside <= 0.005) >= 0.95, link
+        assert outside.max() < 0.01, link
+
+
+def test_distance_outside_of_each_primitive_kind():
+    points = np.array([[0.0, 0.0, 0.0], [0.3, 0.0, 0.0], [0.0, 0.0, 0.5], [0.3, 0.0, 0.5]])
+    X = RigidTransform([0.0, 0.0, 0.0])
+    np.testing.assert_allclose(distance_outside(points, X, Sphere(0.1)),
+                               [-0.1, 0.2, 0.4, np.hypot(0.3, 0.5) - 0.1])
+    # Capsule of radius 0.1 along z with a segment from z = -0.2 to 0.2.
+    np.testing.assert_allclose(distance_outside(points, X, Capsule(0.1, 0.4)),
+                               [-0.1, 0.2, 0.2, np.hypot(0.3, 0.3) - 0.1])
+    # Cylinder of radius 0.1, z from -0.2 to 0.2: the rim is the nearest point of the last one.
+    np.testing.assert_allclose(distance_outside(points, X, Cylinder(0.1, 0.4)),
+                               [-0.1, 0.2, 0.3, np.hypot(0.2, 0.3)])
+    np.testing.assert_allclose(distance_outside(points, X, Box(0.2, 0.2, 0.4)),
+                               [-0.1, 0.2, 0.3, np.hypot(0.2, 0.3)])
+    # A posed primitive: the sphere moved to the second point.
+    assert distance_outside(points[1:2], RigidTransform([0.3, 0.0, 0.0]), Sphere(0.1))[0] == (
+        pytest.approx(-0.1))
+    with pytest.raises(ValueError, match="at least one primitive"):
+        distance_outside_union(points, [])
 
 
 def test_every_link_has_compliant_hydroelastic_collision_geometry():
