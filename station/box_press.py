@@ -3,9 +3,9 @@
 The left arm of the ``press-box`` scenario starts with its pad ``start_gap_m`` above the box's top
 face (pad pointing down) and is commanded, by a linear ramp in joint space between two IK
 solutions, to ``commanded_depth_m`` below that face over ``ramp_s``. The arm's own compliance
-(about 4e3 N/m vertically at this pose, with kp = 400) is ten times softer than the box, so the
-pad meets the box at ~1 mm/s and sinks in slowly while the force rises to ~40 N: inertial forces
-stay negligible.
+(5.5e3 N/m vertically at this pose, with kp = 400; ``tools/arm_stiffness.py``) is eight times
+softer than the box, so the pad sinks in slowly, about 1.3 mm/s, while the force rises to ~80 N:
+inertial forces stay negligible.
 
 Effective stiffness: the slope of the wrist force (vertical component of ``left.wrench``, the
 environment's force on the pad, N) against the pad's penetration (m) below the box's top face at

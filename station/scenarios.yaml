@@ -112,7 +112,8 @@ squeeze-box:
 # The press-box station with a 3 s motion of the pad from 1.35 m down to 1.07 m, 1 cm below the
 # box's top face (1.08 m): force coupling on z with F_d = 0, learned over epochs (a short Fig. 3).
 # The pad meets the box at ~3 cm/s; the contact stiffness seen from the commanded position is
-# about 4e3 N/m (the arm's compliance in series with the box's 4.43e4 N/m).
+# about 4.9e3 N/m (the arm's 5.5e3 N/m at the pad, tools/arm_stiffness.py, in series with the
+# box's 4.25e4 N/m).
 contact-short:
   <<: *press_box
   description: "left pad 1.35 -> 1.07 m in 3 s into the soft box (top 1.08 m), F_d = 0, ILC on z"
@@ -127,7 +128,7 @@ contact-short:
           coupled_axes: [false, false, true]
           c: 0.01
           level: velocity
-          stiffness_n_per_m: 4000
+          stiffness_n_per_m: 4900
         ilc: {enabled: true}
 
 _spring_left: &spring_left
@@ -257,8 +258,10 @@ bimanual-lift:
 # passes the ball. The right arm follows through the force it measures along the bar (world y;
 # x and z are not coupled: z carries the bar's weight, and in the second scenario a coupled x
 # would pull the follower back towards its own obstacle), at the velocity level (Eq. 9),
-# c = 0.01 m/N, learned by ILC (Q = 0.99, L = 1); k = 1700 N/m is the stiffness between the two
-# commanded grip positions and the bar's axial force, measured in a first run (21 N for 12 mm).
+# c = 0.004 m/N, learned by ILC (Q = 0.99, L = 1); k = 4180 N/m is the stiffness between the two
+# commanded grip positions and the bar's axial force, fitted over a first run (94 N at 22 mm of
+# commanded shortening). c k = 17 /s, as with the softer arm model before Drake's rotor inertia
+# (c = 0.01 m/N, k = 1700 N/m): c = 0.01 on this arm drives the 3 s carry of the tests unstable.
 _carry_station: &carry_station
   controller_rate_hz: 100
   arms:
@@ -286,10 +289,10 @@ _carry_avoidance: &carry_avoidance {enabled: true, gamma: 20000, beta: 2.0, dist
 _carry_coupling: &carry_coupling
   mode: measured_force
   coupled_axes: [false, true, false]
-  c: 0.01
+  c: 0.004
   level: velocity
   leader_follower: 1.0
-  stiffness_n_per_m: 1700
+  stiffness_n_per_m: 4180
 _carry_leader: &carry_leader
   motion: *carry_motion
   coupling: {<<: *carry_coupling, leader_follower: 0.0}
@@ -333,18 +336,18 @@ bimanual-carry-two-obstacles:
 # Beyond the paper: the two-obstacle carry with both grips' orientation about the vertical axis
 # coupled to the torque each wrist measures about world z, and learned by ILC beside the follower's
 # bar-axis force coupling. The bar is held rigidly at both ends, so its yaw is set by both grips:
-# the follower's detour in -x asks the bar to turn (2.4-2.6 deg), and with one grip holding its
-# orientation the bar is bent between them (4.6 N m about z). Both arms therefore comply; the
-# leader still leads in position (lf = 0 there). c = 0.15 rad/(N m); stiffness_nm_per_rad:
-# 4.6 N m at 2.5 deg of bar yaw, about 105 N m/rad, for the gain check only. Margin: the same
-# carry in 5 s learns at c / tau up to 2.7x this one's and breaks down (bar force ~180 N) at 4x,
-# although check_rotational_gains (perfect tracking) accepts both: the arm's servo is in the loop.
+# the follower's detour in -x asks the bar to turn (about 2.8 deg), and with the grips holding
+# their orientation the bar is bent between them (21.6 N m about z). Both arms therefore comply;
+# the leader still leads in position (lf = 0 there). c = 0.031 rad/(N m); stiffness_nm_per_rad:
+# 21.6 N m at 2.43 deg between the grips' commanded and measured yaw, about 510 N m/rad, for the
+# gain check only. c k_rot = 16 /s, as with the softer arm model before Drake's rotor inertia
+# (c = 0.15 rad/(N m), k_rot = 105 N m/rad).
 _carry_yaw: &carry_yaw
   enabled: true
   coupled_axes: [false, false, true]
-  c: 0.15
+  c: 0.031
   level: velocity
-  stiffness_nm_per_rad: 105.0
+  stiffness_nm_per_rad: 510.0
   learn: true
 
 bimanual-carry-two-obstacles-torque:
@@ -377,9 +380,10 @@ bimanual-carry-two-obstacles-torque:
 # velocity level (Eq. 9), with the paper's gains c = 0.5 m/N, Q = 0.99, L = 1, at 200 Hz.
 # Changes from the paper's set-up, and why:
 # - The box is softer than press-box's: modulus 2.27e4 Pa instead of 1e6 Pa, about 1.0e3 N/m at
-#   the pad instead of 4.43e4 N/m (same size, top face still at 1.08 m), a soft cardboard box like
+#   the pad instead of 4.25e4 N/m (same size, top face still at 1.08 m), a soft cardboard box like
 #   the 1000 N/m box of NOTES' 1-DOF simulation. On the stiff box the loop with c = 0.5 never
-#   settled: the pad bounced (force spikes of 65-127 N, each lifting the DMP by millimetres
+#   settled (measured on the arm model before Drake's rotor inertia): the pad bounced (force
+#   spikes of 65-127 N, each lifting the DMP by millimetres
 #   through c F, the pad leaving the box and the attractor bringing it back) at 200, 500 and
 #   1000 Hz alike, and with c = 0.1 at 200 Hz too; check_gains passes all of these because it
 #   assumes that the arm tracks the DMP perfectly. With the soft box and c = 0.5 the force
@@ -387,7 +391,7 @@ bimanual-carry-two-obstacles-torque:
 # - settle_time_s: 1 s after the 15 s motion (the contact phase runs from 9.81 to 16 s).
 # Level: velocity; velocity_acceleration with c2 = 3 s gave the same peak forces (within 2 %
 # over 3 epochs), so the simpler scheme is kept. stiffness_n_per_m: the box (1.0e3 N/m) in series
-# with the arm (~4e3 N/m at the pad), for the gain check only.
+# with the arm (5.5e3 N/m at the pad), for the gain check only.
 _soft_box: &soft_box
   size_xyz_m: [0.3, 0.3, 0.2]
   mass_kg: 1.0
@@ -403,7 +407,7 @@ _contact_coupling: &contact_coupling
   coupled_axes: [false, false, true]
   c: 0.5
   level: velocity
-  stiffness_n_per_m: 800
+  stiffness_n_per_m: 850
 
 # Fig. 3: F_d = 0, 10 epochs; target: the epoch-10 peak force at most 25 % of epoch 1's.
 contact-box:

@@ -31,9 +31,9 @@ SHORT = (f"{{task: {{settle_time_s: 0.3, arms: {{left: {{motion: {SHORT_MOTION}}
 # The paper's 0.5 m rise past the obstacles in 5 s instead of 20 s. The avoidance term enters
 # tau zdot in proportion to the velocity, so the path's deflection scales with gamma / tau:
 # gamma = 2e4 s * 5 / 20 keeps the deflection of the 20 s run. c and the ILC gains are the
-# scenarios' own. The peak bar forces of its first four epochs (measured 38.54, 16.58, 7.34,
-# 3.44 N; two obstacles 33.57, 12.91, 5.13, 2.10 N) are within 1-8 % of the full runs' (README:
-# 38.86, 17.01, 7.66, 3.63 N; 34.00, 13.34, 5.42, 2.28 N).
+# scenarios' own. The peak bar forces of its first four epochs (measured 94.42, 41.94, 19.18,
+# 9.23 N; two obstacles 82.97, 32.24, 12.69, 4.92 N) are within 1-6 % of the full runs' (README:
+# 95.23, 43.05, 20.04, 9.78 N; 84.03, 33.21, 13.28, 5.21 N).
 FAST_MOTION = "motion: {duration_s: 5.0}, obstacle_avoidance: {gamma: 5000}"
 FAST = (f"{{task: {{settle_time_s: 0.3, arms: {{left: {{{FAST_MOTION}}}, "
         f"right: {{{FAST_MOTION}}}}}}}}}")
@@ -176,7 +176,7 @@ def test_a_short_two_obstacle_epoch_records_the_carry_figures(two_obstacles_run)
     (record,) = records
     assert set(record["obstacle_clearance_m"]) == {"ball", "foam"}
     assert record["min_obstacle_clearance_m"] == min(record["obstacle_clearance_m"].values())
-    # The follower's grip comes closest to its foam (measured 30.1 mm); the leader's ball, 0.15 m
+    # The follower's grip comes closest to its foam (measured 26.8 mm); the leader's ball, 0.15 m
     # above the top of this short path, stays further away (91 mm in bimanual-carry).
     assert 0.0 < record["obstacle_clearance_m"]["foam"] < record["obstacle_clearance_m"]["ball"]
     saved = read_summary(out)["epochs"][0]
@@ -185,7 +185,7 @@ def test_a_short_two_obstacle_epoch_records_the_carry_figures(two_obstacles_run)
         arrays = {key: data[key] for key in data.files}
     # The headline figures recomputed from the saved wrenches: the axial force is the mean of
     # the two wrists' forces along the line between the grips (compression +), the torque the
-    # mean of their torques about z. Measured 17.1 N and 5.07 N m.
+    # mean of their torques about z. Measured 41.5 N and 23.7 N m.
     gap = arrays["left.measured_position_m"] - arrays["right.measured_position_m"]
     unit = gap / np.linalg.norm(gap, axis=1)[:, None]
     axial = 0.5 * np.einsum("ij,ij->i",
@@ -194,8 +194,7 @@ def test_a_short_two_obstacle_epoch_records_the_carry_figures(two_obstacles_run)
     assert record["peak_bar_force_N"] == pytest.approx(np.abs(axial).max(), rel=1e-9)
     assert record["peak_torque_Nm"] == pytest.approx(np.abs(torque).max(), rel=1e-9)
     assert record["peak_bar_force_N"] > 10.0
-    # The follower's detour turns the bar about z: measured 5.07 N m (0.89 N m in
-    # bimanual-carry, without the foam).
+    # The follower's detour turns the bar about z: measured 23.7 N m.
     assert record["peak_torque_Nm"] > 2.0
     # Newton along the rigid bar: the two wrists' forces along it add up to minus the mass
     # beyond the sensors (the 1 kg bar and the two 0.5 kg grips) times its acceleration along
@@ -236,15 +235,15 @@ def fast_run(request, tmp_path_factory):
 def test_the_follower_learns_to_carry_the_bar_without_squeezing_it(fast_run):
     name, out, records = fast_run
     peaks = [record["peak_bar_force_N"] for record in records]
-    # The peak force along the bar falls in every epoch (measured 38.54, 16.58, 7.34, 3.44 N;
+    # The peak force along the bar falls in every epoch (measured 94.42, 41.94, 19.18, 9.23 N;
     # two obstacles 33.57, 12.91, 5.13, 2.10 N): the follower's ILC learns the leader's detour.
-    # Epoch 4 / epoch 1 measured 0.089 and 0.063; the paper's target is 0.25 in epoch 7, here
+    # Epoch 4 / epoch 1 measured 0.098 and 0.059; the paper's target is 0.25 in epoch 7, here
     # at most 0.15 already in epoch 4.
     assert all(later < earlier for earlier, later in pairwise(peaks)), peaks
     assert peaks[-1] <= 0.15 * peaks[0], peaks
-    assert peaks[0] > 20.0  # epoch 1 really squeezes the bar (measured 38.5 / 33.6 N)
+    assert peaks[0] > 20.0  # epoch 1 really squeezes the bar (measured 94.4 / 83.0 N)
     # Every epoch passes its obstacles without touching them (smallest clearance measured
-    # 19.7 and 16.0 mm) and close by (at most 29.6 and 16.9 mm): the 0.5 m rise reaches them.
+    # 19.9 and 14.5 mm) and close by (at most 29.8 and 15.3 mm): the 0.5 m rise reaches them.
     for record in records:
         assert 0.0 < record["min_obstacle_clearance_m"] < 0.04, record["epoch"]
     summary, _ = results.read_results(out)
@@ -279,8 +278,8 @@ def test_demo_runs_the_carry_with_meshcat_and_leaves_figure_and_replays(tmp_path
 
 
 # The FAST run with the grips' yaw coupling at the same c / tau as the 20 s scenario's
-# (0.15 rad/(N m) * 5 s / 20 s).
-TORQUE_FAST_ARM = f"{FAST_MOTION}, orientation_coupling: {{c: 0.0375}}"
+# (0.031 rad/(N m) * 5 s / 20 s).
+TORQUE_FAST_ARM = f"{FAST_MOTION}, orientation_coupling: {{c: 0.00775}}"
 TORQUE_FAST = (f"{{task: {{settle_time_s: 0.3, arms: {{left: {{{TORQUE_FAST_ARM}}}, "
                f"right: {{{TORQUE_FAST_ARM}}}}}}}}}")
 
@@ -290,8 +289,8 @@ def test_the_grips_yaw_coupling_learns_the_torque_about_z_away(tmp_path):
     records = run_experiment(scenario, FAST_EPOCHS, tmp_path, quiet=True, scenario_name=TORQUE)
     torques = [record["peak_torque_Nm"] for record in records]
     forces = [record["peak_bar_force_N"] for record in records]
-    # Measured 3.716, 2.839, 2.246, 1.809 N m (without the yaw coupling the two-obstacle carry
-    # keeps 4.6 N m in every epoch) and bar forces 29.54, 10.64, 4.59, 2.53 N.
+    # Measured 17.63, 13.56, 10.77, 8.70 N m (without the yaw coupling the two-obstacle carry
+    # keeps about 20 N m in every epoch) and bar forces 72.52, 26.26, 11.25, 6.17 N.
     assert all(later < earlier for earlier, later in pairwise(torques)), torques
     assert torques[-1] <= 0.6 * torques[0], torques
     assert all(later < earlier for earlier, later in pairwise(forces)), forces
@@ -308,10 +307,10 @@ def test_the_grips_yaw_coupling_learns_the_torque_about_z_away(tmp_path):
     assert f"peak torque about z of epoch {FAST_EPOCHS} over epoch 1's" in description
     assert met is False  # 4 of its 7 epochs
     # The grips' orientation: the rigid bar turns both grips alike, by the bar's own yaw (from
-    # the grip positions; measured 2.70, 2.67, 2.68, 2.70 deg, the grips' FK orientations agree
+    # the grip positions; measured 2.56, 2.56, 2.59, 2.63 deg, the grips' FK orientations agree
     # to 0.0005 deg), in every epoch; what the learning changes is the turn the joint command
-    # asks for, which grows towards it (measured left 1.32, 1.85, 2.13, 2.30 deg, right 0.35,
-    # 0.46, 0.83, 1.17 deg): the gap the torque comes from closes.
+    # asks for, which grows towards it (measured left 1.09, 1.60, 1.89, 2.09 deg, right 0.23,
+    # 0.60, 0.97, 1.30 deg): the gap the torque comes from closes.
     for record in records:
         for arm in ("left", "right"):
             measured = record["carry_arms"][arm]["peak_grip_turn_z_deg"]

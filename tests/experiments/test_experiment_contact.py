@@ -199,8 +199,8 @@ def test_short_epoch_rms_error_is_that_of_the_measured_force(short_run):
     desired = 4.0 if name == "contact-force" else 0.0
     expected = np.sqrt(np.mean((force[in_phase] - desired) ** 2))
     assert record["contact_rms_force_error_N"] == pytest.approx(expected, rel=1e-9)
-    # Unlearned, the feedback alone leaves a large error: measured 7.78 N (contact-box) and
-    # 7.43 N (contact-force), far above contact-force's 0.5 N target.
+    # Unlearned, the feedback alone leaves a large error: measured 7.90 N (contact-box) and
+    # 7.55 N (contact-force), far above contact-force's 0.5 N target.
     assert record["contact_rms_force_error_N"] > 2.0
 
 
@@ -220,17 +220,17 @@ def test_short_epoch_figures_are_drawn_from_the_result_folder(short_run, capsys,
 def test_contact_box_peak_force_falls_every_epoch(short_runs):
     out, records = short_runs("contact-box")
     peaks = [record["contact_peak_force_N"] for record in records]
-    # Measured 9.85, 5.21, 4.01, 3.70 N: the ILC lowers the peak in every epoch (an ILC that
-    # learned nothing would repeat epoch 1's 9.85 N).
+    # Measured 10.01, 5.26, 4.04, 3.75 N: the ILC lowers the peak in every epoch (an ILC that
+    # learned nothing would repeat epoch 1's 10.01 N).
     assert all(later < earlier for earlier, later in pairwise(peaks)), peaks
-    # Epoch 4 / epoch 1 measured 0.376 (the full run, 15 s: 0.20 after 4 epochs): at most 0.5.
+    # Epoch 4 / epoch 1 measured 0.375 (the full run, 15 s: 0.20 after 4 epochs): at most 0.5.
     assert peaks[-1] <= 0.5 * peaks[0], peaks
     # The pad stays on the box top: the deepest point of epoch 4 measured 1.5 mm below it, less
-    # than epoch 1's 8.4 mm.
+    # than epoch 1's 8.6 mm.
     assert records[-1]["contact_penetration_m"] < 0.5 * records[0]["contact_penetration_m"]
     summary, _ = results.read_results(out)
     ((ratio, text, met),) = analysis_contact.evaluate(summary).values()
-    # Fewer epochs than the target's 10: epoch 4 is judged, and not met (its 0.376 is also
+    # Fewer epochs than the target's 10: epoch 4 is judged, and not met (its 0.375 is also
     # above the 0.25 target).
     assert ratio == pytest.approx(peaks[-1] / peaks[0]) and "epoch 4" in text
     assert met is False
@@ -239,11 +239,11 @@ def test_contact_box_peak_force_falls_every_epoch(short_runs):
 def test_contact_force_rms_error_falls_below_half_a_newton(short_runs):
     out, records = short_runs("contact-force")
     errors = [record["contact_rms_force_error_N"] for record in records]
-    # Measured 7.43, 1.08, 0.376, 0.311 N: falling in every epoch, epoch 4 at 4 % of epoch 1.
+    # Measured 7.55, 1.02, 0.371, 0.313 N: falling in every epoch, epoch 4 at 4 % of epoch 1.
     assert all(later < earlier for earlier, later in pairwise(errors)), errors
     assert errors[-1] <= 0.1 * errors[0], errors
-    # Epoch 4's error is under the paper's 0.5 N (measured 0.311 N) and its mean force close
-    # to F_d = 4 N (measured 4.11 N; epoch 1: 11.1 N).
+    # Epoch 4's error is under the paper's 0.5 N (measured 0.313 N) and its mean force close
+    # to F_d = 4 N (measured 4.11 N; epoch 1: 11.3 N).
     assert errors[-1] < 0.5
     assert records[-1]["contact_mean_force_N"] == pytest.approx(4.0, abs=0.25)
     summary, _ = results.read_results(out)

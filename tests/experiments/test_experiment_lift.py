@@ -24,8 +24,8 @@ SHORT_LIFT = (
 SHORT_HEIGHT_DIFFERENCE_M = 0.04
 # bimanual-lift with the paper's via points, goals (0.2 m apart in z, 0.14 m in x) and gains, only
 # faster: the grasp in 0.8 s instead of 1 s, the lift in 1.6 s instead of 5 s, 0.2 s to settle. Its
-# final differences (31.0, 5.4, 1.4, 0.59, 0.43 mm in z) match those of the full 7 s run
-# (README: 30.9, 5.4, 1.4, 0.58, 0.42 mm) to 0.1 mm.
+# final differences (31.5, 5.3, 1.2, 0.53, 0.42 mm in z) match those of the full 7 s run
+# (README: 31.4, 5.3, 1.2, 0.52, 0.40 mm) to 0.1 mm.
 FAST_LIFT = (
     "{task: {settle_time_s: 0.2, arms: {"
     "left: {motion: {via_time_s: 0.8, duration_s: 2.4}}, "
@@ -200,16 +200,16 @@ def test_the_lift_learns_a_common_height_and_meets_its_target_on_epoch_five(fast
     assert len(records) == target
     heights = [abs(record["final_height_difference_m"]) for record in records]
     forwards = [abs(record["final_forward_difference_m"]) for record in records]
-    # Measured |z| 31.0, 5.41, 1.41, 0.59, 0.43 mm and |x| 21.7, 3.81, 1.00, 0.42, 0.30 mm: both
+    # Measured |z| 31.5, 5.31, 1.22, 0.53, 0.42 mm and |x| 22.0, 3.74, 0.87, 0.38, 0.30 mm: both
     # shrink in every epoch.
     assert all(later < earlier for earlier, later in pairwise(heights)), heights
     assert all(later < earlier for earlier, later in pairwise(forwards)), forwards
-    # Epoch 1 (feedback only) misses the 1 cm target: 31.0 mm (0.16 of the 0.2 m, as
-    # beta_z / (beta_z + 2 c k) predicts); epoch 5 is under 1 mm in both (0.43 / 0.30 mm).
+    # Epoch 1 (feedback only) misses the 1 cm target: 31.5 mm (0.16 of the 0.2 m, as
+    # beta_z / (beta_z + 2 c k) predicts); epoch 5 is under 1 mm in both (0.42 / 0.30 mm).
     assert heights[0] > 2.0 * analysis_lift.HEIGHT_DIFFERENCE_TARGET_M
     assert max(heights[-1], forwards[-1]) < 0.001
     # The box is held in every epoch: never dropped, slip at most 0.11 mm (measured), lifted
-    # 0.145 m with the hands in every epoch; its tilt falls from 5.93 to 0.14 deg.
+    # 0.148 m with the hands in every epoch; its tilt falls from 6.06 to 0.10 deg.
     for record in records:
         assert record["object_dropped"] is False
         assert record["max_object_slip_m"] < 0.001
@@ -230,7 +230,7 @@ def test_the_lift_learns_a_common_height_and_meets_its_target_on_epoch_five(fast
     assert reached == pytest.approx(max(heights[-1], forwards[-1]))
     assert f"epoch {target} of {target}" in description and "in no epoch" in description
     # Judged before its target epoch the same run is not met, though epoch 4 is within every
-    # target already (measured 0.59 / 0.42 mm, 0.16 deg).
+    # target already (measured 0.53 / 0.38 mm, 0.12 deg).
     early = {**summary, "epochs": summary["epochs"][:target - 1]}
     assert analysis_lift.evaluate(early)["bimanual-lift"][2] is False
     first = {**summary, "epochs": summary["epochs"][:1]}

@@ -14,8 +14,9 @@ from coupled_dmp.experiments.cli import main
 from coupled_dmp.station import results
 
 SCENARIO = "contact-short"
-#: A 1.5 s motion into the box: each point's epoch takes about a second.
-BASE = "{task: {settle_time_s: 0.2, arms: {left: {motion: {duration_s: 1.5}}}}}"
+#: A 2 s motion into the box: each point's epoch takes about a second (in 1.5 s the arm meets the
+#: box so fast that the force passes task.safety.max_force_n and the epoch stops as blown up).
+BASE = "{task: {settle_time_s: 0.2, arms: {left: {motion: {duration_s: 2.0}}}}}"
 AXES = [sweep.SweepAxis("task.arms.left.coupling.c", ("0.005", "0.01"))]
 EPOCHS = 2
 

@@ -142,7 +142,7 @@ def test_plan_resolves_starts_goals_and_orientation_from_the_initial_pose():
     ("contact-short", "task: {arms: {left: {motion: {orientation_rpy_deg: [180, 0, 0]}}}}",
      r"orientation_rpy_deg must lie within 2\.0 deg"),
     ("contact-short", "task: {arms: {left: {coupling: {c: 0.5}}}}",
-     r"task\.arms\.left\.coupling: c=0\.5 with k=4000\.0.* too large for dt=0\.005"),
+     r"task\.arms\.left\.coupling: c=0\.5 with k=4900\.0.* too large for dt=0\.005"),
     ("contact-short", "task: {arms: {left: {motion: {displacement_m: [1.2, 0, -0.28]}}}}",
      (r"task\.arms\.left\.motion: the DMP path .* left arm: \d+ of 13 path points are out "
       r"of reach")),
@@ -202,8 +202,8 @@ def _hold_bar_epoch(out_dir, follower):
     """One epoch of the hold-bar station: the leader (left, lf = 0) rises 3 cm and moves 2 cm
     to +y, away from the follower, in 1 s; the follower (right) rises 3 cm, its coupling and
     ILC given by ``follower`` (YAML). Returns the record and the epoch's arrays."""
-    leader_coupling = ("{mode: measured_force, coupled_axes: [false, true, false], c: 0.005,"
-                       " stiffness_n_per_m: 1000, leader_follower: 0.0}")
+    leader_coupling = ("{mode: measured_force, coupled_axes: [false, true, false], c: 0.002,"
+                       " stiffness_n_per_m: 4000, leader_follower: 0.0}")
     overrides = (
         "{controller_rate_hz: 100, task: {settle_time_s: 0.1, arms: {"
         "left: {motion: {displacement_m: [0, 0.02, 0.03], duration_s: 1.0},"
@@ -217,10 +217,10 @@ def _hold_bar_epoch(out_dir, follower):
 
 
 def test_measured_force_along_a_held_bar_couples_the_follower(tmp_path):
-    c = 0.005
+    c = 0.002
     record, coupled = _hold_bar_epoch(
         tmp_path / "coupled", "coupling: {mode: measured_force, coupled_axes: [false, true,"
-        f" false], c: {c}, stiffness_n_per_m: 1000}}, ilc: {{enabled: true}}")
+        f" false], c: {c}, stiffness_n_per_m: 4000}}, ilc: {{enabled: true}}")
     _, uncoupled = _hold_bar_epoch(tmp_path / "uncoupled",
                                    "coupling: {mode: none}, ilc: {enabled: false}")
     assert record["peak_force_N"] > 1.0  # the bar's weight, at least
@@ -229,18 +229,18 @@ def test_measured_force_along_a_held_bar_couples_the_follower(tmp_path):
     np.testing.assert_array_equal(error[:, 1], force[:, 1])
     assert not np.any(error[:, [0, 2]])
     assert not np.any(coupled["left.velocity_coupling_m"])  # the leader
-    # The leader pulls the bar away: the follower measures up to 20 N along y (34 N uncoupled),
-    # and its coupling is c times that force (the ILC's learned term is zero in epoch 1), on y
-    # only: measured up to 0.10 m.
+    # The leader pulls the bar away: the follower measures up to 45.6 N along y (73.3 N
+    # uncoupled), and its coupling is c times that force (the ILC's learned term is zero in
+    # epoch 1), on y only: measured up to 0.091 m.
     velocity_coupling = coupled["right.velocity_coupling_m"]
     assert not np.any(coupled["right.learned_coupling_m"])
     np.testing.assert_allclose(velocity_coupling[:, 1], c * force[:, 1], rtol=1e-12, atol=1e-15)
     assert not np.any(velocity_coupling[:, [0, 2]])
     assert velocity_coupling[:, 1].max() > 0.05
-    # So the follower's DMP moves towards the leader along y (measured 8.2 mm by the end; 0 with
-    # no coupling), its grip with it (measured 14.1 mm against 10.0 mm uncoupled, where only the
-    # arm's compliance lets the bar drag it), and the bar is pulled less (measured 20.0 N
-    # against 34.1 N).
+    # So the follower's DMP moves towards the leader along y (measured 7.5 mm by the end; 0 with
+    # no coupling), its grip with it (measured 13.7 mm against 10.0 mm uncoupled, where only the
+    # arm's compliance lets the bar drag it), and the bar is pulled less (measured 45.6 N
+    # against 73.3 N).
     shift = coupled["right.desired_position_m"][-1] - coupled["right.desired_position_m"][0]
     assert shift[1] > 0.005
     assert not np.any(uncoupled["right.desired_position_m"][:, 1]

@@ -1,0 +1,52 @@
+"""Print each arm's Cartesian stiffness at its tool tip in a named scenario's initial posture.
+
+Run: ``python tools/arm_stiffness.py [SCENARIO ...]`` (after ``pip install -e .``; default
+``press-box``, ``bimanual-lift`` and ``bimanual-carry``). The station's joint controller is an
+inverse-dynamics controller, so a static external force at the tool is held by joint torques
+kp M(q) dq (the integral term, ki = 1 1/s^3, takes seconds to add to that): the Cartesian
+compliance is J (kp M)^-1 J^T, with M the controller plant's mass matrix and J the tool tip's
+translational Jacobian (world frame), and the stiffness along each world axis is the inverse of
+its diagonal (N/m).
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+from pydrake.multibody.tree import JacobianWrtVariable
+
+from coupled_dmp.station.scenario import gain_vector, load_scenario
+from coupled_dmp.station.station import make_controller_plant, tool_model_name
+
+
+def tool_stiffness(scenario_name: str) -> dict[str, np.ndarray]:
+    """Per arm of the scenario: stiffness along world x, y, z at the tool tip (N/m)."""
+    scenario = load_scenario(scenario_name)
+    stiffness = {}
+    for arm_name, arm in scenario.arms.items():
+        plant = make_controller_plant(arm_name, arm)
+        context = plant.CreateDefaultContext()
+        plant.SetPositions(context, arm.initial_positions_rad)
+        tip = plant.GetFrameByName("tool_tip",
+                                   plant.GetModelInstanceByName(tool_model_name(arm_name)))
+        jacobian = plant.CalcJacobianTranslationalVelocity(
+            context, JacobianWrtVariable.kV, tip, np.zeros(3), plant.world_frame(),
+            plant.world_frame())
+        joint_stiffness = np.diag(gain_vector(arm.kp, f"arms.{arm_name}.kp")) @ (
+            plant.CalcMassMatrix(context))
+        compliance = jacobian @ np.linalg.solve(joint_stiffness, jacobian.T)
+        stiffness[arm_name] = 1.0 / np.diag(compliance)
+    return stiffness
+
+
+def main(names: list[str]) -> None:
+    """Prints one line per arm."""
+    for name in names or ["press-box", "bimanual-lift", "bimanual-carry"]:
+        for arm, values in tool_stiffness(name).items():
+            print(f"{name} {arm}: stiffness at the tool tip along world x, y, z "
+                  f"{values[0]:.3g}, {values[1]:.3g}, {values[2]:.3g} N/m")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
