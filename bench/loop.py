@@ -1,8 +1,10 @@
 """Wall time per simulated second of the full closed loop against the station alone, same scene.
 
-Run: ``python bench/loop.py [--repeats 3] [--rates 200,1000] [--scenes contact,free-air]``
-(after ``pip install -e .``; or ``python -m bench.loop`` from the repository root). Not part of
-the tests.
+Run: ``python bench/loop.py [--repeats 3] [--rates 200,1000] [--scenes contact,free-air]
+[--json]`` (after ``pip install -e .``; or ``python -m bench.loop`` from the repository root).
+Not part of the tests. With ``--json`` the only output, on stdout, is one JSON object mapping
+each scene to ``{rate in Hz: loop / station wall-time ratio over the whole epoch}``, e.g.
+``{"contact": {"200": 1.98}, "free-air": {"200": 4.2}}``.
 
 For each scene and controller rate, in one process:
 
@@ -32,6 +34,7 @@ loop built from these systems costs, a floor under the ``contact`` ratio.
 from __future__ import annotations
 
 import argparse
+import json
 import time
 
 import numpy as np
@@ -53,7 +56,8 @@ SCENES: dict[str, tuple[str, str | None]] = {
                                            "ilc: {enabled: false}}}}}"),
     "free-air": ("bimanual-spring-short", None),
 }
-TARGET_RATIO = {"contact": 1.3}
+#: Largest loop / station ratio wanted per scene (the hardware-ready issue's targets).
+TARGET_RATIO = {"contact": 1.3, "free-air": 1.8}
 #: A wrist force above this (N) marks the start of the contact stretch.
 CONTACT_FORCE_N = 1.0
 
@@ -161,13 +165,24 @@ def main() -> None:
                         help="comma-separated controller rates (Hz); default the scenarios' own")
     parser.add_argument("--scenes", default=",".join(SCENES),
                         help="comma-separated subset of " + ",".join(SCENES))
+    parser.add_argument("--json", action="store_true",
+                        help="print only a JSON object {scene: {rate_hz: ratio}}")
     args = parser.parse_args()
+    if args.repeats < 1:
+        parser.error(f"--repeats must be at least 1, got {args.repeats}")
     scenes = [scene.strip() for scene in args.scenes.split(",") if scene.strip()]
     for scene in scenes:
         if scene not in SCENES:
             parser.error(f"unknown scene {scene!r}; known: {', '.join(SCENES)}")
-    rates = [float(rate) for rate in args.rates.split(",") if rate.strip()] or [None]
-    print(f"{'scene':17s} {'rate Hz':>7s} {'sim s':>6s} {'station s/s':>11s} {'loop s/s':>9s} "
+    try:
+        rates = [float(rate) for rate in args.rates.split(",") if rate.strip()] or [None]
+    except ValueError:
+        parser.error(f"--rates must be comma-separated numbers (Hz), got {args.rates!r}")
+    if any(rate is not None and not rate > 0.0 for rate in rates):
+        parser.error(f"--rates must be positive (Hz), got {args.rates!r}")
+    ratios: dict[str, dict[str, float]] = {}
+    if not args.json:
+        print(f"{'scene':17s} {'rate Hz':>7s} {'sim s':>6s} {'station s/s':>11s} {'loop s/s':>9s} "
           f"{'ratio':>6s} {'cpu ratio':>9s} {'in contact from':>15s} {'ratio there':>11s} "
           f"{'target':>6s}")
     with threadpool_limits(limits=1, user_api="blas"):
@@ -175,6 +190,9 @@ def main() -> None:
             for rate in rates:
                 result = measure(scene, rate, args.repeats)
                 ratio = result["loop_wall"] / result["station_wall"]
+                ratios.setdefault(scene, {})[f"{result['rate_hz']:.0f}"] = round(ratio, 3)
+                if args.json:
+                    continue
                 cpu_ratio = result["loop_cpu"] / result["station_cpu"]
                 target = TARGET_RATIO.get(scene)
                 verdict = "" if target is None else (
@@ -187,6 +205,8 @@ def main() -> None:
                 print(f"{scene:17s} {result['rate_hz']:7.0f} {result['duration_s']:6.2f} "
                       f"{result['station_wall']:11.3f} {result['loop_wall']:9.3f} "
                       f"{ratio:5.2f}x {cpu_ratio:8.2f}x {contact} {verdict}", flush=True)
+    if args.json:
+        print(json.dumps(ratios))
 
 
 if __name__ == "__main__":
