@@ -16,6 +16,10 @@ Per epoch (:func:`epoch_metrics`, from the arrays of ``epoch_NNN.npz``):
   world, from the right grip to the left one: the line through the two measured grip positions,
   see :func:`bar_axes`). The two wrists' readings along the axis differ by the mass beyond the
   sensors (bar and grips) times its acceleration along it; their mean difference cancels that.
+- ``true_peak_bar_force_N``: the same from the physical forces on the two grips
+  (``<arm>.true_force_n``, from the plant: the bar's pull through its weld joint and weld
+  constraint, without sensor noise or the grips' inertia); None for result folders written
+  before it was logged. The targets are judged on it when every epoch has it.
 - ``peak_torque_Nm``: the largest |torque about world z|, the mean of the two wrists' z torques
   (``<arm>.wrist_torque_nm[:, 2]``, about each tool_tip, N m): the bar turning about the
   vertical axis against the orientation both arms hold.
@@ -387,7 +391,14 @@ def epoch_metrics(scenario: Scenario, arrays: dict[str, np.ndarray]) -> dict[str
     peak_force, peak_force_time = _peak(axial, times)
     peak_torque, peak_torque_time = _peak(torque, times)
     yaw = np.degrees(np.arctan2(-axes[:, 0], axes[:, 1]))
+    true_keys = (f"{left}.true_force_n", f"{right}.true_force_n")
+    true_peak = None
+    if all(key in arrays for key in true_keys):
+        true_axial = 0.5 * (np.einsum("ij,ij->i", arrays[true_keys[0]], axes)
+                            - np.einsum("ij,ij->i", arrays[true_keys[1]], axes))
+        true_peak = _peak(true_axial, times)[0]
     metrics: dict[str, Any] = {
+        "true_peak_bar_force_N": true_peak,
         "peak_bar_force_N": peak_force,
         "peak_bar_force_time_s": peak_force_time,
         "rms_bar_force_N": float(np.sqrt(np.mean(axial**2))) if axial.size else 0.0,
@@ -442,7 +453,8 @@ def evaluate(summary: dict[str, Any]) -> dict[str, tuple[float | bool, str, bool
 
     Returns ``{scenario name: (ratio, description, met)}``: ``ratio`` the peak bar force of
     epoch ``TARGET_EPOCH`` (or of the last epoch, if fewer ran) over that of epoch 1; met when
-    ``TARGET_EPOCH`` epochs ran, the ratio is at most ``FORCE_RATIO_TARGET`` and no epoch came
+    ``TARGET_EPOCH`` epochs ran, the ratio (of ``true_peak_bar_force_N`` when every epoch has it,
+    else of the sensors' ``peak_bar_force_N``) is at most ``FORCE_RATIO_TARGET`` and no epoch came
     closer than 0 m to an obstacle, and for ``TORQUE_TARGET_SCENARIOS`` also the peak torque
     about z of that epoch at most ``TORQUE_RATIO_TARGET`` of epoch 1's. The description gives
     the forces, the clearance and the torque about z of every epoch.
@@ -453,16 +465,21 @@ def evaluate(summary: dict[str, Any]) -> dict[str, tuple[float | bool, str, bool
         return {name: (False, "no completed epoch", False)}
     by_epoch = {int(record["epoch"]): record for record in records}
     last = by_epoch.get(TARGET_EPOCH, records[-1])
-    first_force = float(by_epoch.get(1, records[0])["peak_bar_force_N"])
-    last_force = float(last["peak_bar_force_N"])
+    true = all(record.get("true_peak_bar_force_N") is not None for record in records)
+    key, source = ("true_peak_bar_force_N", "true force") if true else ("peak_bar_force_N",
+                                                                        "wrist sensors")
+    first_force = float(by_epoch.get(1, records[0])[key])
+    last_force = float(last[key])
     ratio = last_force / first_force if first_force > 0.0 else math.inf
     clearances = [float(record["min_obstacle_clearance_m"]) for record in records
                   if "min_obstacle_clearance_m" in record]
     lowest = min(clearances) if clearances else math.inf
     torques = ", ".join(f"{float(record['peak_torque_Nm']):.2f}" for record in records)
     description = (
-        f"peak force along the bar of epoch {last['epoch']} over epoch 1's ({last_force:.2f} N "
-        f"/ {first_force:.2f} N; smallest obstacle clearance over {len(records)} epochs "
+        f"peak force along the bar ({source}) of epoch {last['epoch']} over epoch 1's "
+        f"({last_force:.2f} N / {first_force:.2f} N; wrist sensors "
+        f"{float(last['peak_bar_force_N']):.2f} N / "
+        f"{float(by_epoch.get(1, records[0])['peak_bar_force_N']):.2f} N; smallest obstacle clearance over {len(records)} epochs "
         f"{1000.0 * lowest:.1f} mm; peak torque about z per epoch [{torques}] N m)")
     met = (int(last["epoch"]) >= TARGET_EPOCH and ratio <= FORCE_RATIO_TARGET
            and lowest > 0.0)
@@ -644,6 +661,10 @@ def draw_figures(out_dir: Path, summary: dict[str, Any],
     peaks = figure.add_subplot(grid[2, 0])
     peaks.plot(numbers, [float(np.abs(force).max()) for force, _ in series], "o-",
                color=_LEADER_COLOUR, label="peak |axial force| (N)")
+    true_peaks = [record.get("true_peak_bar_force_N") for record in records]
+    if true_peaks and all(value is not None for value in true_peaks):
+        peaks.plot(numbers[:len(true_peaks)], true_peaks, "o--", color=_LEADER_COLOUR, alpha=0.6,
+                   label="peak |axial force|, true force (N)")
     peaks.plot(numbers, [float(np.abs(torque).max()) for _, torque in series], "s-",
                color=_FOLLOWER_COLOUR, label="peak |torque about z| (N m)")
     if len(series) >= 1:
@@ -666,10 +687,13 @@ def draw_figures(out_dir: Path, summary: dict[str, Any],
         clearance.legend(fontsize=7)
     headline = ""
     if records and "peak_bar_force_N" in records[0]:
-        ratio = evaluate(summary)[name][0]
-        headline = (f": peak bar force {records[0]['peak_bar_force_N']:.1f} N (epoch 1) -> "
-                    f"{records[-1]['peak_bar_force_N']:.2f} N (epoch {records[-1]['epoch']}), "
-                    f"{100 * ratio:.1f} %")
+        key = ("true_peak_bar_force_N"
+               if all(record.get("true_peak_bar_force_N") is not None for record in records)
+               else "peak_bar_force_N")
+        first, last = float(records[0][key]), float(records[-1][key])
+        headline = (f": peak bar force{' (true)' if key.startswith('true') else ''} "
+                    f"{first:.1f} N (epoch 1) -> {last:.2f} N (epoch {records[-1]['epoch']}), "
+                    f"{100 * last / first:.1f} %")
     avoiding = ", ".join(_scenario_arms_with_avoidance(scenario)) or "none"
     figure.suptitle(f"{name}{headline}; obstacle avoidance: {avoiding}")
     paths = [save_figure(figure, Path(out_dir) / f"{name}.png")]

@@ -188,7 +188,12 @@ def epoch_metrics(scenario: Scenario, arrays: dict[str, np.ndarray]) -> dict[str
     - ``contact_mean_force_N``, ``contact_desired_force_N``: mean F and mean F_d over it;
     - ``contact_final_force_N``: F at the last sample;
     - ``contact_box_top_m`` and ``contact_penetration_m``: the box top below the tool and the
-      deepest measured tool position below it (>= 0; None without a box below, or off z).
+      deepest measured tool position below it (>= 0; None without a box below, or off z);
+    - ``contact_true_peak_force_N``, ``contact_true_mean_force_N``,
+      ``contact_true_rms_force_error_N``: the peak over the epoch, and the mean and the RMS error
+      (against the same F_d) over the contact phase, of the physical force on the tool
+      (``<arm>.true_force_n``, from the plant: no sensor noise, bias or tool inertia); None when
+      the arrays hold no true force (result folders written before it was logged).
     """
     arm, axis = contact_arm(scenario)
     times = np.asarray(arrays["time_s"], dtype=float)
@@ -209,6 +214,20 @@ def epoch_metrics(scenario: Scenario, arrays: dict[str, np.ndarray]) -> dict[str
     def mean(values: np.ndarray) -> float | None:
         return float(values.mean()) if values.size else None
 
+    true_key = f"{arm}.true_force_n"
+    true_figures: dict[str, float | None] = dict.fromkeys(
+        ("contact_true_peak_force_N", "contact_true_mean_force_N",
+         "contact_true_rms_force_error_N"))
+    if true_key in arrays and force.size:
+        true_force = np.asarray(arrays[true_key], dtype=float)[:, axis]
+        true_error = true_force - (force - error)
+        true_figures = {
+            "contact_true_peak_force_N": float(np.abs(true_force).max()),
+            "contact_true_mean_force_N": mean(true_force[in_phase]),
+            "contact_true_rms_force_error_N": (float(np.sqrt(np.mean(true_error[in_phase] ** 2)))
+                                               if in_phase.any() else None),
+        }
+
     return {
         "contact_axis": _AXIS_NAMES[axis],
         "contact_phase_start_s": phase_start,
@@ -223,6 +242,7 @@ def epoch_metrics(scenario: Scenario, arrays: dict[str, np.ndarray]) -> dict[str
         "contact_final_force_N": float(force[-1]) if force.size else None,
         "contact_box_top_m": top,
         "contact_penetration_m": penetration,
+        **true_figures,
     }
 
 
@@ -248,7 +268,9 @@ def evaluate(summary: dict[str, Any]) -> dict[str, tuple[float | bool, str, bool
     ``contact-box``: the peak contact force of epoch ``PEAK_RATIO_EPOCH`` over epoch 1's (met
     when at most ``PEAK_RATIO_TARGET``); ``contact-force``: the contact-phase RMS force error of
     epoch ``RMS_EPOCH`` (N; met when below ``RMS_TARGET_N``). With fewer epochs the last one is
-    reported and the target is not met.
+    reported and the target is not met. Both are judged on the true force (``contact_true_*``,
+    from the plant), and on the sensor's figures only for result folders that hold no true
+    force (written before it was logged); the description says which.
     """
     name = summary.get("scenario_name")
     if name not in TARGETS:
@@ -256,18 +278,23 @@ def evaluate(summary: dict[str, Any]) -> dict[str, tuple[float | bool, str, bool
     records = list(summary.get("epochs", []))
     if not records:
         return {name: (0.0, "no completed epoch", False)}
+    true = all(record.get("contact_true_peak_force_N") is not None for record in records)
+    prefix, source = ("contact_true_", "true force") if true else ("contact_", "wrist sensor")
     if name == "contact-box":
         epoch = min(PEAK_RATIO_EPOCH, len(records))
-        first = _metric(records, 1, "contact_peak_force_N")
-        last = _metric(records, epoch, "contact_peak_force_N")
+        first = _metric(records, 1, f"{prefix}peak_force_N")
+        last = _metric(records, epoch, f"{prefix}peak_force_N")
         ratio = last / first if first > 0.0 else math.inf
-        description = (f"peak contact force of epoch {epoch} over epoch 1's ({last:.3f} N / "
-                       f"{first:.3f} N)")
+        description = (f"peak contact force ({source}) of epoch {epoch} over epoch 1's "
+                       f"({last:.3f} N / {first:.3f} N; wrist sensor "
+                       f"{_metric(records, epoch, 'contact_peak_force_N'):.3f} N / "
+                       f"{_metric(records, 1, 'contact_peak_force_N'):.3f} N)")
         met = epoch == PEAK_RATIO_EPOCH and ratio <= PEAK_RATIO_TARGET
         return {name: (ratio if math.isfinite(ratio) else float(last), description, bool(met))}
     epoch = min(RMS_EPOCH, len(records))
-    rms = _metric(records, epoch, "contact_rms_force_error_N")
-    description = f"RMS force error over the contact phase of epoch {epoch} (N)"
+    rms = _metric(records, epoch, f"{prefix}rms_force_error_N")
+    description = (f"RMS force error over the contact phase of epoch {epoch} (N; {source}; "
+                   f"wrist sensor {_metric(records, epoch, 'contact_rms_force_error_N'):.3f} N)")
     return {name: (rms, description, bool(epoch == RMS_EPOCH and rms < RMS_TARGET_N))}
 
 
@@ -343,11 +370,17 @@ def draw_figures(out_dir: Path, summary: dict[str, Any],
              title="the same, around the contact")
     zoom.legend(fontsize=8)
     _epoch_curves(force_axes, times, forces, "measured force")
+    true_key = f"{arm}.true_force_n"
+    if true_key in epochs[-1]:
+        force_axes.plot(times[-1], np.asarray(epochs[-1][true_key], dtype=float)[:, axis],
+                        color="tab:green", lw=1.0, alpha=0.8,
+                        label=f"true force, epoch {len(epochs)} (plant)")
     force_axes.plot(times[-1], desired_force, color="k", ls=":", lw=1.5, label="desired force")
     force_axes.axvline(phase_start, color="0.5", ls="--", lw=1.0)
     force_axes.set(xlim=(window_start, longest[-1]), xlabel="time t (s)",
                    ylabel=f"wrist force F_{axis_name} (N, environment on tool)",
-                   title="measured force per epoch (positive: the box pushes the pad up)")
+                   title="measured force per epoch, true force of the last (positive: the box "
+                         "pushes the pad up)")
     force_axes.legend(fontsize=8)
     paths = [save_figure(figure, out / f"{name}.png")]
 
@@ -361,6 +394,13 @@ def draw_figures(out_dir: Path, summary: dict[str, Any],
                   color=EPOCH_COLOUR, label="peak contact force |F| (N)")
     top_axes.plot(numbers, [np.nan if e is None else e for e in errors], "s-",
                   color="tab:purple", label="RMS force error over the contact phase (N)")
+    true_peaks = [record.get("contact_true_peak_force_N") for record in records]
+    true_errors = [record.get("contact_true_rms_force_error_N") for record in records]
+    if any(value is not None for value in true_peaks + true_errors):
+        top_axes.plot(numbers, [np.nan if p is None else p for p in true_peaks], "o--",
+                      color=EPOCH_COLOUR, alpha=0.6, label="the same, true force (plant)")
+        top_axes.plot(numbers, [np.nan if e is None else e for e in true_errors], "s--",
+                      color="tab:purple", alpha=0.6, label="the same, true force (plant)")
     if peaks and peaks[0] and not with_force:
         top_axes.axhline(PEAK_RATIO_TARGET * peaks[0], color=EPOCH_COLOUR, ls=":", lw=1.0,
                          label=f"{PEAK_RATIO_TARGET:.0%} of epoch 1's peak (contact-box target)")

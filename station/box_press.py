@@ -46,6 +46,7 @@ class PressRecord:
         penetration_m: depth of the pad's face below the box's top face at rest (negative: gap).
         wrist_force_n: vertical force the environment applies to the pad, from the wrist sensor.
         contact_force_n: the same from the plant's contact results (sum over the tool's contacts).
+        true_force_n: the same from the station's ``<arm>.true_force`` (Newton on the tool).
         box_top_rest_m: height of the box's top face at rest, before contact.
     """
 
@@ -53,6 +54,7 @@ class PressRecord:
     penetration_m: np.ndarray
     wrist_force_n: np.ndarray
     contact_force_n: np.ndarray
+    true_force_n: np.ndarray
     box_top_rest_m: float
 
 
@@ -117,7 +119,8 @@ def press_box(
     X_WBox = plant.EvalBodyPoseInWorld(plant_context, box_body)
     box_top_rest_m = float(X_WBox.translation()[2] + box.size_xyz_m[2] / 2.0)
 
-    times, depths, wrist, contact = [], [], [], []
+    true_port = station.GetOutputPort(f"{arm_name}.true_force")
+    times, depths, wrist, contact, true = [], [], [], [], []
     n_samples = int(round(ramp_s / sample_period_s))
     for k in range(1, n_samples + 1):
         simulator.AdvanceTo(hold_s + k * sample_period_s)
@@ -126,8 +129,9 @@ def press_box(
         wrist.append(wrench_port.Eval(station_context)[FORCE_W_Z])
         contact.append(contact_force_on_body(
             plant, inspector, results_port.Eval(station_context), tool_body)[2])
+        true.append(true_port.Eval(station_context)[2])
     return PressRecord(np.array(times), np.array(depths), np.array(wrist), np.array(contact),
-                       box_top_rest_m)
+                       np.array(true), box_top_rest_m)
 
 
 def fit_stiffness(record: PressRecord, fit_range_n: tuple[float, float] = (5.0, 35.0)

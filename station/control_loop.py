@@ -53,7 +53,8 @@ from coupled_dmp.station.task import ArmPlan, plan_task
 #: phase x; desired tool position y (m, world); measured arm state [q (rad), v (rad/s)];
 #: wrist wrench [torque_W, force_W, torque_T, force_T] (N m, N) as the coupling read it;
 #: couplings C_v, C_a (m); force error e = F - F_d (N, world, zero on uncoupled axes); learned
-#: coupling F_c (m); joint command sent to the station (rad).
+#: coupling F_c (m); joint command sent to the station (rad); the physical force on the tool
+#: from everything but the arm (N, world; the station's ``<arm>.true_force``, at the sample).
 LOG_LAYOUT: tuple[tuple[str, int], ...] = (
     ("phase", 1),
     ("desired_position", 3),
@@ -64,6 +65,7 @@ LOG_LAYOUT: tuple[tuple[str, int], ...] = (
     ("force_error", 3),
     ("learned_coupling", 3),
     ("joint_command", NUM_ARM_JOINTS),
+    ("true_force", 3),
 )
 
 
@@ -267,7 +269,7 @@ class LoopParts:
 
 
 def split_log(data: np.ndarray) -> dict[str, np.ndarray]:
-    """Split rows of a log of ``LOG_LAYOUT`` (shape (n, 49)) into its named signals."""
+    """Split rows of a log of ``LOG_LAYOUT`` (shape (n, 52)) into its named signals."""
     signals = {}
     for name, rows in LOG_SLICES.items():
         block = data[:, rows]
@@ -447,6 +449,7 @@ def _add_arm_loop(
         *coupling_outputs,
         zeros if ilc is None else ilc.GetOutputPort("learned_coupling"),
         command,
+        station.GetOutputPort(f"{name}.true_force"),
     ]
     for index, source in enumerate(sources):
         builder.Connect(source, mux.get_input_port(index))

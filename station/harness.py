@@ -81,6 +81,16 @@ def _spring_pair(scenario: Scenario) -> tuple[str, str, np.ndarray, np.ndarray] 
     return None
 
 
+def _peak_norm(vectors: np.ndarray) -> float:
+    """Largest Euclidean norm of the rows of ``vectors`` (n, 3); 0 for none."""
+    return float(np.linalg.norm(vectors, axis=1).max(initial=0.0))
+
+
+def _rms_norm(vectors: np.ndarray) -> float:
+    """RMS over the rows of ``vectors`` (n, 3) of their Euclidean norms; 0 for none."""
+    return float(np.sqrt(np.mean(np.sum(vectors**2, axis=1)))) if len(vectors) else 0.0
+
+
 def epoch_record(scenario: Scenario, epoch: int, sim_time_s: float, wall_time_s: float,
                  sensor_seed: int, times: np.ndarray,
                  signals: dict[str, dict[str, np.ndarray]]) -> dict[str, Any]:
@@ -88,19 +98,32 @@ def epoch_record(scenario: Scenario, epoch: int, sim_time_s: float, wall_time_s:
 
     ``peak_force_N``: largest wrist force magnitude of any arm; ``rms_force_error_N``: the
     largest, over the coupled arms, RMS over the epoch of |e| (e = F - F_d on the coupled axes;
-    0 without coupling). Per arm (``arms``): the same two, ``final_position_m`` (measured) and
-    ``max_tracking_error_rad``. With a virtual spring: ``max_distance_error_m`` and
+    0 without coupling). ``true_peak_force_N`` and ``true_rms_force_error_N``: the same from the
+    physical force on the tool (``true_force``, from the plant: no noise, bias, sampling or tool
+    inertia), with F_d as the coupling used it; for a virtual spring, whose error is the spring's
+    force and reads no sensor, the true error is the logged one. Per arm (``arms``): the same
+    four, ``final_position_m`` (measured) and ``max_tracking_error_rad``. With a virtual spring: ``max_distance_error_m`` and
     ``rms_distance_error_m`` (|p - p_other - d_d| on its coupled axes, measured positions) and
     ``final_distance_error_m`` (per axis).
     """
     arms: dict[str, Any] = {}
     for arm, arm_signals in signals.items():
-        force = np.linalg.norm(arm_signals["wrench"][:, FORCE_W], axis=1)
-        error = np.linalg.norm(arm_signals["force_error"], axis=1)
+        measured = arm_signals["wrench"][:, FORCE_W]
+        error = arm_signals["force_error"]
+        true_force = arm_signals["true_force"]
+        task = scenario.task.arms.get(arm)
+        if task is not None and task.coupling.mode in ("environment", "measured_force"):
+            # e = F - F_d on the coupled axes (zero elsewhere): F_d = F - e there.
+            axes = np.asarray(task.coupling.coupled_axes, dtype=bool)
+            true_error = np.where(axes, true_force - (measured - error), 0.0)
+        else:
+            true_error = error
         tracking = np.abs(arm_signals["state"][:, :NUM_ARM_JOINTS] - arm_signals["joint_command"])
         arms[arm] = {
-            "peak_force_N": float(force.max(initial=0.0)),
-            "rms_force_error_N": float(np.sqrt(np.mean(error**2))) if error.size else 0.0,
+            "peak_force_N": _peak_norm(measured),
+            "rms_force_error_N": _rms_norm(error),
+            "true_peak_force_N": _peak_norm(true_force),
+            "true_rms_force_error_N": _rms_norm(true_error),
             "final_position_m": arm_signals["measured_position"][-1].tolist(),
             "max_tracking_error_rad": float(tracking.max(initial=0.0)),
         }
@@ -112,6 +135,9 @@ def epoch_record(scenario: Scenario, epoch: int, sim_time_s: float, wall_time_s:
         "peak_force_N": max(entry["peak_force_N"] for entry in arms.values()),
         "rms_force_error_N": max((arms[arm]["rms_force_error_N"] for arm in coupled),
                                  default=0.0),
+        "true_peak_force_N": max(entry["true_peak_force_N"] for entry in arms.values()),
+        "true_rms_force_error_N": max((arms[arm]["true_rms_force_error_N"] for arm in coupled),
+                                      default=0.0),
         "sensor_seed": int(sensor_seed),
         "samples": int(times.size),
         "arms": arms,

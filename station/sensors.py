@@ -12,6 +12,15 @@ Output per arm, ``<arm>.wrench`` (12): ``[torque_W (N m), force_W (N), torque_T 
 and in the tool frame T. Inertial forces of the tool when it accelerates are read too, as on a real
 sensor. ``<arm>.tool_pose`` (abstract ``RigidTransform``) is ``X_WT``.
 
+``<arm>.true_force`` (3, N, world) is the physical force everything but the arm applies to the
+tool, from the plant alone: Newton on the tool body, ``F = m (a_Bcm - g) - F_arm``, with the
+weld's reaction ``F_arm`` (the arm's force on the tool) and the centre of mass's acceleration
+from the plant's body accelerations and velocities. It is the sum of the contact forces on the
+tool (contact results) and of the force of a held object through its weld joint or constraint;
+it carries no noise, bias or sampling, and not the tool's inertia that the sensor reads. It needs
+the inputs ``body_spatial_accelerations`` and ``body_spatial_velocities`` (the plant's), which
+nothing else reads.
+
 Timing: with ``sample_rate_hz = 0`` the wrench is computed when it is evaluated (no per-step cost
 when nobody reads it); the noise sample is indexed by the plant step ``floor(t / time_step)``.
 With a rate ``r > 0`` a periodic discrete update samples it at t = k / r and holds it. After
@@ -35,7 +44,7 @@ from operator import add, mul
 import numpy as np
 from pydrake.common.value import AbstractValue, Value
 from pydrake.math import RigidTransform
-from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.math import SpatialAcceleration, SpatialForce, SpatialVelocity
 from pydrake.systems.framework import (
     BasicVector,
     Context,
@@ -144,6 +153,10 @@ class WristSensors(LeafSystem):
             "reaction_forces", Value[list[SpatialForce]]([]))
         self._poses_port = self.DeclareAbstractInputPort(
             "body_poses", Value[list[RigidTransform]]([]))
+        self._accelerations_port = self.DeclareAbstractInputPort(
+            "body_spatial_accelerations", Value[list[SpatialAcceleration]]([]))
+        self._velocities_port = self.DeclareAbstractInputPort(
+            "body_spatial_velocities", Value[list[SpatialVelocity]]([]))
         self._seed_index = self.DeclareNumericParameter(BasicVector([float(seed)]))
         inputs = {self.input_port_ticket(self._reaction_port.get_index()),
                   self.input_port_ticket(self._poses_port.get_index())}
@@ -162,6 +175,14 @@ class WristSensors(LeafSystem):
                     lambda context, output, i=index: output.SetFromVector(
                         self._measure(context, i)),
                     prerequisites_of_calc=prerequisites)
+        true_inputs = inputs | {self.input_port_ticket(self._accelerations_port.get_index()),
+                                self.input_port_ticket(self._velocities_port.get_index())}
+        for index, spec in enumerate(self._specs):
+            self.DeclareVectorOutputPort(
+                f"{spec.arm_name}.true_force", 3,
+                lambda context, output, i=index: output.SetFromVector(
+                    self.true_force(context, i)),
+                prerequisites_of_calc=true_inputs)
         poses_ticket = {self.input_port_ticket(self._poses_port.get_index())}
         for index, spec in enumerate(self._specs):
             self.DeclareAbstractOutputPort(
@@ -174,6 +195,26 @@ class WristSensors(LeafSystem):
     def set_seed(self, context: Context, seed: int) -> None:
         """Sets the noise seed in this system's ``context`` (its own, not the root's)."""
         context.get_mutable_numeric_parameter(self._seed_index).SetAtIndex(0, float(seed))
+
+    def true_force(self, context: Context, arm_index: int) -> np.ndarray:
+        """The physical force (N, world) on the tool from everything but the arm, now (see the
+        module docstring); zero before the plant's first step, as the wrench."""
+        spec = self._specs[arm_index]
+        coeffs = self._reaction_port.Eval(context)[spec.joint_index].get_coeffs()
+        if not np.any(coeffs):
+            return np.zeros(3)
+        X_WB = self._poses_port.Eval(context)[spec.body_index]
+        R_WB = X_WB.rotation().matrix()
+        X_WJc = X_WB @ spec.X_BJc
+        force_arm_W = X_WJc.rotation().matrix() @ coeffs[3:]
+        acceleration = self._accelerations_port.Eval(context)[spec.body_index]
+        velocity = self._velocities_port.Eval(context)[spec.body_index]
+        p_BoBcm_W = R_WB @ np.asarray(spec.p_BoBcm_B, dtype=float)
+        omega = velocity.rotational()
+        a_Bcm_W = (acceleration.translational()
+                   + np.cross(acceleration.rotational(), p_BoBcm_W)
+                   + np.cross(omega, np.cross(omega, p_BoBcm_W)))
+        return spec.mass_kg * a_Bcm_W - self._weights_W[arm_index] - force_arm_W
 
     def true_wrench(self, context: Context, arm_index: int) -> np.ndarray:
         """Noise- and bias-free wrench [torque_W, force_W, torque_T, force_T] now (N m, N)."""

@@ -406,7 +406,13 @@ def make_station_parts(scenario: Scenario, meshcat: Meshcat | None = None) -> St
     builder.Connect(plant.get_reaction_forces_output_port(),
                     sensors.GetInputPort("reaction_forces"))
     builder.Connect(plant.get_body_poses_output_port(), sensors.GetInputPort("body_poses"))
+    builder.Connect(plant.get_body_spatial_accelerations_output_port(),
+                    sensors.GetInputPort("body_spatial_accelerations"))
+    builder.Connect(plant.get_body_spatial_velocities_output_port(),
+                    sensors.GetInputPort("body_spatial_velocities"))
     for spec in specs:
+        builder.ExportOutput(sensors.GetOutputPort(f"{spec.arm_name}.true_force"),
+                             f"{spec.arm_name}.true_force")
         builder.ExportOutput(sensors.GetOutputPort(f"{spec.arm_name}.tool_pose"),
                              f"{spec.arm_name}.tool_pose")
         builder.ExportOutput(sensors.GetOutputPort(f"{spec.arm_name}.wrench"),

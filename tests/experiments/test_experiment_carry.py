@@ -147,6 +147,21 @@ def test_evaluate_compares_epoch_seven_with_epoch_one():
     assert set(analysis_carry.TARGETS) == {CARRY, TWO_OBSTACLES, TORQUE}
 
 
+def test_evaluate_judges_the_true_bar_force_when_every_epoch_has_it():
+    summary = _summary([20.0, 10.0, 6.0, 4.0, 3.0, 2.0, 1.0])
+    for record, true in zip(summary["epochs"], [20.0, 12.0, 9.0, 8.0, 7.0, 6.0, 6.0],
+                            strict=True):
+        record["true_peak_bar_force_N"] = true
+    ratio, description, met = analysis_carry.evaluate(summary)[CARRY]
+    # The true force's 30 % misses the target although the sensors' 5 % would meet it.
+    assert ratio == pytest.approx(0.3) and not met
+    assert "(true force)" in description and "wrist sensors 1.00 N / 20.00 N" in description
+    # A folder from before the true force was logged is judged on the sensors, and says so.
+    summary["epochs"][3]["true_peak_bar_force_N"] = None
+    ratio, description, met = analysis_carry.evaluate(summary)[CARRY]
+    assert ratio == pytest.approx(0.05) and met and "(wrist sensors)" in description
+
+
 def test_evaluate_of_the_torque_carry_also_needs_the_torque_to_fall():
     forces = [20.0, 10.0, 6.0, 4.0, 3.0, 2.0, 1.0]
     summary = {"scenario_name": TORQUE, "epochs": [
@@ -248,7 +263,11 @@ def test_the_follower_learns_to_carry_the_bar_without_squeezing_it(fast_run):
         assert 0.0 < record["min_obstacle_clearance_m"] < 0.04, record["epoch"]
     summary, _ = results.read_results(out)
     ratio, description, met = analysis_carry.evaluate(summary)[name]
-    assert ratio == pytest.approx(peaks[-1] / peaks[0])
+    # Judged on the true force on the grips, which is the sensors' but for their noise and the
+    # grips' inertia (measured within 0.1 % here).
+    true_peaks = [record["true_peak_bar_force_N"] for record in records]
+    assert ratio == pytest.approx(true_peaks[-1] / true_peaks[0])
+    np.testing.assert_allclose(true_peaks, peaks, rtol=0.02)
     assert f"epoch {FAST_EPOCHS} over epoch 1's" in description
     # Force ratio and clearance within the target, but 4 of its 7 epochs: not met.
     assert FAST_EPOCHS < analysis_carry.TARGET_EPOCH and met is False

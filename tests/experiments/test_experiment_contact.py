@@ -20,7 +20,8 @@ from coupled_dmp.experiments import contact as analysis_contact
 from coupled_dmp.experiments.cli import main
 from coupled_dmp.experiments.registry import run_experiment
 from coupled_dmp.station import results
-from coupled_dmp.station.scenario import load_scenario
+from coupled_dmp.station.results import read_summary
+from coupled_dmp.station.scenario import apply_overrides, load_scenario
 from coupled_dmp.station.task import plan_task
 
 SHORT_DURATION_S = 3.0
@@ -148,6 +149,20 @@ def test_evaluate_checks_the_target_epoch_and_ignores_other_scenarios():
     assert set(analysis_contact.TARGETS) == {"contact-box", "contact-force"}
 
 
+def test_evaluate_judges_the_true_force_when_every_epoch_has_it():
+    # The sensor's RMS error stays at its 0.6 N noise; the true force's falls to 0.3 N.
+    records = [{"epoch": i + 1, "contact_rms_force_error_N": 0.6,
+                "contact_true_rms_force_error_N": 0.3, "contact_true_peak_force_N": 5.0,
+                "contact_peak_force_N": 5.0} for i in range(9)]
+    ((value, text, met),) = analysis_contact.evaluate(
+        {"scenario_name": "contact-force", "epochs": records}).values()
+    assert value == 0.3 and met and "(N; true force; wrist sensor 0.600 N)" in text
+    records[0]["contact_true_peak_force_N"] = None  # a folder from before the true force
+    ((value, text, met),) = analysis_contact.evaluate(
+        {"scenario_name": "contact-force", "epochs": records}).values()
+    assert value == 0.6 and not met and "(N; wrist sensor;" in text
+
+
 # ---------------------------------------------------------------------- four short epochs each
 #: Epochs of each shortened run: enough to see the ILC learn, fewer than either target epoch.
 SHORT_EPOCHS = 4
@@ -204,6 +219,38 @@ def test_short_epoch_rms_error_is_that_of_the_measured_force(short_run):
     assert record["contact_rms_force_error_N"] > 2.0
 
 
+def test_short_epoch_records_the_true_contact_force_beside_the_sensors(short_run):
+    name, out, record = short_run
+    with np.load(out / "epoch_001.npz") as data:
+        true_force = data["left.true_force_n"][:, 2]
+    assert record["contact_true_peak_force_N"] == pytest.approx(np.abs(true_force).max())
+    # Without sensor noise the two agree over the contact phase (mean measured 7.80 against
+    # 7.75 N on contact-box); their peaks differ by the tool's inertia at the impact.
+    assert record["contact_true_mean_force_N"] == pytest.approx(record["contact_mean_force_N"],
+                                                                rel=0.05)
+    assert record["contact_true_rms_force_error_N"] > 2.0
+    assert record["true_peak_force_N"] >= record["contact_true_peak_force_N"]
+    assert record["arms"]["left"]["true_peak_force_N"] == record["true_peak_force_N"]
+
+
+def test_with_sensor_noise_the_true_force_shows_the_learning_the_sensor_hides(tmp_path):
+    scenario = load_scenario("contact-box", overrides_text=SHORT["contact-box"])
+    scenario = apply_overrides(scenario, "{sensor: {force_noise_std_n: 0.5, seed: 1}}")
+    records = run_experiment(scenario, SHORT_EPOCHS, tmp_path, quiet=True,
+                             scenario_name="contact-box")
+    sensor = [record["contact_rms_force_error_N"] for record in records]
+    true = [record["contact_true_rms_force_error_N"] for record in records]
+    # Measured RMS errors over the contact phase: sensor 7.94, 1.28, 0.76, 0.68 N, true 7.93,
+    # 1.26, 0.56, 0.52 N: once the force is small, the sensor's figure is mostly its own 0.5 N
+    # noise, and the true one is below it.
+    assert all(later < earlier for earlier, later in pairwise(true)), true
+    assert true[-1] < 0.85 * sensor[-1], (true, sensor)
+    assert sensor[-1] > 0.5
+    summary = read_summary(tmp_path)
+    assert summary["epochs"][-1]["true_rms_force_error_N"] < summary["epochs"][-1][
+        "rms_force_error_N"]
+
+
 def test_short_epoch_figures_are_drawn_from_the_result_folder(short_run, capsys,
                                                               assert_real_png):
     name, out, _ = short_run
@@ -230,9 +277,10 @@ def test_contact_box_peak_force_falls_every_epoch(short_runs):
     assert records[-1]["contact_penetration_m"] < 0.5 * records[0]["contact_penetration_m"]
     summary, _ = results.read_results(out)
     ((ratio, text, met),) = analysis_contact.evaluate(summary).values()
-    # Fewer epochs than the target's 10: epoch 4 is judged, and not met (its 0.375 is also
-    # above the 0.25 target).
-    assert ratio == pytest.approx(peaks[-1] / peaks[0]) and "epoch 4" in text
+    # Fewer epochs than the target's 10: epoch 4 is judged, on the true force, and not met.
+    true_peaks = [record["contact_true_peak_force_N"] for record in records]
+    assert ratio == pytest.approx(true_peaks[-1] / true_peaks[0]) and "epoch 4" in text
+    assert "(true force)" in text
     assert met is False
 
 
@@ -248,6 +296,8 @@ def test_contact_force_rms_error_falls_below_half_a_newton(short_runs):
     assert records[-1]["contact_mean_force_N"] == pytest.approx(4.0, abs=0.25)
     summary, _ = results.read_results(out)
     ((value, text, met),) = analysis_contact.evaluate(summary).values()
-    # Below 0.5 N, but in epoch 4 of the target's 9: not met.
-    assert value == pytest.approx(errors[-1]) and "epoch 4" in text
+    # Judged on the true force (measured 0.400 N in epoch 4, the impact's transients included):
+    # below 0.5 N, but in epoch 4 of the target's 9, so not met.
+    assert value == pytest.approx(records[-1]["contact_true_rms_force_error_N"])
+    assert value < 0.5 and "epoch 4" in text and "true force" in text
     assert met is False

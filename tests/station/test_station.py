@@ -264,6 +264,16 @@ def test_pressing_the_box_wrist_force_matches_the_contact_results(press_record):
                                press_record.contact_force_n[in_contact], rtol=0.02)
 
 
+def test_the_true_force_is_the_plants_contact_force_on_the_tool(press_record):
+    # Newton on the tool body (the weld's reaction, the tool's weight and the acceleration of
+    # its centre of mass) gives exactly the contact results' force on the tool: measured within
+    # 1.2e-5 N over the whole press (up to 82 N), where the wrist sensor, which reads the tool's
+    # inertia too, differs by up to 1.0 %.
+    np.testing.assert_allclose(press_record.true_force_n, press_record.contact_force_n,
+                               atol=1e-3)
+    assert np.abs(press_record.true_force_n).max() > 50.0
+
+
 def test_pressing_the_box_measures_the_documented_stiffness(press_record, repository):
     # The simulation is deterministic, so the fit repeats to round-off on one Drake build; 3 %
     # leaves room for other builds and solver versions (the IK start differs by ~1e-6 rad) while
