@@ -54,7 +54,7 @@ from coupled_dmp.station.task import ArmPlan, plan_task
 #: wrist wrench [torque_W, force_W, torque_T, force_T] (N m, N) as the coupling read it;
 #: couplings C_v, C_a (m); force error e = F - F_d (N, world, zero on uncoupled axes); learned
 #: coupling F_c (m); joint command sent to the station (rad); the physical force on the tool
-#: from everything but the arm (N, world; the station's ``<arm>.true_force``, at the sample).
+#: from everything but the arm (N, world; the station's ``<arm>.true_force``, held as the wrench).
 LOG_LAYOUT: tuple[tuple[str, int], ...] = (
     ("phase", 1),
     ("desired_position", 3),
@@ -300,7 +300,7 @@ class _StationSamples:
         self.holds: dict[str, ZeroOrderHold] = {}
 
     def port(self, port_name: str) -> OutputPort:
-        """The held ``port_name`` ("<arm>.wrench" or "<arm>.tool_pose")."""
+        """The held ``port_name`` ("<arm>.wrench", "<arm>.true_force" or "<arm>.tool_pose")."""
         hold = self.holds.get(port_name)
         if hold is None:
             source = self._station.GetOutputPort(port_name)
@@ -449,7 +449,7 @@ def _add_arm_loop(
         *coupling_outputs,
         zeros if ilc is None else ilc.GetOutputPort("learned_coupling"),
         command,
-        station.GetOutputPort(f"{name}.true_force"),
+        samples.port(f"{name}.true_force"),
     ]
     for index, source in enumerate(sources):
         builder.Connect(source, mux.get_input_port(index))

@@ -225,7 +225,7 @@ def test_short_epoch_records_the_true_contact_force_beside_the_sensors(short_run
         true_force = data["left.true_force_n"][:, 2]
     assert record["contact_true_peak_force_N"] == pytest.approx(np.abs(true_force).max())
     # Without sensor noise the two agree over the contact phase (mean measured 7.80 against
-    # 7.75 N on contact-box); their peaks differ by the tool's inertia at the impact.
+    # 7.75 N on contact-box); their peaks differ by the tool's inertia, which the sensor reads.
     assert record["contact_true_mean_force_N"] == pytest.approx(record["contact_mean_force_N"],
                                                                 rel=0.05)
     assert record["contact_true_rms_force_error_N"] > 2.0
