@@ -168,27 +168,25 @@ class WristSensors(LeafSystem):
             for index, spec in enumerate(self._specs):
                 self.DeclareStateOutputPort(f"{spec.arm_name}.wrench", DiscreteStateIndex(index))
         else:
-            prerequisites = inputs | {self.time_ticket(), self.all_parameters_ticket()}
-            for index, spec in enumerate(self._specs):
-                self.DeclareVectorOutputPort(
-                    f"{spec.arm_name}.wrench", 12,
-                    lambda context, output, i=index: output.SetFromVector(
-                        self._measure(context, i)),
-                    prerequisites_of_calc=prerequisites)
-        true_inputs = inputs | {self.input_port_ticket(self._accelerations_port.get_index()),
-                                self.input_port_ticket(self._velocities_port.get_index())}
-        for index, spec in enumerate(self._specs):
-            self.DeclareVectorOutputPort(
-                f"{spec.arm_name}.true_force", 3,
-                lambda context, output, i=index: output.SetFromVector(
-                    self.true_force(context, i)),
-                prerequisites_of_calc=true_inputs)
+            self._declare_per_arm("wrench", 12, self._measure,
+                                  inputs | {self.time_ticket(), self.all_parameters_ticket()})
+        self._declare_per_arm("true_force", 3, self.true_force, inputs | {
+            self.input_port_ticket(self._accelerations_port.get_index()),
+            self.input_port_ticket(self._velocities_port.get_index())})
         poses_ticket = {self.input_port_ticket(self._poses_port.get_index())}
         for index, spec in enumerate(self._specs):
             self.DeclareAbstractOutputPort(
                 f"{spec.arm_name}.tool_pose", lambda: AbstractValue.Make(RigidTransform()),
                 lambda context, output, i=index: output.set_value(self._tool_pose(context, i)),
                 prerequisites_of_calc=poses_ticket)
+
+    def _declare_per_arm(self, suffix: str, size: int, calc, prerequisites: set) -> None:
+        """One vector output port ``<arm>.<suffix>`` per arm, computed by ``calc(context, i)``."""
+        for index, spec in enumerate(self._specs):
+            self.DeclareVectorOutputPort(
+                f"{spec.arm_name}.{suffix}", size,
+                lambda context, output, i=index: output.SetFromVector(calc(context, i)),
+                prerequisites_of_calc=prerequisites)
 
     # --------------------------------------------------------------------------------------------
 
