@@ -37,8 +37,8 @@ Per epoch (:func:`epoch_metrics`, from the arrays of ``epoch_NNN.npz``):
   and the final turn of its grip about world z from the epoch's start (``peak_grip_turn_z_deg``,
   ``final_grip_turn_z_deg``, deg, see :func:`grip_turns`) and the largest turn its joint command
   asks for (``peak_commanded_turn_z_deg``; the rigid bar turns both grips alike, and the gap
-  between a grip's commanded and measured turn is what its wrist's torque about z comes from); ``peak_bar_yaw_deg`` (the bar's turn
-  about z from the y axis).
+  between a grip's commanded and measured turn is what its wrist's torque about z comes from);
+  ``peak_bar_yaw_deg`` (the bar's turn about z from the y axis).
 
 :func:`draw_figures` draws ``<scenario name>.png`` (Fig. 8's y-z view of the paths beside
 Fig. 10's 3-D view, the force along the bar and the torque per epoch) and, when an arm's
@@ -68,6 +68,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex, RigidBody
 from pydrake.systems.framework import Context, Diagram
 
+from coupled_dmp.controllers.orientation import rotation_vector_between
 from coupled_dmp.experiments.plotting import FINAL_COLOUR, save_figure
 from coupled_dmp.experiments.targets import EPOCHS
 from coupled_dmp.station.results import saved_scenario
@@ -285,11 +286,19 @@ def bar_force_and_torque(arrays: dict[str, np.ndarray], axes: np.ndarray,
         axes: the bar's axis (unit, world, from the ``right`` grip to the ``left`` one), (n, 3).
         left, right: the arms holding the bar's left and right grip.
     """
-    along_left = np.einsum("ij,ij->i", arrays[f"{left}.wrist_force_n"], axes)
-    along_right = np.einsum("ij,ij->i", arrays[f"{right}.wrist_force_n"], axes)
     torque = 0.5 * (arrays[f"{left}.wrist_torque_nm"][:, 2]
                     + arrays[f"{right}.wrist_torque_nm"][:, 2])
-    return 0.5 * (along_left - along_right), torque
+    return axial_force(arrays, axes, left, right), torque
+
+
+def axial_force(arrays: dict[str, np.ndarray], axes: np.ndarray, left: str = "left",
+                right: str = "right", force: str = "wrist_force_n") -> np.ndarray:
+    """The bar's axial force (N, compression positive) at every sample, shape (n,): the mean of
+    the two grips' forces along ``axes`` (see :func:`bar_force_and_torque`), from the arrays'
+    ``<arm>.<force>`` (``wrist_force_n``: the sensors; ``true_force_n``: the plant)."""
+    along_left = np.einsum("ij,ij->i", arrays[f"{left}.{force}"], axes)
+    along_right = np.einsum("ij,ij->i", arrays[f"{right}.{force}"], axes)
+    return 0.5 * (along_left - along_right)
 
 
 #: The logged joints :func:`grip_turns` reads, by what they are.
@@ -324,28 +333,14 @@ def grip_turns(scenario: Scenario, arrays: dict[str, np.ndarray],
         frame = plant.GetFrameByName("tool_tip",
                                      plant.GetModelInstanceByName(tool_model_name(arm)))
         plant.SetPositions(plant_context, instance, np.asarray(arrays[measured][0], dtype=float))
-        start = frame.CalcPoseInWorld(plant_context).rotation().matrix()
-        rotations = []
+        start = frame.CalcPoseInWorld(plant_context).rotation().ToQuaternion().wxyz()
+        quaternions = []
         for q in np.asarray(arrays[key], dtype=float):
             plant.SetPositions(plant_context, instance, q)
-            rotations.append(frame.CalcPoseInWorld(plant_context).rotation().matrix())
-        relative = np.einsum("nij,kj->nik", np.asarray(rotations), start)
-        turns[arm] = np.degrees(_rotation_vectors(relative)[:, 2])
+            quaternions.append(frame.CalcPoseInWorld(plant_context).rotation().ToQuaternion()
+                               .wxyz())
+        turns[arm] = np.degrees(rotation_vector_between(start, np.asarray(quaternions))[:, 2])
     return turns
-
-
-def _rotation_vectors(rotations: np.ndarray) -> np.ndarray:
-    """Rotation vectors (rad, axis times angle) of rotation matrices, shape (n, 3, 3) -> (n, 3);
-    angles below pi (the tool turns here stay far below that)."""
-    cosine = np.clip((np.trace(rotations, axis1=1, axis2=2) - 1.0) / 2.0, -1.0, 1.0)
-    angle = np.arccos(cosine)
-    skew = np.stack([rotations[:, 2, 1] - rotations[:, 1, 2],
-                     rotations[:, 0, 2] - rotations[:, 2, 0],
-                     rotations[:, 1, 0] - rotations[:, 0, 1]], axis=1)
-    sine = np.sin(angle)
-    # angle / (2 sin angle) -> 1/2 as the angle -> 0.
-    scale = np.where(sine > 1e-9, angle / np.maximum(2.0 * sine, 1e-300), 0.5)
-    return skew * scale[:, None]
 
 
 def _path_deviation(points: np.ndarray, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
@@ -394,9 +389,7 @@ def epoch_metrics(scenario: Scenario, arrays: dict[str, np.ndarray]) -> dict[str
     true_keys = (f"{left}.true_force_n", f"{right}.true_force_n")
     true_peak = None
     if all(key in arrays for key in true_keys):
-        true_axial = 0.5 * (np.einsum("ij,ij->i", arrays[true_keys[0]], axes)
-                            - np.einsum("ij,ij->i", arrays[true_keys[1]], axes))
-        true_peak = _peak(true_axial, times)[0]
+        true_peak = _peak(axial_force(arrays, axes, left, right, "true_force_n"), times)[0]
     metrics: dict[str, Any] = {
         "true_peak_bar_force_N": true_peak,
         "peak_bar_force_N": peak_force,
@@ -479,7 +472,8 @@ def evaluate(summary: dict[str, Any]) -> dict[str, tuple[float | bool, str, bool
         f"peak force along the bar ({source}) of epoch {last['epoch']} over epoch 1's "
         f"({last_force:.2f} N / {first_force:.2f} N; wrist sensors "
         f"{float(last['peak_bar_force_N']):.2f} N / "
-        f"{float(by_epoch.get(1, records[0])['peak_bar_force_N']):.2f} N; smallest obstacle clearance over {len(records)} epochs "
+        f"{float(by_epoch.get(1, records[0])['peak_bar_force_N']):.2f} N; smallest obstacle "
+        f"clearance over {len(records)} epochs "
         f"{1000.0 * lowest:.1f} mm; peak torque about z per epoch [{torques}] N m)")
     met = (int(last["epoch"]) >= TARGET_EPOCH and ratio <= FORCE_RATIO_TARGET
            and lowest > 0.0)

@@ -102,9 +102,9 @@ def epoch_record(scenario: Scenario, epoch: int, sim_time_s: float, wall_time_s:
     physical force on the tool (``true_force``, from the plant: no noise, bias, sampling or tool
     inertia), with F_d as the coupling used it; for a virtual spring, whose error is the spring's
     force and reads no sensor, the true error is the logged one. Per arm (``arms``): the same
-    four, ``final_position_m`` (measured) and ``max_tracking_error_rad``. With a virtual spring: ``max_distance_error_m`` and
-    ``rms_distance_error_m`` (|p - p_other - d_d| on its coupled axes, measured positions) and
-    ``final_distance_error_m`` (per axis).
+    four, ``final_position_m`` (measured) and ``max_tracking_error_rad``. With a virtual
+    spring: ``max_distance_error_m`` and ``rms_distance_error_m`` (|p - p_other - d_d| on its
+    coupled axes, measured positions) and ``final_distance_error_m`` (per axis).
     """
     arms: dict[str, Any] = {}
     for arm, arm_signals in signals.items():
