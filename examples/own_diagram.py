@@ -48,7 +48,8 @@ from coupled_dmp.station.station import contact_force_on_body
 ARM = "left"
 #: contact-short with contact-box's soft box and a shorter motion: 1.5 s down, 0.3 s to settle.
 OVERRIDES = ("{boxes: {box: {hydroelastic_modulus_pa: 2.27e+4}}, "
-             "task: {settle_time_s: 0.3, arms: {left: {motion: {duration_s: 1.5}}}}}")
+             "task: {settle_time_s: 0.3, arms: {left: {motion: {duration_s: 1.5}, "
+             "coupling: {stiffness_n_per_m: 1000}}}}}")
 
 
 class WristForceLogger(LeafSystem):

@@ -51,9 +51,11 @@ from coupled_dmp.station.task import demonstration, motion_goal
 
 #: A force along the coupled axis above this (N) counts as contact for ``contact_onset_s``.
 ONSET_FORCE_N = 0.1
-#: ``contact-box``: epoch whose peak force is compared with epoch 1's, and the largest ratio.
+#: ``contact-box`` (and ``contact-box-stiff``): epoch whose peak force is compared with epoch 1's,
+#: and the largest ratio; no epoch may peak above epoch 1.
 PEAK_RATIO_EPOCH = EPOCHS["contact-box"]
 PEAK_RATIO_TARGET = 0.25
+PEAK_RATIO_SCENARIOS = ("contact-box", "contact-box-stiff")
 #: ``contact-force``: epoch whose contact-phase RMS force error must stay below the target (N).
 RMS_EPOCH = EPOCHS["contact-force"]
 RMS_TARGET_N = 0.5
@@ -64,7 +66,10 @@ ZOOM_BEFORE_S = 1.5
 SWEEP_FIGURES = ("contact_peak_force_N", "contact_rms_force_error_N", "contact_final_force_N")
 TARGETS: dict[str, str] = {
     "contact-box": (f"peak contact force of epoch {PEAK_RATIO_EPOCH} at most "
-                    f"{PEAK_RATIO_TARGET:.0%} of epoch 1's (F_d = 0; Fig. 3)"),
+                    f"{PEAK_RATIO_TARGET:.0%} of epoch 1's, none above epoch 1's (F_d = 0; "
+                    "Fig. 3)"),
+    "contact-box-stiff": (f"as contact-box on the stiff box: epoch {PEAK_RATIO_EPOCH} at most "
+                          f"{PEAK_RATIO_TARGET:.0%} of epoch 1's peak, none above it"),
     "contact-force": (f"RMS force error over the contact phase of epoch {RMS_EPOCH} below "
                       f"{RMS_TARGET_N} N (F_d = 4 N once in contact; Fig. 5)"),
 }
@@ -265,8 +270,9 @@ def evaluate(summary: dict[str, Any]) -> dict[str, tuple[float | bool, str, bool
     """The target of the summary's scenario, if it is one of ``TARGETS``: {name: (figure
     reached, what it is, target met)}; empty for any other scenario.
 
-    ``contact-box``: the peak contact force of epoch ``PEAK_RATIO_EPOCH`` over epoch 1's (met
-    when at most ``PEAK_RATIO_TARGET``); ``contact-force``: the contact-phase RMS force error of
+    ``contact-box`` and ``contact-box-stiff``: the peak contact force of epoch
+    ``PEAK_RATIO_EPOCH`` over epoch 1's (met when at most ``PEAK_RATIO_TARGET`` and no epoch
+    peaks above epoch 1); ``contact-force``: the contact-phase RMS force error of
     epoch ``RMS_EPOCH`` (N; met when below ``RMS_TARGET_N``). With fewer epochs the last one is
     reported and the target is not met. Both are judged on the true force (``contact_true_*``,
     from the plant), and on the sensor's figures only for result folders that hold no true
@@ -280,16 +286,19 @@ def evaluate(summary: dict[str, Any]) -> dict[str, tuple[float | bool, str, bool
         return {name: (0.0, "no completed epoch", False)}
     true = all(record.get("contact_true_peak_force_N") is not None for record in records)
     prefix, source = ("contact_true_", "true force") if true else ("contact_", "wrist sensor")
-    if name == "contact-box":
+    if name in PEAK_RATIO_SCENARIOS:
         epoch = min(PEAK_RATIO_EPOCH, len(records))
         first = _metric(records, 1, f"{prefix}peak_force_N")
         last = _metric(records, epoch, f"{prefix}peak_force_N")
+        highest = max(_metric(records, index, f"{prefix}peak_force_N")
+                      for index in range(1, epoch + 1))
         ratio = last / first if first > 0.0 else math.inf
         description = (f"peak contact force ({source}) of epoch {epoch} over epoch 1's "
                        f"({last:.3f} N / {first:.3f} N; wrist sensor "
                        f"{_metric(records, epoch, 'contact_peak_force_N'):.3f} N / "
-                       f"{_metric(records, 1, 'contact_peak_force_N'):.3f} N)")
-        met = epoch == PEAK_RATIO_EPOCH and ratio <= PEAK_RATIO_TARGET
+                       f"{_metric(records, 1, 'contact_peak_force_N'):.3f} N; highest "
+                       f"{highest:.3f} N)")
+        met = epoch == PEAK_RATIO_EPOCH and ratio <= PEAK_RATIO_TARGET and highest <= first
         return {name: (ratio if math.isfinite(ratio) else float(last), description, bool(met))}
     epoch = min(RMS_EPOCH, len(records))
     rms = _metric(records, epoch, f"{prefix}rms_force_error_N")

@@ -33,6 +33,8 @@ PAPER_EXPERIMENTS: tuple[PaperExperiment, ...] = (
 EXTENDED_EXPERIMENTS: tuple[PaperExperiment, ...] = (
     PaperExperiment("bimanual-carry-two-obstacles-torque", 7,
                     "beyond Sec. IV-C: the grips' yaw coupled to the measured torque"),
+    PaperExperiment("contact-box-stiff", 10,
+                    "beyond Sec. IV-A: Fig. 3 on the stiff box, with the arm-aware gain check's c"),
 )
 
 #: Scenario name -> epochs of its experiment.

@@ -256,8 +256,9 @@ class CouplingConfig:
     level: str = "velocity"
     # Leader/follower factor lf in [0, 1] (Eqs. 18, 21): 1 adapts, 0 leads (never coupled).
     leader_follower: float = 1.0
-    # k (N/m): the virtual spring's (virtual_spring); for environment and measured_force the
-    # estimated stiffness from commanded tool position to measured force, for the gain check only.
+    # k (N/m), for the gain checks: the virtual spring's (virtual_spring); for environment the
+    # stiffness of what the tool presses, alone (the arm-aware check puts the arm in series);
+    # for measured_force the stiffness from commanded grip position to measured force.
     stiffness_n_per_m: float = 1000.0
     # virtual_spring: desired distance d_d = this tool's position - the other's (m, world).
     desired_distance_m: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])

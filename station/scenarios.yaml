@@ -111,9 +111,11 @@ squeeze-box:
 
 # The press-box station with a 3 s motion of the pad from 1.35 m down to 1.07 m, 1 cm below the
 # box's top face (1.08 m): force coupling on z with F_d = 0, learned over epochs (a short Fig. 3).
-# The pad meets the box at ~3 cm/s; the contact stiffness seen from the commanded position is
-# about 4.9e3 N/m (the arm's 5.5e3 N/m at the pad, tools/arm_stiffness.py, in series with the
-# box's 4.25e4 N/m).
+# The pad meets the box at ~3 cm/s. stiffness_n_per_m is the box's, 4.25e4 N/m under the pad
+# (tools/measure_box_stiffness.py); the arm (5.5e3 N/m at the pad, tools/arm_stiffness.py) is in
+# series with it. c = 0.008 m/N: the check with the arm in the loop (station/force_loop.py) gives
+# the force loop a damping ratio of 0.16 at 33 Hz; c = 0.01 gave 0.07, below the 0.1 it asks for,
+# and the loop is unstable from c = 0.0122 m/N.
 contact-short:
   <<: *press_box
   description: "left pad 1.35 -> 1.07 m in 3 s into the soft box (top 1.08 m), F_d = 0, ILC on z"
@@ -126,9 +128,9 @@ contact-short:
         coupling:
           mode: environment
           coupled_axes: [false, false, true]
-          c: 0.01
+          c: 0.008
           level: velocity
-          stiffness_n_per_m: 4900
+          stiffness_n_per_m: 42500
         ilc: {enabled: true}
 
 _spring_left: &spring_left
@@ -385,18 +387,26 @@ bimanual-carry-two-obstacles-torque:
 #   settled (measured on the arm model before Drake's rotor inertia): the pad bounced (force
 #   spikes of 65-127 N, each lifting the DMP by millimetres
 #   through c F, the pad leaving the box and the attractor bringing it back) at 200, 500 and
-#   1000 Hz alike, and with c = 0.1 at 200 Hz too; check_gains passes all of these because it
-#   assumes that the arm tracks the DMP perfectly. With the soft box and c = 0.5 the force
-#   settles at 200 Hz; 500 Hz and 1 kHz gave the same forces at 3-5x the wall time.
+#   1000 Hz alike, and with c = 0.1 at 200 Hz too. The check with the arm in the loop
+#   (station/force_loop.py) refuses these: on the stiff box it accepts c up to 0.046 m/N at 200
+#   Hz (contact-box-stiff). With the soft box and c = 0.5 the force settles at 200 Hz (damping
+#   ratio 0.25 at 47 Hz; unstable from c = 0.99); 500 Hz and 1 kHz gave the same forces at 3-5x
+#   the wall time.
+# - The box is frictionless. The hydroelastic box is a pressure field fixed to the box, so the pad,
+#   sunk 4 mm into it at 4 N, slides up and down along the walls of its own dent, and friction
+#   there (about 0.3 N at mu 0.9) is a Coulomb relay on the pad's vertical speed. With it the
+#   force rang at 33.4 Hz (0.25-0.34 N standard deviation) whatever c was; on a real box the dent's
+#   walls move with the pad. A press loads the pad's face along its normal only, so its friction
+#   does nothing else here. docs/contact_oscillation.md has the measurements.
 # - settle_time_s: 1 s after the 15 s motion (the contact phase runs from 9.81 to 16 s).
 # Level: velocity; velocity_acceleration with c2 = 3 s gave the same peak forces (within 2 %
-# over 3 epochs), so the simpler scheme is kept. stiffness_n_per_m: the box (1.0e3 N/m) in series
-# with the arm (5.5e3 N/m at the pad), for the gain check only.
+# over 3 epochs), so the simpler scheme is kept. stiffness_n_per_m: the box's, 1.0e3 N/m under
+# the pad, for the gain checks (the arm-aware one puts the arm in series).
 _soft_box: &soft_box
   size_xyz_m: [0.3, 0.3, 0.2]
   mass_kg: 1.0
   hydroelastic_modulus_pa: 2.27e+4
-  friction: 0.9
+  friction: 0.0
   pose: {xyz_m: [0.6, 0.4, 0.98], rpy_deg: [0.0, 0.0, 0.0]}
   fixed: true
 
@@ -407,7 +417,7 @@ _contact_coupling: &contact_coupling
   coupled_axes: [false, false, true]
   c: 0.5
   level: velocity
-  stiffness_n_per_m: 850
+  stiffness_n_per_m: 1000
 
 # Fig. 3: F_d = 0, 10 epochs; target: the epoch-10 peak force at most 25 % of epoch 1's.
 contact-box:
@@ -422,6 +432,28 @@ contact-box:
       left:
         motion: *contact_motion
         coupling: *contact_coupling
+        ilc: {enabled: true, q: 0.99, l: 1.0}
+
+# As contact-box on press-box's stiff box (modulus 1e6 Pa, 4.25e4 N/m under the pad), F_d = 0,
+# 10 epochs; target as contact-box. The check with the arm in the loop (station/force_loop.py)
+# accepts c up to 0.046 m/N here at 200 Hz (stable up to 0.060): c = 0.04 m/N, the damping ratio
+# of the force loop 0.15 at 33 Hz. The paper's c = 0.5 is refused (unstable: the pad bounced with
+# 65-127 N spikes). The DMP's attractor, 8 cm below the box's top at the end, then presses with
+# about beta_z (g - y) / c = 12.5 N until the ILC learns that offset away.
+contact-box-stiff:
+  <<: *press_box
+  description: "as contact-box on press-box's stiff box (4.25e4 N/m), F_d = 0, c = 0.04 (the arm-aware gain check's), ILC Q 0.99 L 1"
+  controller_rate_hz: 200
+  task:
+    analysis: contact
+    settle_time_s: 1.0
+    arms:
+      left:
+        motion: *contact_motion
+        coupling:
+          <<: *contact_coupling
+          c: 0.04
+          stiffness_n_per_m: 42500
         ilc: {enabled: true, q: 0.99, l: 1.0}
 
 # Fig. 5: as contact-box with F_d = 4 N (the box pushing the pad up) from 9.814 s on, the time the

@@ -12,7 +12,10 @@
   there), within ``START_TOLERANCE_M`` and ``ORIENTATION_TOLERANCE_DEG``;
 - the 3-DOF ``DMP`` fitted to the minimum-jerk demonstration from start to goal;
 - the gain check of the Appendix (``coupled_dmp.controllers.stability.check_gains``) for every
-  coupled arm, at the controller period;
+  coupled arm, at the controller period, and for an arm coupled to its environment the check
+  with the arm in the loop (``coupled_dmp.station.force_loop.check_arm_gains``, per coupled axis
+  at the posture of the DMP's goal), which also warns (``ContactRippleWarning``) when friction on
+  the pad's dent in a compliant box is predicted to make the force ring;
 - the reachability of the uncoupled DMP path with the fixed orientation
   (``coupled_dmp.station.kinematics.require_reachable`` on ``REACHABILITY_POINTS`` points and
   the goal).
@@ -23,7 +26,8 @@ Frames: positions are of the tool's ``tool_tip`` frame T in world W (m).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import warnings
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.math import RollPitchYaw, RotationMatrix
@@ -35,8 +39,18 @@ from coupled_dmp.controllers.coupling import level_c2
 from coupled_dmp.controllers.dmp import DMP, minimum_jerk, minimum_jerk_via
 from coupled_dmp.controllers.orientation import PoseDMP
 from coupled_dmp.controllers.stability import GainCheck, check_gains, check_rotational_gains
-from coupled_dmp.station.kinematics import require_reachable
-from coupled_dmp.station.scenario import ArmTaskConfig, MotionConfig, Scenario
+from coupled_dmp.station.force_loop import (
+    RIPPLE_WARNING_N,
+    ArmGainCheck,
+    ContactRippleWarning,
+    ForceLoop,
+    arm_axis,
+    check_arm_gains,
+    dent_wall_friction,
+    predicted_ripple,
+)
+from coupled_dmp.station.kinematics import require_reachable, solve_tool_ik
+from coupled_dmp.station.scenario import ArmTaskConfig, MotionConfig, Scenario, gain_vector
 from coupled_dmp.station.station import make_controller_plant, tool_model_name
 
 #: Sample rate of the minimum-jerk demonstrations the DMPs are fitted to (Hz).
@@ -65,6 +79,8 @@ class ArmPlan:
         orientation: the fixed tool orientation R_WT.
         dmp: the fitted 3-DOF DMP (``DMPSystem`` steps this object).
         gain_check: the passed ``check_gains`` result; None for an uncoupled arm or a leader.
+        arm_gain_checks: the passed ``check_arm_gains`` results, one per coupled axis, for an
+            arm coupled to its environment (else empty).
     """
 
     name: str
@@ -82,6 +98,7 @@ class ArmPlan:
     # orientation DMP holds ``orientation`` unless coupled) and the rotational gain check.
     pose_dmp: PoseDMP | None = None
     rotational_gain_check: GainCheck | None = None
+    arm_gain_checks: list[ArmGainCheck] = field(default_factory=list)
 
     @property
     def tool_frame_name(self) -> str:
@@ -131,13 +148,16 @@ def fit_motion_dmp(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray
 
 
 def plan_task(scenario: Scenario, label: str = "scenario",
-              check_reachability: bool = True) -> dict[str, ArmPlan]:
+              check_reachability: bool = True,
+              check_with_arm: bool = True) -> dict[str, ArmPlan]:
     """Resolve and check the task of ``scenario``; one plan per arm in ``scenario.task.arms``.
 
     Args:
         scenario: a valid scenario (as ``load_scenario`` returns it; not modified).
         label: the scenario's name, for error messages.
         check_reachability: also run the reachability check of the DMP paths (~0.1-0.3 s per arm).
+        check_with_arm: also run the gain check with the arm in the loop (and its ripple
+            warning); False only for probes that measure what it refuses.
 
     Raises:
         ValueError: a bad field (naming it and its value), gains that make the coupled loop
@@ -153,6 +173,17 @@ def plan_task(scenario: Scenario, label: str = "scenario",
         except ValueError as error:
             raise ValueError(f"scenario {label!r}: {error}") from error
     for arm_name, plan in plans.items():
+        coupling = plan.task.coupling
+        # With the arm in the loop first: where both refuse, its message names the real limit.
+        if (check_with_arm and coupling.mode == "environment"
+                and float(coupling.leader_follower) > 0.0):
+            try:
+                plan.arm_gain_checks = _check_arm_gains(scenario, arm_name, plan, label)
+            except ValueError as error:
+                raise ValueError(
+                    f"scenario {label!r}: task.arms.{arm_name}.coupling: {error} (check with the "
+                    "arm in the loop at the DMP goal's posture, k = "
+                    "coupling.stiffness_n_per_m)") from error
         try:
             plan.gain_check = _check_gains(scenario, arm_name, plan)
         except ValueError as error:
@@ -253,6 +284,79 @@ def _check_gains(scenario: Scenario, arm_name: str, plan: ArmPlan) -> GainCheck 
         motion.alpha_z, motion.beta_z, motion.duration_s, leader_follower * float(coupling.c),
         float(coupling.stiffness_n_per_m), c2, dt=1.0 / scenario.controller_rate_hz,
         scheme=coupling.level, coupled_pair=coupled_pair)
+
+
+_AXIS_NAMES = ("x", "y", "z")
+
+
+def _check_arm_gains(scenario: Scenario, arm_name: str, plan: ArmPlan,
+                     label: str) -> list[ArmGainCheck]:
+    """``check_arm_gains`` on every coupled axis of an arm coupled to its environment, and the
+    ripple warning; empty without a stiffness to check against."""
+    coupling = plan.task.coupling
+    stiffness = float(coupling.stiffness_n_per_m)
+    if stiffness <= 0.0:
+        return []
+    arm = scenario.arms[arm_name]
+    posture = solve_tool_ik(plan.controller_plant, plan.tool_frame, plan.goal_m,
+                            plan.orientation, plan.q0)
+    if posture is None:
+        posture = plan.q0
+    motion = plan.task.motion
+    c = float(coupling.leader_follower) * float(coupling.c)
+    checks = []
+    for index, coupled in enumerate(coupling.coupled_axes):
+        if not coupled:
+            continue
+        axis = np.eye(3)[index]
+        loop = ForceLoop(
+            arm_axis(plan.controller_plant, plan.tool_frame, posture, axis,
+                     gain_vector(arm.kp, f"arms.{arm_name}.kp"),
+                     gain_vector(arm.ki, f"arms.{arm_name}.ki"),
+                     gain_vector(arm.kd, f"arms.{arm_name}.kd")),
+            stiffness, motion.alpha_z, motion.beta_z, motion.duration_s,
+            1.0 / scenario.controller_rate_hz, scenario.plant_config.time_step, coupling.level,
+            level_c2(coupling.level, coupling.c2))
+        name = _AXIS_NAMES[index]
+        checks.append(check_arm_gains(loop, c, name))
+        _warn_about_ripple(scenario, arm_name, plan, loop, c, index, label)
+    return checks
+
+
+def _pressed_box(scenario: Scenario, point: np.ndarray):
+    """The box whose footprint (x, y) holds ``point``, or None."""
+    for box in scenario.boxes.values():
+        centre = np.asarray(box.pose.xyz_m, dtype=float)
+        half = 0.5 * np.asarray(box.size_xyz_m, dtype=float)
+        if np.all(np.abs(point[:2] - centre[:2]) <= half[:2]):
+            return box
+    return None
+
+
+def _warn_about_ripple(scenario: Scenario, arm_name: str, plan: ArmPlan, loop: ForceLoop,
+                       c: float, index: int, label: str) -> None:
+    """Warn when friction on the walls of the pad's dent in the pressed box is predicted to make
+    the force ring (``docs/contact_oscillation.md``)."""
+    if scenario.arms[arm_name].tool != "pad":
+        return
+    box = _pressed_box(scenario, plan.goal_m)
+    schedule = plan.task.coupling.desired_force
+    force = max(abs(float(values[index])) for values in schedule.values_n)
+    if box is None or force <= 0.0:
+        return
+    friction = dent_wall_friction(force, loop.stiffness, float(box.hydroelastic_modulus_pa),
+                                  0.5 * min(float(v) for v in box.size_xyz_m),
+                                  float(box.friction))
+    ripple, frequency = predicted_ripple(loop, c, friction)
+    if ripple > RIPPLE_WARNING_N:
+        warnings.warn(ContactRippleWarning(
+            f"scenario {label!r}: task.arms.{arm_name}: pressed with {force:g} N into a box of "
+            f"friction {box.friction:g} the pad sinks {1e3 * force / loop.stiffness:.1f} mm and "
+            f"slides along the walls of its dent (the hydroelastic box's surface does not move "
+            f"with it): about {friction:.2f} N of Coulomb friction along the press, which makes "
+            f"the force ring at about {frequency:.0f} Hz with a standard deviation near "
+            f"{ripple:.2f} N (docs/contact_oscillation.md); a box friction of 0 removes it"),
+            stacklevel=3)
 
 
 def _require_reachable_path(plan: ArmPlan, label: str) -> None:

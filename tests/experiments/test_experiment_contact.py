@@ -145,8 +145,15 @@ def test_evaluate_checks_the_target_epoch_and_ignores_other_scenarios():
     ((value, _, met),) = analysis_contact.evaluate(
         summary("contact-force", "contact_rms_force_error_N", errors)).values()
     assert value == 0.6 and not met
+    # An epoch above epoch 1's peak fails the target even when the last one meets the ratio.
+    ((value, text, met),) = analysis_contact.evaluate(
+        summary("contact-box-stiff", "contact_peak_force_N", [2.0, 2.5] + peaks[2:])).values()
+    assert value == pytest.approx(0.2) and not met and "highest 2.500 N" in text
+    ((_, _, met),) = analysis_contact.evaluate(
+        summary("contact-box-stiff", "contact_peak_force_N", peaks)).values()
+    assert met
     assert analysis_contact.evaluate(summary("contact-short", "x", [1.0])) == {}
-    assert set(analysis_contact.TARGETS) == {"contact-box", "contact-force"}
+    assert set(analysis_contact.TARGETS) == {"contact-box", "contact-box-stiff", "contact-force"}
 
 
 def test_evaluate_judges_the_true_force_when_every_epoch_has_it():

@@ -17,7 +17,8 @@ SCENARIO = "contact-short"
 #: A 2 s motion into the box: each point's epoch takes about a second (in 1.5 s the arm meets the
 #: box so fast that the force passes task.safety.max_force_n and the epoch stops as blown up).
 BASE = "{task: {settle_time_s: 0.2, arms: {left: {motion: {duration_s: 2.0}}}}}"
-AXES = [sweep.SweepAxis("task.arms.left.coupling.c", ("0.005", "0.01"))]
+#: Gains the arm-aware check accepts with tau = 2 s (up to about 0.0062 m/N).
+AXES = [sweep.SweepAxis("task.arms.left.coupling.c", ("0.002", "0.004"))]
 EPOCHS = 2
 
 
@@ -115,7 +116,7 @@ def test_the_tables_hold_a_row_per_point(pooled, assert_real_png):
     assert saved["rows"] == rows
     with open(out / sweep.SWEEP_CSV, newline="") as stream:
         table = list(csv.DictReader(stream))
-    assert [line["task.arms.left.coupling.c"] for line in table] == ["0.005", "0.01"]
+    assert [line["task.arms.left.coupling.c"] for line in table] == ["0.002", "0.004"]
     for line, row in zip(table, rows):
         assert float(line["first.peak_force_N"]) == row["first"]["peak_force_N"]
         assert float(line["last.rms_force_error_N"]) == row["last"]["rms_force_error_N"]
@@ -131,7 +132,7 @@ def test_a_dask_local_cluster_gives_the_same_numbers(one_by_one, tmp_path):
     out = tmp_path / "dask"
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   host="127.0.0.1", dashboard_address=None) as cluster:
-        code = main(["sweep", SCENARIO, "--set", "task.arms.left.coupling.c=0.005,0.01",
+        code = main(["sweep", SCENARIO, "--set", "task.arms.left.coupling.c=0.002,0.004",
                      "--epochs", str(EPOCHS), "--out", str(out), "--scenario-text", BASE,
                      "--scheduler", cluster.scheduler_address, "--quiet"])
     assert code == 0

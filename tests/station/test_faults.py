@@ -184,7 +184,7 @@ def test_the_lock_is_released_on_an_error_and_a_stale_lock_file_does_not_block(t
     (out / results.LOCK_FILE).write_text("pid 1, started long ago")
     scenario = load_scenario(CONTACT, overrides_text="{task: {arms: {left: {coupling: "
                              "{c: 50.0}}}}}")
-    with pytest.raises(ValueError, match=r"coupling: c=50"):
+    with pytest.raises(ValueError, match=r"coupling: c = 50\.0 m/N is too large"):
         run_epochs(scenario, 1, out, quiet=True, scenario_name=CONTACT)
     assert not (out / results.LOCK_FILE).exists()
     with results.RunLock(out):

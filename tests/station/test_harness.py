@@ -19,6 +19,8 @@ from coupled_dmp.station.scenario import apply_overrides, load_scenario
 from coupled_dmp.station.task import fit_motion_dmp, plan_task
 
 SPRING = "bimanual-spring-short"
+#: contact-short at 30 Hz, with a c the gain checks accept there (c < 0.0038 m/N).
+CONTACT_SHORT_30_HZ = "{controller_rate_hz: 30, task: {arms: {left: {coupling: {c: 0.003}}}}}"
 ARRAY_NAMES = ("phase", "desired_position_m", "measured_position_m", "wrist_force_n",
                "wrist_torque_nm", "velocity_coupling_m", "acceleration_coupling_m",
                "force_error_n", "learned_coupling_m", "joint_positions_rad",
@@ -172,7 +174,7 @@ def test_resuming_with_another_scenario_or_overwriting_is_refused(spring_run):
 
 
 def test_a_30_hz_controller_runs_and_learns(tmp_path):
-    scenario = load_scenario("contact-short", overrides_text="{controller_rate_hz: 30}")
+    scenario = load_scenario("contact-short", overrides_text=CONTACT_SHORT_30_HZ)
     records = run_epochs(scenario, 2, tmp_path, quiet=True, scenario_name="contact-short")
     assert records[1]["peak_force_N"] < records[0]["peak_force_N"]
     assert records[1]["rms_force_error_N"] < records[0]["rms_force_error_N"]
@@ -194,7 +196,8 @@ def test_a_blow_up_stops_the_epoch_and_keeps_the_saved_files(tmp_path):
 def test_a_force_beyond_the_safety_limit_stops_the_first_epoch(tmp_path):
     scenario = load_scenario("contact-short",
                              overrides_text="{controller_rate_hz: 30, task: {safety: "
-                                            "{max_force_n: 5}}}")
+                                            "{max_force_n: 5}, arms: {left: {coupling: "
+                                            "{c: 0.003}}}}}")
     with pytest.raises(BlowUpError, match=r"epoch 1, left arm: wrist force \d+\.\d N at t = "
                                           r"2\.\d+ s exceeds task\.safety\.max_force_n = 5\.0 N"):
         run_epochs(scenario, 2, tmp_path, quiet=True, scenario_name="contact-short")
@@ -209,7 +212,7 @@ def test_cli_list_and_run(tmp_path, capsys):
     assert "_spring_left" not in listed
     out_dir = tmp_path / "run"
     code = main(["run", "contact-short", "--epochs", "1", "--out", str(out_dir),
-                 "--scenario-text", "{controller_rate_hz: 30}"])
+                 "--scenario-text", CONTACT_SHORT_30_HZ])
     captured = capsys.readouterr()
     assert code == 0, captured.err
     record = read_summary(out_dir)["epochs"][0]
@@ -245,7 +248,7 @@ def test_with_meshcat_each_epoch_gets_an_offline_replay(tmp_path):
     from coupled_dmp.station.visualization import remote_script_sources, start_meshcat
 
     meshcat = start_meshcat(port=0)
-    scenario = load_scenario("contact-short", overrides_text="{controller_rate_hz: 30}")
+    scenario = load_scenario("contact-short", overrides_text=CONTACT_SHORT_30_HZ)
     run_epochs(scenario, 1, tmp_path, meshcat=meshcat, quiet=True, scenario_name="contact-short")
     replay = tmp_path / "epoch_001.html"
     html = replay.read_text(encoding="utf-8")

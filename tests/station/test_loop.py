@@ -142,7 +142,8 @@ def test_plan_resolves_starts_goals_and_orientation_from_the_initial_pose():
     ("contact-short", "task: {arms: {left: {motion: {orientation_rpy_deg: [180, 0, 0]}}}}",
      r"orientation_rpy_deg must lie within 2\.0 deg"),
     ("contact-short", "task: {arms: {left: {coupling: {c: 0.5}}}}",
-     r"task\.arms\.left\.coupling: c=0\.5 with k=4900\.0.* too large for dt=0\.005"),
+     r"task\.arms\.left\.coupling: c = 0\.5 m/N is too large along z.*at 200 Hz the force loop "
+     r"is unstable"),
     ("contact-short", "task: {arms: {left: {motion: {displacement_m: [1.2, 0, -0.28]}}}}",
      (r"task\.arms\.left\.motion: the DMP path .* left arm: \d+ of 13 path points are out "
       r"of reach")),
@@ -187,8 +188,9 @@ def test_obstacle_avoidance_steers_the_dmp_away_from_the_obstacle(tmp_path):
 
 
 def test_a_desired_force_over_the_phase_reaches_the_force_error(tmp_path):
-    overrides = ("{controller_rate_hz: 30, task: {arms: {left: {coupling: {desired_force: "
-                 "{variable: phase, breaks: [1.0, 0.3], values_n: [[0, 0, 0], [0, 0, 4]]}}}}}}")
+    overrides = ("{controller_rate_hz: 30, task: {arms: {left: {coupling: {c: 0.003, "
+                 "desired_force: {variable: phase, breaks: [1.0, 0.3], "
+                 "values_n: [[0, 0, 0], [0, 0, 4]]}}}}}}")
     harness.run_epochs(load_scenario("contact-short", overrides_text=overrides), 1, tmp_path,
                        quiet=True)
     with np.load(tmp_path / "epoch_001.npz") as epoch:
@@ -276,7 +278,10 @@ def test_every_controller_sample_reads_the_station_after_the_previous_plant_step
     # The holds sample just before each controller sample t_k: the logged (held)
     # wrench and the coupling's force error at t_k are the station's reading between the plant
     # steps before t_k, for every sample (a hold offset by a whole plant step skipped samples).
-    scenario = load_scenario("contact-short", overrides_text=f"controller_rate_hz: {rate_hz}")
+    # At 30 Hz with a gain the checks accept there.
+    gain = ", task: {arms: {left: {coupling: {c: 0.003}}}}" if rate_hz == 30 else ""
+    scenario = load_scenario("contact-short",
+                             overrides_text=f"{{controller_rate_hz: {rate_hz}{gain}}}")
     parts, simulator, context = _start_epoch(scenario)
     station = parts.station.diagram
     station_context = station.GetMyContextFromRoot(context)

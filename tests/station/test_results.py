@@ -10,10 +10,11 @@ from coupled_dmp.station import results
 from coupled_dmp.station.harness import run_epochs
 from coupled_dmp.station.scenario import load_scenario
 
-# contact-short with a free box (not welded), a 1 s motion that just touches it.
+# contact-short with a free box (not welded), a 1 s motion that just touches it; c as the
+# arm-aware gain check accepts for the 3x faster motion (tau = 1 s).
 FREE_BOX_SHORT = (
     "{boxes: {box: {fixed: false}}, task: {settle_time_s: 0.2, arms: {left: {motion: "
-    "{duration_s: 1.0, displacement_m: [0, 0, -0.2]}}}}}"
+    "{duration_s: 1.0, displacement_m: [0, 0, -0.2]}, coupling: {c: 0.002}}}}}"
 )
 
 
