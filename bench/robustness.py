@@ -5,7 +5,8 @@ Run: ``python bench/robustness.py [--out results/robustness] [--workers 2] [--on
 
 Every experiment of ``coupled_dmp.experiments.targets`` runs its paper epoch count with one
 change from the named scenario per point: the environment's stiffness (the box's hydroelastic
-modulus x0.5, x2, x4; the held bar is rigid), the controller rate (30 and 1000 Hz against 200 Hz),
+modulus x0.5, x2, x4, and for the contact tasks the stiffness the coupling states, which the
+gain checks use; the held bar is rigid), the controller rate (30 and 1000 Hz against 200 Hz),
 the wrist sensor's force noise (0.5 and 1.0 N std), the box's friction (0.5, 0.7 against 0.9),
 the object's mass (0.5 and 2 kg against 1 kg) and the obstacles' positions (+-3 cm). All points
 run in one process pool (``coupled_dmp.experiments.sweep.run_points``), each into
@@ -30,25 +31,39 @@ CONTACT_MODULUS_PA = 2.27e4
 LIFT_MODULUS_PA = 1.0e6
 
 
-def _stiffness(modulus_pa: float) -> list[tuple[str, str, str]]:
-    return [(f"stiffness x{factor:g}", "boxes.box.hydroelastic_modulus_pa",
-             f"{factor * modulus_pa:g}") for factor in (0.5, 2.0, 4.0)]
+def _stiffness(modulus_pa: float, stated_n_per_m: float | None = None) -> list[tuple[str, dict]]:
+    """The box's modulus x0.5, x2, x4; for a contact task also the coupling's stated stiffness,
+    which is the box's own (the gain check with the arm in the loop uses it)."""
+    points = []
+    for factor in (0.5, 2.0, 4.0):
+        overrides = {"boxes.box.hydroelastic_modulus_pa": f"{factor * modulus_pa:g}"}
+        if stated_n_per_m is not None:
+            overrides["task.arms.left.coupling.stiffness_n_per_m"] = f"{factor * stated_n_per_m:g}"
+        points.append((f"stiffness x{factor:g}", overrides))
+    return points
 
 
-RATE = [("rate 30 Hz", "controller_rate_hz", "30"), ("rate 1000 Hz", "controller_rate_hz", "1000")]
-NOISE = [(f"noise {sigma} N", "sensor.force_noise_std_n", sigma) for sigma in ("0.5", "1.0")]
-FRICTION = [(f"friction {mu}", "boxes.box.friction", mu) for mu in ("0.5", "0.7")]
-BOX_MASS = [(f"mass {mass} kg", "boxes.box.mass_kg", mass) for mass in ("0.5", "2.0")]
-BAR_MASS = [(f"mass {mass} kg", "bars.bar.mass_kg", mass) for mass in ("0.5", "2.0")]
-BALL = [("ball y -3 cm", "obstacles.ball.position_m", "[0.7, 0.42, 1.0]"),
-        ("ball y +3 cm", "obstacles.ball.position_m", "[0.7, 0.48, 1.0]")]
-FOAM = [("foam x -3 cm", "obstacles.foam.position_m", "[0.72, -0.4, 0.9]"),
-        ("foam x +3 cm", "obstacles.foam.position_m", "[0.78, -0.4, 0.9]")]
+def _one(label: str, key: str, value: str) -> tuple[str, dict]:
+    return label, {key: value}
 
-#: Scenario -> its conditions: (label, dotted key, YAML value).
-GRID: dict[str, list[tuple[str, str, str]]] = {
-    "contact-box": _stiffness(CONTACT_MODULUS_PA) + RATE + NOISE,
-    "contact-force": _stiffness(CONTACT_MODULUS_PA) + RATE + NOISE,
+
+RATE = [_one("rate 30 Hz", "controller_rate_hz", "30"),
+        _one("rate 1000 Hz", "controller_rate_hz", "1000")]
+NOISE = [_one(f"noise {sigma} N", "sensor.force_noise_std_n", sigma) for sigma in ("0.5", "1.0")]
+FRICTION = [_one(f"friction {mu}", "boxes.box.friction", mu) for mu in ("0.5", "0.7")]
+BOX_MASS = [_one(f"mass {mass} kg", "boxes.box.mass_kg", mass) for mass in ("0.5", "2.0")]
+BAR_MASS = [_one(f"mass {mass} kg", "bars.bar.mass_kg", mass) for mass in ("0.5", "2.0")]
+BALL = [_one("ball y -3 cm", "obstacles.ball.position_m", "[0.7, 0.42, 1.0]"),
+        _one("ball y +3 cm", "obstacles.ball.position_m", "[0.7, 0.48, 1.0]")]
+FOAM = [_one("foam x -3 cm", "obstacles.foam.position_m", "[0.72, -0.4, 0.9]"),
+        _one("foam x +3 cm", "obstacles.foam.position_m", "[0.78, -0.4, 0.9]")]
+#: The soft box's stiffness under the pad (N/m), as the contact scenarios state it.
+CONTACT_STIFFNESS_N_PER_M = 1000.0
+
+#: Scenario -> its conditions: (label, {dotted key: YAML value}).
+GRID: dict[str, list[tuple[str, dict]]] = {
+    "contact-box": _stiffness(CONTACT_MODULUS_PA, CONTACT_STIFFNESS_N_PER_M) + RATE + NOISE,
+    "contact-force": _stiffness(CONTACT_MODULUS_PA, CONTACT_STIFFNESS_N_PER_M) + RATE + NOISE,
     "bimanual-lift": _stiffness(LIFT_MODULUS_PA) + RATE + NOISE + FRICTION + BOX_MASS,
     "bimanual-carry": RATE + NOISE + BAR_MASS + BALL,
     "bimanual-carry-two-obstacles": RATE + NOISE + BAR_MASS + BALL + FOAM,
@@ -81,10 +96,10 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--out {out} is not empty: pass --resume or choose another folder")
     tasks, labels = [], {}
     for scenario_name in arguments.only or list(GRID):
-        for label, key, value in GRID[scenario_name]:
+        for label, overrides in GRID[scenario_name]:
             index = len(tasks) + 1
             folder = out / scenario_name / _folder_name(label)
-            tasks.append(sweep.PointTask(index, scenario_name, None, None, {key: value},
+            tasks.append(sweep.PointTask(index, scenario_name, None, None, dict(overrides),
                                          EPOCHS[scenario_name], str(folder)))
             labels[index] = (scenario_name, label)
     for task in tasks:  # every point's scenario, checked before anything runs

@@ -63,7 +63,8 @@ RMS_TARGET_N = 0.5
 ZOOM_BEFORE_S = 1.5
 
 #: The figures of an epoch record a sweep's table shows (``coupled_dmp.experiments.sweep``).
-SWEEP_FIGURES = ("contact_peak_force_N", "contact_rms_force_error_N", "contact_final_force_N")
+SWEEP_FIGURES = ("contact_true_peak_force_N", "contact_true_rms_force_error_N",
+                 "contact_true_mean_force_N", "contact_rms_force_error_N")
 TARGETS: dict[str, str] = {
     "contact-box": (f"peak contact force of epoch {PEAK_RATIO_EPOCH} at most "
                     f"{PEAK_RATIO_TARGET:.0%} of epoch 1's, none above epoch 1's (F_d = 0; "

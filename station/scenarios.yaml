@@ -438,8 +438,9 @@ contact-box:
 # 10 epochs; target as contact-box. The check with the arm in the loop (station/force_loop.py)
 # accepts c up to 0.046 m/N here at 200 Hz (stable up to 0.060): c = 0.04 m/N, the damping ratio
 # of the force loop 0.15 at 33 Hz. The paper's c = 0.5 is refused (unstable: the pad bounced with
-# 65-127 N spikes). The DMP's attractor, 8 cm below the box's top at the end, then presses with
-# about beta_z (g - y) / c = 12.5 N until the ILC learns that offset away.
+# 65-127 N spikes). In epoch 1 the pad hits the box at 9.82 s (a 60 N impact peak), and the
+# DMP's attractor, 8 cm below the box's top, then presses with about beta_z (g - y) / c = 24 N
+# (22.5 N at the end) until the ILC learns that offset away.
 contact-box-stiff:
   <<: *press_box
   description: "as contact-box on press-box's stiff box (4.25e4 N/m), F_d = 0, c = 0.04 (the arm-aware gain check's), ILC Q 0.99 L 1"

@@ -1,0 +1,117 @@
+"""Does learning stay learned? Every named task scenario run for 30 epochs.
+
+Run: ``python bench/long_learning.py [--epochs 30] [--out results/long] [--only NAME ...]
+[--resume]`` (after ``pip install -e .``); about an hour on one core of the 2-core machine.
+
+Each scenario runs with its own analysis into ``OUT/<name>``. The figure judged per epoch is the
+one its target is judged on: the true peak contact force (F_d = 0) or the contact phase's true RMS
+force error (a desired force) for the contact scenarios, the larger final hand difference for the
+lift, the true peak bar force for the carries, the largest distance error of the spring for the
+virtual-spring scenarios, the true peak force for a scenario without an analysis
+(``contact-short``). The criterion (issue: "learning that stays learned"): no epoch after
+the best of the first ten is more than 25 % above that best. Prints one Markdown row per
+scenario and writes the rows to ``OUT/long_learning.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from coupled_dmp.experiments.registry import run_experiment
+from coupled_dmp.station.results import read_summary
+from coupled_dmp.station.scenario import load_scenario, scenario_names
+
+#: An epoch after the best of the first ten may be at most this much above that best.
+ALLOWED_RISE = 0.25
+FIRST = 10
+
+
+def figure(scenario_name: str, summary: dict[str, Any], record: dict[str, Any]) -> float:
+    """The figure of one epoch record that the scenario's target is judged on (lower is
+    better)."""
+    analysis = summary["scenario"]["task"].get("analysis")
+    if "contact_true_rms_force_error_N" in record:
+        coupling = next(iter(summary["scenario"]["task"]["arms"].values()))["coupling"]
+        values = coupling.get("desired_force", {}).get("values_n", [[0.0, 0.0, 0.0]])
+        if any(abs(float(v)) > 0.0 for row in values for v in row):
+            return float(record["contact_true_rms_force_error_N"])
+        return float(record["contact_true_peak_force_N"])
+    if "final_height_difference_m" in record:
+        return max(abs(float(record["final_height_difference_m"])),
+                   abs(float(record["final_forward_difference_m"])))
+    if "true_peak_bar_force_N" in record:
+        return float(record["true_peak_bar_force_N"])
+    if "max_distance_error_m" in record:
+        return float(record["max_distance_error_m"])
+    if "true_peak_force_N" in record:
+        return float(record["true_peak_force_N"])
+    raise ValueError(f"{scenario_name}: no figure to judge in the epoch record (analysis "
+                     f"{analysis!r}, keys {sorted(record)[:8]} ...)")
+
+
+def judge(values: list[float]) -> dict[str, Any]:
+    """Best of the first ``FIRST`` epochs, the worst epoch after it, their ratio and the
+    verdict."""
+    head = values[:FIRST]
+    best = min(head)
+    best_epoch = head.index(best) + 1
+    later = values[best_epoch:]
+    worst = max(later) if later else best
+    worst_epoch = (later.index(worst) + best_epoch + 1) if later else best_epoch
+    ratio = worst / best if best > 0.0 else float("inf")
+    return {"best": best, "best_epoch": best_epoch, "worst_after": worst,
+            "worst_epoch": worst_epoch, "ratio": ratio, "met": ratio <= 1.0 + ALLOWED_RISE}
+
+
+def task_scenarios() -> list[str]:
+    """The named scenarios that have a task."""
+    return [name for name in scenario_names() if load_scenario(name).task.arms]
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Runs the scenarios, prints the table; 0 when every one is met."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--epochs", type=int, default=30)
+    parser.add_argument("--out", default="results/long")
+    parser.add_argument("--only", nargs="*", default=None)
+    parser.add_argument("--resume", action="store_true")
+    arguments = parser.parse_args(argv)
+    if arguments.epochs < FIRST + 1:
+        parser.error(f"--epochs must be at least {FIRST + 1}, got {arguments.epochs}")
+    names = task_scenarios()
+    if arguments.only:
+        unknown = sorted(set(arguments.only) - set(names))
+        if unknown:
+            parser.error(f"--only: not a named task scenario: {unknown}")
+        names = [name for name in names if name in arguments.only]
+    out = Path(arguments.out)
+    rows = []
+    print("| scenario | figure | best of epochs 1-10 | worst after it | ratio (<= 1.25) | wall |")
+    print("| --- | --- | --- | --- | --- | --- |")
+    for name in names:
+        folder = out / name
+        start = time.perf_counter()
+        run_experiment(load_scenario(name), arguments.epochs, folder, quiet=True,
+                       scenario_name=name, replays="none",
+                       resume=arguments.resume and folder.exists())
+        wall = time.perf_counter() - start
+        summary = read_summary(folder)
+        values = [figure(name, summary, record) for record in summary["epochs"]]
+        verdict = judge(values)
+        rows.append({"scenario": name, "values": values, "wall_s": wall, **verdict})
+        print(f"| `{name}` | {', '.join(f'{v:.4g}' for v in values)} | {verdict['best']:.4g} "
+              f"(epoch {verdict['best_epoch']}) | {verdict['worst_after']:.4g} (epoch "
+              f"{verdict['worst_epoch']}) | {verdict['ratio']:.3f} "
+              f"{'met' if verdict['met'] else '**not met**'} | {wall / 60:.1f} min |",
+              flush=True)
+    (out / "long_learning.json").write_text(json.dumps(rows, indent=1))
+    return 0 if all(row["met"] for row in rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
