@@ -1,8 +1,9 @@
 """Wall time per 1 kHz step of the Python controller systems, alone and stacked.
 
-Run: ``python bench/systems_step_cost.py`` (after ``pip install -e .``). Each configuration is simulated for 1 s at 1 kHz with
-constant C++ sources in place of the station; the best of five runs is printed, with the increment
-over the previous line, and the cost of the numpy core calls the systems wrap.
+Run: ``python bench/systems_step_cost.py`` (after ``pip install -e .``). Each configuration is
+simulated for 1 s at 1 kHz with constant C++ sources in place of the station; the best of five
+runs is printed, with the increment over the previous line, and the cost of the numpy core calls
+the systems wrap.
 """
 
 from __future__ import annotations

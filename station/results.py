@@ -272,7 +272,8 @@ def epoch_arrays(times: np.ndarray, signals: dict[str, dict[str, np.ndarray]],
     ``joint_command_rad`` (n, 7), ``true_force_n`` (n, 3, the physical force on the tool from
     everything but the arm, world, from the plant: no noise, bias or tool inertia); per free
     object (``<object>.<name>``, from ``LoopParts.read_object_logs``): ``position_m`` (n, 3)
-    and ``quaternion_wxyz`` (n, 4), its body frame in world. Sample k is at ``time_s[k]``, every controller period."""
+    and ``quaternion_wxyz`` (n, 4), its body frame in world. Sample k is at ``time_s[k]``,
+    every controller period."""
     arrays = {"time_s": times}
     for arm, arm_signals in signals.items():
         state = arm_signals["state"]

@@ -289,36 +289,50 @@ def _check_gains(scenario: Scenario, arm_name: str, plan: ArmPlan) -> GainCheck 
 _AXIS_NAMES = ("x", "y", "z")
 
 
+def contact_posture(plan: ArmPlan) -> np.ndarray:
+    """The joint positions (rad) at which the arm-aware check linearises the loop: inverse
+    kinematics of the DMP's goal with the task's orientation (``q0`` if it finds none)."""
+    posture = solve_tool_ik(plan.controller_plant, plan.tool_frame, plan.goal_m,
+                            plan.orientation, plan.q0)
+    return plan.q0 if posture is None else posture
+
+
+def force_loop(scenario: Scenario, plan: ArmPlan, axis_index: int,
+               posture: np.ndarray | None = None,
+               rate_hz: float | None = None) -> ForceLoop:
+    """The :class:`ForceLoop` of ``plan``'s arm along world axis ``axis_index`` (0, 1, 2) at
+    ``posture`` (default :func:`contact_posture`), with the arm's servo gains, the coupling's
+    stiffness, level and DMP, at ``rate_hz`` (default the scenario's controller rate)."""
+    arm = scenario.arms[plan.name]
+    coupling = plan.task.coupling
+    motion = plan.task.motion
+    rate = float(scenario.controller_rate_hz if rate_hz is None else rate_hz)
+    return ForceLoop(
+        arm_axis(plan.controller_plant, plan.tool_frame,
+                 contact_posture(plan) if posture is None else posture, np.eye(3)[axis_index],
+                 gain_vector(arm.kp, f"arms.{plan.name}.kp"),
+                 gain_vector(arm.ki, f"arms.{plan.name}.ki"),
+                 gain_vector(arm.kd, f"arms.{plan.name}.kd")),
+        float(coupling.stiffness_n_per_m), motion.alpha_z, motion.beta_z, motion.duration_s,
+        1.0 / rate, scenario.plant_config.time_step, coupling.level,
+        level_c2(coupling.level, coupling.c2))
+
+
 def _check_arm_gains(scenario: Scenario, arm_name: str, plan: ArmPlan,
                      label: str) -> list[ArmGainCheck]:
     """``check_arm_gains`` on every coupled axis of an arm coupled to its environment, and the
     ripple warning; empty without a stiffness to check against."""
     coupling = plan.task.coupling
-    stiffness = float(coupling.stiffness_n_per_m)
-    if stiffness <= 0.0:
+    if float(coupling.stiffness_n_per_m) <= 0.0:
         return []
-    arm = scenario.arms[arm_name]
-    posture = solve_tool_ik(plan.controller_plant, plan.tool_frame, plan.goal_m,
-                            plan.orientation, plan.q0)
-    if posture is None:
-        posture = plan.q0
-    motion = plan.task.motion
+    posture = contact_posture(plan)
     c = float(coupling.leader_follower) * float(coupling.c)
     checks = []
     for index, coupled in enumerate(coupling.coupled_axes):
         if not coupled:
             continue
-        axis = np.eye(3)[index]
-        loop = ForceLoop(
-            arm_axis(plan.controller_plant, plan.tool_frame, posture, axis,
-                     gain_vector(arm.kp, f"arms.{arm_name}.kp"),
-                     gain_vector(arm.ki, f"arms.{arm_name}.ki"),
-                     gain_vector(arm.kd, f"arms.{arm_name}.kd")),
-            stiffness, motion.alpha_z, motion.beta_z, motion.duration_s,
-            1.0 / scenario.controller_rate_hz, scenario.plant_config.time_step, coupling.level,
-            level_c2(coupling.level, coupling.c2))
-        name = _AXIS_NAMES[index]
-        checks.append(check_arm_gains(loop, c, name))
+        loop = force_loop(scenario, plan, index, posture)
+        checks.append(check_arm_gains(loop, c, _AXIS_NAMES[index]))
         _warn_about_ripple(scenario, arm_name, plan, loop, c, index, label)
     return checks
 

@@ -35,12 +35,12 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import VectorLogSink
 
 from coupled_dmp.station.control_loop import build_diagram
-from coupled_dmp.station.force_loop import ContactRippleWarning, ForceLoop, arm_axis
+from coupled_dmp.station.force_loop import ContactRippleWarning, arm_axis
 from coupled_dmp.station.harness import run_epochs
 from coupled_dmp.station.kinematics import solve_tool_ik
 from coupled_dmp.station.scenario import apply_overrides, gain_vector, load_scenario
 from coupled_dmp.station.station import make_station, set_initial_state
-from coupled_dmp.station.task import plan_task
+from coupled_dmp.station.task import force_loop, plan_task
 
 SCENARIO = "contact-force"
 #: Depth of the pad below the box's top face (m): about 4 N on the 1.0e3 N/m box.
@@ -114,15 +114,7 @@ def model_ripple(rate_hz: float, friction: float) -> tuple[float, float]:
     """(std N, frequency Hz) of the modelled loop's force at ``rate_hz`` with ``friction`` N."""
     scenario = load_scenario(SCENARIO)
     plan = plan_task(scenario, SCENARIO, check_reachability=False)["left"]
-    check = plan.arm_gain_checks[0]
-    arm = scenario.arms["left"]
-    posture = solve_tool_ik(plan.controller_plant, plan.tool_frame, plan.goal_m, plan.orientation,
-                            plan.q0)
-    motion = plan.task.motion
-    loop = ForceLoop(arm_axis(plan.controller_plant, plan.tool_frame, posture, check.axis,
-                              gain_vector(arm.kp), gain_vector(arm.ki), gain_vector(arm.kd)),
-                     float(plan.task.coupling.stiffness_n_per_m), motion.alpha_z, motion.beta_z,
-                     motion.duration_s, 1.0 / rate_hz, scenario.plant_config.time_step)
+    loop = force_loop(scenario, plan, 2, rate_hz=rate_hz)
     times, forces = loop.simulate(float(plan.task.coupling.c), 6.0, friction)
     settled = forces[times >= 3.0] - forces[times >= 3.0].mean()
     spectrum = np.abs(np.fft.rfft(settled))
@@ -161,16 +153,7 @@ def gain_ripple(name: str, overrides: str, c: float,
     scenario = apply_overrides(scenario, f"task: {{arms: {{left: {{coupling: {{c: {c}}}}}}}}}",
                                name)
     plans = plan_task(scenario, name, check_with_arm=False)
-    plan = plans["left"]
-    arm = scenario.arms["left"]
-    posture = solve_tool_ik(plan.controller_plant, plan.tool_frame, plan.goal_m, plan.orientation,
-                            plan.q0)
-    motion = plan.task.motion
-    loop = ForceLoop(arm_axis(plan.controller_plant, plan.tool_frame, posture, [0.0, 0.0, 1.0],
-                              gain_vector(arm.kp), gain_vector(arm.ki), gain_vector(arm.kd)),
-                     float(plan.task.coupling.stiffness_n_per_m), motion.alpha_z, motion.beta_z,
-                     motion.duration_s, 1.0 / scenario.controller_rate_hz,
-                     scenario.plant_config.time_step)
+    loop = force_loop(scenario, plans["left"], 2)
     zeta, ringing = loop.least_damping(c)
     diagram, parts = build_diagram(scenario, plans=plans)
     context = diagram.CreateDefaultContext()

@@ -20,29 +20,19 @@ import pytest
 from coupled_dmp.station.force_loop import (
     ContactRippleWarning,
     ForceLoop,
-    arm_axis,
     check_arm_gains,
     dent_wall_friction,
 )
-from coupled_dmp.station.kinematics import solve_tool_ik
-from coupled_dmp.station.scenario import apply_overrides, gain_vector, load_scenario
-from coupled_dmp.station.task import plan_task
+from coupled_dmp.station.scenario import apply_overrides, load_scenario
+from coupled_dmp.station.task import force_loop, plan_task
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def _contact_force_loop(rate_hz: float = 200.0, stiffness: float = 1000.0,
-                        name: str = "contact-force") -> ForceLoop:
+def _contact_force_loop(rate_hz: float = 200.0, name: str = "contact-force") -> ForceLoop:
     scenario = load_scenario(name)
     plan = plan_task(scenario, name, check_reachability=False)["left"]
-    arm = scenario.arms["left"]
-    posture = solve_tool_ik(plan.controller_plant, plan.tool_frame, plan.goal_m,
-                            plan.orientation, plan.q0)
-    motion = plan.task.motion
-    return ForceLoop(arm_axis(plan.controller_plant, plan.tool_frame, posture, [0.0, 0.0, 1.0],
-                              gain_vector(arm.kp), gain_vector(arm.ki), gain_vector(arm.kd)),
-                     stiffness, motion.alpha_z, motion.beta_z, motion.duration_s, 1.0 / rate_hz,
-                     scenario.plant_config.time_step, plan.task.coupling.level)
+    return force_loop(scenario, plan, 2, rate_hz=rate_hz)
 
 
 def _ripple(loop: ForceLoop, c: float, friction: float) -> tuple[float, float]:
