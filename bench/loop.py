@@ -111,7 +111,7 @@ class StationRun:
             else:
                 source = builder.AddSystem(ConstantVectorSource(arm.initial_positions_rad))
             builder.Connect(source.get_output_port(),
-                            station.GetInputPort(f"{name}.position_command"))
+                            station.GetInputPort(f"{name}.position"))
         self.diagram = builder.Build()
         self.simulator = Simulator(self.diagram)
         ApplySimulatorConfig(scenario.simulator_config, self.simulator)

@@ -4,7 +4,7 @@ Run: ``python bench/station.py [--duration 3] [--repeats 3] [--integrators euler
 (after ``pip install -e .``; or ``python -m bench.station`` from the repository root). Not part
 of the tests.
 
-Scenes, each driven through ``<arm>.position_command`` by a C++ TrajectorySource (a cubic spline
+Scenes, each driven through ``<arm>.position`` by a C++ TrajectorySource (a cubic spline
 through the smooth reference sampled at 100 Hz), so the only Python on the per-step path is what
 the station itself holds:
 
@@ -166,7 +166,7 @@ def run(scene: Scene, integrator: str, duration_s: float,
             hold = builder.AddSystem(ZeroOrderHold(scene.scenario.plant_config.time_step, 7))
             builder.Connect(command, hold.get_input_port())
             command = hold.get_output_port()
-        builder.Connect(command, station.GetInputPort(f"{name}.position_command"))
+        builder.Connect(command, station.GetInputPort(f"{name}.position"))
     diagram = builder.Build()
     simulator = Simulator(diagram)
     ApplySimulatorConfig(INTEGRATORS[integrator], simulator)

@@ -8,7 +8,7 @@ Run it with::
 What it builds, in one ``DiagramBuilder`` of its own: the station and the left arm's loop
 (``coupled_dmp.station.control_loop.add_control_loop``), plus a system of this file::
 
-    DMPSystem --X_WT--> differential IK --q--> CommandFilter --> station  left.position_command
+    DMPSystem --X_WT--> differential IK --q--> CommandFilter --> station  left.position
         ^ C_v, C_a                                                  |
     CouplingSystem <-- ZeroOrderHold (200 Hz) <-- left.wrench ------+
                                                                     |

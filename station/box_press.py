@@ -88,18 +88,18 @@ def press_box(
     ramp = PiecewisePolynomial.FirstOrderHold(
         [0.0, hold_s, hold_s + ramp_s], np.column_stack([q_start, q_start, q_end]))
     source = builder.AddSystem(TrajectorySource(ramp))
-    builder.Connect(source.get_output_port(), station.GetInputPort(f"{arm_name}.position_command"))
+    builder.Connect(source.get_output_port(), station.GetInputPort(f"{arm_name}.position"))
     for other_name, other in scenario.arms.items():
         if other_name != arm_name:
-            builder.ExportInput(station.GetInputPort(f"{other_name}.position_command"),
-                                f"{other_name}.position_command")
+            builder.ExportInput(station.GetInputPort(f"{other_name}.position"),
+                                f"{other_name}.position")
     diagram = builder.Build()
     simulator = Simulator(diagram)
     ApplySimulatorConfig(scenario.simulator_config, simulator)
     context = simulator.get_mutable_context()
     for other_name, other in scenario.arms.items():
         if other_name != arm_name:
-            diagram.GetInputPort(f"{other_name}.position_command").FixValue(
+            diagram.GetInputPort(f"{other_name}.position").FixValue(
                 context, other.initial_positions_rad)
     set_initial_state(diagram, context, scenario)
     simulator.Initialize()

@@ -2,7 +2,7 @@
 
 :func:`build_diagram` wires, per arm with a task, ``DMPSystem`` (desired tool pose X_WT, world)
 -> differential IK -> a moving average of the joint command (rad) -> the station's
-``<arm>.position_command``, with ``CouplingSystem`` and ``ILCMemorySystem`` reading the station's
+``<arm>.position``, with ``CouplingSystem`` and ``ILCMemorySystem`` reading the station's
 ``<arm>.wrench`` and tool poses through holds sampled just before each controller sample. The
 controllers run at ``Scenario.controller_rate_hz``, the plant at 1 kHz; each arm logs
 ``LOG_LAYOUT`` at the controller rate. Rates, sampling and logs: ``docs/control_loop.md``.
@@ -374,7 +374,7 @@ def add_control_loop(
             q0 = np.asarray(arm.initial_positions_rad, dtype=float)
             hold = builder.AddNamedSystem(f"{arm_name}.hold", ConstantVectorSource(q0))
             builder.Connect(hold.get_output_port(),
-                            station.GetInputPort(f"{arm_name}.position_command"))
+                            station.GetInputPort(f"{arm_name}.position"))
             holding[arm_name] = q0
     loops = {}
     for arm_name, plan in plans.items():
@@ -416,7 +416,7 @@ def _add_arm_loop(
         command_filter = add_command_filter(builder, command, taps, plant_step,
                                             f"{name}.command_filter")
         command = command_filter.output
-    builder.Connect(command, station.GetInputPort(f"{name}.position_command"))
+    builder.Connect(command, station.GetInputPort(f"{name}.position"))
 
     coupling = _coupling_system(scenario, task, rate_hz)
     ilc = None

@@ -2,7 +2,7 @@
 
 ``add_differential_ik`` adds Drake's C++ ``DifferentialInverseKinematicsIntegrator``: it turns the
 desired tool pose X_WT (an abstract ``RigidTransform``, e.g. ``DMPSystem``'s ``pose`` output) into
-joint position commands (rad) for the station's ``<arm>.position_command``, with the joint position
+joint position commands (rad) for the station's ``<arm>.position``, with the joint position
 and velocity limits of the controller plant and a nominal posture (joint centering in the null
 space of the tool's Jacobian).
 

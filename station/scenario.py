@@ -408,7 +408,7 @@ class Scenario:
     obstacles: dict[str, ObstacleConfig] = field(default_factory=dict)
     # Wrist force/torque sensor model.
     sensor: SensorConfig = field(default_factory=SensorConfig)
-    # Rate at which a task controller updates ``<arm>.position_command`` (Hz): the rate of the
+    # Rate at which a task controller updates ``<arm>.position`` (Hz): the rate of the
     # DMPs, couplings, ILC and differential IK (any rate up to the plant's, e.g. 30 as the paper's).
     controller_rate_hz: float = 100.0
     # One line saying what the scenario is for (``coupled-dmp list`` prints it).

@@ -12,8 +12,16 @@ per-step path.
 
 Exported ports (sizes; units; frames):
 
-- ``<arm>.position_command`` input (7; rad): joint position reference q1..q7.
-- ``<arm>.state`` (14; rad, rad/s): measured [q, v] of the arm.
+The arm's ports carry the names of Drake's iiwa driver (``SimIiwaDriver`` / ``IiwaDriver``), so
+that code written against the station reads what a real arm's driver gives:
+
+- ``<arm>.position`` input (7; rad): joint position command q1..q7.
+- ``<arm>.position_commanded`` (7; rad): the command as the joint servo follows it (the
+  interpolator's output).
+- ``<arm>.position_measured`` (7; rad), ``<arm>.velocity_estimated`` (7; rad/s) and
+  ``<arm>.state_estimated`` (14): the arm's joint state; ``<arm>.state`` is the same [q, v].
+- ``<arm>.torque_external`` (7; N m): the joint torques of the contact forces on the arm and its
+  tool (the plant's generalized contact forces; a held object's weld is not a contact).
 - ``<arm>.tool_pose`` (abstract ``RigidTransform``): ``X_WT`` of the tool's ``tool_tip`` frame.
 - ``<arm>.wrench`` (12; N m, N): ``[torque_W, force_W, torque_T, force_T]``, the wrench the
   environment applies to the tool about ``tool_tip``, as a tared wrist sensor reads it, in world
@@ -70,7 +78,7 @@ from pydrake.multibody.tree import (
 )
 from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder
-from pydrake.systems.primitives import StateInterpolatorWithDiscreteDerivative
+from pydrake.systems.primitives import Demultiplexer, StateInterpolatorWithDiscreteDerivative
 
 from coupled_dmp import models
 from coupled_dmp.station import objects
@@ -115,7 +123,7 @@ class ArmParts:
     sensor_joint: Joint
     # The arm's InverseDynamicsController (its integral state is continuous).
     controller: InverseDynamicsController
-    # The StateInterpolatorWithDiscreteDerivative from position_command to desired state.
+    # The StateInterpolatorWithDiscreteDerivative from position to desired state.
     interpolator: StateInterpolatorWithDiscreteDerivative
 
 
@@ -326,6 +334,25 @@ def _held_object_pose(plant: MultibodyPlant, plant_context: Context, arm_name: s
     return X_WGrip @ held_frame.GetFixedPoseInBodyFrame().inverse()
 
 
+def _export_driver_outputs(builder: DiagramBuilder, plant: MultibodyPlant,
+                           arm_instance: ModelInstanceIndex,
+                           interpolator: StateInterpolatorWithDiscreteDerivative,
+                           arm_name: str) -> None:
+    """Export the arm's outputs under the iiwa driver's names (see the module docstring)."""
+    n = plant.num_positions(arm_instance)
+    state = plant.get_state_output_port(arm_instance)
+    builder.ExportOutput(state, f"{arm_name}.state_estimated")
+    measured = builder.AddNamedSystem(f"{arm_name}.state_split", Demultiplexer([n, n]))
+    builder.Connect(state, measured.get_input_port())
+    builder.ExportOutput(measured.get_output_port(0), f"{arm_name}.position_measured")
+    builder.ExportOutput(measured.get_output_port(1), f"{arm_name}.velocity_estimated")
+    commanded = builder.AddNamedSystem(f"{arm_name}.command_split", Demultiplexer([n, n]))
+    builder.Connect(interpolator.get_output_port(), commanded.get_input_port())
+    builder.ExportOutput(commanded.get_output_port(0), f"{arm_name}.position_commanded")
+    builder.ExportOutput(plant.get_generalized_contact_forces_output_port(arm_instance),
+                         f"{arm_name}.torque_external")
+
+
 def make_station_parts(scenario: Scenario, meshcat: Meshcat | None = None) -> StationParts:
     """Builds the station (see the module docstring) and returns it with its handles.
 
@@ -375,8 +402,9 @@ def make_station_parts(scenario: Scenario, meshcat: Meshcat | None = None) -> St
                         controller.get_input_port_desired_state())
         builder.Connect(controller.get_output_port_control(),
                         plant.get_actuation_input_port(arm_instance))
-        builder.ExportInput(interpolator.get_input_port(), f"{arm_name}.position_command")
+        builder.ExportInput(interpolator.get_input_port(), f"{arm_name}.position")
         builder.ExportOutput(plant.get_state_output_port(arm_instance), f"{arm_name}.state")
+        _export_driver_outputs(builder, plant, arm_instance, interpolator, arm_name)
         builder.ExportOutput(controller.get_output_port_control(),
                              f"{arm_name}.torque_commanded")
 

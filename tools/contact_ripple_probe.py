@@ -91,7 +91,7 @@ def station_response(friction: float, frequency: float, travel_m: float) -> tupl
     station = builder.AddSystem(make_station(scenario))
     station.set_name("station")
     command = builder.AddSystem(_Command(q_c, axis.ik_direction, travel_m, frequency))
-    builder.Connect(command.get_output_port(), station.GetInputPort("left.position_command"))
+    builder.Connect(command.get_output_port(), station.GetInputPort("left.position"))
     force_log = builder.AddSystem(VectorLogSink(3, scenario.plant_config.time_step))
     builder.Connect(station.GetOutputPort("left.true_force"), force_log.get_input_port())
     state_log = builder.AddSystem(VectorLogSink(14, scenario.plant_config.time_step))

@@ -108,10 +108,10 @@ def test_the_arm_follows_the_pose_dmps_orientation_through_the_differential_ik()
     plant_step = scenario.plant_config.time_step
     command = add_command_filter(builder, diff_ik.GetOutputPort("joint_positions"),
                                  round(period / plant_step), plant_step, "left.command_filter")
-    builder.Connect(command.output, station.GetInputPort(f"{arm_name}.position_command"))
+    builder.Connect(command.output, station.GetInputPort(f"{arm_name}.position"))
     hold = builder.AddSystem(ConstantVectorSource(
         np.asarray(scenario.arms[other].initial_positions_rad, dtype=float)))
-    builder.Connect(hold.get_output_port(), station.GetInputPort(f"{other}.position_command"))
+    builder.Connect(hold.get_output_port(), station.GetInputPort(f"{other}.position"))
     diagram = builder.Build()
 
     simulator = Simulator(diagram)

@@ -156,7 +156,7 @@ def _simulate_station(meshcat: Meshcat) -> None:
     ApplySimulatorConfig(scenario.simulator_config, simulator)
     context = simulator.get_mutable_context()
     for arm_name, arm in scenario.arms.items():
-        station.GetInputPort(f"{arm_name}.position_command").FixValue(
+        station.GetInputPort(f"{arm_name}.position").FixValue(
             context, np.asarray(arm.initial_positions_rad, float))
     set_initial_state(station, context, scenario)
     start_recording(meshcat)

@@ -15,6 +15,7 @@ from pydrake.math import RigidTransform
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from coupled_dmp.station.box_press import fit_stiffness, press_box
+from coupled_dmp.station.kinematics import solve_tool_ik
 from coupled_dmp.station.scenario import (
     Scenario,
     apply_overrides,
@@ -26,6 +27,7 @@ from coupled_dmp.station.station import (
     make_station_parts,
     set_initial_state,
 )
+from coupled_dmp.station.task import plan_task
 
 
 def _simulator(scenario: Scenario, positions: dict[str, np.ndarray] | None = None):
@@ -37,7 +39,7 @@ def _simulator(scenario: Scenario, positions: dict[str, np.ndarray] | None = Non
     context = simulator.get_mutable_context()
     for arm_name, arm in scenario.arms.items():
         command = arm.initial_positions_rad if positions is None else positions[arm_name]
-        station.GetInputPort(f"{arm_name}.position_command").FixValue(context, command)
+        station.GetInputPort(f"{arm_name}.position").FixValue(context, command)
     set_initial_state(station, context, scenario)
     simulator.Initialize()
     return station, simulator, parts
@@ -145,7 +147,7 @@ def test_ports_exist_with_their_sizes():
     station = make_station(load_scenario("hold-bar"))
     assert station.get_name() == "station"
     for arm_name in ("left", "right"):
-        assert station.GetInputPort(f"{arm_name}.position_command").size() == 7
+        assert station.GetInputPort(f"{arm_name}.position").size() == 7
         assert station.GetOutputPort(f"{arm_name}.state").size() == 14
         assert station.GetOutputPort(f"{arm_name}.wrench").size() == 12
         assert station.GetOutputPort(f"{arm_name}.torque_commanded").size() == 7
@@ -157,6 +159,32 @@ def test_ports_exist_with_their_sizes():
     assert not station.HasOutputPort("bar.state")  # welded to the left grip by a joint
     squeeze = make_station(load_scenario("squeeze-box"))
     assert squeeze.GetOutputPort("box.state").size() == 13
+
+
+def test_the_arms_ports_carry_the_iiwa_drivers_names_and_values():
+    # Pressing the left pad into the box: measured, commanded and external torques as a driver
+    # would report them.
+    scenario = load_scenario("press-box")
+    plan = plan_task(load_scenario("contact-short"), "contact-short",
+                     check_reachability=False)["left"]
+    target = plan.start_m.copy()
+    target[2] = 1.08 - 0.005  # 5 mm below the box's top face
+    q_press = solve_tool_ik(plan.controller_plant, plan.tool_frame, target, plan.orientation,
+                            plan.q0)
+    station, simulator, _ = _simulator(scenario, {"left": q_press})
+    simulator.AdvanceTo(2.0)
+    context = simulator.get_context()
+    state = station.GetOutputPort("left.state").Eval(context)
+    np.testing.assert_array_equal(station.GetOutputPort("left.state_estimated").Eval(context),
+                                  state)
+    np.testing.assert_array_equal(station.GetOutputPort("left.position_measured").Eval(context),
+                                  state[:7])
+    np.testing.assert_array_equal(station.GetOutputPort("left.velocity_estimated").Eval(context),
+                                  state[7:])
+    np.testing.assert_allclose(station.GetOutputPort("left.position_commanded").Eval(context),
+                               q_press, atol=1e-12)
+    external = station.GetOutputPort("left.torque_external").Eval(context)
+    assert external.shape == (7,) and np.abs(external).max() > 1.0  # the box pushes back
 
 
 @pytest.mark.parametrize("name", scenario_names())
