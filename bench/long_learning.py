@@ -1,7 +1,8 @@
 """Does learning stay learned? Every named task scenario run for 30 epochs.
 
 Run: ``python bench/long_learning.py [--epochs 30] [--out results/long] [--only NAME ...]
-[--resume]`` (after ``pip install -e .``); about an hour on one core of the 2-core machine.
+[--scenario-text YAML] [--resume]`` (after ``pip install -e .``); about 35 min on one core of the
+2-core machine.
 
 Each scenario runs with its own analysis into ``OUT/<name>``. The figure judged per epoch is the
 one its target is judged on: the true peak contact force (F_d = 0) or the contact phase's true RMS
@@ -79,6 +80,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--epochs", type=int, default=30)
     parser.add_argument("--out", default="results/long")
     parser.add_argument("--only", nargs="*", default=None)
+    parser.add_argument("--scenario-text", default=None,
+                        help="YAML overrides applied to every scenario run (e.g. an ILC's q)")
     parser.add_argument("--resume", action="store_true")
     arguments = parser.parse_args(argv)
     if arguments.epochs < FIRST + 1:
@@ -96,7 +99,8 @@ def main(argv: list[str] | None = None) -> int:
     for name in names:
         folder = out / name
         start = time.perf_counter()
-        run_experiment(load_scenario(name), arguments.epochs, folder, quiet=True,
+        scenario = load_scenario(name, overrides_text=arguments.scenario_text)
+        run_experiment(scenario, arguments.epochs, folder, quiet=True,
                        scenario_name=name, replays="none",
                        resume=arguments.resume and folder.exists())
         wall = time.perf_counter() - start
