@@ -197,9 +197,10 @@ class ForceLoop:
         inertia = self.read_mass * (rate - states[self._slices["rate_prev"]][0]) / self.plant_step
         return self.stiffness * self.travel(states) + self.damping * rate + inertia
 
-    def _controller_sample(self, states: np.ndarray, c: float, force: np.ndarray) -> None:
-        """The updates at a controller sample, in place: the IK output takes the DMP's value
-        before its step, the DMP steps with C = c F held."""
+    def _controller_sample(self, states: np.ndarray, c: float, force: np.ndarray) -> np.ndarray:
+        """The updates at a controller sample, in place: the DMP steps with C = c F held.
+        Returns the IK's new output (the DMP's value before its step), which the filter sees
+        from the next plant step on."""
         s = self._slices
         coupling = c * force
         dmp = states[s["dmp"]]
@@ -215,11 +216,11 @@ class ForceLoop:
         states[s["dmp"]] = self.dmp_a @ dmp + np.outer(self.dmp_b[:, 0], u_y) + np.outer(
             self.dmp_b[:, 1], u_z)
         states[s["c_prev"]] = coupling
-        self._pending_ik = new_ik
+        return new_ik
 
-    def _plant_step(self, states: np.ndarray, first: bool) -> None:
+    def _plant_step(self, states: np.ndarray, new_ik: np.ndarray | None = None) -> None:
         """One plant step, in place: filter (whose input is the IK output before this
-        sample's update), interpolator, arm."""
+        sample's update), interpolator, arm; then the IK output becomes ``new_ik`` if given."""
         s = self._slices
         ik = states[s["ik"]][0]
         interp = states[s["interp"]]
@@ -235,8 +236,8 @@ class ForceLoop:
         inputs = np.vstack([command, (command - previous) / self.plant_step])
         states[s["plant"]] = self._plant_a @ plant + self._plant_b @ inputs
         states[s["interp"]] = np.vstack([filtered, command])
-        if first:
-            states[s["ik"]] = self._pending_ik
+        if new_ik is not None:
+            states[s["ik"]] = new_ik
 
     def advance(self, states: np.ndarray, c: float, friction: float = 0.0) -> np.ndarray:
         """One controller period from a sample to the next, of each column of ``states``.
@@ -248,11 +249,11 @@ class ForceLoop:
         force = self.force(states)
         if friction > 0.0:
             force = force + friction * np.sign(self.travel_rate(states))
-        self._controller_sample(states, c, force)
+        new_ik = self._controller_sample(states, c, force)
         for step in range(self.steps):
             if friction > 0.0:
                 self._apply_friction(states, friction)
-            self._plant_step(states, step == 0)
+            self._plant_step(states, new_ik if step == 0 else None)
         return force
 
     def _apply_friction(self, states: np.ndarray, friction: float) -> None:
@@ -272,22 +273,15 @@ class ForceLoop:
         self.advance(states, float(c))
         return states
 
-    def poles(self, c: float) -> np.ndarray:
-        """Continuous-time equivalents ``log(lambda) / T`` (1/s) of the period map's
-        eigenvalues, complex; eigenvalues at 0 (pure delays) are left out."""
-        eigenvalues = np.linalg.eigvals(self.period_matrix(c))
+    def _eigenvalues(self, c: float) -> np.ndarray:
+        return np.linalg.eigvals(self.period_matrix(c))
+
+    def _poles_of(self, eigenvalues: np.ndarray) -> np.ndarray:
         eigenvalues = eigenvalues[np.abs(eigenvalues) > 1e-9]
         return np.log(eigenvalues.astype(complex)) / self.period
 
-    def spectral_radius(self, c: float) -> float:
-        """Largest |eigenvalue| of the period map; the loop is stable iff it is below 1."""
-        return float(np.max(np.abs(np.linalg.eigvals(self.period_matrix(c)))))
-
-    def least_damping(self, c: float) -> tuple[float, float]:
-        """``(zeta, frequency_hz)`` of the least damped oscillatory pole faster than
-        ``SLOW_POLE_RAD_S``: damping ratio -Re(s)/|s| (negative when unstable) and its
-        frequency Im(s)/2 pi; ``(1.0, 0.0)`` if there is none."""
-        poles = self.poles(c)
+    @staticmethod
+    def _least_damping_of(poles: np.ndarray) -> tuple[float, float]:
         ringing = poles[(np.abs(poles.imag) > 1e-6) & (np.abs(poles) > SLOW_POLE_RAD_S)]
         if ringing.size == 0:
             return 1.0, 0.0
@@ -295,11 +289,32 @@ class ForceLoop:
         worst = int(np.argmin(zeta))
         return float(zeta[worst]), float(abs(ringing[worst].imag) / (2.0 * np.pi))
 
+    def poles(self, c: float) -> np.ndarray:
+        """Continuous-time equivalents ``log(lambda) / T`` (1/s) of the period map's
+        eigenvalues, complex; eigenvalues at 0 (pure delays) are left out."""
+        return self._poles_of(self._eigenvalues(c))
+
+    def spectral_radius(self, c: float) -> float:
+        """Largest |eigenvalue| of the period map; the loop is stable iff it is below 1."""
+        return float(np.max(np.abs(self._eigenvalues(c))))
+
+    def least_damping(self, c: float) -> tuple[float, float]:
+        """``(zeta, frequency_hz)`` of the least damped oscillatory pole faster than
+        ``SLOW_POLE_RAD_S``: damping ratio -Re(s)/|s| (negative when unstable) and its
+        frequency Im(s)/2 pi; ``(1.0, 0.0)`` if there is none."""
+        return self._least_damping_of(self.poles(c))
+
+    def assess(self, c: float) -> tuple[float, float, float]:
+        """``(spectral radius, zeta, frequency_hz)`` at gain c, from one eigen-decomposition:
+        :meth:`spectral_radius` and :meth:`least_damping` together."""
+        eigenvalues = self._eigenvalues(c)
+        zeta, frequency = self._least_damping_of(self._poles_of(eigenvalues))
+        return float(np.max(np.abs(eigenvalues))), zeta, frequency
+
     def acceptable(self, c: float, min_damping: float = MIN_DAMPING_RATIO) -> bool:
         """Stable, with every oscillatory pole damped at least ``min_damping``."""
-        if self.spectral_radius(c) >= 1.0:
-            return False
-        return self.least_damping(c)[0] >= min_damping
+        radius, zeta, _ = self.assess(c)
+        return radius < 1.0 and zeta >= min_damping
 
     def largest_gain(self, min_damping: float = MIN_DAMPING_RATIO, c_max: float = 1e3) -> float:
         """The largest c (m/N) that :meth:`acceptable` accepts, by bisection from 0 (``inf`` if
@@ -380,8 +395,7 @@ def check_arm_gains(loop: ForceLoop, c: float, axis_name: str = "the axis",
             largest c the check accepts.
     """
     c = require_finite("c", c)
-    zeta, frequency = loop.least_damping(c)
-    radius = loop.spectral_radius(c)
+    radius, zeta, frequency = loop.assess(c)
     limit = loop.largest_gain(min_damping)
     stable = loop.largest_gain(0.0)
     arm_stiffness = loop.arm.stiffness_n_per_m
@@ -419,6 +433,18 @@ def dent_wall_friction(force: float, stiffness: float, modulus_pa: float, half_d
     return float(mu * modulus_pa / half_depth_m * np.pi * pad_radius_m * depth**2)
 
 
+def ripple(signal: np.ndarray, sample_period: float) -> tuple[float, float]:
+    """``(std, frequency_hz)`` of ``signal`` sampled every ``sample_period`` s: its standard
+    deviation about its mean and its strongest frequency above 0 (0 for fewer than 4 samples)."""
+    values = np.asarray(signal, dtype=float)
+    values = values - values.mean()
+    if values.size < 4:
+        return float(values.std()), 0.0
+    spectrum = np.abs(np.fft.rfft(values))
+    frequencies = np.fft.rfftfreq(values.size, sample_period)
+    return float(values.std()), float(frequencies[1 + int(np.argmax(spectrum[1:]))])
+
+
 def predicted_ripple(loop: ForceLoop, c: float, friction: float,
                      duration: float = 4.0) -> tuple[float, float]:
     """``(std, frequency_hz)`` of the force read once the loop with Coulomb friction
@@ -427,10 +453,4 @@ def predicted_ripple(loop: ForceLoop, c: float, friction: float,
     if friction <= 0.0:
         return 0.0, 0.0
     times, forces = loop.simulate(c, duration, friction)
-    settled = forces[times >= duration / 2.0]
-    settled = settled - settled.mean()
-    if settled.size < 4:
-        return float(settled.std()), 0.0
-    spectrum = np.abs(np.fft.rfft(settled))
-    frequencies = np.fft.rfftfreq(settled.size, loop.period)
-    return float(settled.std()), float(frequencies[1 + int(np.argmax(spectrum[1:]))])
+    return ripple(forces[times >= duration / 2.0], loop.period)

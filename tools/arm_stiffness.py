@@ -6,7 +6,7 @@ inverse-dynamics controller, so a static external force at the tool is held by j
 kp M(q) dq (the integral term, ki = 1 1/s^3, takes seconds to add to that): the Cartesian
 compliance is J (kp M)^-1 J^T, with M the controller plant's mass matrix and J the tool tip's
 translational Jacobian (world frame), and the stiffness along each world axis is the inverse of
-its diagonal (N/m).
+its diagonal (N/m): ``coupled_dmp.station.force_loop.ArmAxis.stiffness_n_per_m`` per axis.
 """
 
 from __future__ import annotations
@@ -14,8 +14,8 @@ from __future__ import annotations
 import sys
 
 import numpy as np
-from pydrake.multibody.tree import JacobianWrtVariable
 
+from coupled_dmp.station.force_loop import arm_axis
 from coupled_dmp.station.scenario import gain_vector, load_scenario
 from coupled_dmp.station.station import make_controller_plant, tool_model_name
 
@@ -26,17 +26,13 @@ def tool_stiffness(scenario_name: str) -> dict[str, np.ndarray]:
     stiffness = {}
     for arm_name, arm in scenario.arms.items():
         plant = make_controller_plant(arm_name, arm)
-        context = plant.CreateDefaultContext()
-        plant.SetPositions(context, arm.initial_positions_rad)
         tip = plant.GetFrameByName("tool_tip",
                                    plant.GetModelInstanceByName(tool_model_name(arm_name)))
-        jacobian = plant.CalcJacobianTranslationalVelocity(
-            context, JacobianWrtVariable.kV, tip, np.zeros(3), plant.world_frame(),
-            plant.world_frame())
-        joint_stiffness = np.diag(gain_vector(arm.kp, f"arms.{arm_name}.kp")) @ (
-            plant.CalcMassMatrix(context))
-        compliance = jacobian @ np.linalg.solve(joint_stiffness, jacobian.T)
-        stiffness[arm_name] = 1.0 / np.diag(compliance)
+        gains = [gain_vector(gain, f"arms.{arm_name}.{name}")
+                 for name, gain in (("kp", arm.kp), ("ki", arm.ki), ("kd", arm.kd))]
+        stiffness[arm_name] = np.array([
+            arm_axis(plant, tip, arm.initial_positions_rad, axis, *gains).stiffness_n_per_m
+            for axis in np.eye(3)])
     return stiffness
 
 

@@ -35,7 +35,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import VectorLogSink
 
 from coupled_dmp.station.control_loop import build_diagram
-from coupled_dmp.station.force_loop import ContactRippleWarning, arm_axis
+from coupled_dmp.station.force_loop import ContactRippleWarning, arm_axis, ripple
 from coupled_dmp.station.harness import run_epochs
 from coupled_dmp.station.kinematics import solve_tool_ik
 from coupled_dmp.station.scenario import apply_overrides, gain_vector, load_scenario
@@ -116,10 +116,7 @@ def model_ripple(rate_hz: float, friction: float) -> tuple[float, float]:
     plan = plan_task(scenario, SCENARIO, check_reachability=False)["left"]
     loop = force_loop(scenario, plan, 2, rate_hz=rate_hz)
     times, forces = loop.simulate(float(plan.task.coupling.c), 6.0, friction)
-    settled = forces[times >= 3.0] - forces[times >= 3.0].mean()
-    spectrum = np.abs(np.fft.rfft(settled))
-    frequencies = np.fft.rfftfreq(settled.size, loop.period)
-    return float(settled.std()), float(frequencies[1 + int(np.argmax(spectrum[1:]))])
+    return ripple(forces[times >= 3.0], loop.period)
 
 
 def loop_ripple(friction: float) -> tuple[float, float]:
@@ -134,10 +131,7 @@ def loop_ripple(friction: float) -> tuple[float, float]:
         times, force = arrays["time_s"], arrays["left.true_force_n"][:, 2]
     window = times >= times[-1] - 5.0
     t, f = times[window], force[window]
-    ripple = f - np.polyval(np.polyfit(t, f, 3), t)
-    spectrum = np.abs(np.fft.rfft(ripple))
-    frequencies = np.fft.rfftfreq(ripple.size, t[1] - t[0])
-    return float(ripple.std()), float(frequencies[1 + int(np.argmax(spectrum[1:]))])
+    return ripple(f - np.polyval(np.polyfit(t, f, 3), t), t[1] - t[0])
 
 
 STIFF_BOX_GAINS = (0.006, 0.008, 0.0093, 0.01, 0.011, 0.014)
@@ -163,11 +157,8 @@ def gain_ripple(name: str, overrides: str, c: float,
     simulator.AdvanceTo(parts.epoch_duration_s)
     times, signals = parts.read_logs(context)
     window = times >= times[-1] - window_s
-    force = signals["left"]["true_force"][window, 2]
-    force = force - force.mean()
-    spectrum = np.abs(np.fft.rfft(force))
-    frequencies = np.fft.rfftfreq(force.size, times[1] - times[0])
-    return zeta, ringing, float(force.std()), float(frequencies[1 + int(np.argmax(spectrum[1:]))])
+    std, frequency = ripple(signals["left"]["true_force"][window, 2], times[1] - times[0])
+    return zeta, ringing, std, frequency
 
 
 def main(gains: bool = False) -> None:
@@ -197,9 +188,9 @@ def main(gains: bool = False) -> None:
                STIFF_BOX_GAINS, 1.0),
               ("contact-force (soft box), one epoch, true force over the last 5 s",
                "contact-force", "{}", SOFT_BOX_GAINS, 5.0))
-    for title, name, overrides, gains, window in tables:
+    for title, name, overrides, values, window in tables:
         print(f"{title}:")
-        for c in gains:
+        for c in values:
             zeta, ringing, std, frequency = gain_ripple(name, overrides, c, window)
             print(f"  c {c:g} m/N: model damping ratio {zeta:.3f} at {ringing:.1f} Hz; station "
                   f"std {std:.3f} N, strongest at {frequency:.1f} Hz")

@@ -14,7 +14,6 @@ import sys
 import warnings
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from coupled_dmp.station.force_loop import (
@@ -22,6 +21,7 @@ from coupled_dmp.station.force_loop import (
     ForceLoop,
     check_arm_gains,
     dent_wall_friction,
+    ripple,
 )
 from coupled_dmp.station.scenario import apply_overrides, load_scenario
 from coupled_dmp.station.task import force_loop, plan_task
@@ -37,10 +37,7 @@ def _contact_force_loop(rate_hz: float = 200.0, name: str = "contact-force") -> 
 
 def _ripple(loop: ForceLoop, c: float, friction: float) -> tuple[float, float]:
     times, forces = loop.simulate(c, 4.0, friction)
-    settled = forces[times >= 2.0] - forces[times >= 2.0].mean()
-    spectrum = np.abs(np.fft.rfft(settled))
-    return float(settled.std()), float(
-        np.fft.rfftfreq(settled.size, loop.period)[1 + int(np.argmax(spectrum[1:]))])
+    return ripple(forces[times >= 2.0], loop.period)
 
 
 @pytest.mark.parametrize("rate_hz, measured_hz", [(100.0, 20.0), (200.0, 33.4), (1000.0, 100.0)])
