@@ -24,12 +24,9 @@ from pathlib import Path
 from typing import Any
 
 from coupled_dmp.experiments.registry import run_experiment
+from coupled_dmp.experiments.targets import STAY_FIRST, stays_learned
 from coupled_dmp.station.results import read_summary
 from coupled_dmp.station.scenario import load_scenario, scenario_names
-
-#: An epoch after the best of the first ten may be at most this much above that best.
-ALLOWED_RISE = 0.25
-FIRST = 10
 
 
 def figure(scenario_name: str, summary: dict[str, Any], record: dict[str, Any]) -> float:
@@ -55,20 +52,6 @@ def figure(scenario_name: str, summary: dict[str, Any], record: dict[str, Any]) 
                      f"{analysis!r}, keys {sorted(record)[:8]} ...)")
 
 
-def judge(values: list[float]) -> dict[str, Any]:
-    """Best of the first ``FIRST`` epochs, the worst epoch after it, their ratio and the
-    verdict."""
-    head = values[:FIRST]
-    best = min(head)
-    best_epoch = head.index(best) + 1
-    later = values[best_epoch:]
-    worst = max(later) if later else best
-    worst_epoch = (later.index(worst) + best_epoch + 1) if later else best_epoch
-    ratio = worst / best if best > 0.0 else float("inf")
-    return {"best": best, "best_epoch": best_epoch, "worst_after": worst,
-            "worst_epoch": worst_epoch, "ratio": ratio, "met": ratio <= 1.0 + ALLOWED_RISE}
-
-
 def task_scenarios() -> list[str]:
     """The named scenarios that have a task."""
     return [name for name in scenario_names() if load_scenario(name).task.arms]
@@ -84,8 +67,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="YAML overrides applied to every scenario run (e.g. an ILC's q)")
     parser.add_argument("--resume", action="store_true")
     arguments = parser.parse_args(argv)
-    if arguments.epochs < FIRST + 1:
-        parser.error(f"--epochs must be at least {FIRST + 1}, got {arguments.epochs}")
+    if arguments.epochs < STAY_FIRST + 1:
+        parser.error(f"--epochs must be at least {STAY_FIRST + 1}, got {arguments.epochs}")
     names = task_scenarios()
     if arguments.only:
         unknown = sorted(set(arguments.only) - set(names))
@@ -106,7 +89,7 @@ def main(argv: list[str] | None = None) -> int:
         wall = time.perf_counter() - start
         summary = read_summary(folder)
         values = [figure(name, summary, record) for record in summary["epochs"]]
-        verdict = judge(values)
+        verdict = stays_learned(values)
         rows.append({"scenario": name, "values": values, "wall_s": wall, **verdict})
         print(f"| `{name}` | {', '.join(f'{v:.4g}' for v in values)} | {verdict['best']:.4g} "
               f"(epoch {verdict['best_epoch']}) | {verdict['worst_after']:.4g} (epoch "

@@ -7,6 +7,7 @@ line, ``bench/experiments.py`` and the tests read the counts from this table.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 
 @dataclass(frozen=True)
@@ -40,3 +41,24 @@ EXTENDED_EXPERIMENTS: tuple[PaperExperiment, ...] = (
 #: Scenario name -> epochs of its experiment.
 EPOCHS: dict[str, int] = {experiment.scenario: experiment.epochs
                           for experiment in PAPER_EXPERIMENTS + EXTENDED_EXPERIMENTS}
+
+
+#: Learning that stays learned: no epoch after the best of the first ``STAY_FIRST`` epochs may
+#: be more than ``STAY_ALLOWED_RISE`` above that best (``bench/long_learning.py``).
+STAY_FIRST = 10
+STAY_ALLOWED_RISE = 0.25
+
+
+def stays_learned(values: list[float]) -> dict[str, Any]:
+    """The criterion above for per-epoch ``values`` (lower is better): ``best`` of the first
+    ``STAY_FIRST`` and its ``best_epoch`` (from 1), the ``worst_after`` it and its
+    ``worst_epoch``, their ``ratio`` and whether it is ``met``."""
+    head = list(values[:STAY_FIRST])
+    best = min(head)
+    best_epoch = head.index(best) + 1
+    later = list(values[best_epoch:])
+    worst = max(later) if later else best
+    worst_epoch = (later.index(worst) + best_epoch + 1) if later else best_epoch
+    ratio = worst / best if best > 0.0 else float("inf")
+    return {"best": best, "best_epoch": best_epoch, "worst_after": worst,
+            "worst_epoch": worst_epoch, "ratio": ratio, "met": ratio <= 1.0 + STAY_ALLOWED_RISE}

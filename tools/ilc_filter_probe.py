@@ -20,6 +20,7 @@ import numpy as np
 from scipy.signal import butter, filtfilt
 
 from coupled_dmp.controllers import ilc
+from coupled_dmp.experiments.targets import stays_learned
 from coupled_dmp.station.harness import run_epochs
 from coupled_dmp.station.scenario import load_scenario
 
@@ -61,14 +62,11 @@ def main() -> None:
         records = run_epochs(scenario, arguments.epochs, out, quiet=True,
                              scenario_name=arguments.scenario, replays="none")
     peaks = [record["true_peak_force_N"] for record in records]
-    best = min(peaks[:10])
-    best_epoch = peaks.index(best) + 1
-    later = peaks[best_epoch:] or [best]
-    worst = max(later)
+    verdict = stays_learned(peaks)
     print("true peak force per epoch (N):", " ".join(f"{value:.2f}" for value in peaks))
     print(f"cutoff {arguments.cutoff_hz:g} Hz, lead {arguments.lead}: best of epochs 1-10 "
-          f"{best:.2f} N (epoch {best_epoch}), worst after it {worst:.2f} N, ratio "
-          f"{worst / best:.2f}")
+          f"{verdict['best']:.2f} N (epoch {verdict['best_epoch']}), worst after it "
+          f"{verdict['worst_after']:.2f} N, ratio {verdict['ratio']:.2f}")
 
 
 if __name__ == "__main__":
