@@ -31,6 +31,14 @@ partition of unity: a constant is encoded exactly, and the value at the last ker
 as ``x -> 0``. With the factor the encoded coupling would fade like ``x`` exactly when the force
 is largest.
 
+Q filter (``q_filter_hz > 0``): the update targets ``F_c,i-1(x_k) + L c e_i-1(k+1)`` are first
+low-passed over the epoch's samples by a second-order Butterworth filter at ``q_filter_hz`` run
+forwards and then backwards (zero phase, unit gain at 0 Hz), then scaled by ``Q`` and fitted.
+This is Bristow et al.'s Q filter: it stops the learning at the frequencies where the plant cannot
+be trusted (a contact's impact lasts one or two samples), while with ``Q = 1`` nothing learned at
+low frequency is forgotten. ``q_filter_hz = 0`` (default) is the paper's scalar ``Q``, the kernel
+fit being then the only low-pass.
+
 The same memory serves one DMP against the environment (``n_dofs`` DOFs of one DMP) and the
 cooperative pair, where one memory learns ``C_i``, passed to DMP 1 as ``l_f1 C_i`` and to DMP 2 as
 ``-l_f2 C_i``.
@@ -41,6 +49,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.signal import butter, filtfilt
 
 from coupled_dmp.controllers._validation import (
     as_dof_vector,
@@ -69,6 +78,9 @@ class ILCMemory:
         c: force gain of Eq. (22), > 0 (m/N).
         update: ``"error"`` (P-type, converges) or ``"derivative"`` (Eq. 23 as printed).
         ridge: Tikhonov term of the refit, relative to the mean diagonal of the Gram matrix, >= 0.
+        q_filter_hz: cut-off (Hz) of the zero-phase Q filter of the update, >= 0; 0: none. When
+            > 0, ``update`` needs the sample times, and the cut-off must lie below half their
+            rate.
 
     Attributes:
         weights_: (n_dofs, N) weights of ``F_c`` (m), zero before the first update.
@@ -87,6 +99,7 @@ class ILCMemory:
         c: float = 0.5,
         update: str = "error",
         ridge: float = 1e-6,
+        q_filter_hz: float = 0.0,
     ):
         self.n_dofs = require_int_at_least("n_dofs", n_dofs, 1)
         self.q = require_in_half_open_unit("q", q)
@@ -96,6 +109,7 @@ class ILCMemory:
             raise ValueError(f"update must be one of {list(UPDATES)}, got {update!r}")
         self.update_rule = update
         self.ridge = require_non_negative("ridge", ridge)
+        self.q_filter_hz = require_non_negative("q_filter_hz", q_filter_hz)
         self.basis = PhaseBasis(n_kernels, alpha_x, multiply_by_phase=False)
         self.n_kernels = self.basis.n_kernels
         self.alpha_x = self.basis.alpha_x
@@ -169,7 +183,7 @@ class ILCMemory:
                 Omit together with ``error_samples`` to use what ``record`` stored.
             error_samples: ``e = F - F_d`` (N), shape (n, n_dofs) (or (n,) for one DOF).
             times: sample times (s), shape (n,), strictly increasing; required by
-                ``update="derivative"``.
+                ``update="derivative"`` and by a Q filter (``q_filter_hz > 0``).
         """
         if (x_samples is None) != (error_samples is None):
             raise ValueError(
@@ -201,11 +215,30 @@ class ILCMemory:
             if times is None:
                 raise ValueError("times must be given for update='derivative', got None")
             innovation = np.gradient(errors, times, axis=0)
-        targets = self.q * (self.basis.evaluate(self.weights_, x) + self.l * self.c * innovation)
-        self.weights_ = self.basis.fit(x, targets, ridge=self.ridge)
+        targets = self.basis.evaluate(self.weights_, x) + self.l * self.c * innovation
+        if self.q_filter_hz > 0.0:
+            targets = self._q_filtered(targets, times)
+        self.weights_ = self.basis.fit(x, self.q * targets, ridge=self.ridge)
         self.history_.append(self.weights_.copy())
         self.start_epoch()
         return self.weights_.copy()
+
+    def _q_filtered(self, targets: np.ndarray, times: np.ndarray | None) -> np.ndarray:
+        """``targets`` (n, n_dofs) low-passed at ``q_filter_hz`` forwards and backwards over
+        ``times`` (s): zero phase, unit gain at 0 Hz."""
+        if times is None:
+            raise ValueError(f"times must be given when q_filter_hz > 0 (got q_filter_hz="
+                             f"{self.q_filter_hz:g} Hz and times=None)")
+        rate_hz = (times.size - 1) / (times[-1] - times[0])
+        if self.q_filter_hz >= 0.5 * rate_hz:
+            raise ValueError(f"q_filter_hz must be below half the sampling rate, "
+                             f"{0.5 * rate_hz:g} Hz, got {self.q_filter_hz:g} Hz")
+        numerator, denominator = butter(2, self.q_filter_hz / (0.5 * rate_hz))
+        pad = 3 * max(numerator.size, denominator.size)
+        if targets.shape[0] <= pad:
+            raise ValueError(f"a Q filter needs more than {pad} samples in an epoch, got "
+                             f"{targets.shape[0]}")
+        return filtfilt(numerator, denominator, targets, axis=0)
 
     # ------------------------------------------------------------------ persistence
     def to_arrays(self) -> dict[str, np.ndarray]:
@@ -219,6 +252,7 @@ class ILCMemory:
             "c": np.array(self.c),
             "update": np.array(self.update_rule),
             "ridge": np.array(self.ridge),
+            "q_filter_hz": np.array(self.q_filter_hz),
             "weights": self.weights_.copy(),
             "history": np.stack(self.history_),
         }
@@ -257,6 +291,9 @@ class ILCMemory:
             c=float(np.asarray(arrays["c"])),
             update=str(np.asarray(arrays["update"])),
             ridge=float(np.asarray(arrays["ridge"])),
+            # Saved before the Q filter existed: none.
+            q_filter_hz=float(np.asarray(arrays["q_filter_hz"])) if "q_filter_hz" in arrays
+            else 0.0,
         )
         shape = (memory.n_dofs, memory.n_kernels)
         memory.weights_ = as_finite_array("weights", arrays["weights"], shape).copy()

@@ -486,7 +486,8 @@ def _add_ilc(builder: DiagramBuilder, system_name: str, task: ArmTaskConfig, c: 
     """An ILCMemorySystem (the arm's ``ilc`` settings, gain ``c``) learning ``coupling``'s
     error over ``dmp``'s phase and feeding the learned term back to it."""
     memory = ILCMemory(3, n_kernels=task.ilc.n_kernels, alpha_x=task.motion.alpha_x,
-                       q=task.ilc.q, l=task.ilc.l, c=c, update=task.ilc.update)
+                       q=task.ilc.q, l=task.ilc.l, c=c, update=task.ilc.update,
+                       q_filter_hz=task.ilc.q_filter_hz)
     ilc = builder.AddNamedSystem(system_name, ILCMemorySystem(memory, rate_hz))
     builder.Connect(dmp.GetOutputPort("phase"), ilc.GetInputPort("phase"))
     builder.Connect(coupling.GetOutputPort("error"), ilc.GetInputPort("error"))

@@ -280,6 +280,9 @@ class ILCConfig:
     n_kernels: int = 30
     # "error" (P-type, converges) or "derivative" (Eq. 23 as printed).
     update: str = "error"
+    # Cut-off (Hz) of the zero-phase low-pass Q filter of the update, below half the controller
+    # rate; 0: none (the paper's scalar Q only). See controllers/ilc.py.
+    q_filter_hz: float = 0.0
 
 
 @dataclass
@@ -897,6 +900,11 @@ def _validate_task(scenario: Scenario) -> None:
         _positive(f"{ipath}.l", ilc.l)
         _integer_at_least(f"{ipath}.n_kernels", ilc.n_kernels, 2)
         _one_of(f"{ipath}.update", ilc.update, ILC_UPDATES)
+        _require(_is_number(ilc.q_filter_hz)
+                 and 0.0 <= float(ilc.q_filter_hz) < 0.5 * float(scenario.controller_rate_hz),
+                 f"{ipath}.q_filter_hz", ilc.q_filter_hz,
+                 f"a number in [0, {0.5 * float(scenario.controller_rate_hz):g}) Hz (0: no Q "
+                 f"filter; below half the controller rate)")
 
         rotation = arm_task.orientation_coupling
         rpath = f"{path}.orientation_coupling"

@@ -116,9 +116,15 @@ squeeze-box:
 # series with it. c = 0.008 m/N: the check with the arm in the loop (station/force_loop.py) gives
 # the force loop a damping ratio of 0.16 at 33 Hz; c = 0.01 gave 0.07, below the 0.1 it asks for,
 # and the loop is unstable from c = 0.0122 m/N.
+# ILC: Q = 1 with a 1 Hz zero-phase Q filter (controllers/ilc.py). With the paper's scalar
+# Q = 0.99 every epoch from the fourth on struck the box at about 2.5 s (20-35 ms above 1 N), the
+# learned term grew at the strike, the strike came a little earlier each epoch and its peak
+# wandered between 7 and 22 N over 30 epochs (bench/long_learning.py). The filter stops the
+# learning at the strike's own frequencies: the strike comes later and shorter each epoch, and
+# its peak falls more slowly (20.9 N at epoch 10) but keeps falling (13.7-17.3 N in epochs 21-30).
 contact-short:
   <<: *press_box
-  description: "left pad 1.35 -> 1.07 m in 3 s into the soft box (top 1.08 m), F_d = 0, ILC on z"
+  description: "left pad 1.35 -> 1.07 m in 3 s onto the stiff box (top 1.08 m), F_d = 0, ILC on z (Q filter 1 Hz)"
   controller_rate_hz: 200
   task:
     settle_time_s: 0.5
@@ -131,7 +137,7 @@ contact-short:
           c: 0.008
           level: velocity
           stiffness_n_per_m: 42500
-        ilc: {enabled: true}
+        ilc: {enabled: true, q: 1.0, q_filter_hz: 1.0}
 
 _spring_left: &spring_left
   mode: virtual_spring
@@ -318,6 +324,12 @@ bimanual-carry:
 
 # Fig. 10: the follower also steers around a ball 5 cm in front of its path at (0.75, -0.4,
 # 0.9) m (the paper's "pink foam"; radius 0.04 m), to -x, which turns the bar about the vertical.
+# ILC Q = 1: the follower learns its world-y force error down to 0.01 N RMS by epoch 18 (0.007 N at
+# 30), but the bar turns (2.2 deg about z) and the detour bends it with +-48 N in x at the grips,
+# whose part along the bar, 1.9 N, the y coupling cannot see: the true bar force settles at
+# 1.93 N (epoch 30; 1.80 N at epoch 7). With Q = 0.99 the y force kept a residual that happened
+# to cancel part of it (0.60 N at epoch 7) and the bar force then crept up to 0.845 N over 30
+# epochs, 1.41x its best (bench/long_learning.py).
 bimanual-carry-two-obstacles:
   <<: *carry_station
   description: "as bimanual-carry, and the follower steers around a ball in front of it (-x): the bar turns about z"
@@ -332,7 +344,7 @@ bimanual-carry-two-obstacles:
       right:
         motion: *carry_motion
         coupling: *carry_coupling
-        ilc: {enabled: true}
+        ilc: {enabled: true, q: 1.0}
         obstacle_avoidance: {<<: *carry_avoidance, obstacles: [foam]}
 
 # Beyond the paper: the two-obstacle carry with both grips' orientation about the vertical axis

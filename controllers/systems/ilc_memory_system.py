@@ -139,7 +139,8 @@ class ILCMemorySystem(Diagram):
         """Learn from the epoch recorded in ``context`` (this system's) and start the next one.
 
         Calls ``memory.update(x, e, times)`` with the recorded samples (times only for
-        ``update="derivative"``), clears the samples and returns the new weights (n_dofs, N).
+        ``update="derivative"`` and for a Q filter), clears the samples and returns the new
+        weights (n_dofs, N).
         """
         times, phases, errors = self.samples(context)
         if times.size < 2:
@@ -147,7 +148,8 @@ class ILCMemorySystem(Diagram):
                 f"end_epoch needs at least 2 recorded samples, got {times.size}: run the "
                 f"simulation for at least one period (1/{self._rate_hz:g} s) first"
             )
-        uses_times = self._memory.update_rule == "derivative"
-        weights = self._memory.update(phases, errors, times if uses_times else None)
+        memory = self._memory
+        uses_times = memory.update_rule == "derivative" or memory.q_filter_hz > 0.0
+        weights = memory.update(phases, errors, times if uses_times else None)
         self.start_epoch(context)
         return weights

@@ -27,6 +27,8 @@ def phase_samples(n, alpha_x=2.0):
         (dict(ridge=-1.0), "ridge must be >= 0"),
         (dict(n_kernels=1), "n_kernels must be >= 2"),
         (dict(n_dofs=0), "n_dofs must be >= 1"),
+        (dict(q_filter_hz=-1.0), "q_filter_hz must be >= 0, got -1.0"),
+        (dict(q_filter_hz=float("nan")), "q_filter_hz must be"),
     ],
 )
 def test_bad_parameters_name_the_argument(arguments, message):
@@ -196,3 +198,62 @@ def test_error_update_drives_the_contact_force_down():
     assert peaks[0] > 1.5
     assert peaks[-1] < 0.2 * peaks[0]
     assert all(later < earlier for earlier, later in zip(peaks[:3], peaks[1:4]))
+
+
+def test_q_filter_keeps_a_constant_and_stops_a_one_sample_spike():
+    times = np.arange(0.0, 4.0, 0.005)
+    x = phase_samples(times.size)
+    constant = np.full(times.size, 2.0)
+    plain, filtered = ILCMemory(1, q=1.0, c=0.5), ILCMemory(1, q=1.0, c=0.5, q_filter_hz=1.0)
+    plain.update(x, constant)
+    filtered.update(x, constant, times)
+    # Unit gain at 0 Hz: a sustained force is learned as without the filter (c e = 1 m).
+    np.testing.assert_allclose(filtered.learned(x), plain.learned(x), atol=1e-6)
+    # (1e-6 relative ridge in the fit: 1.3e-6 m short of 1 m)
+    np.testing.assert_allclose(filtered.learned(x)[:, 0], 1.0, atol=1e-5)
+    spike = np.zeros(times.size)
+    spike[400] = 40.0  # one 5 ms touch: c e = 20 m for one sample
+    plain, filtered = ILCMemory(1, q=1.0, c=0.5), ILCMemory(1, q=1.0, c=0.5, q_filter_hz=1.0)
+    plain.update(x, spike)
+    filtered.update(x, spike, times)
+    plain_peak = np.max(np.abs(plain.learned(x)))
+    filtered_peak = np.max(np.abs(filtered.learned(x)))
+    # A 1 Hz filter spreads one 5 ms sample over about half a second: about a hundredth of its
+    # 20 m is left (0.22 m), where the kernel fit alone keeps 0.60 m.
+    assert filtered_peak < 0.02 * 20.0
+    assert filtered_peak < 0.5 * plain_peak
+    # The filter changes the timing, not the sum: the mean learned term over the epoch stays.
+    np.testing.assert_allclose(np.mean(filtered.learned(x)), np.mean(plain.learned(x)),
+                               rtol=0.15)
+
+
+def test_q_filter_errors_name_the_setting():
+    times = np.arange(0.0, 1.0, 0.01)
+    x = phase_samples(times.size)
+    errors = np.ones(times.size)
+    with pytest.raises(ValueError, match="times must be given when q_filter_hz > 0"):
+        ILCMemory(1, q_filter_hz=2.0).update(x, errors)
+    with pytest.raises(ValueError, match="q_filter_hz must be below half the sampling rate, "
+                                         "50 Hz, got 60 Hz"):
+        ILCMemory(1, q_filter_hz=60.0).update(x, errors, times)
+    with pytest.raises(ValueError, match="a Q filter needs more than 9 samples"):
+        ILCMemory(1, q_filter_hz=2.0).update(x[:5], errors[:5], times[:5])
+
+
+def test_q_filter_survives_a_round_trip_and_old_saves_have_none():
+    times = np.arange(0.0, 2.0, 0.01)
+    memory = ILCMemory(1, q=1.0, q_filter_hz=1.5)
+    memory.update(phase_samples(times.size), np.sin(times), times)
+    restored = ILCMemory.from_arrays(memory.to_arrays())
+    assert restored.q_filter_hz == 1.5
+    np.testing.assert_array_equal(restored.weights_, memory.weights_)
+    old = memory.to_arrays()
+    del old["q_filter_hz"]
+    assert ILCMemory.from_arrays(old).q_filter_hz == 0.0
+
+
+def test_q_filter_with_q_one_drives_the_contact_force_down():
+    peaks = run_contact_epochs(ILCMemory(1, q=1.0, q_filter_hz=1.0), 6)
+    assert peaks[0] > 1.5
+    assert peaks[-1] < 0.2 * peaks[0]
+    assert all(later < earlier for earlier, later in zip(peaks, peaks[1:]))

@@ -429,16 +429,17 @@ def test_two_independent_arms_reproduce_the_cooperative_core(leader_follower):
 # ILCMemorySystem.
 
 
-def _memory(update="error") -> ILCMemory:
-    memory = ILCMemory(3, n_kernels=12, c=0.5, update=update)
+def _memory(update="error", q_filter_hz=0.0) -> ILCMemory:
+    memory = ILCMemory(3, n_kernels=12, c=0.5, update=update, q_filter_hz=q_filter_hz)
     memory.weights_ = 0.01 * np.random.default_rng(7).normal(size=(3, 12))
     return memory
 
 
-@pytest.mark.parametrize("update", ["error", "derivative"])
-def test_ilc_memory_system_outputs_f_c_and_learns_as_the_core(update):
+@pytest.mark.parametrize("update, q_filter_hz", [("error", 0.0), ("derivative", 0.0),
+                                                 ("error", 5.0)])
+def test_ilc_memory_system_outputs_f_c_and_learns_as_the_core(update, q_filter_hz):
     rate_hz = 50.0
-    memory = _memory(update)
+    memory = _memory(update, q_filter_hz)
     dmp = _fitted_dmp([0.5, 0.0, 1.2], [0.5, 0.0, 1.0])
     builder = DiagramBuilder()
     dmp_system = builder.AddSystem(DMPSystem(dmp, rate_hz))
@@ -465,8 +466,9 @@ def test_ilc_memory_system_outputs_f_c_and_learns_as_the_core(update):
     np.testing.assert_allclose(errors, np.sin(np.outer(times, [3.0, 2.0, 1.0])) * [1, 2, 3],
                                atol=1e-12)
 
-    reference = _memory(update)
-    expected = reference.update(phases, errors, times if update == "derivative" else None)
+    reference = _memory(update, q_filter_hz)
+    uses_times = update == "derivative" or q_filter_hz > 0.0
+    expected = reference.update(phases, errors, times if uses_times else None)
     weights = ilc.end_epoch(ilc_context)
     np.testing.assert_allclose(weights, expected, rtol=0, atol=1e-12)
     np.testing.assert_array_equal(memory.weights_, weights)

@@ -118,6 +118,8 @@ def test_plan_resolves_starts_goals_and_orientation_from_the_initial_pose():
      r"task\.arms\.left\.ilc\.enabled must be false while .*mode is 'none'"),
     ("contact-short", "task: {arms: {left: {ilc: {q: 1.5}}}}",
      r"task\.arms\.left\.ilc\.q must be a number in \(0, 1\], got 1\.5"),
+    ("contact-short", "task: {arms: {left: {ilc: {q_filter_hz: 100}}}}",
+     r"task\.arms\.left\.ilc\.q_filter_hz must be a number in \[0, 100\) Hz .*got 100"),
     ("contact-short", "task: {arms: {left: {coupling: {mode: measured_force}}}}",
      r"coupling\.mode must be used by an arm that holds an object"),
     ("contact-short", "task: {arms: {left: {obstacle_avoidance: {enabled: true}}}}",
