@@ -21,35 +21,11 @@ import json
 import sys
 import time
 from pathlib import Path
-from typing import Any
 
 from coupled_dmp.experiments.registry import run_experiment
-from coupled_dmp.experiments.targets import STAY_FIRST, stays_learned
+from coupled_dmp.experiments.targets import STAY_FIRST, long_learning_figure, stays_learned
 from coupled_dmp.station.results import read_summary
 from coupled_dmp.station.scenario import load_scenario, scenario_names
-
-
-def figure(scenario_name: str, summary: dict[str, Any], record: dict[str, Any]) -> float:
-    """The figure of one epoch record that the scenario's target is judged on (lower is
-    better)."""
-    analysis = summary["scenario"]["task"].get("analysis")
-    if "contact_true_rms_force_error_N" in record:
-        coupling = next(iter(summary["scenario"]["task"]["arms"].values()))["coupling"]
-        values = coupling.get("desired_force", {}).get("values_n", [[0.0, 0.0, 0.0]])
-        if any(abs(float(v)) > 0.0 for row in values for v in row):
-            return float(record["contact_true_rms_force_error_N"])
-        return float(record["contact_true_peak_force_N"])
-    if "final_height_difference_m" in record:
-        return max(abs(float(record["final_height_difference_m"])),
-                   abs(float(record["final_forward_difference_m"])))
-    if "true_peak_bar_force_N" in record:
-        return float(record["true_peak_bar_force_N"])
-    if "max_distance_error_m" in record:
-        return float(record["max_distance_error_m"])
-    if "true_peak_force_N" in record:
-        return float(record["true_peak_force_N"])
-    raise ValueError(f"{scenario_name}: no figure to judge in the epoch record (analysis "
-                     f"{analysis!r}, keys {sorted(record)[:8]} ...)")
 
 
 def task_scenarios() -> list[str]:
@@ -88,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
                        resume=arguments.resume and folder.exists())
         wall = time.perf_counter() - start
         summary = read_summary(folder)
-        values = [figure(name, summary, record) for record in summary["epochs"]]
+        values = [long_learning_figure(summary, record, name) for record in summary["epochs"]]
         verdict = stays_learned(values)
         rows.append({"scenario": name, "values": values, "wall_s": wall, **verdict})
         print(f"| `{name}` | {', '.join(f'{v:.4g}' for v in values)} | {verdict['best']:.4g} "

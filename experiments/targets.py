@@ -62,3 +62,28 @@ def stays_learned(values: list[float]) -> dict[str, Any]:
     ratio = worst / best if best > 0.0 else float("inf")
     return {"best": best, "best_epoch": best_epoch, "worst_after": worst,
             "worst_epoch": worst_epoch, "ratio": ratio, "met": ratio <= 1.0 + STAY_ALLOWED_RISE}
+
+
+def long_learning_figure(summary: dict[str, Any], record: dict[str, Any],
+                         scenario_name: str = "scenario") -> float:
+    """The figure of one epoch ``record`` of a run's ``summary`` (``summary.json``) that the
+    scenario's target is judged on, lower being better: the true peak contact force (F_d = 0)
+    or the contact phase's true RMS force error (a desired force) for the contact experiments
+    (N), the larger final hand difference for the lift (m), the true peak bar force for the
+    carries (N), the spring's largest distance error (m), else the true peak force (N).
+    Raises ``ValueError`` naming the scenario when the record has none of them."""
+    if "contact_true_rms_force_error_N" in record:
+        coupling = next(iter(summary["scenario"]["task"]["arms"].values()))["coupling"]
+        values = coupling.get("desired_force", {}).get("values_n", [[0.0, 0.0, 0.0]])
+        if any(abs(float(v)) > 0.0 for row in values for v in row):
+            return float(record["contact_true_rms_force_error_N"])
+        return float(record["contact_true_peak_force_N"])
+    if "final_height_difference_m" in record:
+        return max(abs(float(record["final_height_difference_m"])),
+                   abs(float(record["final_forward_difference_m"])))
+    for key in ("true_peak_bar_force_N", "max_distance_error_m", "true_peak_force_N"):
+        if key in record:
+            return float(record[key])
+    analysis = summary["scenario"]["task"].get("analysis")
+    raise ValueError(f"{scenario_name}: no figure to judge in the epoch record (analysis "
+                     f"{analysis!r}, keys {sorted(record)[:8]} ...)")

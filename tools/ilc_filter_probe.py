@@ -1,72 +1,75 @@
-"""Try a Q filter and a phase lead on the ILC's update, over many epochs of one scenario.
+"""Try a phase lead on the ILC's update, over many epochs of one scenario.
 
-Run: ``python tools/ilc_filter_probe.py [--scenario contact-short] [--epochs 30]
-[--cutoff-hz 0] [--lead 1] [--scenario-text YAML]`` (after ``pip install -e .``).
+Run: ``python tools/ilc_filter_probe.py [--scenario contact-short] [--epochs 30] [--lead 1]
+[--scenario-text YAML]`` (after ``pip install -e .``). The package's own settings (``q``, ``l``,
+``n_kernels``, the Q filter ``q_filter_hz``) are tried through ``--scenario-text``, e.g.
+``"task: {arms: {left: {ilc: {q: 1.0, q_filter_hz: 2.0}}}}"``.
 
-Replaces, in this process only, ``ILCMemory.update`` (``update="error"``) by Bristow's form with a
-zero-phase filter: ``F_c,i = Q filt(F_c,i-1 + L c e_i-1(k + lead))``, ``filt`` a second-order
-Butterworth low-pass at ``--cutoff-hz`` run forwards and backwards over the epoch's samples (none
-at 0), then the same kernel fit. ``--cutoff-hz 0 --lead 1`` is the package's own update. Prints
-the true peak force of every epoch, the best of the first ten and the worst after it (the
-long-learning criterion of ``bench/long_learning.py``).
+``--lead N`` replaces, in this process only, the one-sample-ahead error of ``ILCMemory.update``
+(``update="error"``) by the error ``N`` samples ahead, ``F_c,i(k) = Q (F_c,i-1(k) + L c
+e_i-1(k + N))`` (Bristow et al.'s time-shift learning: the coupling held at sample ``k`` shows in
+the force only after the command path's delay); the Q filter and the kernel fit are the
+package's. ``--lead 1`` is the package's own update. Runs the scenario with its experiment's
+analysis into a temporary folder and prints the figure its target is judged on for every epoch
+(``coupled_dmp.experiments.targets.long_learning_figure``), the best of the first ten and the
+worst after it (the criterion of ``bench/long_learning.py``).
 """
 
 from __future__ import annotations
 
 import argparse
 import tempfile
+from collections.abc import Callable
 
 import numpy as np
-from scipy.signal import butter, filtfilt
 
 from coupled_dmp.controllers import ilc
-from coupled_dmp.experiments.targets import stays_learned
-from coupled_dmp.station.harness import run_epochs
+from coupled_dmp.experiments.registry import run_experiment
+from coupled_dmp.experiments.targets import long_learning_figure, stays_learned
+from coupled_dmp.station.results import read_summary
 from coupled_dmp.station.scenario import load_scenario
 
 
-def filtered_update(cutoff_hz: float, lead: int, rate_hz: float):
-    """An ``ILCMemory.update`` for ``update="error"`` with the filter and lead above."""
+def with_lead(update: Callable, lead: int) -> Callable:
+    """``update`` (``ILCMemory.update``) fed the error ``lead`` samples ahead instead of one:
+    the errors are shifted by ``lead - 1`` samples (the last one repeated) before ``update``
+    shifts them by one more."""
 
-    def update(self, x_samples=None, error_samples=None, times=None):
-        x = np.asarray(x_samples, dtype=float)
+    def shifted(self, x_samples=None, error_samples=None, times=None):
         errors = np.asarray(error_samples, dtype=float).reshape(-1, self.n_dofs)
-        innovation = np.vstack([errors[lead:], np.repeat(errors[-1:], lead, axis=0)])
-        targets = self.basis.evaluate(self.weights_, x) + self.l * self.c * innovation
-        if cutoff_hz > 0.0:
-            b, a = butter(2, cutoff_hz / (rate_hz / 2.0))
-            targets = filtfilt(b, a, targets, axis=0)
-        self.weights_ = self.basis.fit(x, self.q * targets, ridge=self.ridge)
-        self.history_.append(self.weights_.copy())
-        self.start_epoch()
-        return self.weights_.copy()
+        extra = lead - 1
+        if extra > 0:
+            errors = np.vstack([errors[extra:], np.repeat(errors[-1:], extra, axis=0)])
+        return update(self, x_samples, errors, times)
 
-    return update
+    return shifted
 
 
 def main() -> None:
-    """Runs the epochs and prints the peaks and the criterion."""
+    """Runs the epochs and prints the figures and the criterion."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="contact-short")
     parser.add_argument("--epochs", type=int, default=30)
-    parser.add_argument("--cutoff-hz", type=float, default=0.0)
     parser.add_argument("--lead", type=int, default=1)
     parser.add_argument("--scenario-text", default=None)
     arguments = parser.parse_args()
     if arguments.lead < 1:
         parser.error(f"--lead must be >= 1, got {arguments.lead}")
+    if arguments.epochs < 11:
+        parser.error(f"--epochs must be at least 11, got {arguments.epochs}")
     scenario = load_scenario(arguments.scenario, overrides_text=arguments.scenario_text)
-    ilc.ILCMemory.update = filtered_update(arguments.cutoff_hz, arguments.lead,
-                                           float(scenario.controller_rate_hz))
+    ilc.ILCMemory.update = with_lead(ilc.ILCMemory.update, arguments.lead)
     with tempfile.TemporaryDirectory() as out:
-        records = run_epochs(scenario, arguments.epochs, out, quiet=True,
-                             scenario_name=arguments.scenario, replays="none")
-    peaks = [record["true_peak_force_N"] for record in records]
-    verdict = stays_learned(peaks)
-    print("true peak force per epoch (N):", " ".join(f"{value:.2f}" for value in peaks))
-    print(f"cutoff {arguments.cutoff_hz:g} Hz, lead {arguments.lead}: best of epochs 1-10 "
-          f"{verdict['best']:.2f} N (epoch {verdict['best_epoch']}), worst after it "
-          f"{verdict['worst_after']:.2f} N, ratio {verdict['ratio']:.2f}")
+        run_experiment(scenario, arguments.epochs, out, quiet=True,
+                       scenario_name=arguments.scenario, replays="none")
+        summary = read_summary(out)
+    values = [long_learning_figure(summary, record, arguments.scenario)
+              for record in summary["epochs"]]
+    verdict = stays_learned(values)
+    print("figure per epoch:", " ".join(f"{value:.4g}" for value in values))
+    print(f"lead {arguments.lead}: best of epochs 1-10 {verdict['best']:.4g} (epoch "
+          f"{verdict['best_epoch']}), worst after it {verdict['worst_after']:.4g} (epoch "
+          f"{verdict['worst_epoch']}), ratio {verdict['ratio']:.3f}")
 
 
 if __name__ == "__main__":
