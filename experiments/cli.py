@@ -16,6 +16,9 @@ Subcommands (each registered by an ``_add_<name>`` function that sets ``handler`
 - ``list [--scenario-file F] [--json]``: the named scenarios.
 - ``plot DIR``: an experiment's figures from its result folder.
 - ``demo [--out DIR] [--epochs N] ...``: the bimanual carry with Meshcat and its figure.
+- ``sim-hardware SCENARIO --lcm-url URL [--duration S] [--realtime-rate R] [--meshcat]``: the
+  scenario's station as a robot behind the iiwa driver's LCM interface
+  (``coupled_dmp.station.lcm_station``), paced at real time.
 
 ``figures`` and ``stability`` do not import Drake; the numpy core (and, for ``run`` and ``list``,
 Drake) is imported only inside the handlers, so ``--help`` is quick. Errors in the arguments (bad
@@ -499,6 +502,70 @@ def _run_demo(arguments: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+# ---------------------------------------------------------------------- sim-hardware
+#: LCM URL schemes ``sim-hardware`` accepts: UDP multicast (between processes) and memq (within).
+LCM_SCHEMES = ("udpm://", "memq://")
+
+
+def _add_sim_hardware(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "sim-hardware",
+        help="run a scenario's station as a robot behind the iiwa driver's LCM interface",
+        description="Simulate the scenario's station at real time behind the iiwa driver's LCM "
+        "interface: per arm IIWA_COMMAND_<ARM> in, IIWA_STATUS_<ARM> and WRIST_FT_<ARM> "
+        "(lcmt_force_torque, tool frame) out every 5 ms; a message on COUPLED_DMP_RESET puts "
+        "the free objects back. Runs until --duration or Ctrl-C.",
+    )
+    parser.add_argument("scenario", help="name of the scenario (see: coupled-dmp list)")
+    _add_scenario_arguments(parser)
+    parser.add_argument("--lcm-url", required=True,
+                        help="LCM bus, e.g. 'udpm://239.255.76.67:7667?ttl=0'")
+    parser.add_argument("--duration", type=float, default=None,
+                        help="simulated seconds to run (default: until interrupted)")
+    parser.add_argument("--realtime-rate", type=float, default=1.0,
+                        help="pace of the simulation against the wall clock (default 1; 0: as "
+                        "fast as it goes)")
+    parser.add_argument("--meshcat", action="store_true", help="live view in Meshcat")
+    parser.add_argument("--port", type=int, default=None,
+                        help="Meshcat's port (default: the first free one from 7000)")
+    parser.set_defaults(handler=_run_sim_hardware)
+
+
+def _run_sim_hardware(arguments: argparse.Namespace) -> int:
+    import math
+
+    if not arguments.lcm_url.startswith(LCM_SCHEMES):
+        raise ValueError(f"--lcm-url must start with one of {list(LCM_SCHEMES)}, got "
+                         f"{arguments.lcm_url!r}")
+    if arguments.duration is not None and not (math.isfinite(arguments.duration)
+                                               and arguments.duration > 0.0):
+        raise ValueError(f"--duration must be a number > 0 (s), got {arguments.duration}")
+    if not (math.isfinite(arguments.realtime_rate) and arguments.realtime_rate >= 0.0):
+        raise ValueError(f"--realtime-rate must be a number >= 0, got {arguments.realtime_rate}")
+    if arguments.port is not None and not arguments.meshcat:
+        raise ValueError("--port needs --meshcat")
+    scenario = _load_scenario(arguments, arguments.scenario)
+    if not scenario.arms:
+        raise ValueError(f"scenario {arguments.scenario!r} has no arms to drive")
+    from coupled_dmp.station.lcm_station import RESET_CHANNEL, arm_channels, run_sim_hardware
+
+    meshcat = _start_meshcat(arguments) if arguments.meshcat else None
+    for arm_name in scenario.arms:
+        channels = arm_channels(arm_name)
+        print(f"{arm_name}: command {channels.command}, status {channels.status}, wrench "
+              f"{channels.wrench}", flush=True)
+    print(f"reset: {RESET_CHANNEL}; bus {arguments.lcm_url}", flush=True)
+    duration = math.inf if arguments.duration is None else arguments.duration
+    try:
+        robot = run_sim_hardware(scenario, arguments.lcm_url, duration, arguments.realtime_rate,
+                                 meshcat)
+    except KeyboardInterrupt:
+        print("stopped", flush=True)
+        return EXIT_OK
+    print(f"ran {duration:g} s simulated; {robot.resets} reset(s)", flush=True)
+    return EXIT_OK
+
+
 # ---------------------------------------------------------------------- entry point
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand registered."""
@@ -512,7 +579,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"{PROGRAM} {__version__}")
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="command")
     for add in (_add_figures, _add_stability, _add_run, _add_sweep, _add_list, _add_plot,
-                _add_demo):
+                _add_demo, _add_sim_hardware):
         add(subparsers)
     return parser
 

@@ -506,6 +506,20 @@ def set_initial_state(station: Diagram, context: Context, scenario: Scenario,
             arm_parts.interpolator.GetMyMutableContextFromRoot(context), q0)
         controller_context = arm_parts.controller.GetMyMutableContextFromRoot(context)
         controller_context.get_mutable_continuous_state_vector().SetZero()
+    place_objects(parts, plant_context, scenario)
+    sensors_context = parts.sensors.GetMyMutableContextFromRoot(context)
+    parts.sensors.set_seed(sensors_context,
+                           scenario.sensor.seed if sensor_seed is None else sensor_seed)
+    if sensors_context.num_discrete_state_groups() > 0:
+        for index in range(sensors_context.num_discrete_state_groups()):
+            sensors_context.get_mutable_discrete_state(index).SetZero()
+
+
+def place_objects(parts: StationParts, plant_context: Context, scenario: Scenario) -> None:
+    """Puts the station's free boxes and bars at the scenario's poses, at rest (a bar held only
+    by weld constraints where its first holder's grip now is), in the plant's ``plant_context``.
+    The arms are left as they are."""
+    plant = parts.plant
     for name, body in parts.free_bodies.items():
         if name in scenario.boxes:
             X_WB = pose_to_rigid_transform(scenario.boxes[name].pose)
@@ -519,12 +533,6 @@ def set_initial_state(station: Diagram, context: Context, scenario: Scenario,
             continue
         plant.SetFloatingBaseBodyPoseInWorldFrame(plant_context, body, X_WB)
         plant.SetFreeBodySpatialVelocity(plant_context, body, SpatialVelocity.Zero())
-    sensors_context = parts.sensors.GetMyMutableContextFromRoot(context)
-    parts.sensors.set_seed(sensors_context,
-                           scenario.sensor.seed if sensor_seed is None else sensor_seed)
-    if sensors_context.num_discrete_state_groups() > 0:
-        for index in range(sensors_context.num_discrete_state_groups()):
-            sensors_context.get_mutable_discrete_state(index).SetZero()
 
 
 def contact_force_on_body(plant: MultibodyPlant, inspector: SceneGraphInspector,

@@ -173,3 +173,25 @@ def test_a_second_run_into_a_used_folder_is_told_to_pass_resume(tmp_path, capsys
     assert f"--out '{out}' already holds results (summary.json): pass --resume" in err
     assert "resume=True" not in err
     assert (out / "summary.json").read_text() == "{}"
+
+
+@pytest.mark.parametrize("arguments, message", [
+    (["--lcm-url", "tcp://localhost"], "--lcm-url must start with one of"),
+    (["--lcm-url", "memq://", "--duration", "0"], "--duration must be a number > 0 \\(s\\), got 0"),
+    (["--lcm-url", "memq://", "--realtime-rate", "-2"], "--realtime-rate must be a number >= 0"),
+    (["--lcm-url", "memq://", "--port", "7001"], "--port needs --meshcat"),
+    (["--lcm-url", "memq://", "--scenario-text", "{controller_rate_hz: -1}"],
+     "controller_rate_hz"),
+])
+def test_sim_hardware_bad_arguments_exit_two_naming_them(capsys, arguments, message):
+    assert main(["sim-hardware", "contact-short", *arguments]) == 2
+    assert re.search(message, capsys.readouterr().err)
+
+
+def test_sim_hardware_runs_for_its_duration(capsys):
+    code = main(["sim-hardware", "contact-short", "--lcm-url", "memq://", "--duration", "0.05",
+                 "--realtime-rate", "0"])
+    out = capsys.readouterr().out
+    assert code == 0
+    assert "left: command IIWA_COMMAND_LEFT, status IIWA_STATUS_LEFT, wrench WRIST_FT_LEFT" in out
+    assert "ran 0.05 s simulated; 0 reset(s)" in out

@@ -1,0 +1,215 @@
+"""The simulated station as a robot behind Drake's iiwa driver interface, over LCM.
+
+What a controller process sees of it is what it would see of a real iiwa pair run by
+``drake-iiwa-driver`` with one command/status channel pair per arm, plus a wrist force/torque
+sensor publishing ``lcmt_force_torque``:
+
+- per arm ``<ARM>`` (the arm's name in upper case), on the one LCM bus given:
+  - ``IIWA_COMMAND_<ARM>`` (``lcmt_iiwa_command``, in): joint positions (rad), decoded by Drake's
+    ``IiwaCommandReceiver``. Until the first command arrives the arm holds the position it was
+    measured at when the simulation started, as the driver does.
+  - ``IIWA_STATUS_<ARM>`` (``lcmt_iiwa_status``, out, every ``STATUS_PERIOD_S``): the station's
+    driver-named outputs through Drake's ``IiwaStatusSender``: position commanded and measured,
+    velocity estimated, torque commanded (also sent as torque measured: the simulated motors
+    deliver what is asked) and torque external (N m).
+  - ``WRIST_FT_<ARM>`` (``lcmt_force_torque``, out, every ``STATUS_PERIOD_S``): the wrist sensor's
+    reading, the environment's wrench on the tool about its ``tool_tip``, expressed in the
+    ``tool_tip`` frame T, as a real sensor reports in its own frame (N, N m; ``timestamp`` in us
+    of simulated time).
+- ``COUPLED_DMP_RESET`` (any payload, in): put the free objects (boxes and bars no arm holds by a
+  weld) back at the scenario's poses, at rest, at the next ``RESET_CHECK_S`` boundary. The arms are
+  not moved: a controller brings them back itself, as on a real robot.
+
+Commands arrive every 5 ms as steps; each arm's command passes through the same moving average
+over one status period (:func:`coupled_dmp.station.control_loop.add_command_filter`) that the
+in-process loop applies over one controller period, so that the joint servo sees the same kind of
+command as in the in-process runs. :func:`run_sim_hardware` paces the simulation at real time.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from drake import lcmt_force_torque, lcmt_iiwa_command, lcmt_iiwa_status
+from pydrake.common.value import AbstractValue
+from pydrake.lcm import DrakeLcm
+from pydrake.manipulation import IiwaCommandReceiver, IiwaStatusSender
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder, LeafSystem, OutputPort
+from pydrake.systems.lcm import LcmInterfaceSystem, LcmPublisherSystem, LcmSubscriberSystem
+
+from coupled_dmp.controllers.wrench import FORCE_T, TORQUE_T
+from coupled_dmp.station.control_loop import CommandFilter, add_command_filter
+from coupled_dmp.station.scenario import Scenario
+from coupled_dmp.station.station import (
+    StationParts,
+    make_station_parts,
+    place_objects,
+    set_initial_state,
+)
+
+#: Period of the status and wrench messages (s): the ``IiwaDriver`` default ``lcm_status_period``
+#: and the real driver's 200 Hz.
+STATUS_PERIOD_S = 0.005
+#: Channel of the reset message.
+RESET_CHANNEL = "COUPLED_DMP_RESET"
+#: The simulation advances in steps of this length (s) between checks for a reset message.
+RESET_CHECK_S = 0.05
+#: Joints of one iiwa.
+NUM_JOINTS = 7
+
+
+@dataclass(frozen=True)
+class ArmChannels:
+    """The LCM channels of one arm."""
+
+    command: str
+    status: str
+    wrench: str
+
+
+def arm_channels(arm_name: str) -> ArmChannels:
+    """The channels of arm ``arm_name`` (see the module docstring)."""
+    suffix = arm_name.upper()
+    return ArmChannels(f"IIWA_COMMAND_{suffix}", f"IIWA_STATUS_{suffix}", f"WRIST_FT_{suffix}")
+
+
+class WrenchMessageSender(LeafSystem):
+    """The 12-vector ``<arm>.wrench`` of the station as an ``lcmt_force_torque`` message: the
+    force and torque in the tool frame T (N, N m), ``timestamp`` the context time in us."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._wrench = self.DeclareVectorInputPort("wrench", 12)
+        self.DeclareAbstractOutputPort(
+            "lcmt_force_torque", lambda: AbstractValue.Make(lcmt_force_torque()), self._calc)
+
+    def _calc(self, context: Context, output: AbstractValue) -> None:
+        wrench = self._wrench.Eval(context)
+        message = lcmt_force_torque()
+        message.timestamp = int(round(context.get_time() * 1e6))
+        message.fx, message.fy, message.fz = (float(v) for v in wrench[FORCE_T])
+        message.tx, message.ty, message.tz = (float(v) for v in wrench[TORQUE_T])
+        output.set_value(message)
+
+
+@dataclass
+class LcmStation:
+    """The station behind its LCM interface (built by :func:`build_lcm_station`)."""
+
+    diagram: Diagram
+    station: StationParts
+    scenario: Scenario
+    command_filters: dict[str, CommandFilter] = field(default_factory=dict)
+    resets: int = 0
+
+    def set_initial_state(self, context: Context) -> None:
+        """The scenario's initial state (``station.set_initial_state``), each arm's command
+        filter at rest at its initial joints."""
+        set_initial_state(self.station.diagram, context, self.scenario)
+        for arm_name, command_filter in self.command_filters.items():
+            q0 = np.asarray(self.scenario.arms[arm_name].initial_positions_rad, dtype=float)
+            command_filter.set_initial_value(context, q0)
+
+    def reset_objects(self, context: Context) -> None:
+        """The free objects back at the scenario's poses, at rest; the arms as they are."""
+        plant = self.station.plant
+        place_objects(self.station, plant.GetMyMutableContextFromRoot(context), self.scenario)
+        self.resets += 1
+
+
+def _publish(builder: DiagramBuilder, name: str, source: OutputPort, channel: str, lcm_type,
+             interface: LcmInterfaceSystem, use_cpp_serializer: bool) -> None:
+    """Publish ``source`` on ``channel`` every ``STATUS_PERIOD_S``."""
+    publisher = builder.AddNamedSystem(name, LcmPublisherSystem.Make(
+        channel=channel, lcm_type=lcm_type, lcm=interface, publish_period=STATUS_PERIOD_S,
+        use_cpp_serializer=use_cpp_serializer))
+    builder.Connect(source, publisher.get_input_port())
+
+
+def build_lcm_station(scenario: Scenario, lcm: DrakeLcm, meshcat=None) -> LcmStation:
+    """The station of ``scenario`` with every arm's driver interface on ``lcm`` (see the module
+    docstring). ``scenario`` must be valid (``load_scenario`` validates it); its arms are iiwas
+    of 7 joints. The returned Diagram has no free input ports."""
+    builder = DiagramBuilder()
+    interface = builder.AddNamedSystem("lcm", LcmInterfaceSystem(lcm))
+    parts = make_station_parts(scenario, meshcat)
+    station = builder.AddSystem(parts.diagram)
+    plant_step = float(scenario.plant_config.time_step)
+    taps = round(STATUS_PERIOD_S / plant_step)
+    robot = LcmStation(None, parts, scenario)
+    for arm_name in scenario.arms:
+        channels = arm_channels(arm_name)
+        subscriber = builder.AddNamedSystem(
+            f"{arm_name}.command_subscriber",
+            LcmSubscriberSystem.Make(channel=channels.command, lcm_type=lcmt_iiwa_command,
+                                     lcm=interface, use_cpp_serializer=True))
+        receiver = builder.AddNamedSystem(f"{arm_name}.command_receiver",
+                                          IiwaCommandReceiver(NUM_JOINTS))
+        builder.Connect(subscriber.get_output_port(), receiver.GetInputPort("lcmt_iiwa_command"))
+        builder.Connect(station.GetOutputPort(f"{arm_name}.position_measured"),
+                        receiver.GetInputPort("position_measured"))
+        position = receiver.GetOutputPort("position")
+        if taps > 1:
+            command_filter = add_command_filter(builder, position, taps, plant_step,
+                                                f"{arm_name}.command_filter")
+            robot.command_filters[arm_name] = command_filter
+            position = command_filter.output
+        builder.Connect(position, station.GetInputPort(f"{arm_name}.position"))
+
+        status = builder.AddNamedSystem(f"{arm_name}.status_sender", IiwaStatusSender(NUM_JOINTS))
+        for port_name in ("position_commanded", "position_measured", "velocity_estimated",
+                          "torque_external"):
+            builder.Connect(station.GetOutputPort(f"{arm_name}.{port_name}"),
+                            status.GetInputPort(port_name))
+        for port_name in ("torque_commanded", "torque_measured"):
+            builder.Connect(station.GetOutputPort(f"{arm_name}.torque_commanded"),
+                            status.GetInputPort(port_name))
+        _publish(builder, f"{arm_name}.status_publisher", status.get_output_port(),
+                 channels.status, lcmt_iiwa_status, interface, use_cpp_serializer=True)
+
+        wrench = builder.AddNamedSystem(f"{arm_name}.wrench_sender", WrenchMessageSender())
+        builder.Connect(station.GetOutputPort(f"{arm_name}.wrench"), wrench.get_input_port())
+        # The message is made in Python, so it is serialized by the Python serializer.
+        _publish(builder, f"{arm_name}.wrench_publisher", wrench.get_output_port(),
+                 channels.wrench, lcmt_force_torque, interface, use_cpp_serializer=False)
+    robot.diagram = builder.Build()
+    robot.diagram.set_name("lcm_station")
+    return robot
+
+
+def run_sim_hardware(scenario: Scenario, lcm_url: str, duration_s: float = math.inf,
+                     realtime_rate: float = 1.0, meshcat=None,
+                     lcm: DrakeLcm | None = None) -> LcmStation:
+    """Run the station of ``scenario`` behind its LCM interface on ``lcm_url`` (or on ``lcm``)
+    for ``duration_s`` of simulated time (until interrupted when infinite), paced at
+    ``realtime_rate`` (0: as fast as it goes). Free objects are put back on a reset message.
+
+    Raises ``ValueError`` naming the argument for a duration or rate that is not a number >= 0
+    (a duration must be > 0), before anything is built."""
+    if not (isinstance(duration_s, (int, float)) and duration_s > 0.0):
+        raise ValueError(f"duration_s must be a number > 0 (s), got {duration_s!r}")
+    if not (isinstance(realtime_rate, (int, float)) and math.isfinite(realtime_rate)
+            and realtime_rate >= 0.0):
+        raise ValueError(f"realtime_rate must be a finite number >= 0, got {realtime_rate!r}")
+    lcm = DrakeLcm(lcm_url) if lcm is None else lcm
+    robot = build_lcm_station(scenario, lcm, meshcat)
+    requested = []
+    subscription = lcm.Subscribe(RESET_CHANNEL, lambda payload: requested.append(time.time()))
+    simulator = Simulator(robot.diagram)
+    context = simulator.get_mutable_context()
+    robot.set_initial_state(context)
+    simulator.set_target_realtime_rate(realtime_rate)
+    simulator.Initialize()
+    try:
+        while context.get_time() < duration_s:
+            simulator.AdvanceTo(min(duration_s, context.get_time() + RESET_CHECK_S))
+            if requested:
+                requested.clear()
+                robot.reset_objects(context)
+    finally:
+        del subscription
+    return robot

@@ -1,0 +1,150 @@
+"""The station behind Drake's iiwa driver interface over LCM (in one process, on memq://)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+from drake import lcmt_force_torque, lcmt_iiwa_command, lcmt_iiwa_status
+from pydrake.lcm import DrakeLcm
+from pydrake.math import RigidTransform
+from pydrake.systems.analysis import Simulator
+
+from coupled_dmp.station.lcm_station import (
+    RESET_CHANNEL,
+    arm_channels,
+    build_lcm_station,
+    run_sim_hardware,
+)
+from coupled_dmp.station.scenario import load_scenario
+
+
+def _command(q: np.ndarray, utime: int) -> bytes:
+    message = lcmt_iiwa_command()
+    message.utime = utime
+    message.num_joints = q.size
+    message.joint_position = [float(v) for v in q]
+    message.num_torques = 0
+    message.joint_torque = []
+    return message.encode()
+
+
+def test_channel_names_follow_the_arm():
+    channels = arm_channels("left")
+    assert (channels.command, channels.status, channels.wrench) == (
+        "IIWA_COMMAND_LEFT", "IIWA_STATUS_LEFT", "WRIST_FT_LEFT")
+
+
+def test_the_station_holds_then_follows_commands_and_reports_status_and_wrench():
+    # A bias in the sensor's own frame makes the free-air reading recognisable.
+    scenario = load_scenario("contact-short",
+                             overrides_text="sensor: {force_bias_n: [1.0, -2.0, 3.0]}")
+    lcm = DrakeLcm("memq://")
+    robot = build_lcm_station(scenario, lcm)
+    channels = arm_channels("left")
+    statuses, wrenches = [], []
+    lcm.Subscribe(channels.status, lambda data: statuses.append(lcmt_iiwa_status.decode(data)))
+    lcm.Subscribe(channels.wrench, lambda data: wrenches.append(lcmt_force_torque.decode(data)))
+    simulator = Simulator(robot.diagram)
+    context = simulator.get_mutable_context()
+    robot.set_initial_state(context)
+    simulator.Initialize()
+    simulator.AdvanceTo(0.2)
+    lcm.HandleSubscriptions(0)
+    q0 = np.asarray(scenario.arms["left"].initial_positions_rad)
+    # Before any command the arm holds where it started; status every 5 ms.
+    assert 38 <= len(statuses) <= 42
+    np.testing.assert_allclose(statuses[-1].joint_position_measured, q0, atol=1e-3)
+    assert statuses[-1].num_joints == 7 and len(wrenches) == len(statuses)
+
+    target = q0 + np.array([0.1, 0.0, 0.0, -0.05, 0.0, 0.0, 0.0])
+    lcm.Publish(channels.command, _command(target, 200_000))
+    simulator.AdvanceTo(2.0)
+    lcm.HandleSubscriptions(0)
+    last = statuses[-1]
+    np.testing.assert_allclose(last.joint_position_commanded, target, atol=1e-12)
+    np.testing.assert_allclose(last.joint_position_measured, target, atol=2e-3)
+    assert np.max(np.abs(last.joint_velocity_estimated)) < 0.05
+    # The pad is in free air above the box: the reading is the bias, in the sensor's frame, and
+    # the messages carry the simulated time (us).
+    last_wrench = wrenches[-1]
+    np.testing.assert_allclose([last_wrench.fx, last_wrench.fy, last_wrench.fz],
+                               [1.0, -2.0, 3.0], atol=0.05)
+    assert abs(last_wrench.timestamp - last.utime) <= 5000
+
+
+def test_a_reset_message_puts_a_free_box_back_and_leaves_the_arms():
+    scenario = load_scenario("bimanual-lift")
+    lcm = DrakeLcm("memq://")
+    robot = build_lcm_station(scenario, lcm)
+    simulator = Simulator(robot.diagram)
+    context = simulator.get_mutable_context()
+    robot.set_initial_state(context)
+    plant = robot.station.plant
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    (name, body), = robot.station.free_bodies.items()
+    start = plant.EvalBodyPoseInWorld(plant_context, body).translation().copy()
+    plant.SetFloatingBaseBodyPoseInWorldFrame(plant_context, body,
+                                              RigidTransform(start + [0.0, 0.0, 0.3]))
+    arm = robot.station.arms["left"].model_instance
+    q_before = plant.GetPositions(plant_context, arm).copy()
+    robot.reset_objects(context)
+    np.testing.assert_allclose(plant.EvalBodyPoseInWorld(plant_context, body).translation(),
+                               start, atol=1e-12)
+    np.testing.assert_array_equal(plant.GetPositions(plant_context, arm), q_before)
+
+
+def test_run_sim_hardware_resets_on_a_message_from_another_sender_and_refuses_bad_arguments():
+    scenario = load_scenario("contact-short")
+    url = "udpm://239.255.76.67:7681?ttl=0"
+    sender = DrakeLcm(url)
+    # Another thread stands for another process: it sends one reset while the station runs.
+    thread = threading.Timer(0.3, lambda: sender.Publish(RESET_CHANNEL, b"reset"))
+    thread.start()
+    start = time.perf_counter()
+    robot = run_sim_hardware(scenario, url, duration_s=0.8, realtime_rate=1.0)
+    thread.join()
+    assert robot.resets == 1
+    # Paced at real time (the machine may be slower, never faster).
+    assert time.perf_counter() - start >= 0.75
+    with pytest.raises(ValueError, match="duration_s must be a number > 0 \\(s\\), got 0"):
+        run_sim_hardware(scenario, "memq://", duration_s=0)
+    with pytest.raises(ValueError, match="realtime_rate must be a finite number >= 0, got -1"):
+        run_sim_hardware(scenario, "memq://", realtime_rate=-1)
+
+
+def test_sim_hardware_in_another_process_is_driven_over_udp_multicast():
+    url = "udpm://239.255.76.67:7682?ttl=0"
+    lcm = DrakeLcm(url)
+    channels = arm_channels("left")
+    statuses = []
+    lcm.Subscribe(channels.status, lambda data: statuses.append(lcmt_iiwa_status.decode(data)))
+    process = subprocess.Popen(
+        [sys.executable, "-m", "coupled_dmp.experiments.cli", "sim-hardware", "contact-short",
+         "--lcm-url", url, "--duration", "20"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60.0
+        while not statuses and time.monotonic() < deadline and process.poll() is None:
+            lcm.HandleSubscriptions(50)
+        assert statuses, f"no status from the sim process: {process.communicate(timeout=5)}"
+        # As a controller on a real robot would: seed from the measured state, then command.
+        q0 = np.asarray(statuses[-1].joint_position_measured)
+        target = q0 + np.array([0.0, 0.05, 0.0, 0.0, 0.0, 0.0, 0.0])
+        end = time.monotonic() + 1.5
+        while time.monotonic() < end:
+            lcm.Publish(channels.command, _command(target, int(1e6 * time.monotonic())))
+            lcm.HandleSubscriptions(5)
+        first = statuses[0].utime
+        np.testing.assert_allclose(statuses[-1].joint_position_commanded, target, atol=1e-12)
+        np.testing.assert_allclose(statuses[-1].joint_position_measured, target, atol=5e-3)
+        # The status came every 5 ms of simulated time, paced at about real time.
+        assert len({status.utime for status in statuses}) == len(statuses)
+        assert statuses[-1].utime - first >= 1.2e6
+    finally:
+        process.terminate()
+        process.communicate(timeout=30)
