@@ -10,7 +10,8 @@ Subcommands (each registered by an ``_add_<name>`` function that sets ``handler`
 - ``run SCENARIO --epochs N --out DIR [--scenario-file F] [--scenario-text YAML] [--meshcat]
   [--port P] [--replays all|ends|none] [--resume] [--quiet]``: run a named scenario's task for
   N epochs with the epoch harness and the scenario's analysis, saving every epoch into DIR;
-  with ``--meshcat`` a live view on localhost (its URL is printed) and offline HTML replays.
+  with ``--meshcat`` a live view on localhost (its URL is printed) and offline HTML replays;
+  with ``--lcm-url URL`` against a robot over LCM (``coupled_dmp.station.lcm_controller``).
 - ``sweep SCENARIO --set KEY=V1,V2,... [--set ...] --epochs N --out DIR [--workers K]
   [--scheduler ADDRESS] [--resume]``: the scenario at every point of the product of the axes.
 - ``list [--scenario-file F] [--json]``: the named scenarios.
@@ -273,6 +274,10 @@ def _add_run(subparsers: argparse._SubParsersAction) -> None:
     _add_scenario_arguments(parser)
     parser.add_argument("--meshcat", action="store_true",
                         help="live view in Meshcat (localhost) and offline HTML replays")
+    parser.add_argument("--lcm-url", default=None,
+                        help="run the controllers against a robot on this LCM bus (coupled-dmp "
+                        "sim-hardware in another process, or a real iiwa pair) instead of the "
+                        "in-process simulation")
     _add_run_arguments(parser, epochs_default=None, out_default=None)
     parser.set_defaults(handler=_run_epochs)
 
@@ -345,7 +350,29 @@ def _report_files(arguments: argparse.Namespace, records: list[dict[str, Any]]) 
               + ", ".join(str(path) for path in replays))
 
 
+def _run_over_lcm(arguments: argparse.Namespace) -> int:
+    """``run --lcm-url``: the epochs against a robot over LCM."""
+    if not arguments.lcm_url.startswith(LCM_SCHEMES):
+        raise ValueError(f"--lcm-url must start with one of {list(LCM_SCHEMES)}, got "
+                         f"{arguments.lcm_url!r}")
+    for flag, given in (("--meshcat", arguments.meshcat), ("--resume", arguments.resume)):
+        if given:
+            raise ValueError(f"{flag} does not go with --lcm-url")
+    if arguments.epochs < 1:
+        raise ValueError(f"--epochs must be at least 1, got {arguments.epochs}")
+    scenario = _load_scenario(arguments, arguments.scenario)
+    from coupled_dmp.station.lcm_controller import run_lcm_epochs
+
+    records = run_lcm_epochs(scenario, arguments.epochs, arguments.out, arguments.lcm_url,
+                             scenario_name=arguments.scenario, quiet=arguments.quiet)
+    print(f"results: {arguments.out} ({len(records)} epochs over {arguments.lcm_url}; "
+          "summary.json, ilc_memory.npz, epoch_NNN.npz)")
+    return EXIT_OK
+
+
 def _run_epochs(arguments: argparse.Namespace) -> int:
+    if arguments.lcm_url is not None:
+        return _run_over_lcm(arguments)
     if arguments.port is not None and not arguments.meshcat:
         raise ValueError("--port needs --meshcat")
     scenario = _load_scenario(arguments, arguments.scenario)

@@ -246,16 +246,7 @@ class LoopParts:
         """The epoch's samples so far: times t (s), shape (n,), and per arm the ``LOG_LAYOUT``
         signals, each of shape (n, size) (``phase`` of shape (n,)), plus ``measured_position``
         (n, 3): the tool position p_WT (m) from the logged joint positions."""
-        times = np.zeros(0)
-        signals: dict[str, dict[str, np.ndarray]] = {}
-        for name, loop in self.arms.items():
-            log = loop.log.GetLog(loop.log.GetMyContextFromRoot(context))
-            times = log.sample_times().copy()
-            arm_signals = split_log(log.data().T)
-            arm_signals["measured_position"] = loop.plan.tool_positions(
-                arm_signals["state"][:, :NUM_ARM_JOINTS])
-            signals[name] = arm_signals
-        return times, signals
+        return read_arm_logs(self.arms, context)
 
     def read_object_logs(self, context: Context) -> dict[str, dict[str, np.ndarray]]:
         """The free objects' poses at the same samples as :meth:`read_logs`: per object name
@@ -266,6 +257,22 @@ class LoopParts:
             objects[name] = {"position_m": data[:, 4:7].copy(),
                              "quaternion_wxyz": data[:, 0:4].copy()}
         return objects
+
+
+def read_arm_logs(arms: dict[str, ArmLoop], context: Context
+                  ) -> tuple[np.ndarray, dict[str, dict[str, np.ndarray]]]:
+    """The samples so far of every arm's log in ``context`` (the root's): see
+    :meth:`LoopParts.read_logs`."""
+    times = np.zeros(0)
+    signals: dict[str, dict[str, np.ndarray]] = {}
+    for name, loop in arms.items():
+        log = loop.log.GetLog(loop.log.GetMyContextFromRoot(context))
+        times = log.sample_times().copy()
+        arm_signals = split_log(log.data().T)
+        arm_signals["measured_position"] = loop.plan.tool_positions(
+            arm_signals["state"][:, :NUM_ARM_JOINTS])
+        signals[name] = arm_signals
+    return times, signals
 
 
 def split_log(data: np.ndarray) -> dict[str, np.ndarray]:
@@ -290,9 +297,11 @@ def hold_offset_s(period: float, plant_step: float) -> float:
     return period - HOLD_LEAD * plant_step
 
 
-class _StationSamples:
-    """The station outputs the controllers read, each through one ``ZeroOrderHold`` at the
-    controller rate, added when first asked for (an unread wrench costs nothing)."""
+class StationSamples:
+    """The station outputs the controllers read (of the simulated station, or of any Diagram
+    with its ports, such as ``lcm_controller.RemoteStation``), each through one
+    ``ZeroOrderHold`` at the controller rate, added when first asked for (an unread wrench costs
+    nothing)."""
 
     def __init__(self, builder: DiagramBuilder, station: Diagram, period: float, offset: float):
         self._builder, self._station = builder, station
@@ -366,7 +375,7 @@ def add_control_loop(
     taps = round(period / plant_step)
     station_parts = make_station_parts(scenario, meshcat)
     station = builder.AddSystem(station_parts.diagram)
-    samples = _StationSamples(builder, station, period, hold_offset_s(period, plant_step))
+    samples = StationSamples(builder, station, period, hold_offset_s(period, plant_step))
     zeros = builder.AddNamedSystem("zeros", ConstantVectorSource(np.zeros(3))).get_output_port()
     holding = {}
     for arm_name, arm in scenario.arms.items():
@@ -378,7 +387,7 @@ def add_control_loop(
             holding[arm_name] = q0
     loops = {}
     for arm_name, plan in plans.items():
-        loops[arm_name] = _add_arm_loop(builder, station, samples, scenario, plan, taps,
+        loops[arm_name] = add_arm_loop(builder, station, samples, scenario, plan, taps,
                                         plant_step, zeros)
     object_logs = {}
     for object_name in station_parts.free_bodies:
@@ -389,16 +398,19 @@ def add_control_loop(
     return LoopParts(None, scenario, station_parts, loops, holding, samples.holds, object_logs)
 
 
-def _add_arm_loop(
+def add_arm_loop(
     builder: DiagramBuilder,
     station: Diagram,
-    samples: _StationSamples,
+    samples: StationSamples,
     scenario: Scenario,
     plan: ArmPlan,
     taps: int,
     plant_step: float,
     zeros: OutputPort,
 ) -> ArmLoop:
+    """Add one arm's loop for ``plan`` (DMP, IK, command filter when ``taps`` > 1 at
+    ``plant_step`` s, coupling, ILC, log) reading ``station``'s ports through ``samples`` and
+    commanding its ``<arm>.position``; ``zeros`` is a 3-vector source of zeros."""
     name = plan.name
     task = plan.task
     rate_hz = float(scenario.controller_rate_hz)
@@ -459,7 +471,7 @@ def _add_arm_loop(
                    torque_ilc)
 
 
-def _add_torque_coupling(builder: DiagramBuilder, samples: _StationSamples, dmp: PoseDMPSystem,
+def _add_torque_coupling(builder: DiagramBuilder, samples: StationSamples, dmp: PoseDMPSystem,
                          task: ArmTaskConfig, name: str, rate_hz: float
                          ) -> tuple[CouplingSystem, ILCMemorySystem | None]:
     """The orientation's coupling to the measured wrist torque (and its ILC) of a pose DMP."""
@@ -538,7 +550,7 @@ def _coupling_system(scenario: Scenario, task: ArmTaskConfig,
     )
 
 
-def _connect_coupling_inputs(builder: DiagramBuilder, samples: _StationSamples,
+def _connect_coupling_inputs(builder: DiagramBuilder, samples: StationSamples,
                              coupling: CouplingSystem, dmp: DMPSystem, scenario: Scenario,
                              name: str) -> None:
     """Connect the inputs ``coupling`` declared: only this arm's ports and the other's pose."""

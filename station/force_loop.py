@@ -117,13 +117,20 @@ class ForceLoop:
         relaxation_time: the contact's dissipation time (s), ``b = relaxation_time k``.
         sensed: ``"wrench"``: the force read is the wrist sensor's, which adds the tool's inertia
             ``tool_mass p''`` (the plant's last step); ``"true"``: the environment's alone.
+        reading_delay: 0, or 1: the coupling uses the force read one controller sample earlier
+            (a robot over LCM, whose status and wrench messages are up to a period old at the
+            controller's tick).
     """
 
     def __init__(self, arm: ArmAxis, environment_stiffness: float, alpha_z: float,
                  beta_z: float, tau: float, controller_period: float, plant_step: float,
                  level: str = "velocity", c2: float = 0.0,
-                 relaxation_time: float = CONTACT_RELAXATION_TIME_S, sensed: str = "wrench"):
+                 relaxation_time: float = CONTACT_RELAXATION_TIME_S, sensed: str = "wrench",
+                 reading_delay: int = 0):
         self.arm = arm
+        if reading_delay not in (0, 1) or isinstance(reading_delay, bool):
+            raise ValueError(f"reading_delay must be 0 or 1 (samples), got {reading_delay!r}")
+        self.reading_delay = reading_delay
         self.stiffness = require_positive("environment_stiffness", environment_stiffness)
         self.tau = require_positive("tau", tau)
         period = require_positive("controller_period", controller_period)
@@ -146,12 +153,14 @@ class ForceLoop:
         # State layout: plant [dq, dv, integral] (3n); DMP [Y, Z] along the axis, away from the
         # environment; previous coupling C_{n-1}; the IK output (commanded travel into the
         # environment) seen by the filter; the filter's last T/h - 1 inputs; the
-        # interpolator's stored command and the one before; the travel rate before the last step.
+        # interpolator's stored command and the one before; the travel rate before the last step;
+        # with a reading delay, the force read at the sample before.
         self._n = n
         self._slices = {}
         start = 0
         for name, size in (("plant", 3 * n), ("dmp", 2), ("c_prev", 1), ("ik", 1),
-                           ("delay", self.steps - 1), ("interp", 2), ("rate_prev", 1)):
+                           ("delay", self.steps - 1), ("interp", 2), ("rate_prev", 1),
+                           ("reading", reading_delay)):
             self._slices[name] = slice(start, start + size)
             start += size
         self.size = start
@@ -249,7 +258,11 @@ class ForceLoop:
         force = self.force(states)
         if friction > 0.0:
             force = force + friction * np.sign(self.travel_rate(states))
-        new_ik = self._controller_sample(states, c, force)
+        used = force
+        if self.reading_delay:
+            used = states[self._slices["reading"]][0].copy()
+            states[self._slices["reading"]] = force
+        new_ik = self._controller_sample(states, c, used)
         for step in range(self.steps):
             if friction > 0.0:
                 self._apply_friction(states, friction)

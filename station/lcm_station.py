@@ -20,6 +20,10 @@ sensor publishing ``lcmt_force_torque``:
   weld) back at the scenario's poses, at rest, at the next ``RESET_CHECK_S`` boundary. The arms are
   not moved: a controller brings them back itself, as on a real robot.
 
+While a controller is commanding, the exchange is in lock-step as the real driver's is: after each
+status the station waits (up to ``ANSWER_TIMEOUT_S`` of wall time) for every arm's next command,
+so that a command answering the status of ``t`` acts from the first plant step after ``t``.
+
 Commands arrive every 5 ms as steps; each arm's command passes through the same moving average
 over one status period (:func:`coupled_dmp.station.control_loop.add_command_filter`) that the
 in-process loop applies over one controller period, so that the joint servo sees the same kind of
@@ -58,6 +62,10 @@ STATUS_PERIOD_S = 0.005
 RESET_CHANNEL = "COUPLED_DMP_RESET"
 #: The simulation advances in steps of this length (s) between checks for a reset message.
 RESET_CHECK_S = 0.05
+#: Lock-step with a controller while one was heard within this long (s of wall time), waiting
+#: at most ``ANSWER_TIMEOUT_S`` (s of wall time) for each answer.
+COMMANDED_WINDOW_S = 0.5
+ANSWER_TIMEOUT_S = 0.02
 #: Joints of one iiwa.
 NUM_JOINTS = 7
 
@@ -121,13 +129,36 @@ class LcmStation:
         self.resets += 1
 
 
-def _publish(builder: DiagramBuilder, name: str, source: OutputPort, channel: str, lcm_type,
-             interface: LcmInterfaceSystem, use_cpp_serializer: bool) -> None:
-    """Publish ``source`` on ``channel`` every ``STATUS_PERIOD_S``."""
+def publish(builder: DiagramBuilder, name: str, source: OutputPort, channel: str, lcm_type,
+            interface: LcmInterfaceSystem, use_cpp_serializer: bool,
+            period_s: float = STATUS_PERIOD_S) -> None:
+    """Publish ``source`` on ``channel`` every ``period_s`` (s) through a publisher named
+    ``name``; Drake's C++ message values need ``use_cpp_serializer``, Python ones not."""
     publisher = builder.AddNamedSystem(name, LcmPublisherSystem.Make(
-        channel=channel, lcm_type=lcm_type, lcm=interface, publish_period=STATUS_PERIOD_S,
+        channel=channel, lcm_type=lcm_type, lcm=interface, publish_period=period_s,
         use_cpp_serializer=use_cpp_serializer))
     builder.Connect(source, publisher.get_input_port())
+
+
+def subscribe(builder: DiagramBuilder, name: str, channel: str, lcm_type,
+              interface: LcmInterfaceSystem, use_cpp_serializer: bool) -> OutputPort:
+    """The newest message on ``channel`` (a subscriber named ``name``); its output port."""
+    subscriber = builder.AddNamedSystem(name, LcmSubscriberSystem.Make(
+        channel=channel, lcm_type=lcm_type, lcm=interface,
+        use_cpp_serializer=use_cpp_serializer))
+    return subscriber.get_output_port()
+
+
+def receive(builder: DiagramBuilder, arm_name: str, kind: str, channel: str, lcm_type,
+            decoder: LeafSystem, interface: LcmInterfaceSystem) -> LeafSystem:
+    """Drake's iiwa message on ``channel`` (C++ serializer) into ``decoder`` (an
+    ``IiwaCommandReceiver`` or ``IiwaStatusReceiver``), named ``<arm>.<kind>_subscriber`` and
+    ``<arm>.<kind>_receiver``; returns the decoder."""
+    message = subscribe(builder, f"{arm_name}.{kind}_subscriber", channel, lcm_type, interface,
+                        use_cpp_serializer=True)
+    builder.AddNamedSystem(f"{arm_name}.{kind}_receiver", decoder)
+    builder.Connect(message, decoder.get_input_port(0))
+    return decoder
 
 
 def build_lcm_station(scenario: Scenario, lcm: DrakeLcm, meshcat=None) -> LcmStation:
@@ -143,13 +174,8 @@ def build_lcm_station(scenario: Scenario, lcm: DrakeLcm, meshcat=None) -> LcmSta
     robot = LcmStation(None, parts, scenario)
     for arm_name in scenario.arms:
         channels = arm_channels(arm_name)
-        subscriber = builder.AddNamedSystem(
-            f"{arm_name}.command_subscriber",
-            LcmSubscriberSystem.Make(channel=channels.command, lcm_type=lcmt_iiwa_command,
-                                     lcm=interface, use_cpp_serializer=True))
-        receiver = builder.AddNamedSystem(f"{arm_name}.command_receiver",
-                                          IiwaCommandReceiver(NUM_JOINTS))
-        builder.Connect(subscriber.get_output_port(), receiver.GetInputPort("lcmt_iiwa_command"))
+        receiver = receive(builder, arm_name, "command", channels.command, lcmt_iiwa_command,
+                           IiwaCommandReceiver(NUM_JOINTS), interface)
         builder.Connect(station.GetOutputPort(f"{arm_name}.position_measured"),
                         receiver.GetInputPort("position_measured"))
         position = receiver.GetOutputPort("position")
@@ -168,13 +194,13 @@ def build_lcm_station(scenario: Scenario, lcm: DrakeLcm, meshcat=None) -> LcmSta
         for port_name in ("torque_commanded", "torque_measured"):
             builder.Connect(station.GetOutputPort(f"{arm_name}.torque_commanded"),
                             status.GetInputPort(port_name))
-        _publish(builder, f"{arm_name}.status_publisher", status.get_output_port(),
+        publish(builder, f"{arm_name}.status_publisher", status.get_output_port(),
                  channels.status, lcmt_iiwa_status, interface, use_cpp_serializer=True)
 
         wrench = builder.AddNamedSystem(f"{arm_name}.wrench_sender", WrenchMessageSender())
         builder.Connect(station.GetOutputPort(f"{arm_name}.wrench"), wrench.get_input_port())
         # The message is made in Python, so it is serialized by the Python serializer.
-        _publish(builder, f"{arm_name}.wrench_publisher", wrench.get_output_port(),
+        publish(builder, f"{arm_name}.wrench_publisher", wrench.get_output_port(),
                  channels.wrench, lcmt_force_torque, interface, use_cpp_serializer=False)
     robot.diagram = builder.Build()
     robot.diagram.set_name("lcm_station")
@@ -198,18 +224,53 @@ def run_sim_hardware(scenario: Scenario, lcm_url: str, duration_s: float = math.
     lcm = DrakeLcm(lcm_url) if lcm is None else lcm
     robot = build_lcm_station(scenario, lcm, meshcat)
     requested = []
-    subscription = lcm.Subscribe(RESET_CHANNEL, lambda payload: requested.append(time.time()))
+    subscriptions = [lcm.Subscribe(RESET_CHANNEL, lambda payload: requested.append(time.time()))]
+    commands = _CommandWatch(lcm, list(scenario.arms), subscriptions)
     simulator = Simulator(robot.diagram)
     context = simulator.get_mutable_context()
     robot.set_initial_state(context)
     simulator.set_target_realtime_rate(realtime_rate)
     simulator.Initialize()
+    step = 0
     try:
         while context.get_time() < duration_s:
-            simulator.AdvanceTo(min(duration_s, context.get_time() + RESET_CHECK_S))
-            if requested:
+            step += 1
+            # Each status period ends with the status sent (the publishers fire at its end).
+            simulator.AdvanceTo(min(duration_s, step * STATUS_PERIOD_S))
+            commands.wait_for_answer()
+            if requested and step % round(RESET_CHECK_S / STATUS_PERIOD_S) == 0:
                 requested.clear()
                 robot.reset_objects(context)
     finally:
-        del subscription
+        subscriptions.clear()
     return robot
+
+
+class _CommandWatch:
+    """Lock-step with a controller, as the real driver's 200 Hz exchange is: after each status,
+    wait up to ``ANSWER_TIMEOUT_S`` of wall time for every arm's next command, while commands are
+    coming (one heard within the last ``COMMANDED_WINDOW_S``); without a controller the station
+    runs on, holding the last command. The real-time pacing makes up for the wait."""
+
+    def __init__(self, lcm: DrakeLcm, arms: list[str], subscriptions: list) -> None:
+        self._lcm = lcm
+        self._counts = dict.fromkeys(arms, 0)
+        self._heard = -math.inf
+        for arm in arms:
+            subscriptions.append(lcm.Subscribe(arm_channels(arm).command,
+                                               lambda payload, arm=arm: self._count(arm)))
+
+    def _count(self, arm: str) -> None:
+        self._counts[arm] += 1
+        self._heard = time.monotonic()
+
+    def wait_for_answer(self) -> None:
+        if time.monotonic() - self._heard > COMMANDED_WINDOW_S:
+            return
+        before = dict(self._counts)
+        deadline = time.monotonic() + ANSWER_TIMEOUT_S
+        while any(self._counts[arm] == count for arm, count in before.items()):
+            remaining = deadline - time.monotonic()
+            if remaining <= 0.0:
+                return
+            self._lcm.HandleSubscriptions(max(1, int(remaining * 1000)))

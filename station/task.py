@@ -149,7 +149,7 @@ def fit_motion_dmp(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray
 
 def plan_task(scenario: Scenario, label: str = "scenario",
               check_reachability: bool = True,
-              check_with_arm: bool = True) -> dict[str, ArmPlan]:
+              check_with_arm: bool = True, reading_delay: int = 0) -> dict[str, ArmPlan]:
     """Resolve and check the task of ``scenario``; one plan per arm in ``scenario.task.arms``.
 
     Args:
@@ -158,6 +158,8 @@ def plan_task(scenario: Scenario, label: str = "scenario",
         check_reachability: also run the reachability check of the DMP paths (~0.1-0.3 s per arm).
         check_with_arm: also run the gain check with the arm in the loop (and its ripple
             warning); False only for probes that measure what it refuses.
+        reading_delay: controller samples by which the force reaches the coupling late in that
+            check: 0 in-process, 1 over LCM (``coupled_dmp.station.lcm_controller``).
 
     Raises:
         ValueError: a bad field (naming it and its value), gains that make the coupled loop
@@ -178,7 +180,8 @@ def plan_task(scenario: Scenario, label: str = "scenario",
         if (check_with_arm and coupling.mode == "environment"
                 and float(coupling.leader_follower) > 0.0):
             try:
-                plan.arm_gain_checks = _check_arm_gains(scenario, arm_name, plan, label)
+                plan.arm_gain_checks = _check_arm_gains(scenario, arm_name, plan, label,
+                                                        reading_delay)
             except ValueError as error:
                 raise ValueError(
                     f"scenario {label!r}: task.arms.{arm_name}.coupling: {error} (check with the "
@@ -299,10 +302,11 @@ def contact_posture(plan: ArmPlan) -> np.ndarray:
 
 def force_loop(scenario: Scenario, plan: ArmPlan, axis_index: int,
                posture: np.ndarray | None = None,
-               rate_hz: float | None = None) -> ForceLoop:
+               rate_hz: float | None = None, reading_delay: int = 0) -> ForceLoop:
     """The :class:`ForceLoop` of ``plan``'s arm along world axis ``axis_index`` (0, 1, 2) at
     ``posture`` (default :func:`contact_posture`), with the arm's servo gains, the coupling's
-    stiffness, level and DMP, at ``rate_hz`` (default the scenario's controller rate)."""
+    stiffness, level and DMP, at ``rate_hz`` (default the scenario's controller rate), the force
+    reaching the coupling ``reading_delay`` samples late."""
     arm = scenario.arms[plan.name]
     coupling = plan.task.coupling
     motion = plan.task.motion
@@ -315,11 +319,11 @@ def force_loop(scenario: Scenario, plan: ArmPlan, axis_index: int,
                  gain_vector(arm.kd, f"arms.{plan.name}.kd")),
         float(coupling.stiffness_n_per_m), motion.alpha_z, motion.beta_z, motion.duration_s,
         1.0 / rate, scenario.plant_config.time_step, coupling.level,
-        level_c2(coupling.level, coupling.c2))
+        level_c2(coupling.level, coupling.c2), reading_delay=reading_delay)
 
 
 def _check_arm_gains(scenario: Scenario, arm_name: str, plan: ArmPlan,
-                     label: str) -> list[ArmGainCheck]:
+                     label: str, reading_delay: int = 0) -> list[ArmGainCheck]:
     """``check_arm_gains`` on every coupled axis of an arm coupled to its environment, and the
     ripple warning; empty without a stiffness to check against."""
     coupling = plan.task.coupling
@@ -331,7 +335,7 @@ def _check_arm_gains(scenario: Scenario, arm_name: str, plan: ArmPlan,
     for index, coupled in enumerate(coupling.coupled_axes):
         if not coupled:
             continue
-        loop = force_loop(scenario, plan, index, posture)
+        loop = force_loop(scenario, plan, index, posture, reading_delay=reading_delay)
         checks.append(check_arm_gains(loop, c, _AXIS_NAMES[index]))
         _warn_about_ripple(scenario, arm_name, plan, loop, c, index, label)
     return checks

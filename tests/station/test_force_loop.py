@@ -139,3 +139,17 @@ def test_cli_refuses_the_soft_box_gain_on_the_stiff_box_before_running(tmp_path)
     assert result.returncode == 2, result.stderr
     assert "c = 0.5 m/N is too large along z" in result.stderr
     assert not (tmp_path / "run").exists()
+
+
+def test_a_force_one_sample_late_lowers_the_stiff_box_limit_below_its_gain():
+    scenario = load_scenario("contact-short")
+    plan = plan_task(scenario, "contact-short", check_reachability=False)["left"]
+    at_once = force_loop(scenario, plan, 2)
+    late = force_loop(scenario, plan, 2, reading_delay=1)
+    # Measured over LCM (coupled-dmp sim-hardware and run --lcm-url): c = 0.008 m/N, accepted
+    # in-process (damping ratio 0.16), made the pad bounce on the stiff box (strikes of 44-65 N
+    # after the first touch); the model with the late force puts the limit below it.
+    assert at_once.acceptable(0.008) and not late.acceptable(0.008)
+    assert 0.004 < late.largest_gain() < 0.008 < at_once.largest_gain()
+    with pytest.raises(ValueError, match="reading_delay must be 0 or 1 \\(samples\\), got 2"):
+        force_loop(scenario, plan, 2, reading_delay=2)

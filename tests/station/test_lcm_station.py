@@ -102,15 +102,27 @@ def test_run_sim_hardware_resets_on_a_message_from_another_sender_and_refuses_ba
     scenario = load_scenario("contact-short")
     url = "udpm://239.255.76.67:7681?ttl=0"
     sender = DrakeLcm(url)
-    # Another thread stands for another process: it sends one reset while the station runs.
-    thread = threading.Timer(0.3, lambda: sender.Publish(RESET_CHANNEL, b"reset"))
+    statuses = []
+    sender.Subscribe(arm_channels("left").status, statuses.append)
+
+    def reset_once_running() -> None:
+        # Another thread stands for another process: once the station reports, one reset.
+        deadline = time.monotonic() + 30.0
+        while not statuses and time.monotonic() < deadline:
+            sender.HandleSubscriptions(10)
+        first_status.append(time.monotonic())
+        sender.Publish(RESET_CHANNEL, b"reset")
+
+    first_status = []
+    thread = threading.Thread(target=reset_once_running)
     thread.start()
-    start = time.perf_counter()
-    robot = run_sim_hardware(scenario, url, duration_s=0.8, realtime_rate=1.0)
+    robot = run_sim_hardware(scenario, url, duration_s=1.0, realtime_rate=1.0)
+    end = time.monotonic()
     thread.join()
-    assert robot.resets == 1
-    # Paced at real time (the machine may be slower, never faster).
-    assert time.perf_counter() - start >= 0.75
+    assert statuses and robot.resets == 1
+    # Paced at real time (a slow machine may take longer, never less): the 0.995 s simulated
+    # after the first status (at 5 ms) took about as long.
+    assert end - first_status[0] >= 0.9
     with pytest.raises(ValueError, match="duration_s must be a number > 0 \\(s\\), got 0"):
         run_sim_hardware(scenario, "memq://", duration_s=0)
     with pytest.raises(ValueError, match="realtime_rate must be a finite number >= 0, got -1"):

@@ -1,0 +1,481 @@
+"""The controllers and the ILC run against a robot over LCM: ``coupled-dmp run --lcm-url``.
+
+The robot is ``coupled-dmp sim-hardware`` in another process or, with the same channels, a real
+iiwa pair behind ``drake-iiwa-driver`` and a wrist sensor's own driver
+(``coupled_dmp.station.lcm_station`` lists the channels). This side sees only what a real arm
+gives: the measured joints and velocities (``lcmt_iiwa_status``) and the wrist wrench
+(``lcmt_force_torque``, tool frame).
+
+:class:`RemoteStation` is a Diagram with the ports the in-process loop reads from the simulated
+station (``<arm>.state``, ``<arm>.wrench``, ``<arm>.tool_pose``, ``<arm>.true_force``; input
+``<arm>.position``), made from those messages: the tool pose is the forward kinematics of the
+measured joints on the arm's controller plant, the world-frame wrench the sensor's reading turned
+by it. ``<arm>.true_force`` is the sensor's force (world): a real robot has no other, so the
+"true" figures of an LCM run are the sensor's. Each arm's loop is the in-process one
+(``coupled_dmp.station.control_loop``: DMP, coupling, ILC, differential IK), reading the
+remote station's outputs through holds sampled just before each controller tick; its joint
+command is published at the controller rate. The sim side's moving average takes the place of
+the in-process command filter.
+
+:func:`run_lcm_epochs` runs the epochs, paced at real time:
+
+1. wait for every arm's first status (a command sent earlier would abort the real driver);
+2. refuse to start (``ValueError``) if a measured start pose is more than ``START_TOLERANCE_RAD``
+   from the scenario's initial joints, before anything is commanded;
+3. before each epoch, bring the arms to the initial joints by a minimum-jerk joint move from the
+   measured ones (at most ``RETURN_SPEED_RAD_S`` on any joint, at least ``RETURN_MIN_S``), hold
+   ``SETTLE_S``, then send the reset message (the sim side puts the free objects back);
+4. start the IK and the tool-pose holds from the measured joints, run the epoch, update the
+   ILC and save the epoch as the in-process harness does (``epoch_NNN.npz``, ``ilc_memory.npz``,
+   ``summary.json``). The controller's clock follows the robot's: its tick ``k`` runs once the
+   status stamped ``k`` periods after the epoch's start has arrived, and its command answers
+   that status (the sim side waits for it, as the real driver's exchange is in lock-step).
+
+Safety: a wrist force beyond ``task.safety.max_force_n`` or a non-finite signal makes the arms
+hold their measured position (commanded for ``SETTLE_S``) and stops the run with
+:class:`~coupled_dmp.station.harness.BlowUpError`; a status that stops coming for
+``LINK_TIMEOUT_S`` stops it with :class:`LinkLostError`. Saved epochs are kept in both cases.
+Units: m, rad, s, N; frames: world unless named.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from drake import lcmt_force_torque, lcmt_iiwa_command, lcmt_iiwa_status
+from pydrake.common.value import AbstractValue
+from pydrake.common.yaml import yaml_dump_typed, yaml_load_data
+from pydrake.lcm import DrakeLcm
+from pydrake.manipulation import IiwaCommandSender, IiwaStatusReceiver
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import Frame
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import BasicVector, Context, Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.lcm import LcmInterfaceSystem
+from pydrake.systems.primitives import ConstantVectorSource, Multiplexer
+from threadpoolctl import threadpool_limits
+
+from coupled_dmp.station import results
+from coupled_dmp.station.control_loop import (
+    LOG_SLICES,
+    ArmLoop,
+    StationSamples,
+    add_arm_loop,
+    read_arm_logs,
+)
+from coupled_dmp.station.harness import BlowUpError, epoch_record
+from coupled_dmp.station.lcm_station import RESET_CHANNEL, arm_channels, publish, receive, subscribe
+from coupled_dmp.station.scenario import Scenario
+from coupled_dmp.station.task import ArmPlan, plan_task
+
+#: Largest difference between a measured start joint and the scenario's (rad) before a run.
+START_TOLERANCE_RAD = 0.1
+#: Fastest joint speed of the return move between epochs (rad/s), and its shortest duration (s).
+RETURN_SPEED_RAD_S = 0.3
+RETURN_MIN_S = 1.0
+#: Hold after the return move and after a stop (s).
+SETTLE_S = 0.5
+#: A status older than this (s of wall time) means the link is lost.
+LINK_TIMEOUT_S = 0.5
+#: How long to wait for the first status (s).
+FIRST_STATUS_TIMEOUT_S = 10.0
+#: The safety limits are checked every this long (s) of an epoch.
+CHECK_S = 0.05
+#: The holds sample the remote station this fraction of a controller period after the previous
+#: tick, i.e. just before the next one (so a tick uses the newest status).
+HOLD_PHASE = 0.98
+NUM_JOINTS = 7
+
+
+class LinkLostError(RuntimeError):
+    """The robot's status stopped coming (the sim process or the driver went away)."""
+
+
+class _ToolPose(LeafSystem):
+    """Forward kinematics: ``position_measured`` (7) -> ``tool_pose`` (RigidTransform X_WT)."""
+
+    def __init__(self, plant: MultibodyPlant, tool_frame: Frame) -> None:
+        super().__init__()
+        self._plant, self._frame = plant, tool_frame
+        self._plant_context = plant.CreateDefaultContext()
+        self._q = self.DeclareVectorInputPort("position_measured", NUM_JOINTS)
+        self.DeclareAbstractOutputPort(
+            "tool_pose", lambda: AbstractValue.Make(RigidTransform()), self._calc)
+
+    def _calc(self, context: Context, output: AbstractValue) -> None:
+        self._plant.SetPositions(self._plant_context, self._q.Eval(context))
+        output.set_value(self._plant.CalcRelativeTransform(
+            self._plant_context, self._plant.world_frame(), self._frame))
+
+
+class _WorldWrench(LeafSystem):
+    """The sensor's ``lcmt_force_torque`` (tool frame T) and the tool pose -> the station's
+    12-vector ``[torque_W, force_W, torque_T, force_T]`` and ``true_force`` (its force_W)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._message = self.DeclareAbstractInputPort(
+            "lcmt_force_torque", AbstractValue.Make(lcmt_force_torque()))
+        self._pose = self.DeclareAbstractInputPort("tool_pose",
+                                                   AbstractValue.Make(RigidTransform()))
+        self.DeclareVectorOutputPort("wrench", 12, self._calc_wrench)
+        self.DeclareVectorOutputPort("force", 3, self._calc_force)
+
+    def _read(self, context: Context) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        message = self._message.Eval(context)
+        rotation = self._pose.Eval(context).rotation().matrix()
+        force_t = np.array([message.fx, message.fy, message.fz])
+        torque_t = np.array([message.tx, message.ty, message.tz])
+        return rotation, force_t, torque_t
+
+    def _calc_wrench(self, context: Context, output: BasicVector) -> None:
+        rotation, force_t, torque_t = self._read(context)
+        output.SetFromVector(np.concatenate([rotation @ torque_t, rotation @ force_t,
+                                             torque_t, force_t]))
+
+    def _calc_force(self, context: Context, output: BasicVector) -> None:
+        rotation, force_t, _ = self._read(context)
+        output.SetFromVector(rotation @ force_t)
+
+
+class RemoteStation(Diagram):
+    """A Diagram named "station" with the simulated station's controller-facing ports, made from
+    the robot's LCM messages (see the module docstring). ``plans`` give each arm's controller
+    plant and tool frame; an arm without a plan is not driven (its status is still read)."""
+
+    def __init__(self, scenario: Scenario, plans: dict[str, ArmPlan], lcm: DrakeLcm,
+                 period_s: float) -> None:
+        super().__init__()
+        builder = DiagramBuilder()
+        interface = builder.AddNamedSystem("lcm", LcmInterfaceSystem(lcm))
+        # Each arm's status receiver (measured joints, velocities, torques).
+        self.arms: dict[str, IiwaStatusReceiver] = {}
+        for arm_name, plan in plans.items():
+            channels = arm_channels(arm_name)
+            receiver = receive(builder, arm_name, "status", channels.status, lcmt_iiwa_status,
+                               IiwaStatusReceiver(NUM_JOINTS), interface)
+            state = builder.AddNamedSystem(f"{arm_name}.state", Multiplexer([NUM_JOINTS] * 2))
+            builder.Connect(receiver.GetOutputPort("position_measured"), state.get_input_port(0))
+            builder.Connect(receiver.GetOutputPort("velocity_estimated"), state.get_input_port(1))
+            builder.ExportOutput(state.get_output_port(0), f"{arm_name}.state")
+            builder.ExportOutput(receiver.GetOutputPort("position_measured"),
+                                 f"{arm_name}.position_measured")
+            pose = builder.AddNamedSystem(f"{arm_name}.tool_pose",
+                                          _ToolPose(plan.controller_plant, plan.tool_frame))
+            builder.Connect(receiver.GetOutputPort("position_measured"), pose.get_input_port())
+            builder.ExportOutput(pose.get_output_port(), f"{arm_name}.tool_pose")
+            # lcmt_force_torque is made in Python on the sim side (and by a sensor's driver
+            # in general): the Python serializer.
+            wrench_message = subscribe(builder, f"{arm_name}.wrench_subscriber", channels.wrench,
+                                       lcmt_force_torque, interface, use_cpp_serializer=False)
+            wrench = builder.AddNamedSystem(f"{arm_name}.wrench", _WorldWrench())
+            builder.Connect(wrench_message, wrench.GetInputPort("lcmt_force_torque"))
+            builder.Connect(pose.get_output_port(), wrench.GetInputPort("tool_pose"))
+            builder.ExportOutput(wrench.GetOutputPort("wrench"), f"{arm_name}.wrench")
+            builder.ExportOutput(wrench.GetOutputPort("force"), f"{arm_name}.true_force")
+            sender = builder.AddNamedSystem(f"{arm_name}.command_sender",
+                                            IiwaCommandSender(NUM_JOINTS))
+            builder.ExportInput(sender.GetInputPort("position"), f"{arm_name}.position")
+            publish(builder, f"{arm_name}.command_publisher", sender.get_output_port(),
+                    channels.command, lcmt_iiwa_command, interface, use_cpp_serializer=True,
+                    period_s=period_s)
+            self.arms[arm_name] = receiver
+        builder.BuildInto(self)
+        self.set_name("station")
+
+
+@dataclass
+class _Link:
+    """The newest status of every arm, from a Python subscription beside the Diagram's."""
+
+    lcm: DrakeLcm
+    arms: list[str]
+    latest: dict[str, Any] = field(default_factory=dict)
+    received_at: dict[str, float] = field(default_factory=dict)
+    subscriptions: list[Any] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        for arm in self.arms:
+            def handler(data: bytes, arm: str = arm) -> None:
+                self.latest[arm] = lcmt_iiwa_status.decode(data)
+                self.received_at[arm] = time.monotonic()
+            self.subscriptions.append(self.lcm.Subscribe(arm_channels(arm).status, handler))
+
+    def pump(self, timeout_s: float = 0.0) -> None:
+        self.lcm.HandleSubscriptions(int(timeout_s * 1000))
+
+    def measured(self, arm: str) -> np.ndarray:
+        return np.asarray(self.latest[arm].joint_position_measured, dtype=float)
+
+    def wait_first(self, timeout_s: float, url: str) -> None:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline and len(self.latest) < len(self.arms):
+            self.pump(0.05)
+        missing = [arm for arm in self.arms if arm not in self.latest]
+        if missing:
+            raise LinkLostError(
+                f"no status on {', '.join(arm_channels(a).status for a in missing)} within "
+                f"{timeout_s:g} s on {url}: is `coupled-dmp sim-hardware` (or the driver) "
+                f"running on that bus?")
+
+    def wait_next(self, url: str) -> None:
+        """Return as soon as a new status of the first arm arrives (``LinkLostError`` after
+        ``LINK_TIMEOUT_S``)."""
+        arm = self.arms[0]
+        before = self.received_at.get(arm)
+        deadline = time.monotonic() + LINK_TIMEOUT_S
+        while self.received_at.get(arm) == before:
+            if time.monotonic() > deadline:
+                self.check(url)
+            self.pump(0.001)
+
+    def utime(self) -> int:
+        """The robot's time stamp (us) of the first arm's newest status."""
+        return int(self.latest[self.arms[0]].utime)
+
+    def wait_status(self, utime: int, url: str) -> None:
+        """Return once every arm's newest status is stamped ``utime`` (us) or later
+        (``LinkLostError`` when none comes for ``LINK_TIMEOUT_S``)."""
+        deadline = time.monotonic() + LINK_TIMEOUT_S
+        while any(int(self.latest[arm].utime) < utime for arm in self.arms):
+            if time.monotonic() > deadline:
+                self.check(url)
+                deadline = time.monotonic() + LINK_TIMEOUT_S
+            self.pump(0.001)
+
+    def check(self, url: str) -> None:
+        now = time.monotonic()
+        for arm in self.arms:
+            age = now - self.received_at[arm]
+            if age > LINK_TIMEOUT_S:
+                raise LinkLostError(
+                    f"the link to the robot is lost: no {arm_channels(arm).status} for "
+                    f"{age:.2f} s on {url} (the sim process or the driver stopped); the saved "
+                    f"epochs are kept")
+
+
+def _command_bytes(q: np.ndarray) -> bytes:
+    message = lcmt_iiwa_command()
+    message.utime = int(time.monotonic() * 1e6)
+    message.num_joints = q.size
+    message.joint_position = [float(v) for v in q]
+    message.num_torques = 0
+    message.joint_torque = []
+    return message.encode()
+
+
+def _stream(link: _Link, targets: dict[str, Any], duration_s: float, period_s: float,
+            url: str) -> None:
+    """Command ``targets[arm](s)`` (joint positions at ``s`` in [0, 1] of ``duration_s``) at
+    ``period_s``, paced by the wall clock, checking the link."""
+    start = time.monotonic()
+    while True:
+        elapsed = time.monotonic() - start
+        s = min(1.0, elapsed / duration_s) if duration_s > 0.0 else 1.0
+        for arm, target in targets.items():
+            link.lcm.Publish(arm_channels(arm).command, _command_bytes(target(s)))
+        link.pump(0.0)
+        link.check(url)
+        if elapsed >= duration_s:
+            return
+        time.sleep(max(0.0, period_s - (time.monotonic() - start - elapsed)))
+
+
+def _minimum_jerk(start: np.ndarray, goal: np.ndarray):
+    def at(s: float) -> np.ndarray:
+        blend = 10 * s**3 - 15 * s**4 + 6 * s**5
+        return start + (goal - start) * blend
+    return at
+
+
+def _hold(link: _Link, period_s: float, url: str) -> None:
+    """Hold every arm where it was last measured for ``SETTLE_S``."""
+    held = {arm: (lambda s, q=link.measured(arm): q) for arm in link.arms}
+    _stream(link, held, SETTLE_S, period_s, url)
+
+
+def _return_to_start(link: _Link, plans: dict[str, ArmPlan], period_s: float, url: str) -> None:
+    """A minimum-jerk joint move of every arm from its measured joints to the plan's initial
+    ones (at most ``RETURN_SPEED_RAD_S``, at least ``RETURN_MIN_S``), then a hold of
+    ``SETTLE_S``."""
+    moves, length = {}, RETURN_MIN_S
+    for name, plan in plans.items():
+        q = link.measured(name)
+        moves[name] = _minimum_jerk(q, plan.q0)
+        # The minimum-jerk profile's peak speed is 1.875 times its mean.
+        length = max(length, 1.875 * float(np.max(np.abs(plan.q0 - q))) / RETURN_SPEED_RAD_S)
+    _stream(link, moves, length, period_s, url)
+    _stream(link, {name: (lambda s, q=plan.q0: q) for name, plan in plans.items()}, SETTLE_S,
+            period_s, url)
+
+
+@dataclass
+class _Loop:
+    diagram: Diagram
+    remote: RemoteStation
+    arms: dict[str, ArmLoop]
+    samples: StationSamples
+
+
+def _build(scenario: Scenario, plans: dict[str, ArmPlan], lcm: DrakeLcm) -> _Loop:
+    period = 1.0 / float(scenario.controller_rate_hz)
+    builder = DiagramBuilder()
+    remote = builder.AddSystem(RemoteStation(scenario, plans, lcm, period))
+    samples = StationSamples(builder, remote, period, HOLD_PHASE * period)
+    zeros = builder.AddNamedSystem("zeros", ConstantVectorSource(np.zeros(3))).get_output_port()
+    arms = {name: add_arm_loop(builder, remote, samples, scenario, plan, 1, period, zeros)
+            for name, plan in plans.items()}
+    diagram = builder.Build()
+    return _Loop(diagram, remote, arms, samples)
+
+
+def _start_epoch(loop: _Loop, context: Context, link: _Link) -> None:
+    """Every state to its default, then the DMPs at their starts and the IK and tool-pose holds
+    at the measured joints; the logs cleared, the ILC showing its current weights."""
+    context.SetTime(0.0)
+    loop.diagram.SetDefaultContext(context)
+    for name, arm in loop.arms.items():
+        q = link.measured(name)
+        arm.dmp.start_epoch(arm.dmp.GetMyMutableContextFromRoot(context), arm.plan.start_m)
+        for coupling in (arm.coupling, arm.torque_coupling):
+            if coupling is not None:
+                coupling.start_epoch(coupling.GetMyMutableContextFromRoot(context))
+        arm.diff_ik.SetPositions(arm.diff_ik.GetMyMutableContextFromRoot(context), q)
+        hold = loop.samples.holds.get(f"{name}.tool_pose")
+        if hold is not None:
+            plan = arm.plan
+            plant_context = plan.controller_plant.CreateDefaultContext()
+            plan.controller_plant.SetPositions(plant_context, q)
+            pose = plan.controller_plant.CalcRelativeTransform(
+                plant_context, plan.controller_plant.world_frame(), plan.tool_frame)
+            hold.GetMyMutableContextFromRoot(context).get_mutable_abstract_state(0).set_value(
+                pose)
+        arm.log.GetMutableLog(arm.log.GetMyMutableContextFromRoot(context)).Clear()
+        for ilc in arm.learning_systems():
+            ilc.start_epoch(ilc.GetMyMutableContextFromRoot(context))
+
+
+def _check_epoch(loop: _Loop, context: Context, scenario: Scenario, epoch: int) -> None:
+    """``BlowUpError`` on a non-finite logged signal or a wrist force beyond the limit."""
+    limit = scenario.task.safety.max_force_n
+    for name, arm in loop.arms.items():
+        log = arm.log.GetLog(arm.log.GetMyContextFromRoot(context))
+        if log.num_samples() == 0:
+            continue
+        data = log.data()[:, -max(1, round(CHECK_S * float(scenario.controller_rate_hz))):]
+        if not np.all(np.isfinite(data)):
+            raise BlowUpError(f"epoch {epoch}, {name} arm: a non-finite signal at t = "
+                              f"{context.get_time():.3f} s; the arms hold their position")
+        force = np.linalg.norm(data[LOG_SLICES["wrench"]][3:6], axis=0)
+        if force.max() > limit:
+            raise BlowUpError(f"epoch {epoch}, {name} arm: wrist force {force.max():.1f} N "
+                              f"exceeds task.safety.max_force_n = {limit} N; the arms hold "
+                              f"their position")
+
+
+def run_lcm_epochs(scenario: Scenario, epochs: int, out_dir: str | Path, lcm_url: str,
+                   scenario_name: str | None = None, quiet: bool = False,
+                   lcm: DrakeLcm | None = None) -> list[dict[str, Any]]:
+    """Run ``scenario``'s task for ``epochs`` epochs against the robot on ``lcm_url`` (see the
+    module docstring); returns the epoch records (as ``summary.json`` holds them).
+
+    Raises:
+        ValueError: a bad epoch count, a folder that already holds results, gains or paths the
+            task's checks refuse, a measured start pose far from the scenario's; before anything
+            is commanded.
+        LinkLostError: no status at the start, or the status stopped.
+        BlowUpError: a safety limit was passed (the arms were told to hold).
+    """
+    if isinstance(epochs, bool) or not isinstance(epochs, int) or epochs < 1:
+        raise ValueError(f"epochs must be an integer >= 1, got {epochs!r}")
+    out = Path(out_dir)
+    if out.exists() and results.saved_files(out):
+        raise ValueError(f"--out {str(out)!r} already holds results; an LCM run starts a new "
+                         "folder (choose another --out)")
+    label = scenario_name or "scenario"
+    try:
+        plans = plan_task(scenario, label, reading_delay=1)
+    except ValueError as error:
+        raise ValueError(f"{error} [over LCM the force reaches the coupling up to one "
+                         "controller sample late, and the gain check counts that]") from None
+    lcm = DrakeLcm(lcm_url) if lcm is None else lcm
+    loop = _build(scenario, plans, lcm)
+    link = _Link(lcm, list(plans))
+    period = 1.0 / float(scenario.controller_rate_hz)
+    link.wait_first(FIRST_STATUS_TIMEOUT_S, lcm_url)
+    for name, plan in plans.items():
+        gap = np.abs(link.measured(name) - plan.q0)
+        if gap.max() > START_TOLERANCE_RAD:
+            joint = int(np.argmax(gap))
+            raise ValueError(
+                f"{name} arm: measured joint {joint + 1} is {gap[joint]:.3f} rad from the "
+                f"scenario's initial position (arms.{name}.initial_positions_rad), more than "
+                f"{START_TOLERANCE_RAD} rad: move the arm near it first; nothing was commanded")
+    out.mkdir(parents=True, exist_ok=True)
+    memories = {key: memory for arm in loop.arms.values()
+                for key, memory in arm.memories().items()}
+    summary: dict[str, Any] = {
+        "scenario_name": scenario_name,
+        "scenario": yaml_load_data(yaml_dump_typed(scenario)),
+        "task": {arm: {"start_m": plan.start_m.tolist(), "goal_m": plan.goal_m.tolist(),
+                       "initial_positions_rad": plan.q0.tolist(),
+                       "controller_rate_hz": float(scenario.controller_rate_hz),
+                       "lcm_url": lcm_url}
+                 for arm, plan in plans.items()},
+        "epochs": [],
+    }
+    duration = max(float(plan.task.motion.duration_s) for plan in plans.values()) + float(
+        scenario.task.settle_time_s)
+    simulator = Simulator(loop.diagram)
+    context = simulator.get_mutable_context()
+    with results.RunLock(out), threadpool_limits(limits=1, user_api="blas"):
+        for epoch in range(1, epochs + 1):
+            _return_to_start(link, plans, period, lcm_url)
+            lcm.Publish(RESET_CHANNEL, b"reset")
+            link.pump(0.0)
+            link.wait_next(lcm_url)
+            base_us = link.utime()
+            _start_epoch(loop, context, link)
+            # The controller's time follows the robot's: tick k runs once the status of k
+            # periods after the epoch's start has come (the robot paces the run at real time).
+            simulator.set_target_realtime_rate(0.0)
+            simulator.Initialize()
+            wall = time.perf_counter()
+            ticks = round(duration / period)
+            check_every = max(1, round(CHECK_S / period))
+            try:
+                for tick in range(1, ticks + 1):
+                    link.wait_status(base_us + round(tick * period * 1e6), lcm_url)
+                    simulator.AdvanceTo(tick * period)
+                    if tick % check_every == 0 or tick == ticks:
+                        _check_epoch(loop, context, scenario, epoch)
+            except BlowUpError:
+                _hold(link, period, lcm_url)
+                raise
+            wall = time.perf_counter() - wall
+            for arm in loop.arms.values():
+                for ilc in arm.learning_systems():
+                    ilc.end_epoch(ilc.GetMyMutableContextFromRoot(context))
+            times, signals = read_arm_logs(loop.arms, context)
+            record = epoch_record(scenario, epoch, context.get_time(), wall,
+                                  int(scenario.sensor.seed), times, signals)
+            results.save_npz(results.epoch_path(out, epoch),
+                             results.epoch_arrays(times, signals, {}))
+            if memories:
+                results.save_npz(out / results.MEMORY_FILE, results.memory_arrays(memories, epoch))
+            summary["epochs"].append(record)
+            results.save_json(out / results.SUMMARY_FILE, summary)
+            if not quiet:
+                print(f"epoch {epoch}: peak |F| {record['peak_force_N']:.2f} N, rms e "
+                      f"{record['rms_force_error_N']:.3f} N ({wall:.1f} s)", flush=True)
+        # Back to the start, so that the next run finds the arms where it begins.
+        _return_to_start(link, plans, period, lcm_url)
+    return summary["epochs"]
+
+
+__all__ = ["LinkLostError", "RemoteStation", "run_lcm_epochs"]

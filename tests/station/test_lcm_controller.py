@@ -1,0 +1,150 @@
+"""The controllers and the ILC against the simulated robot in another process, over UDP
+multicast on loopback (``coupled-dmp sim-hardware`` and ``coupled-dmp run --lcm-url``)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from drake import lcmt_iiwa_status
+from pydrake.lcm import DrakeLcm
+
+from coupled_dmp.station.harness import run_epochs
+from coupled_dmp.station.lcm_controller import LinkLostError, run_lcm_epochs
+from coupled_dmp.station.lcm_station import arm_channels
+from coupled_dmp.station.scenario import load_scenario
+
+#: Over LCM the force reaches the coupling up to a sample late; the gain check then accepts
+#: c <= 0.00688 m/N on contact-short's stiff box (0.008 in-process). Both runs use this c.
+LCM_GAIN = "task: {arms: {left: {coupling: {c: 0.004}}}}"
+
+
+def _cli(*arguments: str) -> list[str]:
+    return [sys.executable, "-m", "coupled_dmp.experiments.cli", *arguments]
+
+
+def _sim(url: str, duration_s: float = 120.0) -> subprocess.Popen:
+    return subprocess.Popen(_cli("sim-hardware", "contact-short", "--lcm-url", url,
+                                 "--duration", str(duration_s)),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _stop(process: subprocess.Popen) -> tuple[str, str]:
+    if process.poll() is None:
+        process.terminate()
+    return process.communicate(timeout=30)
+
+
+def test_two_processes_learn_as_the_in_process_run(tmp_path):
+    url = "udpm://239.255.76.67:7683?ttl=0"
+    sim = _sim(url)
+    try:
+        controller = subprocess.run(
+            _cli("run", "contact-short", "--lcm-url", url, "--epochs", "3", "--out",
+                 str(tmp_path / "lcm"), "--scenario-text", LCM_GAIN, "--quiet"),
+            capture_output=True, text=True, timeout=240)
+    finally:
+        sim_out = _stop(sim)
+    assert controller.returncode == 0, (controller.stderr, sim_out)
+    over_lcm = json.loads((tmp_path / "lcm" / "summary.json").read_text())["epochs"]
+    in_process = run_epochs(load_scenario("contact-short", overrides_text=LCM_GAIN), 3,
+                            tmp_path / "in_process", quiet=True, replays="none")
+    lcm_peaks = [record["peak_force_N"] for record in over_lcm]
+    own_peaks = [record["peak_force_N"] for record in in_process]
+    # Learning: the peak falls every epoch, and each epoch is within 20 % of the in-process one.
+    assert all(later < earlier for earlier, later in zip(lcm_peaks, lcm_peaks[1:])), lcm_peaks
+    np.testing.assert_allclose(lcm_peaks, own_peaks, rtol=0.2)
+    assert lcm_peaks[-1] < 0.7 * lcm_peaks[0]
+    for epoch in (1, 2, 3):
+        with np.load(tmp_path / "lcm" / f"epoch_{epoch:03d}.npz") as arrays:
+            # The IK started from the measured joints (the return move's end), not the scenario's.
+            assert np.all(np.isfinite(arrays["left.joint_command_rad"]))
+
+
+def test_a_dropped_link_stops_the_controller_and_keeps_the_saved_epochs(tmp_path):
+    url = "udpm://239.255.76.67:7684?ttl=0"
+    out = tmp_path / "run"
+    sim = _sim(url)
+    controller = subprocess.Popen(
+        _cli("run", "contact-short", "--lcm-url", url, "--epochs", "6", "--out", str(out),
+             "--scenario-text", LCM_GAIN, "--quiet"),
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120.0
+        while not (out / "epoch_001.npz").exists() and time.monotonic() < deadline:
+            assert controller.poll() is None, controller.communicate()
+            time.sleep(0.1)
+        assert (out / "epoch_001.npz").exists()
+        sim.kill()
+        _, err = controller.communicate(timeout=60)
+    finally:
+        _stop(sim)
+        if controller.poll() is None:
+            controller.kill()
+    assert controller.returncode == 1
+    assert "the link to the robot is lost: no IIWA_STATUS_LEFT for" in err
+    summary = json.loads((out / "summary.json").read_text())
+    assert 1 <= len(summary["epochs"]) < 6
+    for record in summary["epochs"]:
+        with np.load(out / f"epoch_{record['epoch']:03d}.npz") as arrays:
+            assert arrays["time_s"].size > 600
+
+
+def test_no_robot_on_the_bus_is_a_clear_error_before_anything_is_written(tmp_path,
+                                                                        monkeypatch):
+    from coupled_dmp.station import lcm_controller
+
+    monkeypatch.setattr(lcm_controller, "FIRST_STATUS_TIMEOUT_S", 0.5)
+    with pytest.raises(LinkLostError, match="no status on IIWA_STATUS_LEFT within 0.5 s on "
+                                            "memq://: is `coupled-dmp sim-hardware`"):
+        run_lcm_epochs(load_scenario("contact-short", overrides_text=LCM_GAIN), 2,
+                       tmp_path / "out", "memq://")
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_lcm_gain_check_and_the_start_pose_check_refuse_before_commanding(tmp_path):
+    with pytest.raises(ValueError, match="c = 0.008 m/N is too large along z.*over LCM the "
+                                         "force reaches the coupling"):
+        run_lcm_epochs(load_scenario("contact-short"), 2, tmp_path / "a", "memq://")
+    # A robot that reports a pose far from the scenario's: the run refuses, sends no command.
+    url = "udpm://239.255.76.67:7685?ttl=0"
+    lcm = DrakeLcm(url)
+    commands = []
+    lcm.Subscribe(arm_channels("left").command, commands.append)
+    status = lcmt_iiwa_status()
+    q = np.asarray(load_scenario("contact-short").arms["left"].initial_positions_rad) + [
+        0, 0, 0, 0.3, 0, 0, 0]
+    status.num_joints = 7
+    for name in ("joint_position_measured", "joint_position_commanded",
+                 "joint_position_ipo", "joint_velocity_estimated", "joint_torque_measured",
+                 "joint_torque_commanded", "joint_torque_external"):
+        setattr(status, name, [float(v) for v in (q if "position" in name else np.zeros(7))])
+    robot = DrakeLcm(url)
+    import threading
+
+    stop = threading.Event()
+
+    def publish() -> None:
+        while not stop.is_set():
+            status.utime = int(time.monotonic() * 1e6)
+            robot.Publish(arm_channels("left").status, status.encode())
+            time.sleep(0.005)
+
+    thread = threading.Thread(target=publish)
+    thread.start()
+    try:
+        with pytest.raises(ValueError, match="left arm: measured joint 4 is 0.300 rad from the "
+                                             "scenario's initial position"):
+            run_lcm_epochs(load_scenario("contact-short", overrides_text=LCM_GAIN), 2,
+                           tmp_path / "b", url, lcm=lcm)
+    finally:
+        stop.set()
+        thread.join()
+    lcm.HandleSubscriptions(0)
+    assert commands == []
+    assert not Path(tmp_path / "b").exists()
