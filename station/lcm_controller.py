@@ -398,11 +398,9 @@ def run_lcm_epochs(scenario: Scenario, epochs: int, out_dir: str | Path, lcm_url
         raise ValueError(f"--out {str(out)!r} already holds results; an LCM run starts a new "
                          "folder (choose another --out)")
     label = scenario_name or "scenario"
-    try:
-        plans = plan_task(scenario, label, reading_delay=1)
-    except ValueError as error:
-        raise ValueError(f"{error} [over LCM the force reaches the coupling up to one "
-                         "controller sample late, and the gain check counts that]") from None
+    # The controller answers each status with the command computed from it (the ticks follow
+    # the robot's status), so the force is no older than in-process: the same gain check.
+    plans = plan_task(scenario, label)
     lcm = DrakeLcm(lcm_url) if lcm is None else lcm
     loop = _build(scenario, plans, lcm)
     link = _Link(lcm, list(plans))

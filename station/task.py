@@ -149,7 +149,7 @@ def fit_motion_dmp(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray
 
 def plan_task(scenario: Scenario, label: str = "scenario",
               check_reachability: bool = True,
-              check_with_arm: bool = True, reading_delay: int = 0) -> dict[str, ArmPlan]:
+              check_with_arm: bool = True) -> dict[str, ArmPlan]:
     """Resolve and check the task of ``scenario``; one plan per arm in ``scenario.task.arms``.
 
     Args:
@@ -158,8 +158,6 @@ def plan_task(scenario: Scenario, label: str = "scenario",
         check_reachability: also run the reachability check of the DMP paths (~0.1-0.3 s per arm).
         check_with_arm: also run the gain check with the arm in the loop (and its ripple
             warning); False only for probes that measure what it refuses.
-        reading_delay: controller samples by which the force reaches the coupling late in that
-            check: 0 in-process, 1 over LCM (``coupled_dmp.station.lcm_controller``).
 
     Raises:
         ValueError: a bad field (naming it and its value), gains that make the coupled loop
@@ -180,8 +178,7 @@ def plan_task(scenario: Scenario, label: str = "scenario",
         if (check_with_arm and coupling.mode == "environment"
                 and float(coupling.leader_follower) > 0.0):
             try:
-                plan.arm_gain_checks = _check_arm_gains(scenario, arm_name, plan, label,
-                                                        reading_delay)
+                plan.arm_gain_checks = _check_arm_gains(scenario, arm_name, plan, label)
             except ValueError as error:
                 raise ValueError(
                     f"scenario {label!r}: task.arms.{arm_name}.coupling: {error} (check with the "
@@ -323,7 +320,7 @@ def force_loop(scenario: Scenario, plan: ArmPlan, axis_index: int,
 
 
 def _check_arm_gains(scenario: Scenario, arm_name: str, plan: ArmPlan,
-                     label: str, reading_delay: int = 0) -> list[ArmGainCheck]:
+                     label: str) -> list[ArmGainCheck]:
     """``check_arm_gains`` on every coupled axis of an arm coupled to its environment, and the
     ripple warning; empty without a stiffness to check against."""
     coupling = plan.task.coupling
@@ -335,7 +332,7 @@ def _check_arm_gains(scenario: Scenario, arm_name: str, plan: ArmPlan,
     for index, coupled in enumerate(coupling.coupled_axes):
         if not coupled:
             continue
-        loop = force_loop(scenario, plan, index, posture, reading_delay=reading_delay)
+        loop = force_loop(scenario, plan, index, posture)
         checks.append(check_arm_gains(loop, c, _AXIS_NAMES[index]))
         _warn_about_ripple(scenario, arm_name, plan, loop, c, index, label)
     return checks

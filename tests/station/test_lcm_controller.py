@@ -19,10 +19,6 @@ from coupled_dmp.station.lcm_controller import LinkLostError, run_lcm_epochs
 from coupled_dmp.station.lcm_station import arm_channels
 from coupled_dmp.station.scenario import load_scenario
 
-#: Over LCM the force reaches the coupling up to a sample late; the gain check then accepts
-#: c <= 0.00688 m/N on contact-short's stiff box (0.008 in-process). Both runs use this c.
-LCM_GAIN = "task: {arms: {left: {coupling: {c: 0.004}}}}"
-
 
 def _cli(*arguments: str) -> list[str]:
     return [sys.executable, "-m", "coupled_dmp.experiments.cli", *arguments]
@@ -46,14 +42,14 @@ def test_two_processes_learn_as_the_in_process_run(tmp_path):
     try:
         controller = subprocess.run(
             _cli("run", "contact-short", "--lcm-url", url, "--epochs", "3", "--out",
-                 str(tmp_path / "lcm"), "--scenario-text", LCM_GAIN, "--quiet"),
+                 str(tmp_path / "lcm"), "--quiet"),
             capture_output=True, text=True, timeout=240)
     finally:
         sim_out = _stop(sim)
     assert controller.returncode == 0, (controller.stderr, sim_out)
     over_lcm = json.loads((tmp_path / "lcm" / "summary.json").read_text())["epochs"]
-    in_process = run_epochs(load_scenario("contact-short", overrides_text=LCM_GAIN), 3,
-                            tmp_path / "in_process", quiet=True, replays="none")
+    in_process = run_epochs(load_scenario("contact-short"), 3, tmp_path / "in_process",
+                            quiet=True, replays="none")
     lcm_peaks = [record["peak_force_N"] for record in over_lcm]
     own_peaks = [record["peak_force_N"] for record in in_process]
     # Learning: the peak falls every epoch, and each epoch is within 20 % of the in-process one.
@@ -72,7 +68,7 @@ def test_a_dropped_link_stops_the_controller_and_keeps_the_saved_epochs(tmp_path
     sim = _sim(url)
     controller = subprocess.Popen(
         _cli("run", "contact-short", "--lcm-url", url, "--epochs", "6", "--out", str(out),
-             "--scenario-text", LCM_GAIN, "--quiet"),
+             "--quiet"),
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 120.0
@@ -102,15 +98,15 @@ def test_no_robot_on_the_bus_is_a_clear_error_before_anything_is_written(tmp_pat
     monkeypatch.setattr(lcm_controller, "FIRST_STATUS_TIMEOUT_S", 0.5)
     with pytest.raises(LinkLostError, match="no status on IIWA_STATUS_LEFT within 0.5 s on "
                                             "memq://: is `coupled-dmp sim-hardware`"):
-        run_lcm_epochs(load_scenario("contact-short", overrides_text=LCM_GAIN), 2,
-                       tmp_path / "out", "memq://")
+        run_lcm_epochs(load_scenario("contact-short"), 2, tmp_path / "out", "memq://")
     assert not (tmp_path / "out").exists()
 
 
 def test_the_lcm_gain_check_and_the_start_pose_check_refuse_before_commanding(tmp_path):
-    with pytest.raises(ValueError, match="c = 0.008 m/N is too large along z.*over LCM the "
-                                         "force reaches the coupling"):
-        run_lcm_epochs(load_scenario("contact-short"), 2, tmp_path / "a", "memq://")
+    # The task's own checks come first: a gain the check with the arm refuses.
+    with pytest.raises(ValueError, match="c = 0.04 m/N is too large along z"):
+        run_lcm_epochs(load_scenario("contact-short", overrides_text="task: {arms: {left: "
+                                     "{coupling: {c: 0.04}}}}"), 2, tmp_path / "a", "memq://")
     # A robot that reports a pose far from the scenario's: the run refuses, sends no command.
     url = "udpm://239.255.76.67:7685?ttl=0"
     lcm = DrakeLcm(url)
@@ -140,8 +136,7 @@ def test_the_lcm_gain_check_and_the_start_pose_check_refuse_before_commanding(tm
     try:
         with pytest.raises(ValueError, match="left arm: measured joint 4 is 0.300 rad from the "
                                              "scenario's initial position"):
-            run_lcm_epochs(load_scenario("contact-short", overrides_text=LCM_GAIN), 2,
-                           tmp_path / "b", url, lcm=lcm)
+            run_lcm_epochs(load_scenario("contact-short"), 2, tmp_path / "b", url, lcm=lcm)
     finally:
         stop.set()
         thread.join()
