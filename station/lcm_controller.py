@@ -19,7 +19,8 @@ the in-process command filter.
 
 :func:`run_lcm_epochs` runs the epochs, paced at real time:
 
-1. wait for every arm's first status (a command sent earlier would abort the real driver);
+1. wait for every arm's first status, and ``FIRST_COMMAND_DELAY_S`` more (a command within 0.25 s
+   of the first status makes the real driver abort);
 2. refuse to start (``ValueError``) if a measured start pose is more than ``START_TOLERANCE_RAD``
    from the scenario's initial joints, before anything is commanded;
 3. before each epoch, bring the arms to the initial joints by a minimum-jerk joint move from the
@@ -69,7 +70,14 @@ from coupled_dmp.station.control_loop import (
     read_arm_logs,
 )
 from coupled_dmp.station.harness import BlowUpError, epoch_record
-from coupled_dmp.station.lcm_station import RESET_CHANNEL, arm_channels, publish, receive, subscribe
+from coupled_dmp.station.lcm_station import (
+    RESET_CHANNEL,
+    STAMP_TOLERANCE_US,
+    arm_channels,
+    publish,
+    receive,
+    subscribe,
+)
 from coupled_dmp.station.scenario import Scenario
 from coupled_dmp.station.task import ArmPlan, plan_task
 
@@ -82,13 +90,16 @@ RETURN_MIN_S = 1.0
 SETTLE_S = 0.5
 #: A status older than this (s of wall time) means the link is lost.
 LINK_TIMEOUT_S = 0.5
-#: How long to wait for the first status (s).
+#: How long to wait for the first status (s), and how long after it the first command may go.
 FIRST_STATUS_TIMEOUT_S = 10.0
+FIRST_COMMAND_DELAY_S = 0.5
 #: The safety limits are checked every this long (s) of an epoch.
 CHECK_S = 0.05
 #: The holds sample the remote station this fraction of a controller period after the previous
-#: tick, i.e. just before the next one (so a tick uses the newest status).
+#: tick, i.e. just before the next one (so a tick uses the newest status); the command of a tick
+#: is published ``PUBLISH_PHASE`` of a period after it.
 HOLD_PHASE = 0.98
+PUBLISH_PHASE = 0.5
 NUM_JOINTS = 7
 
 
@@ -143,6 +154,23 @@ class _WorldWrench(LeafSystem):
         output.SetFromVector(rotation @ force_t)
 
 
+class _RobotTime(LeafSystem):
+    """``time`` (s): the robot's time of the epoch's first status plus the controller's time
+    (its parameter ``start_s`` set at each epoch's start), the stamp of each command."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._start = self.DeclareNumericParameter(BasicVector([0.0]))
+        self.DeclareVectorOutputPort("time", 1, self._calc)
+
+    def set_start(self, context: Context, start_s: float) -> None:
+        context.get_mutable_numeric_parameter(self._start).SetAtIndex(0, start_s)
+
+    def _calc(self, context: Context, output: BasicVector) -> None:
+        output.SetAtIndex(0, context.get_numeric_parameter(self._start).GetAtIndex(0)
+                          + context.get_time())
+
+
 class RemoteStation(Diagram):
     """A Diagram named "station" with the simulated station's controller-facing ports, made from
     the robot's LCM messages (see the module docstring). ``plans`` give each arm's controller
@@ -153,6 +181,7 @@ class RemoteStation(Diagram):
         super().__init__()
         builder = DiagramBuilder()
         interface = builder.AddNamedSystem("lcm", LcmInterfaceSystem(lcm))
+        self.stamp = builder.AddNamedSystem("stamp", _RobotTime())
         # Each arm's status receiver (measured joints, velocities, torques).
         self.arms: dict[str, IiwaStatusReceiver] = {}
         for arm_name, plan in plans.items():
@@ -181,9 +210,13 @@ class RemoteStation(Diagram):
             sender = builder.AddNamedSystem(f"{arm_name}.command_sender",
                                             IiwaCommandSender(NUM_JOINTS))
             builder.ExportInput(sender.GetInputPort("position"), f"{arm_name}.position")
+            # Each command is stamped with the robot's time of the status it answers.
+            builder.Connect(self.stamp.get_output_port(), sender.GetInputPort("time"))
+            # Half a period after each tick: the IK's output of that tick (a publish at the
+            # tick itself would send the state before the tick's update, one period old).
             publish(builder, f"{arm_name}.command_publisher", sender.get_output_port(),
                     channels.command, lcmt_iiwa_command, interface, use_cpp_serializer=True,
-                    period_s=period_s)
+                    period_s=period_s, offset_s=PUBLISH_PHASE * period_s)
             self.arms[arm_name] = receiver
         builder.BuildInto(self)
         self.set_name("station")
@@ -242,7 +275,7 @@ class _Link:
         """Return once every arm's newest status is stamped ``utime`` (us) or later
         (``LinkLostError`` when none comes for ``LINK_TIMEOUT_S``)."""
         deadline = time.monotonic() + LINK_TIMEOUT_S
-        while any(int(self.latest[arm].utime) < utime for arm in self.arms):
+        while any(int(self.latest[arm].utime) < utime - STAMP_TOLERANCE_US for arm in self.arms):
             if time.monotonic() > deadline:
                 self.check(url)
                 deadline = time.monotonic() + LINK_TIMEOUT_S
@@ -259,9 +292,9 @@ class _Link:
                     f"epochs are kept")
 
 
-def _command_bytes(q: np.ndarray) -> bytes:
+def _command_bytes(q: np.ndarray, utime: int) -> bytes:
     message = lcmt_iiwa_command()
-    message.utime = int(time.monotonic() * 1e6)
+    message.utime = utime
     message.num_joints = q.size
     message.joint_position = [float(v) for v in q]
     message.num_torques = 0
@@ -271,19 +304,20 @@ def _command_bytes(q: np.ndarray) -> bytes:
 
 def _stream(link: _Link, targets: dict[str, Any], duration_s: float, period_s: float,
             url: str) -> None:
-    """Command ``targets[arm](s)`` (joint positions at ``s`` in [0, 1] of ``duration_s``) at
-    ``period_s``, paced by the wall clock, checking the link."""
-    start = time.monotonic()
+    """Command ``targets[arm](s)`` (joint positions at ``s`` in [0, 1] of ``duration_s``), one
+    command answering each status (stamped with it), on the robot's clock; ``period_s`` is the
+    controller period the statuses are awaited at."""
+    start = link.utime()
+    step = round(period_s * 1e6)
+    stamp = start
     while True:
-        elapsed = time.monotonic() - start
-        s = min(1.0, elapsed / duration_s) if duration_s > 0.0 else 1.0
+        s = min(1.0, (stamp - start) / (1e6 * duration_s)) if duration_s > 0.0 else 1.0
         for arm, target in targets.items():
-            link.lcm.Publish(arm_channels(arm).command, _command_bytes(target(s)))
-        link.pump(0.0)
-        link.check(url)
-        if elapsed >= duration_s:
+            link.lcm.Publish(arm_channels(arm).command, _command_bytes(target(s), stamp))
+        if s >= 1.0:
             return
-        time.sleep(max(0.0, period_s - (time.monotonic() - start - elapsed)))
+        stamp += step
+        link.wait_status(stamp, url)
 
 
 def _minimum_jerk(start: np.ndarray, goal: np.ndarray):
@@ -406,6 +440,10 @@ def run_lcm_epochs(scenario: Scenario, epochs: int, out_dir: str | Path, lcm_url
     link = _Link(lcm, list(plans))
     period = 1.0 / float(scenario.controller_rate_hz)
     link.wait_first(FIRST_STATUS_TIMEOUT_S, lcm_url)
+    # drake-iiwa-driver aborts on a command that comes within 0.25 s of its first status.
+    quiet_until = time.monotonic() + FIRST_COMMAND_DELAY_S
+    while time.monotonic() < quiet_until:
+        link.pump(0.01)
     for name, plan in plans.items():
         gap = np.abs(link.measured(name) - plan.q0)
         if gap.max() > START_TOLERANCE_RAD:
@@ -439,6 +477,8 @@ def run_lcm_epochs(scenario: Scenario, epochs: int, out_dir: str | Path, lcm_url
             link.wait_next(lcm_url)
             base_us = link.utime()
             _start_epoch(loop, context, link)
+            loop.remote.stamp.set_start(loop.remote.stamp.GetMyMutableContextFromRoot(context),
+                                        base_us * 1e-6)
             # The controller's time follows the robot's: tick k runs once the status of k
             # periods after the epoch's start has come (the robot paces the run at real time).
             simulator.set_target_realtime_rate(0.0)
@@ -447,9 +487,11 @@ def run_lcm_epochs(scenario: Scenario, epochs: int, out_dir: str | Path, lcm_url
             ticks = round(duration / period)
             check_every = max(1, round(CHECK_S / period))
             try:
-                for tick in range(1, ticks + 1):
+                for tick in range(ticks + 1):
+                    # Tick k, run once the robot's status of k periods in has come, ends with
+                    # its command sent half a period later.
                     link.wait_status(base_us + round(tick * period * 1e6), lcm_url)
-                    simulator.AdvanceTo(tick * period)
+                    simulator.AdvanceTo((tick + PUBLISH_PHASE) * period)
                     if tick % check_every == 0 or tick == ticks:
                         _check_epoch(loop, context, scenario, epoch)
             except BlowUpError:

@@ -17,12 +17,14 @@ sensor publishing ``lcmt_force_torque``:
     ``tool_tip`` frame T, as a real sensor reports in its own frame (N, N m; ``timestamp`` in us
     of simulated time).
 - ``COUPLED_DMP_RESET`` (any payload, in): put the free objects (boxes and bars no arm holds by a
-  weld) back at the scenario's poses, at rest, at the next ``RESET_CHECK_S`` boundary. The arms are
-  not moved: a controller brings them back itself, as on a real robot.
+  weld) back at the scenario's poses, at rest, at the end of the status period it arrives in.
+  The arms are not moved: a controller brings them back itself, as on a real robot.
 
 While a controller is commanding, the exchange is in lock-step as the real driver's is: after each
-status the station waits (up to ``ANSWER_TIMEOUT_S`` of wall time) for every arm's next command,
-so that a command answering the status of ``t`` acts from the first plant step after ``t``.
+status stamped ``t`` the station waits (up to ``ANSWER_TIMEOUT_S`` of wall time) until every arm's
+newest command is stamped ``t`` or later (``utime``: the controller stamps each command with the
+status it answers), so that the answer to the status of ``t`` acts from the first plant step after
+``t``.
 
 Commands arrive every 5 ms as steps; each arm's command passes through the same moving average
 over one status period (:func:`coupled_dmp.station.control_loop.add_command_filter`) that the
@@ -60,12 +62,12 @@ from coupled_dmp.station.station import (
 STATUS_PERIOD_S = 0.005
 #: Channel of the reset message.
 RESET_CHANNEL = "COUPLED_DMP_RESET"
-#: The simulation advances in steps of this length (s) between checks for a reset message.
-RESET_CHECK_S = 0.05
 #: Lock-step with a controller while one was heard within this long (s of wall time), waiting
 #: at most ``ANSWER_TIMEOUT_S`` (s of wall time) for each answer.
 COMMANDED_WINDOW_S = 0.5
-ANSWER_TIMEOUT_S = 0.02
+ANSWER_TIMEOUT_S = 0.25
+#: Stamps within this many microseconds count as the same time.
+STAMP_TOLERANCE_US = 500
 #: Joints of one iiwa.
 NUM_JOINTS = 7
 
@@ -131,12 +133,13 @@ class LcmStation:
 
 def publish(builder: DiagramBuilder, name: str, source: OutputPort, channel: str, lcm_type,
             interface: LcmInterfaceSystem, use_cpp_serializer: bool,
-            period_s: float = STATUS_PERIOD_S) -> None:
-    """Publish ``source`` on ``channel`` every ``period_s`` (s) through a publisher named
-    ``name``; Drake's C++ message values need ``use_cpp_serializer``, Python ones not."""
+            period_s: float = STATUS_PERIOD_S, offset_s: float = 0.0) -> None:
+    """Publish ``source`` on ``channel`` every ``period_s`` (s) from ``offset_s`` (s) through a
+    publisher named ``name``; Drake's C++ message values need ``use_cpp_serializer``, Python
+    ones not."""
     publisher = builder.AddNamedSystem(name, LcmPublisherSystem.Make(
         channel=channel, lcm_type=lcm_type, lcm=interface, publish_period=period_s,
-        use_cpp_serializer=use_cpp_serializer))
+        publish_offset=offset_s, use_cpp_serializer=use_cpp_serializer))
     builder.Connect(source, publisher.get_input_port())
 
 
@@ -237,8 +240,8 @@ def run_sim_hardware(scenario: Scenario, lcm_url: str, duration_s: float = math.
             step += 1
             # Each status period ends with the status sent (the publishers fire at its end).
             simulator.AdvanceTo(min(duration_s, step * STATUS_PERIOD_S))
-            commands.wait_for_answer()
-            if requested and step % round(RESET_CHECK_S / STATUS_PERIOD_S) == 0:
+            commands.wait_for_answer(int(round(context.get_time() * 1e6)))
+            if requested:
                 requested.clear()
                 robot.reset_objects(context)
     finally:
@@ -247,29 +250,32 @@ def run_sim_hardware(scenario: Scenario, lcm_url: str, duration_s: float = math.
 
 
 class _CommandWatch:
-    """Lock-step with a controller, as the real driver's 200 Hz exchange is: after each status,
-    wait up to ``ANSWER_TIMEOUT_S`` of wall time for every arm's next command, while commands are
-    coming (one heard within the last ``COMMANDED_WINDOW_S``); without a controller the station
-    runs on, holding the last command. The real-time pacing makes up for the wait."""
+    """Lock-step with a controller, as the real driver's 200 Hz exchange is: after the status
+    stamped ``t``, wait up to ``ANSWER_TIMEOUT_S`` of wall time until every arm's newest command
+    is stamped ``t`` or later (``coupled-dmp run --lcm-url`` stamps each command with the status
+    it answers), while commands are coming (one heard within the last ``COMMANDED_WINDOW_S``);
+    without a controller the station runs on, holding the last command. The real-time pacing
+    makes up for the wait."""
 
     def __init__(self, lcm: DrakeLcm, arms: list[str], subscriptions: list) -> None:
         self._lcm = lcm
-        self._counts = dict.fromkeys(arms, 0)
+        self._stamps = dict.fromkeys(arms, -1)
         self._heard = -math.inf
         for arm in arms:
             subscriptions.append(lcm.Subscribe(arm_channels(arm).command,
-                                               lambda payload, arm=arm: self._count(arm)))
+                                               lambda payload, arm=arm: self._note(arm, payload)))
 
-    def _count(self, arm: str) -> None:
-        self._counts[arm] += 1
+    def _note(self, arm: str, payload: bytes) -> None:
+        self._stamps[arm] = lcmt_iiwa_command.decode(payload).utime
         self._heard = time.monotonic()
 
-    def wait_for_answer(self) -> None:
+    def wait_for_answer(self, status_utime: int) -> None:
+        """Wait for the answers to the status stamped ``status_utime`` (us)."""
         if time.monotonic() - self._heard > COMMANDED_WINDOW_S:
             return
-        before = dict(self._counts)
         deadline = time.monotonic() + ANSWER_TIMEOUT_S
-        while any(self._counts[arm] == count for arm, count in before.items()):
+        # Time stamps are whole microseconds, rounded one way or the other: a tolerance.
+        while any(stamp < status_utime - STAMP_TOLERANCE_US for stamp in self._stamps.values()):
             remaining = deadline - time.monotonic()
             if remaining <= 0.0:
                 return
