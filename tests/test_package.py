@@ -18,8 +18,9 @@ PACKAGE_ROOT = Path(coupled_dmp.__file__).resolve().parent
 
 #: Layers from the bottom up; a module may import its own layer and those below it.
 LAYERS = ("models", "core", "systems", "world", "loop", "experiments")
-#: The loop's modules inside ``station/``; the rest of ``station/`` is the world.
-LOOP_MODULES = ("task", "control_loop", "harness", "results")
+#: The loop's modules inside ``station/`` (the LCM path included: it wraps the loop); the rest
+#: of ``station/`` is the world.
+LOOP_MODULES = ("task", "control_loop", "harness", "results", "lcm_station", "lcm_controller")
 
 
 def _layer(module: str) -> str:

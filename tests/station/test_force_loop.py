@@ -146,10 +146,10 @@ def test_a_force_one_sample_late_lowers_the_stiff_box_limit_below_its_gain():
     plan = plan_task(scenario, "contact-short", check_reachability=False)["left"]
     at_once = force_loop(scenario, plan, 2)
     late = force_loop(scenario, plan, 2, reading_delay=1)
-    # Measured over LCM with the controller ticking on its own clock, its status up to 5 ms
-    # old: c = 0.008 m/N, accepted in-process (damping ratio 0.16), made the pad bounce on the
-    # stiff box (strikes of 44-65 N after the first touch). The model with the late force puts
-    # the limit below it; the LCM path now answers each status instead.
+    # Seen over LCM with a controller ticking on its own clock, its status up to 5 ms old:
+    # c = 0.008 m/N, accepted in-process (damping ratio 0.16), made the pad bounce on the stiff
+    # box. The model with the late force puts the limit below it; the LCM path now answers each
+    # status instead.
     assert at_once.acceptable(0.008) and not late.acceptable(0.008)
     assert 0.004 < late.largest_gain() < 0.008 < at_once.largest_gain()
     with pytest.raises(ValueError, match="reading_delay must be 0 or 1 \\(samples\\), got 2"):
