@@ -231,8 +231,6 @@ class _Link:
     latest: dict[str, Any] = field(default_factory=dict)
     received_at: dict[str, float] = field(default_factory=dict)
     subscriptions: list[Any] = field(default_factory=list)
-    # The stamp (us) of the last command sent outside an epoch.
-    last_stamp: int = 0
 
     def __post_init__(self) -> None:
         for arm in self.arms:
@@ -257,6 +255,17 @@ class _Link:
                 f"no status on {', '.join(arm_channels(a).status for a in missing)} within "
                 f"{timeout_s:g} s on {url}: is `coupled-dmp sim-hardware` (or the driver) "
                 f"running on that bus?")
+
+    def wait_next(self, url: str) -> None:
+        """Return as soon as a new status of the first arm arrives (``LinkLostError`` after
+        ``LINK_TIMEOUT_S``)."""
+        arm = self.arms[0]
+        before = self.received_at.get(arm)
+        deadline = time.monotonic() + LINK_TIMEOUT_S
+        while self.received_at.get(arm) == before:
+            if time.monotonic() > deadline:
+                self.check(url)
+            self.pump(0.001)
 
     def utime(self) -> int:
         """The robot's time stamp (us) of the first arm's newest status."""
@@ -298,16 +307,13 @@ def _stream(link: _Link, targets: dict[str, Any], duration_s: float, period_s: f
     """Command ``targets[arm](s)`` (joint positions at ``s`` in [0, 1] of ``duration_s``), one
     command answering each status (stamped with it), on the robot's clock; ``period_s`` is the
     controller period the statuses are awaited at."""
+    start = link.utime()
     step = round(period_s * 1e6)
-    # The status the robot now waits on answering: one period after the last command.
-    start = link.last_stamp + step
-    link.wait_status(start, url)
     stamp = start
     while True:
         s = min(1.0, (stamp - start) / (1e6 * duration_s)) if duration_s > 0.0 else 1.0
         for arm, target in targets.items():
             link.lcm.Publish(arm_channels(arm).command, _command_bytes(target(s), stamp))
-        link.last_stamp = stamp
         if s >= 1.0:
             return
         stamp += step
@@ -332,8 +338,6 @@ def _return_to_start(link: _Link, plans: dict[str, ArmPlan], period_s: float, ur
     ones (at most ``RETURN_SPEED_RAD_S``, at least ``RETURN_MIN_S``), then a hold of
     ``SETTLE_S``."""
     moves, length = {}, RETURN_MIN_S
-    # Start from the status the robot waits on (not whichever one came in last).
-    link.wait_status(link.last_stamp + round(period_s * 1e6), url)
     for name, plan in plans.items():
         q = link.measured(name)
         moves[name] = _minimum_jerk(q, plan.q0)
@@ -436,7 +440,6 @@ def run_lcm_epochs(scenario: Scenario, epochs: int, out_dir: str | Path, lcm_url
     link = _Link(lcm, list(plans))
     period = 1.0 / float(scenario.controller_rate_hz)
     link.wait_first(FIRST_STATUS_TIMEOUT_S, lcm_url)
-    link.last_stamp = link.utime() - round(period * 1e6)
     # drake-iiwa-driver aborts on a command that comes within 0.25 s of its first status.
     quiet_until = time.monotonic() + FIRST_COMMAND_DELAY_S
     while time.monotonic() < quiet_until:
@@ -471,10 +474,8 @@ def run_lcm_epochs(scenario: Scenario, epochs: int, out_dir: str | Path, lcm_url
             _return_to_start(link, plans, period, lcm_url)
             lcm.Publish(RESET_CHANNEL, b"reset")
             link.pump(0.0)
-            # The robot answers the return move's last command with the status one period
-            # later, and waits for the answer to it: that status starts the epoch.
-            base_us = link.last_stamp + round(period * 1e6)
-            link.wait_status(base_us, lcm_url)
+            link.wait_next(lcm_url)
+            base_us = link.utime()
             _start_epoch(loop, context, link)
             loop.remote.stamp.set_start(loop.remote.stamp.GetMyMutableContextFromRoot(context),
                                         base_us * 1e-6)
@@ -494,11 +495,8 @@ def run_lcm_epochs(scenario: Scenario, epochs: int, out_dir: str | Path, lcm_url
                     if tick % check_every == 0 or tick == ticks:
                         _check_epoch(loop, context, scenario, epoch)
             except BlowUpError:
-                link.last_stamp = link.utime() - round(period * 1e6)
                 _hold(link, period, lcm_url)
                 raise
-            # The last tick answered the status of ``ticks`` periods in.
-            link.last_stamp = base_us + ticks * round(period * 1e6)
             wall = time.perf_counter() - wall
             for arm in loop.arms.values():
                 for ilc in arm.learning_systems():

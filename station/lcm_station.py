@@ -64,8 +64,8 @@ STATUS_PERIOD_S = 0.005
 RESET_CHANNEL = "COUPLED_DMP_RESET"
 #: Lock-step with a controller while one was heard within this long (s of wall time), waiting
 #: at most ``ANSWER_TIMEOUT_S`` (s of wall time) for each answer.
-COMMANDED_WINDOW_S = 2.0
-ANSWER_TIMEOUT_S = 2.0
+COMMANDED_WINDOW_S = 0.5
+ANSWER_TIMEOUT_S = 0.25
 #: Stamps within this many microseconds count as the same time.
 STAMP_TOLERANCE_US = 500
 #: Joints of one iiwa.
