@@ -57,8 +57,8 @@ def test_two_processes_learn_as_the_in_process_run(tmp_path):
     assert lcm_peaks[0] == pytest.approx(own_peaks[0], rel=0.01)
     # Learning: the peak falls every epoch, to under 60 % of epoch 1's by epoch 3 (in-process
     # 43 %). Epochs 2 and 3 start after the return moves, from a state a little different from
-    # the in-process reset, and a touch of the stiff box is sensitive to it: 44.5-56.7 N and
-    # 31.2-40.1 N in three runs on a quiet machine (down to 24.6 N beside other runs) against
+    # the in-process reset, and a touch of the stiff box is sensitive to it: 44.5-57.0 N and
+    # 27.3-40.1 N in six runs on a quiet machine (down to 24.6 N beside other runs) against
     # 55.9 and 34.8 N in-process, so the issue's "each epoch within 20 % of the in-process run"
     # holds in some runs only and is not asserted (see the README).
     assert all(later < earlier for earlier, later in zip(lcm_peaks, lcm_peaks[1:])), lcm_peaks
