@@ -352,9 +352,7 @@ def _report_files(arguments: argparse.Namespace, records: list[dict[str, Any]]) 
 
 def _run_over_lcm(arguments: argparse.Namespace) -> int:
     """``run --lcm-url``: the epochs against a robot over LCM."""
-    if not arguments.lcm_url.startswith(LCM_SCHEMES):
-        raise ValueError(f"--lcm-url must start with one of {list(LCM_SCHEMES)}, got "
-                         f"{arguments.lcm_url!r}")
+    _check_lcm_url(arguments.lcm_url)
     for flag, given in (("--meshcat", arguments.meshcat), ("--resume", arguments.resume)):
         if given:
             raise ValueError(f"{flag} does not go with --lcm-url")
@@ -534,6 +532,12 @@ def _run_demo(arguments: argparse.Namespace) -> int:
 LCM_SCHEMES = ("udpm://", "memq://")
 
 
+def _check_lcm_url(url: str) -> None:
+    """``ValueError`` naming ``--lcm-url`` unless ``url`` has a scheme of ``LCM_SCHEMES``."""
+    if not url.startswith(LCM_SCHEMES):
+        raise ValueError(f"--lcm-url must start with one of {list(LCM_SCHEMES)}, got {url!r}")
+
+
 def _add_sim_hardware(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "sim-hardware",
@@ -561,9 +565,7 @@ def _add_sim_hardware(subparsers: argparse._SubParsersAction) -> None:
 def _run_sim_hardware(arguments: argparse.Namespace) -> int:
     import math
 
-    if not arguments.lcm_url.startswith(LCM_SCHEMES):
-        raise ValueError(f"--lcm-url must start with one of {list(LCM_SCHEMES)}, got "
-                         f"{arguments.lcm_url!r}")
+    _check_lcm_url(arguments.lcm_url)
     if arguments.duration is not None and not (math.isfinite(arguments.duration)
                                                and arguments.duration > 0.0):
         raise ValueError(f"--duration must be a number > 0 (s), got {arguments.duration}")

@@ -74,6 +74,7 @@ from coupled_dmp.station.lcm_station import (
     RESET_CHANNEL,
     STAMP_TOLERANCE_US,
     arm_channels,
+    command_bytes,
     publish,
     receive,
     subscribe,
@@ -118,10 +119,14 @@ class _ToolPose(LeafSystem):
         self.DeclareAbstractOutputPort(
             "tool_pose", lambda: AbstractValue.Make(RigidTransform()), self._calc)
 
+    def pose(self, q: np.ndarray) -> RigidTransform:
+        """X_WT at joint positions ``q`` (rad)."""
+        self._plant.SetPositions(self._plant_context, q)
+        return self._plant.CalcRelativeTransform(self._plant_context, self._plant.world_frame(),
+                                                 self._frame)
+
     def _calc(self, context: Context, output: AbstractValue) -> None:
-        self._plant.SetPositions(self._plant_context, self._q.Eval(context))
-        output.set_value(self._plant.CalcRelativeTransform(
-            self._plant_context, self._plant.world_frame(), self._frame))
+        output.set_value(self.pose(self._q.Eval(context)))
 
 
 class _WorldWrench(LeafSystem):
@@ -173,17 +178,18 @@ class _RobotTime(LeafSystem):
 
 class RemoteStation(Diagram):
     """A Diagram named "station" with the simulated station's controller-facing ports, made from
-    the robot's LCM messages (see the module docstring). ``plans`` give each arm's controller
-    plant and tool frame; an arm without a plan is not driven (its status is still read)."""
+    the robot's LCM messages (see the module docstring), for the arms of ``plans`` (each gives
+    its arm's controller plant and tool frame); commands go out every ``period_s`` (s)."""
 
-    def __init__(self, scenario: Scenario, plans: dict[str, ArmPlan], lcm: DrakeLcm,
-                 period_s: float) -> None:
+    def __init__(self, plans: dict[str, ArmPlan], lcm: DrakeLcm, period_s: float) -> None:
         super().__init__()
         builder = DiagramBuilder()
         interface = builder.AddNamedSystem("lcm", LcmInterfaceSystem(lcm))
         self.stamp = builder.AddNamedSystem("stamp", _RobotTime())
-        # Each arm's status receiver (measured joints, velocities, torques).
+        # Each arm's status receiver (measured joints, velocities, torques) and forward
+        # kinematics.
         self.arms: dict[str, IiwaStatusReceiver] = {}
+        self.tool_poses: dict[str, _ToolPose] = {}
         for arm_name, plan in plans.items():
             channels = arm_channels(arm_name)
             receiver = receive(builder, arm_name, "status", channels.status, lcmt_iiwa_status,
@@ -218,6 +224,7 @@ class RemoteStation(Diagram):
                     channels.command, lcmt_iiwa_command, interface, use_cpp_serializer=True,
                     period_s=period_s, offset_s=PUBLISH_PHASE * period_s)
             self.arms[arm_name] = receiver
+            self.tool_poses[arm_name] = pose
         builder.BuildInto(self)
         self.set_name("station")
 
@@ -292,16 +299,6 @@ class _Link:
                     f"epochs are kept")
 
 
-def _command_bytes(q: np.ndarray, utime: int) -> bytes:
-    message = lcmt_iiwa_command()
-    message.utime = utime
-    message.num_joints = q.size
-    message.joint_position = [float(v) for v in q]
-    message.num_torques = 0
-    message.joint_torque = []
-    return message.encode()
-
-
 def _stream(link: _Link, targets: dict[str, Any], duration_s: float, period_s: float,
             url: str) -> None:
     """Command ``targets[arm](s)`` (joint positions at ``s`` in [0, 1] of ``duration_s``), one
@@ -313,7 +310,7 @@ def _stream(link: _Link, targets: dict[str, Any], duration_s: float, period_s: f
     while True:
         s = min(1.0, (stamp - start) / (1e6 * duration_s)) if duration_s > 0.0 else 1.0
         for arm, target in targets.items():
-            link.lcm.Publish(arm_channels(arm).command, _command_bytes(target(s), stamp))
+            link.lcm.Publish(arm_channels(arm).command, command_bytes(target(s), stamp))
         if s >= 1.0:
             return
         stamp += step
@@ -359,7 +356,7 @@ class _Loop:
 def _build(scenario: Scenario, plans: dict[str, ArmPlan], lcm: DrakeLcm) -> _Loop:
     period = 1.0 / float(scenario.controller_rate_hz)
     builder = DiagramBuilder()
-    remote = builder.AddSystem(RemoteStation(scenario, plans, lcm, period))
+    remote = builder.AddSystem(RemoteStation(plans, lcm, period))
     samples = StationSamples(builder, remote, period, HOLD_PHASE * period)
     zeros = builder.AddNamedSystem("zeros", ConstantVectorSource(np.zeros(3))).get_output_port()
     arms = {name: add_arm_loop(builder, remote, samples, scenario, plan, 1, period, zeros)
@@ -382,11 +379,8 @@ def _start_epoch(loop: _Loop, context: Context, link: _Link) -> None:
         arm.diff_ik.SetPositions(arm.diff_ik.GetMyMutableContextFromRoot(context), q)
         hold = loop.samples.holds.get(f"{name}.tool_pose")
         if hold is not None:
-            plan = arm.plan
-            plant_context = plan.controller_plant.CreateDefaultContext()
-            plan.controller_plant.SetPositions(plant_context, q)
-            pose = plan.controller_plant.CalcRelativeTransform(
-                plant_context, plan.controller_plant.world_frame(), plan.tool_frame)
+            # The remote station's own pose output would still see the default status here.
+            pose = loop.remote.tool_poses[name].pose(q)
             hold.GetMyMutableContextFromRoot(context).get_mutable_abstract_state(0).set_value(
                 pose)
         arm.log.GetMutableLog(arm.log.GetMyMutableContextFromRoot(context)).Clear()

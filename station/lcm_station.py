@@ -87,6 +87,18 @@ def arm_channels(arm_name: str) -> ArmChannels:
     return ArmChannels(f"IIWA_COMMAND_{suffix}", f"IIWA_STATUS_{suffix}", f"WRIST_FT_{suffix}")
 
 
+def command_bytes(q: np.ndarray, utime: int) -> bytes:
+    """An encoded ``lcmt_iiwa_command`` of joint positions ``q`` (rad) stamped ``utime`` (us),
+    no torques."""
+    message = lcmt_iiwa_command()
+    message.utime = int(utime)
+    message.num_joints = len(q)
+    message.joint_position = [float(v) for v in q]
+    message.num_torques = 0
+    message.joint_torque = []
+    return message.encode()
+
+
 class WrenchMessageSender(LeafSystem):
     """The 12-vector ``<arm>.wrench`` of the station as an ``lcmt_force_torque`` message: the
     force and torque in the tool frame T (N, N m), ``timestamp`` the context time in us."""

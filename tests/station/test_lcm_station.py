@@ -9,7 +9,7 @@ import time
 
 import numpy as np
 import pytest
-from drake import lcmt_force_torque, lcmt_iiwa_command, lcmt_iiwa_status
+from drake import lcmt_force_torque, lcmt_iiwa_status
 from pydrake.lcm import DrakeLcm
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
@@ -18,19 +18,10 @@ from coupled_dmp.station.lcm_station import (
     RESET_CHANNEL,
     arm_channels,
     build_lcm_station,
+    command_bytes,
     run_sim_hardware,
 )
 from coupled_dmp.station.scenario import load_scenario
-
-
-def _command(q: np.ndarray, utime: int) -> bytes:
-    message = lcmt_iiwa_command()
-    message.utime = utime
-    message.num_joints = q.size
-    message.joint_position = [float(v) for v in q]
-    message.num_torques = 0
-    message.joint_torque = []
-    return message.encode()
 
 
 def test_channel_names_follow_the_arm():
@@ -62,7 +53,7 @@ def test_the_station_holds_then_follows_commands_and_reports_status_and_wrench()
     assert statuses[-1].num_joints == 7 and len(wrenches) == len(statuses)
 
     target = q0 + np.array([0.1, 0.0, 0.0, -0.05, 0.0, 0.0, 0.0])
-    lcm.Publish(channels.command, _command(target, 200_000))
+    lcm.Publish(channels.command, command_bytes(target, 200_000))
     simulator.AdvanceTo(2.0)
     lcm.HandleSubscriptions(0)
     last = statuses[-1]
@@ -149,7 +140,7 @@ def test_sim_hardware_in_another_process_is_driven_over_udp_multicast():
         target = q0 + np.array([0.0, 0.05, 0.0, 0.0, 0.0, 0.0, 0.0])
         end = time.monotonic() + 1.5
         while time.monotonic() < end:
-            lcm.Publish(channels.command, _command(target, int(1e6 * time.monotonic())))
+            lcm.Publish(channels.command, command_bytes(target, int(1e6 * time.monotonic())))
             lcm.HandleSubscriptions(5)
         first = statuses[0].utime
         np.testing.assert_allclose(statuses[-1].joint_position_commanded, target, atol=1e-12)
