@@ -19,13 +19,17 @@
 _arm: &arm
   pedestal_width_m: 0.3
   tool: pad
-  kp: 400
-  ki: 1
-  kd: 40
 
 my-contact:
   description: "left pad 1.35 -> 1.08 m in 1.5 s into a smaller, softer box (top 1.10 m), c 0.02"
   controller_rate_hz: 200
+  # The arm's joint servo: Drake's SimIiwaDriver, kp 400 /s^2 on every joint (kd = 2 sqrt(kp),
+  # ki = 1), its interpolator every plant step (1 ms).
+  model_drivers:
+    left: !IiwaDriver
+      control_mode: position_only
+      desired_kp_gains: [400, 400, 400, 400, 400, 400, 400]
+      lcm_status_period: 0.001
   arms:
     left:
       <<: *arm

@@ -11,15 +11,17 @@ Subcommands (each registered by an ``_add_<name>`` function that sets ``handler`
   [--port P] [--replays all|ends|none] [--resume] [--quiet]``: run a named scenario's task for
   N epochs with the epoch harness and the scenario's analysis, saving every epoch into DIR;
   with ``--meshcat`` a live view on localhost (its URL is printed) and offline HTML replays;
-  with ``--lcm-url URL`` against a robot over LCM (``coupled_dmp.station.lcm_controller``).
+  with ``--lcm-url URL`` (or ``--lcm``: the bus the scenario's ``model_drivers`` name in its
+  ``lcm_buses``) against a robot over LCM (``coupled_dmp.station.lcm_controller``).
 - ``sweep SCENARIO --set KEY=V1,V2,... [--set ...] --epochs N --out DIR [--workers K]
   [--scheduler ADDRESS] [--resume]``: the scenario at every point of the product of the axes.
 - ``list [--scenario-file F] [--json]``: the named scenarios.
 - ``plot DIR``: an experiment's figures from its result folder.
 - ``demo [--out DIR] [--epochs N] ...``: the bimanual carry with Meshcat and its figure.
-- ``sim-hardware SCENARIO --lcm-url URL [--duration S] [--realtime-rate R] [--meshcat]``: the
+- ``sim-hardware SCENARIO [--lcm-url URL] [--duration S] [--realtime-rate R] [--meshcat]``: the
   scenario's station as a robot behind the iiwa driver's LCM interface
-  (``coupled_dmp.station.lcm_station``), paced at real time.
+  (``coupled_dmp.station.lcm_station``), paced at real time, on ``--lcm-url`` or the scenario's
+  drivers' bus.
 
 ``figures`` and ``stability`` do not import Drake; the numpy core (and, for ``run`` and ``list``,
 Drake) is imported only inside the handlers, so ``--help`` is quick. Errors in the arguments (bad
@@ -278,6 +280,9 @@ def _add_run(subparsers: argparse._SubParsersAction) -> None:
                         help="run the controllers against a robot on this LCM bus (coupled-dmp "
                         "sim-hardware in another process, or a real iiwa pair) instead of the "
                         "in-process simulation")
+    parser.add_argument("--lcm", action="store_true",
+                        help="as --lcm-url, on the bus the scenario's model_drivers name in its "
+                        "lcm_buses (else Drake's default bus)")
     _add_run_arguments(parser, epochs_default=None, out_default=None)
     parser.set_defaults(handler=_run_epochs)
 
@@ -351,25 +356,29 @@ def _report_files(arguments: argparse.Namespace, records: list[dict[str, Any]]) 
 
 
 def _run_over_lcm(arguments: argparse.Namespace) -> int:
-    """``run --lcm-url``: the epochs against a robot over LCM."""
-    _check_lcm_url(arguments.lcm_url)
+    """``run --lcm-url`` / ``run --lcm``: the epochs against a robot over LCM."""
+    if arguments.lcm and arguments.lcm_url is not None:
+        raise ValueError("give --lcm-url or --lcm, not both")
+    if arguments.lcm_url is not None:
+        _check_lcm_url(arguments.lcm_url)
     for flag, given in (("--meshcat", arguments.meshcat), ("--resume", arguments.resume)):
         if given:
             raise ValueError(f"{flag} does not go with --lcm-url")
     if arguments.epochs < 1:
         raise ValueError(f"--epochs must be at least 1, got {arguments.epochs}")
     scenario = _load_scenario(arguments, arguments.scenario)
+    lcm_url = _lcm_url(arguments, scenario)
     from coupled_dmp.station.lcm_controller import run_lcm_epochs
 
-    records = run_lcm_epochs(scenario, arguments.epochs, arguments.out, arguments.lcm_url,
+    records = run_lcm_epochs(scenario, arguments.epochs, arguments.out, lcm_url,
                              scenario_name=arguments.scenario, quiet=arguments.quiet)
-    print(f"results: {arguments.out} ({len(records)} epochs over {arguments.lcm_url}; "
+    print(f"results: {arguments.out} ({len(records)} epochs over {lcm_url}; "
           "summary.json, ilc_memory.npz, epoch_NNN.npz)")
     return EXIT_OK
 
 
 def _run_epochs(arguments: argparse.Namespace) -> int:
-    if arguments.lcm_url is not None:
+    if arguments.lcm_url is not None or arguments.lcm:
         return _run_over_lcm(arguments)
     if arguments.port is not None and not arguments.meshcat:
         raise ValueError("--port needs --meshcat")
@@ -528,14 +537,22 @@ def _run_demo(arguments: argparse.Namespace) -> int:
 
 
 # ---------------------------------------------------------------------- sim-hardware
-#: LCM URL schemes ``sim-hardware`` accepts: UDP multicast (between processes) and memq (within).
-LCM_SCHEMES = ("udpm://", "memq://")
-
-
 def _check_lcm_url(url: str) -> None:
     """``ValueError`` naming ``--lcm-url`` unless ``url`` has a scheme of ``LCM_SCHEMES``."""
+    from coupled_dmp.station.scenario import LCM_SCHEMES
+
     if not url.startswith(LCM_SCHEMES):
         raise ValueError(f"--lcm-url must start with one of {list(LCM_SCHEMES)}, got {url!r}")
+
+
+def _lcm_url(arguments: argparse.Namespace, scenario: Any) -> str:
+    """``--lcm-url`` if given (checked), else the URL of the bus the scenario's drivers name."""
+    if arguments.lcm_url is not None:
+        _check_lcm_url(arguments.lcm_url)
+        return arguments.lcm_url
+    from coupled_dmp.station.drivers import scenario_lcm_url
+
+    return scenario_lcm_url(scenario)
 
 
 def _add_sim_hardware(subparsers: argparse._SubParsersAction) -> None:
@@ -549,8 +566,10 @@ def _add_sim_hardware(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("scenario", help="name of the scenario (see: coupled-dmp list)")
     _add_scenario_arguments(parser)
-    parser.add_argument("--lcm-url", required=True,
-                        help="LCM bus, e.g. 'udpm://239.255.76.67:7667?ttl=0'")
+    parser.add_argument("--lcm-url", default=None,
+                        help="LCM bus, e.g. 'udpm://239.255.76.67:7667?ttl=0' (default: the "
+                        "scenario's lcm_buses entry its model_drivers name, else Drake's "
+                        "default bus)")
     parser.add_argument("--duration", type=float, default=None,
                         help="simulated seconds to run (default: until interrupted)")
     parser.add_argument("--realtime-rate", type=float, default=1.0,
@@ -565,7 +584,8 @@ def _add_sim_hardware(subparsers: argparse._SubParsersAction) -> None:
 def _run_sim_hardware(arguments: argparse.Namespace) -> int:
     import math
 
-    _check_lcm_url(arguments.lcm_url)
+    if arguments.lcm_url is not None:
+        _check_lcm_url(arguments.lcm_url)
     if arguments.duration is not None and not (math.isfinite(arguments.duration)
                                                and arguments.duration > 0.0):
         raise ValueError(f"--duration must be a number > 0 (s), got {arguments.duration}")
@@ -576,6 +596,7 @@ def _run_sim_hardware(arguments: argparse.Namespace) -> int:
     scenario = _load_scenario(arguments, arguments.scenario)
     if not scenario.arms:
         raise ValueError(f"scenario {arguments.scenario!r} has no arms to drive")
+    lcm_url = _lcm_url(arguments, scenario)
     from coupled_dmp.station.lcm_station import RESET_CHANNEL, arm_channels, run_sim_hardware
 
     meshcat = _start_meshcat(arguments) if arguments.meshcat else None
@@ -583,10 +604,10 @@ def _run_sim_hardware(arguments: argparse.Namespace) -> int:
         channels = arm_channels(arm_name)
         print(f"{arm_name}: command {channels.command}, status {channels.status}, wrench "
               f"{channels.wrench}", flush=True)
-    print(f"reset: {RESET_CHANNEL}; bus {arguments.lcm_url}", flush=True)
+    print(f"reset: {RESET_CHANNEL}; bus {lcm_url}", flush=True)
     duration = math.inf if arguments.duration is None else arguments.duration
     try:
-        robot = run_sim_hardware(scenario, arguments.lcm_url, duration, arguments.realtime_rate,
+        robot = run_sim_hardware(scenario, lcm_url, duration, arguments.realtime_rate,
                                  meshcat)
     except KeyboardInterrupt:
         print("stopped", flush=True)

@@ -1,11 +1,15 @@
-"""The closed loop: the station driven by one coupled DMP per arm, with ILC and logging.
+"""The closed loop: the station driven by one controller Diagram per arm, with logging.
 
-:func:`build_diagram` wires, per arm with a task, ``DMPSystem`` (desired tool pose X_WT, world)
--> differential IK -> a moving average of the joint command (rad) -> the station's
-``<arm>.position``, with ``CouplingSystem`` and ``ILCMemorySystem`` reading the station's
-``<arm>.wrench`` and tool poses through holds sampled just before each controller sample. The
+:func:`build_diagram` wires, per arm with a task, its
+:class:`~coupled_dmp.station.arm_controller.ArmController` (DMP, coupling, ILC, differential IK)
+to what a real arm gives, the station's ``<arm>.position_measured`` and the tool-frame half of
+``<arm>.wrench`` (and, for the virtual spring, the other arm's ``position_measured``), which the
+controller samples just before each of its ticks; its joint command (rad) goes through a moving
+average over one controller period at the plant rate (the command path's smoothing, which
+over LCM the simulated robot applies itself) to the station's ``<arm>.position``. The
 controllers run at ``Scenario.controller_rate_hz``, the plant at 1 kHz; each arm logs
-``LOG_LAYOUT`` at the controller rate. Rates, sampling and logs: ``docs/control_loop.md``.
+``LOG_LAYOUT`` at the controller rate, with the station's own state and physical force beside
+the controller's signals. Rates, sampling and logs: ``docs/control_loop.md``.
 """
 
 from __future__ import annotations
@@ -13,13 +17,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.common.value import AbstractValue
 from pydrake.geometry import Meshcat
-from pydrake.math import RigidTransform
 from pydrake.multibody.inverse_kinematics import DifferentialInverseKinematicsIntegrator
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder, OutputPort
 from pydrake.systems.primitives import (
     ConstantVectorSource,
+    Demultiplexer,
     DiscreteTimeDelay,
     LinearSystem,
     Multiplexer,
@@ -27,21 +30,19 @@ from pydrake.systems.primitives import (
     ZeroOrderHold,
 )
 
-from coupled_dmp.controllers.coupling import ForceCoupling, ObstacleAvoidance, level_c2
-from coupled_dmp.controllers.force_sources import (
-    ForceSchedule,
-    MeasuredForce,
-    MeasuredTorque,
-    VirtualSpring,
-)
 from coupled_dmp.controllers.ilc import ILCMemory
 from coupled_dmp.controllers.systems.coupling_system import CouplingSystem
 from coupled_dmp.controllers.systems.dmp_system import DMPSystem
 from coupled_dmp.controllers.systems.ilc_memory_system import ILCMemorySystem
 from coupled_dmp.controllers.systems.pose_dmp_system import PoseDMPSystem
 from coupled_dmp.models import NUM_ARM_JOINTS
-from coupled_dmp.station.kinematics import add_differential_ik
-from coupled_dmp.station.scenario import ArmTaskConfig, Scenario
+from coupled_dmp.station.arm_controller import (
+    CONTROLLER_SIGNALS,
+    ArmController,
+    build_controller,
+    hold_offset,
+)
+from coupled_dmp.station.scenario import Scenario
 from coupled_dmp.station.station import (
     StationParts,
     make_station_parts,
@@ -138,21 +139,42 @@ class ArmLoop:
 
     # The resolved task (DMP, start, orientation, controller plant).
     plan: ArmPlan
-    # The DMP.
-    dmp: DMPSystem
-    # Drake's DifferentialInverseKinematicsIntegrator at the controller rate.
-    diff_ik: DifferentialInverseKinematicsIntegrator
-    # The moving average between IK and station; None at the plant rate.
+    # The arm's controller Diagram (DMP, coupling, ILC, IK) on the measured signals.
+    controller: ArmController
+    # The moving average between the controller and the station; None at the plant rate.
     command_filter: CommandFilter | None
-    # The coupling; None for an arm that is neither coupled nor avoiding obstacles.
-    coupling: CouplingSystem | None
-    # The ILC; None without learning.
-    ilc: ILCMemorySystem | None
     # The log of ``LOG_LAYOUT``.
     log: VectorLogSink
-    # With a pose DMP: the orientation's coupling to the measured torque, and its ILC.
-    torque_coupling: CouplingSystem | None = None
-    torque_ilc: ILCMemorySystem | None = None
+
+    @property
+    def dmp(self) -> DMPSystem | PoseDMPSystem:
+        """The controller's DMP."""
+        return self.controller.dmp
+
+    @property
+    def diff_ik(self) -> DifferentialInverseKinematicsIntegrator:
+        """The controller's DifferentialInverseKinematicsIntegrator (controller rate)."""
+        return self.controller.diff_ik
+
+    @property
+    def coupling(self) -> CouplingSystem | None:
+        """The coupling; None for an arm that is neither coupled nor avoiding obstacles."""
+        return self.controller.coupling
+
+    @property
+    def ilc(self) -> ILCMemorySystem | None:
+        """The ILC; None without learning."""
+        return self.controller.ilc
+
+    @property
+    def torque_coupling(self) -> CouplingSystem | None:
+        """With a pose DMP: the orientation's coupling to the measured torque."""
+        return self.controller.torque_coupling
+
+    @property
+    def torque_ilc(self) -> ILCMemorySystem | None:
+        """With a pose DMP and learning: the torque coupling's ILC."""
+        return self.controller.torque_ilc
 
     @property
     def memory(self) -> ILCMemory | None:
@@ -167,7 +189,7 @@ class ArmLoop:
 
     def learning_systems(self) -> list[ILCMemorySystem]:
         """The arm's ILC systems."""
-        return [system for system in (self.ilc, self.torque_ilc) if system is not None]
+        return self.controller.learning_systems()
 
 
 @dataclass
@@ -185,8 +207,7 @@ class LoopParts:
     arms: dict[str, ArmLoop]
     # Initial joint positions held by the arms without a task (rad), by arm name.
     holding: dict[str, np.ndarray] = field(default_factory=dict)
-    # The holds sampling the station's outputs for the controllers, by port name
-    # ("<arm>.wrench", "<arm>.tool_pose").
+    # The holds sampling the station's outputs for the logs, by port name ("<arm>.true_force").
     samplers: dict[str, ZeroOrderHold] = field(default_factory=dict)
     # Logs of the free objects' states ``<object>.state`` at the controller rate, by object name.
     object_logs: dict[str, VectorLogSink] = field(default_factory=dict)
@@ -207,10 +228,11 @@ class LoopParts:
 
         Resets every state to its default, then the station to the scenario's initial state
         (arms at rest at ``initial_positions_rad``, objects at their poses; sensor noise seed
-        ``sensor_seed``, default the scenario's), the tool-pose holds to the initial tool poses,
-        each DMP to its start, each coupling's previous value, each IK and filter to the arm's
-        initial joint positions; clears the logs and lets each ILC output the memory's current
-        weights. Call ``simulator.Initialize()`` afterwards.
+        ``sensor_seed``, default the scenario's), each controller from the arms' measured joints
+        (:meth:`~coupled_dmp.station.arm_controller.ArmController.start_epoch`: IK and held
+        joints at them, DMP at its start, couplings cleared, ILC showing the memory's current
+        weights) and each command filter at them; clears the logs. Call
+        ``simulator.Initialize()`` afterwards.
 
         Args:
             context: the root context of ``diagram``.
@@ -221,24 +243,15 @@ class LoopParts:
         set_initial_state(self.diagram, context, self.scenario, sensor_seed)
         station = self.station.diagram
         station_context = station.GetMyContextFromRoot(context)
-        for port_name, hold in self.samplers.items():
-            if port_name.endswith(".tool_pose"):
-                pose = station.GetOutputPort(port_name).Eval(station_context)
-                hold.GetMyMutableContextFromRoot(context).get_mutable_abstract_state(
-                    0).set_value(pose)
-        for loop in self.arms.values():
-            q0 = loop.plan.q0
-            loop.dmp.start_epoch(loop.dmp.GetMyMutableContextFromRoot(context),
-                                       loop.plan.start_m)
-            for coupling in (loop.coupling, loop.torque_coupling):
-                if coupling is not None:
-                    coupling.start_epoch(coupling.GetMyMutableContextFromRoot(context))
-            loop.diff_ik.SetPositions(loop.diff_ik.GetMyMutableContextFromRoot(context), q0)
+        measured = {arm_name: station.GetOutputPort(f"{arm_name}.position_measured").Eval(
+            station_context).copy() for arm_name in self.scenario.arms}
+        for name, loop in self.arms.items():
+            q = measured[name]
+            others = [q_other for other, q_other in measured.items() if other != name]
+            loop.controller.start_epoch(context, q, others[0] if len(others) == 1 else None)
             if loop.command_filter is not None:
-                loop.command_filter.set_initial_value(context, q0)
+                loop.command_filter.set_initial_value(context, q)
             loop.log.GetMutableLog(loop.log.GetMyMutableContextFromRoot(context)).Clear()
-            for ilc in loop.learning_systems():
-                ilc.start_epoch(ilc.GetMyMutableContextFromRoot(context))
         for log in self.object_logs.values():
             log.GetMutableLog(log.GetMyMutableContextFromRoot(context)).Clear()
 
@@ -284,24 +297,10 @@ def split_log(data: np.ndarray) -> dict[str, np.ndarray]:
     return signals
 
 
-#: How far (in plant steps) the holds sample before each controller sample.
-HOLD_LEAD = 1e-3
-
-
-def hold_offset_s(period: float, plant_step: float) -> float:
-    """Offset (s) of the holds sampling the station for controllers of ``period`` (s):
-    ``HOLD_LEAD`` plant steps (``plant_step``, s) before each controller sample, or 0 at the
-    plant's own rate (see the module docstring)."""
-    if period <= plant_step * (1.0 + 1e-9):
-        return 0.0
-    return period - HOLD_LEAD * plant_step
-
-
 class StationSamples:
-    """The station outputs the controllers read (of the simulated station, or of any Diagram
-    with its ports, such as ``lcm_controller.RemoteStation``), each through one
-    ``ZeroOrderHold`` at the controller rate, added when first asked for (an unread wrench costs
-    nothing)."""
+    """Vector outputs of the station (the simulated one, or any Diagram with its ports, such as
+    ``lcm_controller.RemoteStation``) sampled for the logs, each through one ``ZeroOrderHold``
+    at the controller rate, added when first asked for."""
 
     def __init__(self, builder: DiagramBuilder, station: Diagram, period: float, offset: float):
         self._builder, self._station = builder, station
@@ -309,15 +308,11 @@ class StationSamples:
         self.holds: dict[str, ZeroOrderHold] = {}
 
     def port(self, port_name: str) -> OutputPort:
-        """The held ``port_name`` ("<arm>.wrench", "<arm>.true_force" or "<arm>.tool_pose")."""
+        """The held vector output ``port_name`` (e.g. "<arm>.true_force")."""
         hold = self.holds.get(port_name)
         if hold is None:
             source = self._station.GetOutputPort(port_name)
-            if port_name.endswith(".tool_pose"):
-                model = ZeroOrderHold(self._period, AbstractValue.Make(RigidTransform()),
-                                      self._offset)
-            else:
-                model = ZeroOrderHold(self._period, source.size(), self._offset)
+            model = ZeroOrderHold(self._period, source.size(), self._offset)
             hold = self._builder.AddNamedSystem(f"{port_name}.hold", model)
             self._builder.Connect(source, hold.get_input_port())
             self.holds[port_name] = hold
@@ -375,8 +370,8 @@ def add_control_loop(
     taps = round(period / plant_step)
     station_parts = make_station_parts(scenario, meshcat)
     station = builder.AddSystem(station_parts.diagram)
-    samples = StationSamples(builder, station, period, hold_offset_s(period, plant_step))
-    zeros = builder.AddNamedSystem("zeros", ConstantVectorSource(np.zeros(3))).get_output_port()
+    offset = hold_offset(period, plant_step)
+    samples = StationSamples(builder, station, period, offset)
     holding = {}
     for arm_name, arm in scenario.arms.items():
         if arm_name not in plans:
@@ -387,8 +382,8 @@ def add_control_loop(
             holding[arm_name] = q0
     loops = {}
     for arm_name, plan in plans.items():
-        loops[arm_name] = add_arm_loop(builder, station, samples, scenario, plan, taps,
-                                        plant_step, zeros)
+        loops[arm_name] = add_arm_loop(builder, station, samples, scenario, plan,
+                                       other_arm_plan(plans, arm_name), taps, plant_step, offset)
     object_logs = {}
     for object_name in station_parts.free_bodies:
         object_logs[object_name] = builder.AddNamedSystem(
@@ -404,25 +399,28 @@ def add_arm_loop(
     samples: StationSamples,
     scenario: Scenario,
     plan: ArmPlan,
+    other_plan: ArmPlan | None,
     taps: int,
     plant_step: float,
-    zeros: OutputPort,
+    hold_offset_s: float,
 ) -> ArmLoop:
-    """Add one arm's loop for ``plan`` (DMP, IK, command filter when ``taps`` > 1 at
-    ``plant_step`` s, coupling, ILC, log) reading ``station``'s ports through ``samples`` and
-    commanding its ``<arm>.position``; ``zeros`` is a 3-vector source of zeros."""
+    """Add one arm's loop for ``plan``: its :class:`~coupled_dmp.station.arm_controller.
+    ArmController` (inputs sampled ``hold_offset_s`` s after each tick; ``other_plan`` the other
+    arm's, for the virtual spring) on ``station``'s ``<arm>.position_measured`` and the tool-frame
+    half of ``<arm>.wrench``, commanding ``<arm>.position`` through the command filter when
+    ``taps`` > 1 (at ``plant_step`` s), and the log (``true_force`` through ``samples``)."""
     name = plan.name
-    task = plan.task
     rate_hz = float(scenario.controller_rate_hz)
-    if plan.pose_dmp is None:
-        dmp = builder.AddNamedSystem(f"{name}.dmp",
-                                     DMPSystem(plan.dmp, rate_hz, orientation=plan.orientation))
-    else:
-        dmp = builder.AddNamedSystem(f"{name}.dmp", PoseDMPSystem(plan.pose_dmp, rate_hz))
-    diff_ik = add_differential_ik(builder, plan.controller_plant, plan.tool_frame_name,
-                                  1.0 / rate_hz, plan.q0, name=f"{name}.diff_ik")
-    builder.Connect(dmp.GetOutputPort("pose"), diff_ik.GetInputPort("X_AE_desired"))
-    command = diff_ik.GetOutputPort("joint_positions")
+    controller = builder.AddSystem(build_controller(scenario, plan, other_plan, hold_offset_s))
+    builder.Connect(station.GetOutputPort(f"{name}.position_measured"),
+                    controller.GetInputPort("position_measured"))
+    wrench_halves = builder.AddNamedSystem(f"{name}.wrench_halves", Demultiplexer([6, 6]))
+    builder.Connect(station.GetOutputPort(f"{name}.wrench"), wrench_halves.get_input_port())
+    builder.Connect(wrench_halves.get_output_port(1), controller.GetInputPort("wrench"))
+    if controller.reads_other_arm:
+        builder.Connect(station.GetOutputPort(f"{other_plan.name}.position_measured"),
+                        controller.GetInputPort("other_position_measured"))
+    command = controller.GetOutputPort("position")
     command_filter = None
     if taps > 1:
         command_filter = add_command_filter(builder, command, taps, plant_step,
@@ -430,140 +428,21 @@ def add_arm_loop(
         command = command_filter.output
     builder.Connect(command, station.GetInputPort(f"{name}.position"))
 
-    coupling = _coupling_system(scenario, task, rate_hz)
-    ilc = None
-    if coupling is None:
-        for port_name in ("velocity_coupling", "acceleration_coupling"):
-            builder.Connect(zeros, dmp.GetInputPort(port_name))
-        coupling_outputs = [zeros, zeros, zeros]
-    else:
-        builder.AddNamedSystem(f"{name}.coupling", coupling)
-        _connect_coupling_inputs(builder, samples, coupling, dmp, scenario, name)
-        for port_name in ("velocity_coupling", "acceleration_coupling"):
-            builder.Connect(coupling.GetOutputPort(port_name), dmp.GetInputPort(port_name))
-        coupling_outputs = [coupling.GetOutputPort(port_name) for port_name in (
-            "velocity_coupling", "acceleration_coupling", "error")]
-        if task.ilc.enabled:
-            ilc = _add_ilc(builder, f"{name}.ilc", task, float(task.coupling.c), rate_hz, dmp,
-                           coupling)
-
-    torque_coupling, torque_ilc = (_add_torque_coupling(builder, samples, dmp, task, name,
-                                                        rate_hz)
-                                   if plan.pose_dmp is not None else (None, None))
-
     sizes = [size for _, size in LOG_LAYOUT]
     mux = builder.AddNamedSystem(f"{name}.log_signals", Multiplexer(sizes))
-    sources = [
-        dmp.GetOutputPort("phase"),
-        dmp.GetOutputPort("position"),
-        station.GetOutputPort(f"{name}.state"),
-        samples.port(f"{name}.wrench"),
-        *coupling_outputs,
-        zeros if ilc is None else ilc.GetOutputPort("learned_coupling"),
-        command,
-        samples.port(f"{name}.true_force"),
-    ]
-    for index, source in enumerate(sources):
-        builder.Connect(source, mux.get_input_port(index))
+    sources = {signal_name: controller.GetOutputPort(signal_name)
+               for signal_name, _ in CONTROLLER_SIGNALS}
+    sources["state"] = station.GetOutputPort(f"{name}.state")
+    sources["joint_command"] = command
+    sources["true_force"] = samples.port(f"{name}.true_force")
+    for index, (signal_name, _) in enumerate(LOG_LAYOUT):
+        builder.Connect(sources[signal_name], mux.get_input_port(index))
     log = builder.AddNamedSystem(f"{name}.log", VectorLogSink(sum(sizes), 1.0 / rate_hz))
     builder.Connect(mux.get_output_port(0), log.get_input_port())
-    return ArmLoop(plan, dmp, diff_ik, command_filter, coupling, ilc, log, torque_coupling,
-                   torque_ilc)
+    return ArmLoop(plan, controller, command_filter, log)
 
 
-def _add_torque_coupling(builder: DiagramBuilder, samples: StationSamples, dmp: PoseDMPSystem,
-                         task: ArmTaskConfig, name: str, rate_hz: float
-                         ) -> tuple[CouplingSystem, ILCMemorySystem | None]:
-    """The orientation's coupling to the measured wrist torque (and its ILC) of a pose DMP."""
-    rotation = task.orientation_coupling
-    coupling = builder.AddNamedSystem(f"{name}.torque_coupling", CouplingSystem(
-        ForceCoupling(float(rotation.c), level_c2(rotation.level, rotation.c2),
-                      level=rotation.level, n_dofs=3),
-        rate_hz, MeasuredTorque(),
-        desired_force=np.asarray(rotation.desired_torque_nm, dtype=float),
-        coupled_axes=np.asarray(rotation.coupled_axes, dtype=bool),
-        learned_coupling=rotation.learn))
-    builder.Connect(samples.port(f"{name}.wrench"), coupling.GetInputPort("wrench"))
-    for port_name in ("velocity_coupling", "acceleration_coupling"):
-        builder.Connect(coupling.GetOutputPort(port_name),
-                        dmp.GetInputPort(f"angular_{port_name}"))
-    ilc = (_add_ilc(builder, f"{name}.torque_ilc", task, float(rotation.c), rate_hz, dmp,
-                    coupling) if rotation.learn else None)
-    return coupling, ilc
-
-
-def _add_ilc(builder: DiagramBuilder, system_name: str, task: ArmTaskConfig, c: float,
-             rate_hz: float, dmp: DMPSystem | PoseDMPSystem,
-             coupling: CouplingSystem) -> ILCMemorySystem:
-    """An ILCMemorySystem (the arm's ``ilc`` settings, gain ``c``) learning ``coupling``'s
-    error over ``dmp``'s phase and feeding the learned term back to it."""
-    memory = ILCMemory(3, n_kernels=task.ilc.n_kernels, alpha_x=task.motion.alpha_x,
-                       q=task.ilc.q, l=task.ilc.l, c=c, update=task.ilc.update,
-                       q_filter_hz=task.ilc.q_filter_hz)
-    ilc = builder.AddNamedSystem(system_name, ILCMemorySystem(memory, rate_hz))
-    builder.Connect(dmp.GetOutputPort("phase"), ilc.GetInputPort("phase"))
-    builder.Connect(coupling.GetOutputPort("error"), ilc.GetInputPort("error"))
-    builder.Connect(ilc.GetOutputPort("learned_coupling"),
-                    coupling.GetInputPort("learned_coupling"))
-    return ilc
-
-
-def _coupling_system(scenario: Scenario, task: ArmTaskConfig,
-                     rate_hz: float) -> CouplingSystem | None:
-    """The arm's CouplingSystem, or None when it is neither coupled nor avoiding obstacles."""
-    coupling = task.coupling
-    avoidance = None
-    if task.obstacle_avoidance.enabled:
-        config = task.obstacle_avoidance
-        names = config.obstacles or list(scenario.obstacles)
-        centres = np.array([scenario.obstacles[obstacle].position_m for obstacle in names],
-                           dtype=float)
-        avoidance = ObstacleAvoidance(centres, gamma=config.gamma, beta=config.beta,
-                                      distance_decay=config.distance_decay_per_m)
-    if coupling.mode == "none":
-        if avoidance is None:
-            return None
-        # Obstacle avoidance alone: a coupling with no coupled axis and c = 0 adds only C_a.
-        return CouplingSystem(ForceCoupling(0.0, 0.0, level="velocity", n_dofs=3), rate_hz,
-                              MeasuredForce(), coupled_axes=np.zeros(3, dtype=bool),
-                              obstacle_avoidance=avoidance)
-    schedule = coupling.desired_force
-    desired_force = ForceSchedule(np.asarray(schedule.breaks, dtype=float),
-                                  np.asarray(schedule.values_n, dtype=float),
-                                  variable=schedule.variable,
-                                  interpolation=schedule.interpolation)
-    if coupling.mode == "virtual_spring":
-        source = VirtualSpring(float(coupling.stiffness_n_per_m),
-                               np.asarray(coupling.desired_distance_m, dtype=float))
-    else:
-        source = MeasuredForce()
-    c2 = level_c2(coupling.level, coupling.c2)
-    return CouplingSystem(
-        ForceCoupling(float(coupling.c), c2, level=coupling.level, n_dofs=3),
-        rate_hz,
-        source,
-        desired_force=desired_force,
-        coupled_axes=np.asarray(coupling.coupled_axes, dtype=bool),
-        leader_follower=float(coupling.leader_follower),
-        learned_coupling=task.ilc.enabled,
-        obstacle_avoidance=avoidance,
-    )
-
-
-def _connect_coupling_inputs(builder: DiagramBuilder, samples: StationSamples,
-                             coupling: CouplingSystem, dmp: DMPSystem, scenario: Scenario,
-                             name: str) -> None:
-    """Connect the inputs ``coupling`` declared: only this arm's ports and the other's pose."""
-    if coupling.HasInputPort("wrench"):
-        builder.Connect(samples.port(f"{name}.wrench"), coupling.GetInputPort("wrench"))
-    if coupling.HasInputPort("tool_pose"):
-        builder.Connect(samples.port(f"{name}.tool_pose"), coupling.GetInputPort("tool_pose"))
-    if coupling.HasInputPort("other_tool_pose"):
-        (other,) = [arm for arm in scenario.arms if arm != name]
-        builder.Connect(samples.port(f"{other}.tool_pose"),
-                        coupling.GetInputPort("other_tool_pose"))
-    if coupling.HasInputPort("phase"):
-        builder.Connect(dmp.GetOutputPort("phase"), coupling.GetInputPort("phase"))
-    if coupling.HasInputPort("dmp_position"):
-        builder.Connect(dmp.GetOutputPort("position"), coupling.GetInputPort("dmp_position"))
-        builder.Connect(dmp.GetOutputPort("velocity"), coupling.GetInputPort("dmp_velocity"))
+def other_arm_plan(plans: dict[str, ArmPlan], name: str) -> ArmPlan | None:
+    """The plan of the arm other than ``name`` in ``plans``, None when there is none."""
+    others = [plan for arm_name, plan in plans.items() if arm_name != name]
+    return others[0] if len(others) == 1 else None

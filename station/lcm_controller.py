@@ -53,20 +53,20 @@ from pydrake.common.yaml import yaml_dump_typed, yaml_load_data
 from pydrake.lcm import DrakeLcm
 from pydrake.manipulation import IiwaCommandSender, IiwaStatusReceiver
 from pydrake.math import RigidTransform
-from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import Frame
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import BasicVector, Context, Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.lcm import LcmInterfaceSystem
-from pydrake.systems.primitives import ConstantVectorSource, Multiplexer
+from pydrake.systems.primitives import Multiplexer
 from threadpoolctl import threadpool_limits
 
 from coupled_dmp.station import results
+from coupled_dmp.station.arm_controller import ToolPose
 from coupled_dmp.station.control_loop import (
     LOG_SLICES,
     ArmLoop,
     StationSamples,
     add_arm_loop,
+    other_arm_plan,
     read_arm_logs,
 )
 from coupled_dmp.station.harness import BlowUpError, epoch_record
@@ -106,27 +106,6 @@ NUM_JOINTS = 7
 
 class LinkLostError(RuntimeError):
     """The robot's status stopped coming (the sim process or the driver went away)."""
-
-
-class _ToolPose(LeafSystem):
-    """Forward kinematics: ``position_measured`` (7) -> ``tool_pose`` (RigidTransform X_WT)."""
-
-    def __init__(self, plant: MultibodyPlant, tool_frame: Frame) -> None:
-        super().__init__()
-        self._plant, self._frame = plant, tool_frame
-        self._plant_context = plant.CreateDefaultContext()
-        self._q = self.DeclareVectorInputPort("position_measured", NUM_JOINTS)
-        self.DeclareAbstractOutputPort(
-            "tool_pose", lambda: AbstractValue.Make(RigidTransform()), self._calc)
-
-    def pose(self, q: np.ndarray) -> RigidTransform:
-        """X_WT at joint positions ``q`` (rad)."""
-        self._plant.SetPositions(self._plant_context, q)
-        return self._plant.CalcRelativeTransform(self._plant_context, self._plant.world_frame(),
-                                                 self._frame)
-
-    def _calc(self, context: Context, output: AbstractValue) -> None:
-        output.set_value(self.pose(self._q.Eval(context)))
 
 
 class _WorldWrench(LeafSystem):
@@ -189,7 +168,7 @@ class RemoteStation(Diagram):
         # Each arm's status receiver (measured joints, velocities, torques) and forward
         # kinematics.
         self.arms: dict[str, IiwaStatusReceiver] = {}
-        self.tool_poses: dict[str, _ToolPose] = {}
+        self.tool_poses: dict[str, ToolPose] = {}
         for arm_name, plan in plans.items():
             channels = arm_channels(arm_name)
             receiver = receive(builder, arm_name, "status", channels.status, lcmt_iiwa_status,
@@ -201,7 +180,7 @@ class RemoteStation(Diagram):
             builder.ExportOutput(receiver.GetOutputPort("position_measured"),
                                  f"{arm_name}.position_measured")
             pose = builder.AddNamedSystem(f"{arm_name}.tool_pose",
-                                          _ToolPose(plan.controller_plant, plan.tool_frame))
+                                          ToolPose(plan.controller_plant, plan.tool_frame))
             builder.Connect(receiver.GetOutputPort("position_measured"), pose.get_input_port())
             builder.ExportOutput(pose.get_output_port(), f"{arm_name}.tool_pose")
             # lcmt_force_torque is made in Python on the sim side (and by a sensor's driver
@@ -358,34 +337,25 @@ def _build(scenario: Scenario, plans: dict[str, ArmPlan], lcm: DrakeLcm) -> _Loo
     builder = DiagramBuilder()
     remote = builder.AddSystem(RemoteStation(plans, lcm, period))
     samples = StationSamples(builder, remote, period, HOLD_PHASE * period)
-    zeros = builder.AddNamedSystem("zeros", ConstantVectorSource(np.zeros(3))).get_output_port()
-    arms = {name: add_arm_loop(builder, remote, samples, scenario, plan, 1, period, zeros)
+    # The same controller Diagrams as in-process; no command filter (the robot smooths).
+    arms = {name: add_arm_loop(builder, remote, samples, scenario, plan,
+                               other_arm_plan(plans, name), 1, period, HOLD_PHASE * period)
             for name, plan in plans.items()}
     diagram = builder.Build()
     return _Loop(diagram, remote, arms, samples)
 
 
 def _start_epoch(loop: _Loop, context: Context, link: _Link) -> None:
-    """Every state to its default, then the DMPs at their starts and the IK and tool-pose holds
-    at the measured joints; the logs cleared, the ILC showing its current weights."""
+    """Every state to its default, then each controller from the measured joints (its IK and
+    held joints at them, the DMP at its start, the ILC showing its current weights); the logs
+    cleared."""
     context.SetTime(0.0)
     loop.diagram.SetDefaultContext(context)
+    measured = {name: link.measured(name) for name in link.arms}
     for name, arm in loop.arms.items():
-        q = link.measured(name)
-        arm.dmp.start_epoch(arm.dmp.GetMyMutableContextFromRoot(context), arm.plan.start_m)
-        for coupling in (arm.coupling, arm.torque_coupling):
-            if coupling is not None:
-                coupling.start_epoch(coupling.GetMyMutableContextFromRoot(context))
-        arm.diff_ik.SetPositions(arm.diff_ik.GetMyMutableContextFromRoot(context), q)
-        hold = loop.samples.holds.get(f"{name}.tool_pose")
-        if hold is not None:
-            # The remote station's own pose output would still see the default status here.
-            pose = loop.remote.tool_poses[name].pose(q)
-            hold.GetMyMutableContextFromRoot(context).get_mutable_abstract_state(0).set_value(
-                pose)
+        others = [q for other, q in measured.items() if other != name]
+        arm.controller.start_epoch(context, measured[name], others[0] if others else None)
         arm.log.GetMutableLog(arm.log.GetMyMutableContextFromRoot(context)).Clear()
-        for ilc in arm.learning_systems():
-            ilc.start_epoch(ilc.GetMyMutableContextFromRoot(context))
 
 
 def _check_epoch(loop: _Loop, context: Context, scenario: Scenario, epoch: int) -> None:

@@ -37,6 +37,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 from pydrake.common.yaml import yaml_load_data, yaml_load_file, yaml_load_typed
+from pydrake.lcm import DrakeLcmParams
+from pydrake.manipulation import IiwaDriver, ZeroForceDriver
 from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 from pydrake.visualization import VisualizationConfig
@@ -48,6 +50,7 @@ from coupled_dmp.controllers.force_sources import (
 )
 from coupled_dmp.controllers.ilc import UPDATES as ILC_UPDATES
 from coupled_dmp.models import NUM_ARM_JOINTS
+from coupled_dmp.station.drivers import check_driver
 
 ARM_NAMES: tuple[str, ...] = ("left", "right")
 TOOL_KINDS: tuple[str, ...] = ("pad", "ball", "grip")
@@ -57,12 +60,13 @@ CONTACT_MODELS: tuple[str, ...] = ("point", "hydroelastic", "hydroelastic_with_f
 DISCRETE_CONTACT_APPROXIMATIONS: tuple[str, ...] = ("", "tamsi", "sap", "similar", "lagged")
 COUPLING_MODES: tuple[str, ...] = ("none", "environment", "virtual_spring", "measured_force")
 DEMONSTRATIONS: tuple[str, ...] = ("minimum_jerk",)
+#: LCM URL schemes the station's LCM commands accept: UDP multicast (between processes) and memq
+#: (within one).
+LCM_SCHEMES: tuple[str, ...] = ("udpm://", "memq://")
 
 #: The file of named scenarios shipped with the package.
 SCENARIOS_FILE: Path = Path(__file__).resolve().parent / "scenarios.yaml"
 
-#: A controller gain: one value for all seven joints, or seven values (joint 1 first).
-Gain = list[float] | float | int
 
 
 @dataclass
@@ -90,7 +94,8 @@ class HoldConfig:
 
 @dataclass
 class ArmConfig:
-    """One iiwa14 on a pedestal with a tool on its flange and a joint-space controller."""
+    """One iiwa14 on a pedestal with a tool on its flange; its joint servo is the arm's entry of
+    ``Scenario.model_drivers``."""
 
     # Pose of the arm's base frame ``iiwa_link_0`` in world; its z is the pedestal's height (m).
     base: Pose = field(default_factory=lambda: Pose(xyz_m=[0.0, 0.0, 0.8]))
@@ -100,12 +105,6 @@ class ArmConfig:
     initial_positions_rad: list[float] = field(default_factory=lambda: [0.0] * NUM_ARM_JOINTS)
     # Tool welded to ``iiwa_flange``: "pad", "ball" or "grip".
     tool: str = "pad"
-    # Proportional gain of the InverseDynamicsController (1/s^2): one value or seven.
-    kp: Gain = 400.0
-    # Integral gain (1/s^3): one value or seven; keep it small (NOTES: it raises squeeze forces).
-    ki: Gain = 1.0
-    # Derivative gain (1/s): one value or seven.
-    kd: Gain = 40.0
     # Object held by the grip tool, if any.
     hold: HoldConfig | None = None
 
@@ -401,6 +400,14 @@ class Scenario:
     visualization: VisualizationConfig = field(default_factory=VisualizationConfig)
     # The arms, keyed by name ("left", "right"); the name prefixes the station's port names.
     arms: dict[str, ArmConfig] = field(default_factory=dict)
+    # Each arm's joint servo, keyed by arm name: Drake's ``IiwaDriver`` config (``!IiwaDriver``
+    # as in Drake's hardware_sim), run as ``SimIiwaDriver``; see ``coupled_dmp.station.drivers``.
+    model_drivers: dict[str, typing.Union[IiwaDriver, ZeroForceDriver]] = field(
+        default_factory=dict)
+    # LCM buses by name (Drake's ``DrakeLcmParams``), for the drivers' ``lcm_bus``: the URL of
+    # ``coupled-dmp sim-hardware`` / ``run`` without ``--lcm-url``. "default" may be left out
+    # (Drake's default URL, udpm://239.255.76.67:7667?ttl=0).
+    lcm_buses: dict[str, DrakeLcmParams] = field(default_factory=dict)
     # The table, if any.
     table: TableConfig | None = None
     # Soft boxes, keyed by model instance name.
@@ -528,6 +535,13 @@ def _load_typed(label: str, kwargs: dict) -> Scenario:
 # Key and type checks of raw YAML against a schema, so that errors name the full dotted key.
 
 
+#: Keys that left a schema, with where their meaning went (the error for an old file says so).
+_MOVED_KEYS: dict[tuple[str, str], str] = {
+    ("ArmConfig", gain): "the joint servo's gains are the arm's driver's now: "
+    "model_drivers.<arm>.desired_kp_gains (kp, 1/s^2), with ki = 1 and kd = 2 sqrt(kp) as in "
+    "Drake's SimIiwaDriver" for gain in ("kp", "ki", "kd")}
+
+
 def _schema_fields(schema: type) -> dict[str, object] | None:
     if dataclasses.is_dataclass(schema):
         hints = typing.get_type_hints(schema)
@@ -627,7 +641,10 @@ def check_yaml_against_schema(node: object, schema: object, path: str) -> None:
             continue
         if key not in fields:
             known = ", ".join(fields)
-            raise KeyError(f"{path}.{key}: unknown key for {_type_name(schema)} (known: {known})")
+            moved = _MOVED_KEYS.get((_type_name(schema), key))
+            hint = f"; {moved}" if moved else ""
+            raise KeyError(f"{path}.{key}: unknown key for {_type_name(schema)} (known: {known})"
+                           f"{hint}")
         check_yaml_against_schema(item, fields[key], f"{path}.{key}")
 
 
@@ -670,18 +687,6 @@ def _one_of(path: str, value: object, choices: tuple[str, ...]) -> str:
     return str(value)
 
 
-def gain_vector(gain: Gain, path: str = "gain") -> np.ndarray:
-    """The seven per-joint values of a gain given as one value or seven; raises on bad values."""
-    if isinstance(gain, (list, tuple)):
-        vector = _finite_vector(path, list(gain), NUM_ARM_JOINTS)
-    else:
-        _require(_is_number(gain) and math.isfinite(float(gain)), path, gain,
-                 f"a finite number or a list of {NUM_ARM_JOINTS}")
-        vector = np.full(NUM_ARM_JOINTS, float(gain))
-    _require(bool(np.all(vector >= 0.0)), path, gain, "values >= 0")
-    return vector
-
-
 def _check_pose(path: str, pose: Pose) -> None:
     _finite_vector(f"{path}.xyz_m", pose.xyz_m, 3)
     _finite_vector(f"{path}.rpy_deg", pose.rpy_deg, 3)
@@ -712,6 +717,15 @@ def _validate(scenario: Scenario) -> None:
     _positive("controller_rate_hz", scenario.controller_rate_hz)
 
     _require(len(scenario.arms) > 0, "arms", dict(scenario.arms), "at least one arm")
+    for driver_name in scenario.model_drivers:
+        _one_of(f"model_drivers.{driver_name} (an arm of arms)", driver_name,
+                tuple(scenario.arms))
+    for bus_name, bus in scenario.lcm_buses.items():
+        _require(isinstance(bus.lcm_url, str) and bus.lcm_url.startswith(LCM_SCHEMES),
+                 f"lcm_buses.{bus_name}.lcm_url", bus.lcm_url,
+                 f"an LCM URL starting with one of {list(LCM_SCHEMES)}")
+        _require(bus.channel_suffix == "", f"lcm_buses.{bus_name}.channel_suffix",
+                 bus.channel_suffix, "'' (the station's channels are fixed)")
     weld_joints: dict[str, str] = {}
     for arm_name, arm in scenario.arms.items():
         path = f"arms.{arm_name}"
@@ -721,8 +735,12 @@ def _validate(scenario: Scenario) -> None:
         _finite_vector(f"{path}.initial_positions_rad", arm.initial_positions_rad,
                        NUM_ARM_JOINTS)
         _one_of(f"{path}.tool", arm.tool, TOOL_KINDS)
-        for gain_name in ("kp", "ki", "kd"):
-            gain_vector(getattr(arm, gain_name), f"{path}.{gain_name}")
+        _require(arm_name in scenario.model_drivers, f"model_drivers.{arm_name}", None,
+                 f"the arm's driver (e.g. !IiwaDriver {{control_mode: position_only, "
+                 f"desired_kp_gains: [400, 400, 400, 400, 400, 400, 400], lcm_status_period: "
+                 f"{plant.time_step}}})")
+        check_driver(f"model_drivers.{arm_name}", scenario.model_drivers[arm_name], arm_name,
+                     plant.time_step, scenario.lcm_buses)
         if arm.hold is not None:
             hold = arm.hold
             _one_of(f"{path}.hold.object_name", hold.object_name, tuple(scenario.bars))

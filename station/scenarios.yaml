@@ -7,9 +7,17 @@
 _arm: &arm
   pedestal_width_m: 0.3
   tool: pad
-  kp: 400
-  ki: 1
-  kd: 40
+
+# Each arm's joint servo: Drake's SimIiwaDriver (station/drivers.py), kp 400 /s^2 (kd = 2 sqrt(kp)
+# = 40 /s, ki = 1 /s^3), its interpolator every plant step.
+_driver: &driver !IiwaDriver
+  control_mode: position_only
+  desired_kp_gains: [400, 400, 400, 400, 400, 400, 400]
+  lcm_status_period: 0.001
+
+_both_drivers: &both_drivers
+  left: *driver
+  right: *driver
 
 _left_base: &left_base
   xyz_m: [0.0, 0.4, 0.9]
@@ -26,6 +34,7 @@ _table: &table
 # Both arms, pads pointing down at (0.6, +-0.4, 1.2) m, nothing else.
 free-air: &free_air
   description: "station only: both arms, pads down at (0.6, +-0.4, 1.2) m, nothing else"
+  model_drivers: *both_drivers
   arms:
     left:
       <<: *arm
@@ -41,6 +50,7 @@ free-air: &free_air
 # (fixed: true): no box-table contact to compute.
 press-box: &press_box
   description: "station only: the left pad 0.27 m above the soft box on the table (top face 1.08 m)"
+  model_drivers: {left: *driver}
   arms:
     left:
       <<: *arm
@@ -60,6 +70,7 @@ press-box: &press_box
 # the left grip and a SAP weld constraint to the right one (grips at y = +-0.4 m).
 hold-bar:
   description: "station only: both grips holding a 0.86 m bar along y at (0.6, 0, 1.2) m"
+  model_drivers: *both_drivers
   arms:
     left:
       <<: *arm
@@ -86,6 +97,7 @@ hold-bar:
 # the stand's top, clear it by 6 cm.
 squeeze-box:
   description: "station only: both pads facing each other 1 cm from the sides of a free soft box"
+  model_drivers: *both_drivers
   arms:
     left:
       <<: *arm
@@ -215,6 +227,7 @@ _lift_spring_left: &lift_spring_left
 
 bimanual-lift:
   description: "squeeze the free box, lift it forward-upward to goals 0.14 / 0.2 m apart in x / z, virtual spring d_d = 0 in x, z, lf (1, 1), ILC"
+  model_drivers: *both_drivers
   arms:
     left:
       <<: *arm
@@ -272,6 +285,7 @@ bimanual-lift:
 # (c = 0.01 m/N, k = 1700 N/m): c = 0.01 on this arm drives the 3 s carry of the tests unstable.
 _carry_station: &carry_station
   controller_rate_hz: 100
+  model_drivers: *both_drivers
   arms:
     left:
       <<: *arm

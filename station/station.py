@@ -5,15 +5,16 @@ Diagram named ``"station"`` in the manipulation course's ``MakeHardwareStation``
 drives it sees only its exported ports. Inside: one discrete MultibodyPlant (the scenario's
 ``MultibodyPlantConfig``: 1 ms, SAP, hydroelastic with fallback) with the arms welded to their
 pedestals, the tools welded to ``iiwa_flange`` (these welds are the wrist sensors), table, boxes,
-bars and obstacles; a SceneGraph; per arm a ``StateInterpolatorWithDiscreteDerivative`` feeding an
-``InverseDynamicsController`` on a controller plant of its own (that arm and its tool only); and
-one :class:`~coupled_dmp.station.sensors.WristSensors` system, the only Python system on the
-per-step path.
+bars and obstacles; a SceneGraph; per arm Drake's ``SimIiwaDriver`` built from the arm's entry of
+``Scenario.model_drivers`` (:mod:`coupled_dmp.station.drivers`: an interpolator feeding an
+``InverseDynamicsController`` on a controller plant of its own, that arm and its tool only, and
+the iiwa's torque limits); and one :class:`~coupled_dmp.station.sensors.WristSensors` system, the
+only Python system on the per-step path.
 
 Exported ports (sizes; units; frames):
 
-The arm's ports carry the names of Drake's iiwa driver (``SimIiwaDriver`` / ``IiwaDriver``), so
-that code written against the station reads what a real arm's driver gives:
+The arm's ports are those of its ``SimIiwaDriver`` under the arm's name, so that code written
+against the station reads what a real arm's driver gives:
 
 - ``<arm>.position`` input (7; rad): joint position command q1..q7.
 - ``<arm>.position_commanded`` (7; rad): the command as the joint servo follows it (the
@@ -21,12 +22,14 @@ that code written against the station reads what a real arm's driver gives:
 - ``<arm>.position_measured`` (7; rad), ``<arm>.velocity_estimated`` (7; rad/s) and
   ``<arm>.state_estimated`` (14): the arm's joint state; ``<arm>.state`` is the same [q, v].
 - ``<arm>.torque_external`` (7; N m): the joint torques of the contact forces on the arm and its
-  tool (the plant's generalized contact forces; a held object's weld is not a contact).
+  tool (the plant's generalized contact forces; a held object's weld is not a contact), through
+  the driver's low-pass filter (``ext_joint_filter_tau``).
 - ``<arm>.tool_pose`` (abstract ``RigidTransform``): ``X_WT`` of the tool's ``tool_tip`` frame.
 - ``<arm>.wrench`` (12; N m, N): ``[torque_W, force_W, torque_T, force_T]``, the wrench the
   environment applies to the tool about ``tool_tip``, as a tared wrist sensor reads it, in world
   and in the tool frame (see :mod:`coupled_dmp.station.sensors`).
-- ``<arm>.torque_commanded`` (7; N m): the controller's joint torques.
+- ``<arm>.torque_commanded`` and ``<arm>.torque_measured`` (7; N m): the driver's joint torques
+  after its limits (the same in simulation).
 - ``<object>.state`` (13) for every free object (boxes, bars not welded to a tool): the plant's
   [quaternion wxyz, p_WB (m), w_WB (rad/s), v_WB (m/s)].
 - ``contact_results``, ``body_poses``, ``reaction_forces`` (the plant's) and ``query_object``
@@ -53,6 +56,7 @@ from pydrake.geometry import (
     SceneGraph,
     SceneGraphInspector,
 )
+from pydrake.manipulation import SimIiwaDriver
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.math import SpatialVelocity
 from pydrake.multibody.parsing import (
@@ -78,17 +82,21 @@ from pydrake.multibody.tree import (
 )
 from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder
-from pydrake.systems.primitives import Demultiplexer, StateInterpolatorWithDiscreteDerivative
+from pydrake.systems.primitives import StateInterpolatorWithDiscreteDerivative
 
 from coupled_dmp import models
 from coupled_dmp.station import objects
-from coupled_dmp.station.scenario import ARM_NAMES, ArmConfig, Pose, Scenario, gain_vector
+from coupled_dmp.station.scenario import ARM_NAMES, ArmConfig, Pose, Scenario
 from coupled_dmp.station.sensors import WristSensors, WristSensorSpec
 
 IIWA_URL = f"package://{models.PACKAGE_NAME}/iiwa14.sdf"
 TOOL_URLS = {kind: f"package://{models.PACKAGE_NAME}/tools/{kind}.sdf"
              for kind in ("pad", "ball", "grip")}
 PEDESTAL_COLOR = np.array([0.35, 0.35, 0.38, 1.0])
+#: The driver's outputs each arm exports as ``<arm>.<name>``.
+DRIVER_OUTPUTS: tuple[str, ...] = (
+    "position_commanded", "position_measured", "velocity_estimated", "state_estimated",
+    "torque_commanded", "torque_measured", "torque_external")
 
 
 def pose_to_rigid_transform(pose: Pose) -> RigidTransform:
@@ -121,9 +129,11 @@ class ArmParts:
     tool_tip: Frame
     # The weld joint iiwa_flange -> tool_body: the wrist force/torque sensor.
     sensor_joint: Joint
-    # The arm's InverseDynamicsController (its integral state is continuous).
+    # The arm's SimIiwaDriver (a Diagram).
+    driver: Diagram
+    # The driver's InverseDynamicsController (its integral state is continuous).
     controller: InverseDynamicsController
-    # The StateInterpolatorWithDiscreteDerivative from position to desired state.
+    # The driver's StateInterpolatorWithDiscreteDerivative from position to desired state.
     interpolator: StateInterpolatorWithDiscreteDerivative
 
 
@@ -156,6 +166,7 @@ def station_handles(station: Diagram) -> StationParts:
         arm = plant.GetModelInstanceByName(arm_name)
         tool = plant.GetModelInstanceByName(tool_model_name(arm_name))
         tool_body = plant.GetBodyByName("tool_body", tool)
+        driver = station.GetSubsystemByName(f"{arm_name}.driver")
         parts.arms[arm_name] = ArmParts(
             name=arm_name,
             model_instance=arm,
@@ -163,8 +174,9 @@ def station_handles(station: Diagram) -> StationParts:
             tool_body=tool_body,
             tool_tip=plant.GetFrameByName("tool_tip", tool),
             sensor_joint=_joint_with_child(plant, tool_body),
-            controller=station.GetSubsystemByName(f"{arm_name}.controller"),
-            interpolator=station.GetSubsystemByName(f"{arm_name}.interpolator"),
+            driver=driver,
+            controller=driver.GetSubsystemByName("inverse_dynamics_controller"),
+            interpolator=driver.GetSubsystemByName("velocity_interpolator"),
         )
     for body_index in plant.GetFloatingBaseBodies():
         body = plant.get_body(body_index)
@@ -334,25 +346,6 @@ def _held_object_pose(plant: MultibodyPlant, plant_context: Context, arm_name: s
     return X_WGrip @ held_frame.GetFixedPoseInBodyFrame().inverse()
 
 
-def _export_driver_outputs(builder: DiagramBuilder, plant: MultibodyPlant,
-                           arm_instance: ModelInstanceIndex,
-                           interpolator: StateInterpolatorWithDiscreteDerivative,
-                           arm_name: str) -> None:
-    """Export the arm's outputs under the iiwa driver's names (see the module docstring)."""
-    n = plant.num_positions(arm_instance)
-    state = plant.get_state_output_port(arm_instance)
-    builder.ExportOutput(state, f"{arm_name}.state_estimated")
-    measured = builder.AddNamedSystem(f"{arm_name}.state_split", Demultiplexer([n, n]))
-    builder.Connect(state, measured.get_input_port())
-    builder.ExportOutput(measured.get_output_port(0), f"{arm_name}.position_measured")
-    builder.ExportOutput(measured.get_output_port(1), f"{arm_name}.velocity_estimated")
-    commanded = builder.AddNamedSystem(f"{arm_name}.command_split", Demultiplexer([n, n]))
-    builder.Connect(interpolator.get_output_port(), commanded.get_input_port())
-    builder.ExportOutput(commanded.get_output_port(0), f"{arm_name}.position_commanded")
-    builder.ExportOutput(plant.get_generalized_contact_forces_output_port(arm_instance),
-                         f"{arm_name}.torque_external")
-
-
 def make_station_parts(scenario: Scenario, meshcat: Meshcat | None = None) -> StationParts:
     """Builds the station (see the module docstring) and returns it with its handles.
 
@@ -384,29 +377,19 @@ def make_station_parts(scenario: Scenario, meshcat: Meshcat | None = None) -> St
     for arm_name, arm in scenario.arms.items():
         arm_instance = plant.GetModelInstanceByName(arm_name)
         controller_plant = make_controller_plant(arm_name, arm)
-        controller = builder.AddNamedSystem(
-            f"{arm_name}.controller",
-            InverseDynamicsController(
-                controller_plant,
-                kp=gain_vector(arm.kp, f"arms.{arm_name}.kp"),
-                ki=gain_vector(arm.ki, f"arms.{arm_name}.ki"),
-                kd=gain_vector(arm.kd, f"arms.{arm_name}.kd"),
-                has_reference_acceleration=False))
-        interpolator = builder.AddNamedSystem(
-            f"{arm_name}.interpolator",
-            StateInterpolatorWithDiscreteDerivative(
-                controller_plant.num_positions(), time_step, suppress_initial_transient=True))
-        builder.Connect(plant.get_state_output_port(arm_instance),
-                        controller.get_input_port_estimated_state())
-        builder.Connect(interpolator.get_output_port(),
-                        controller.get_input_port_desired_state())
-        builder.Connect(controller.get_output_port_control(),
+        # Drake's simulated iiwa driver, wired as SimIiwaDriver.AddToBuilder wires it (the
+        # constructor's binding keeps controller_plant alive with the driver).
+        driver = builder.AddNamedSystem(f"{arm_name}.driver", SimIiwaDriver(
+            scenario.model_drivers[arm_name], controller_plant))
+        builder.Connect(plant.get_state_output_port(arm_instance), driver.GetInputPort("state"))
+        builder.Connect(plant.get_generalized_contact_forces_output_port(arm_instance),
+                        driver.GetInputPort("generalized_contact_forces"))
+        builder.Connect(driver.GetOutputPort("actuation"),
                         plant.get_actuation_input_port(arm_instance))
-        builder.ExportInput(interpolator.get_input_port(), f"{arm_name}.position")
+        builder.ExportInput(driver.GetInputPort("position"), f"{arm_name}.position")
+        for port_name in DRIVER_OUTPUTS:
+            builder.ExportOutput(driver.GetOutputPort(port_name), f"{arm_name}.{port_name}")
         builder.ExportOutput(plant.get_state_output_port(arm_instance), f"{arm_name}.state")
-        _export_driver_outputs(builder, plant, arm_instance, interpolator, arm_name)
-        builder.ExportOutput(controller.get_output_port_control(),
-                             f"{arm_name}.torque_commanded")
 
         tool = plant.GetModelInstanceByName(tool_model_name(arm_name))
         tool_body = plant.GetBodyByName("tool_body", tool)

@@ -39,6 +39,7 @@ from coupled_dmp.controllers.coupling import level_c2
 from coupled_dmp.controllers.dmp import DMP, minimum_jerk, minimum_jerk_via
 from coupled_dmp.controllers.orientation import PoseDMP
 from coupled_dmp.controllers.stability import GainCheck, check_gains, check_rotational_gains
+from coupled_dmp.station.drivers import driver_gains
 from coupled_dmp.station.force_loop import (
     RIPPLE_WARNING_N,
     ArmGainCheck,
@@ -50,7 +51,7 @@ from coupled_dmp.station.force_loop import (
     predicted_ripple,
 )
 from coupled_dmp.station.kinematics import require_reachable, solve_tool_ik
-from coupled_dmp.station.scenario import ArmTaskConfig, MotionConfig, Scenario, gain_vector
+from coupled_dmp.station.scenario import ArmTaskConfig, MotionConfig, Scenario
 from coupled_dmp.station.station import make_controller_plant, tool_model_name
 
 #: Sample rate of the minimum-jerk demonstrations the DMPs are fitted to (Hz).
@@ -304,16 +305,13 @@ def force_loop(scenario: Scenario, plan: ArmPlan, axis_index: int,
     ``posture`` (default :func:`contact_posture`), with the arm's servo gains, the coupling's
     stiffness, level and DMP, at ``rate_hz`` (default the scenario's controller rate), the force
     reaching the coupling ``reading_delay`` samples late."""
-    arm = scenario.arms[plan.name]
     coupling = plan.task.coupling
     motion = plan.task.motion
     rate = float(scenario.controller_rate_hz if rate_hz is None else rate_hz)
     return ForceLoop(
         arm_axis(plan.controller_plant, plan.tool_frame,
                  contact_posture(plan) if posture is None else posture, np.eye(3)[axis_index],
-                 gain_vector(arm.kp, f"arms.{plan.name}.kp"),
-                 gain_vector(arm.ki, f"arms.{plan.name}.ki"),
-                 gain_vector(arm.kd, f"arms.{plan.name}.kd")),
+                 *driver_gains(scenario.model_drivers[plan.name])),
         float(coupling.stiffness_n_per_m), motion.alpha_z, motion.beta_z, motion.duration_s,
         1.0 / rate, scenario.plant_config.time_step, coupling.level,
         level_c2(coupling.level, coupling.c2), reading_delay=reading_delay)

@@ -15,8 +15,9 @@ import sys
 
 import numpy as np
 
+from coupled_dmp.station.drivers import driver_gains
 from coupled_dmp.station.force_loop import arm_axis
-from coupled_dmp.station.scenario import gain_vector, load_scenario
+from coupled_dmp.station.scenario import load_scenario
 from coupled_dmp.station.station import make_controller_plant, tool_model_name
 
 
@@ -28,8 +29,7 @@ def tool_stiffness(scenario_name: str) -> dict[str, np.ndarray]:
         plant = make_controller_plant(arm_name, arm)
         tip = plant.GetFrameByName("tool_tip",
                                    plant.GetModelInstanceByName(tool_model_name(arm_name)))
-        gains = [gain_vector(gain, f"arms.{arm_name}.{name}")
-                 for name, gain in (("kp", arm.kp), ("ki", arm.ki), ("kd", arm.kd))]
+        gains = driver_gains(scenario.model_drivers[arm_name])
         stiffness[arm_name] = np.array([
             arm_axis(plant, tip, arm.initial_positions_rad, axis, *gains).stiffness_n_per_m
             for axis in np.eye(3)])

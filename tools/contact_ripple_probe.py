@@ -35,10 +35,11 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import VectorLogSink
 
 from coupled_dmp.station.control_loop import build_diagram
+from coupled_dmp.station.drivers import driver_gains
 from coupled_dmp.station.force_loop import ContactRippleWarning, arm_axis, ripple
 from coupled_dmp.station.harness import run_epochs
 from coupled_dmp.station.kinematics import solve_tool_ik
-from coupled_dmp.station.scenario import apply_overrides, gain_vector, load_scenario
+from coupled_dmp.station.scenario import apply_overrides, load_scenario
 from coupled_dmp.station.station import make_station, set_initial_state
 from coupled_dmp.station.task import force_loop, plan_task
 
@@ -80,12 +81,11 @@ def station_response(friction: float, frequency: float, travel_m: float) -> tupl
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ContactRippleWarning)
         plan = plan_task(scenario, SCENARIO, check_reachability=False)["left"]
-    arm = scenario.arms["left"]
     target = plan.goal_m.copy()
     target[2] = BOX_TOP_M - DEPTH_M
     q_c = solve_tool_ik(plan.controller_plant, plan.tool_frame, target, plan.orientation, plan.q0)
     axis = arm_axis(plan.controller_plant, plan.tool_frame, q_c, [0.0, 0.0, 1.0],
-                    gain_vector(arm.kp), gain_vector(arm.ki), gain_vector(arm.kd))
+                    *driver_gains(scenario.model_drivers["left"]))
     scenario.arms["left"].initial_positions_rad = [float(v) for v in q_c]
     builder = DiagramBuilder()
     station = builder.AddSystem(make_station(scenario))

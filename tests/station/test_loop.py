@@ -307,8 +307,12 @@ def test_every_controller_sample_reads_the_station_after_the_previous_plant_step
     readings = np.array(readings)
     in_contact = np.abs(readings[:, 5]) > 1.0
     assert in_contact.sum() > 0.2 * rate_hz  # the pad presses the box for a while
-    np.testing.assert_array_equal(held, readings)
+    # The controller holds the sensor's tool-frame reading as it is; its world-frame half is
+    # that reading turned by the forward kinematics of the held joints, the station's by the
+    # plant's body pose: the same rotation, to round-off.
+    np.testing.assert_array_equal(held[:, 6:], readings[:, 6:])
+    np.testing.assert_allclose(held[:, :6], readings[:, :6], rtol=1e-12, atol=1e-12)
     # The force error the ILC records is the same sampled force (minus the desired force 0).
     axis = np.flatnonzero(scenario.task.arms["left"].coupling.coupled_axes)[0]
-    np.testing.assert_array_equal(signals["left"]["force_error"][1:n_samples + 1, axis],
-                                  readings[:, 3 + axis])
+    np.testing.assert_allclose(signals["left"]["force_error"][1:n_samples + 1, axis],
+                               readings[:, 3 + axis], rtol=1e-12, atol=1e-12)

@@ -69,10 +69,16 @@ def test_scenario_defaults_follow_the_notes():
 def test_overrides_merge_maps_and_leave_the_base_unchanged():
     base = load_scenario("free-air")
     before = yaml_dump_typed(base)
-    changed = apply_overrides(base, "arms: {left: {kp: [300, 300, 300, 300, 300, 300, 300]}}")
-    assert changed.arms["left"].kp == [300.0] * 7
-    assert changed.arms["right"].kp == base.arms["right"].kp
-    assert changed.arms["left"].tool == "pad"
+    changed = apply_overrides(base, "model_drivers: {left: {desired_kp_gains: "
+                                    "[300, 300, 300, 300, 300, 300, 300]}}\n"
+                                    "arms: {left: {tool: ball}}")
+    assert list(changed.model_drivers["left"].desired_kp_gains) == [300.0] * 7
+    # The rest of the entry is kept; the other arm's driver is left alone.
+    assert changed.model_drivers["left"].control_mode == "position_only"
+    assert changed.model_drivers["left"].lcm_status_period == 1e-3
+    assert list(changed.model_drivers["right"].desired_kp_gains) == [400.0] * 7
+    assert changed.arms["left"].tool == "ball"
+    assert changed.arms["left"].pedestal_width_m == base.arms["left"].pedestal_width_m
     assert yaml_dump_typed(base) == before
 
 
@@ -101,13 +107,33 @@ def test_unknown_scenario_name_lists_the_known_ones():
     ("arms: {left: {kpp: 3}}", KeyError, r"free-air \(overrides\)\.arms\.left\.kpp: unknown key"),
     ("plant_config: {time_stepp: 0.001}", KeyError, r"plant_config\.time_stepp: unknown key"),
     ("sensorr: {}", KeyError, r"free-air \(overrides\)\.sensorr: unknown key"),
-    ("arms: {left: {kp: fast}}", ValueError, r"arms\.left\.kp: expected .*got 'fast'"),
+    ("arms: {left: {kp: 300}}", KeyError,
+     r"arms\.left\.kp: unknown key .*model_drivers\.<arm>\.desired_kp_gains"),
+    ("model_drivers: {left: {desired_kp_gains: fast}}", ValueError,
+     r"model_drivers\.left\.desired_kp_gains: expected ndarray or NoneType, got 'fast'"),
+    ("model_drivers: {left: {desired_kp_gains: [400, 400, -1, 400, 400, 400, 400]}}", ValueError,
+     r"model_drivers\.left\.desired_kp_gains must be 7 finite values > 0, got \[400"),
+    ("model_drivers: {left: {desired_kp_gains: [400, 400]}}", ValueError,
+     r"model_drivers\.left\.desired_kp_gains must be 7"),
+    ("model_drivers: {left: {control_mode: position_and_torque}}", ValueError,
+     r"model_drivers\.left\.control_mode must be one of \('position_only',\).*"
+     r"'position_and_torque'"),
+    ("model_drivers: {left: {lcm_status_period: 0.005}}", ValueError,
+     r"model_drivers\.left\.lcm_status_period must equal plant_config\.time_step .*0\.005"),
+    ("model_drivers: {left: {lcm_bus: arms}}", ValueError,
+     r"model_drivers\.left\.lcm_bus must name a bus of lcm_buses .*'arms'"),
+    ("model_drivers: {left: {hand_model_name: wsg}}", ValueError,
+     r"model_drivers\.left\.hand_model_name must be '' or 'left_tool'.*'wsg'"),
+    ("model_drivers: {centre: {}}", ValueError,
+     r"model_drivers\.centre \(an arm of arms\) must be one of 'left', 'right'"),
+    ("model_drivers: {left: !ZeroForceDriver {}}", ValueError,
+     r"model_drivers\.left must be an !IiwaDriver .*ZeroForceDriver"),
+    ("model_drivers: {left: {kpp: 3}}", KeyError, r"model_drivers\.left\.kpp: unknown key"),
+    ("lcm_buses: {arms: {lcm_urll: memq://}}", KeyError, r"lcm_buses\.arms\.lcm_urll: unknown"),
     ("arms: {left: {base: {xyz_m: [0, a, 1]}}}", ValueError,
      r"arms\.left\.base\.xyz_m\[1\]: expected a number"),
     ("sensor: {seed: 1.5}", ValueError, r"sensor\.seed: expected an integer"),
     ("arms: {left: {tool: hammer}}", ValueError, r"arms\.left\.tool must be one of .*'hammer'"),
-    ("arms: {left: {kd: -1}}", ValueError, r"arms\.left\.kd must be values >= 0, got -1"),
-    ("arms: {left: {ki: [1, 2]}}", ValueError, r"arms\.left\.ki must be a list of 7"),
     ("arms: {left: {initial_positions_rad: [0, 0, 0]}}", ValueError,
      r"arms\.left\.initial_positions_rad must be a list of 7 finite numbers, got \[0\.0"),
     ("arms: {middle: {}}", ValueError, r"arms\.middle \(arm name\) must be one of 'left', 'right'"),

@@ -1,0 +1,376 @@
+"""Each arm's controller as a Diagram of its own, on what a real arm gives.
+
+:func:`build_controller` returns an :class:`ArmController`: the arm's coupled DMP, its coupling to
+the measured wrench (or to the other arm through the virtual spring), the ILC and Drake's
+differential IK, running at the scenario's controller rate. It reads only what a real iiwa with a
+wrist sensor gives:
+
+- input ``position_measured`` (7; rad): the arm's measured joints (the driver's output of that
+  name, or ``lcmt_iiwa_status.joint_position_measured``);
+- input ``wrench`` (6; N m, N): ``[torque_T, force_T]``, the wrist sensor's tared reading of the
+  environment's wrench on the tool about its ``tool_tip``, in the ``tool_tip`` frame T (as
+  ``lcmt_force_torque`` carries it);
+- input ``other_position_measured`` (7; rad): the other arm's measured joints, only for the
+  virtual spring (its tool position is their forward kinematics on the other arm's controller
+  plant).
+
+Inside, each input is sampled by a ``ZeroOrderHold`` ``hold_offset_s`` after each tick (just before
+the next); the tool pose X_WT is the forward kinematics of the held joints on the arm's controller
+plant, and the world-frame wrench is the reading turned by its rotation. The measured velocities
+are not needed by this controller and are not an input.
+
+Outputs: ``position`` (7; rad), the IK's joint command, a new value every controller period (the
+joint driver's ``position`` input, through the command path's smoothing in simulation:
+``coupled_dmp.station.control_loop``); and, for the epoch's log, ``phase`` (1), ``desired_position``
+(3; m, world: the DMP's y), ``wrench`` (12; ``[torque_W, force_W, torque_T, force_T]`` as the
+coupling read it), ``velocity_coupling``, ``acceleration_coupling`` (3; m), ``force_error`` (3; N,
+world, e = F - F_d) and ``learned_coupling`` (3; m).
+
+:meth:`ArmController.start_epoch` puts it at the start of an epoch from the measured joints: the
+IK integrator and the held joints at them, the DMP at its start, the couplings' memories cleared,
+the ILC showing its current weights. The same Diagram runs in-process with the simulated station
+(``coupled_dmp.station.control_loop``) and against a robot over LCM
+(``coupled_dmp.station.lcm_controller``). Units: m, rad, s, N; frames: world unless named.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+from pydrake.multibody.inverse_kinematics import DifferentialInverseKinematicsIntegrator
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import Frame
+from pydrake.systems.framework import (
+    BasicVector,
+    Context,
+    Diagram,
+    DiagramBuilder,
+    LeafSystem,
+    OutputPort,
+)
+from pydrake.systems.primitives import ConstantVectorSource, ZeroOrderHold
+
+from coupled_dmp.controllers.coupling import ForceCoupling, ObstacleAvoidance, level_c2
+from coupled_dmp.controllers.force_sources import (
+    ForceSchedule,
+    MeasuredForce,
+    MeasuredTorque,
+    VirtualSpring,
+)
+from coupled_dmp.controllers.ilc import ILCMemory
+from coupled_dmp.controllers.systems.coupling_system import CouplingSystem
+from coupled_dmp.controllers.systems.dmp_system import DMPSystem
+from coupled_dmp.controllers.systems.ilc_memory_system import ILCMemorySystem
+from coupled_dmp.controllers.systems.pose_dmp_system import PoseDMPSystem
+from coupled_dmp.models import NUM_ARM_JOINTS
+from coupled_dmp.station.kinematics import add_differential_ik
+from coupled_dmp.station.scenario import ArmTaskConfig, Scenario
+from coupled_dmp.station.task import ArmPlan
+
+#: The log signals an :class:`ArmController` exports, with their sizes, in the log's order.
+CONTROLLER_SIGNALS: tuple[tuple[str, int], ...] = (
+    ("phase", 1),
+    ("desired_position", 3),
+    ("wrench", 12),
+    ("velocity_coupling", 3),
+    ("acceleration_coupling", 3),
+    ("force_error", 3),
+    ("learned_coupling", 3),
+)
+
+
+class ToolPose(LeafSystem):
+    """Forward kinematics: ``position_measured`` (7; rad) -> ``tool_pose`` (abstract
+    ``RigidTransform`` X_WT of ``tool_frame``, on ``plant``, an arm's controller plant)."""
+
+    def __init__(self, plant: MultibodyPlant, tool_frame: Frame) -> None:
+        super().__init__()
+        self._plant, self._frame = plant, tool_frame
+        self._plant_context = plant.CreateDefaultContext()
+        self._q = self.DeclareVectorInputPort("position_measured", NUM_ARM_JOINTS)
+        self.DeclareAbstractOutputPort(
+            "tool_pose", lambda: AbstractValue.Make(RigidTransform()), self._calc)
+
+    def pose(self, q: np.ndarray) -> RigidTransform:
+        """X_WT at joint positions ``q`` (rad)."""
+        self._plant.SetPositions(self._plant_context, q)
+        return self._plant.CalcRelativeTransform(self._plant_context, self._plant.world_frame(),
+                                                 self._frame)
+
+    def _calc(self, context: Context, output: AbstractValue) -> None:
+        output.set_value(self.pose(self._q.Eval(context)))
+
+
+class WorldWrench(LeafSystem):
+    """The sensor's ``wrench`` ``[torque_T, force_T]`` (6; tool frame T) and ``tool_pose`` ->
+    ``wrench`` ``[torque_W, force_W, torque_T, force_T]`` (12; N m, N), the station's layout."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._reading = self.DeclareVectorInputPort("wrench_tool", 6)
+        self._pose = self.DeclareAbstractInputPort("tool_pose",
+                                                   AbstractValue.Make(RigidTransform()))
+        self.DeclareVectorOutputPort("wrench", 12, self._calc)
+
+    def _calc(self, context: Context, output: BasicVector) -> None:
+        reading = self._reading.Eval(context)
+        rotation = self._pose.Eval(context).rotation().matrix()
+        output.SetFromVector(np.concatenate([rotation @ reading[:3], rotation @ reading[3:],
+                                             reading]))
+
+
+class ArmController(Diagram):
+    """One arm's controller (see the module docstring); build with :func:`build_controller`."""
+
+    def __init__(self, scenario: Scenario, plan: ArmPlan, other_plan: ArmPlan | None,
+                 hold_offset_s: float) -> None:
+        super().__init__()
+        self.plan = plan
+        name, task = plan.name, plan.task
+        rate_hz = float(scenario.controller_rate_hz)
+        period = 1.0 / rate_hz
+        builder = DiagramBuilder()
+        zeros = builder.AddNamedSystem("zeros", ConstantVectorSource(np.zeros(3))).get_output_port()
+
+        # The measured joints, held just before each tick, and the tool pose from them.
+        self.position_hold = builder.AddNamedSystem(
+            "position_measured.hold", ZeroOrderHold(period, NUM_ARM_JOINTS, hold_offset_s))
+        builder.ExportInput(self.position_hold.get_input_port(), "position_measured")
+        self.tool_pose = builder.AddNamedSystem("tool_pose",
+                                                ToolPose(plan.controller_plant, plan.tool_frame))
+        builder.Connect(self.position_hold.get_output_port(), self.tool_pose.get_input_port())
+
+        if plan.pose_dmp is None:
+            self.dmp = builder.AddNamedSystem(
+                "dmp", DMPSystem(plan.dmp, rate_hz, orientation=plan.orientation))
+        else:
+            self.dmp = builder.AddNamedSystem("dmp", PoseDMPSystem(plan.pose_dmp, rate_hz))
+        self.diff_ik: DifferentialInverseKinematicsIntegrator = add_differential_ik(
+            builder, plan.controller_plant, plan.tool_frame_name, period, plan.q0, name="diff_ik")
+        builder.Connect(self.dmp.GetOutputPort("pose"), self.diff_ik.GetInputPort("X_AE_desired"))
+        builder.ExportOutput(self.diff_ik.GetOutputPort("joint_positions"), "position")
+
+        self._wrench: OutputPort | None = None
+        self._builder, self._period, self._offset = builder, period, hold_offset_s
+        self.wrench_hold: ZeroOrderHold | None = None
+        self.other_position_hold: ZeroOrderHold | None = None
+        self.other_tool_pose: ToolPose | None = None
+
+        self.coupling = _coupling_system(scenario, task, rate_hz)
+        self.ilc: ILCMemorySystem | None = None
+        if self.coupling is None:
+            for port_name in ("velocity_coupling", "acceleration_coupling"):
+                builder.Connect(zeros, self.dmp.GetInputPort(port_name))
+            coupling_outputs = [zeros, zeros, zeros]
+        else:
+            builder.AddNamedSystem("coupling", self.coupling)
+            self._connect_coupling_inputs(self.coupling, other_plan)
+            for port_name in ("velocity_coupling", "acceleration_coupling"):
+                builder.Connect(self.coupling.GetOutputPort(port_name),
+                                self.dmp.GetInputPort(port_name))
+            coupling_outputs = [self.coupling.GetOutputPort(port_name) for port_name in (
+                "velocity_coupling", "acceleration_coupling", "error")]
+            if task.ilc.enabled:
+                self.ilc = _add_ilc(builder, "ilc", task, float(task.coupling.c), rate_hz,
+                                    self.dmp, self.coupling)
+
+        self.torque_coupling: CouplingSystem | None = None
+        self.torque_ilc: ILCMemorySystem | None = None
+        if plan.pose_dmp is not None:
+            self._add_torque_coupling(task, rate_hz)
+
+        signals = [
+            self.dmp.GetOutputPort("phase"),
+            self.dmp.GetOutputPort("position"),
+            self._world_wrench(),
+            *coupling_outputs,
+            zeros if self.ilc is None else self.ilc.GetOutputPort("learned_coupling"),
+        ]
+        for (signal_name, _), port in zip(CONTROLLER_SIGNALS, signals):
+            builder.ExportOutput(port, signal_name)
+        builder.BuildInto(self)
+        self.set_name(f"{name}.controller")
+        del self._builder
+
+    # ------------------------------------------------------------------ building
+    def _world_wrench(self) -> OutputPort:
+        """The held sensor reading in the station's 12-vector layout (added when first read)."""
+        if self._wrench is None:
+            builder = self._builder
+            self.wrench_hold = builder.AddNamedSystem(
+                "wrench.hold", ZeroOrderHold(self._period, 6, self._offset))
+            builder.ExportInput(self.wrench_hold.get_input_port(), "wrench")
+            world = builder.AddNamedSystem("world_wrench", WorldWrench())
+            builder.Connect(self.wrench_hold.get_output_port(), world.GetInputPort("wrench_tool"))
+            builder.Connect(self.tool_pose.get_output_port(), world.GetInputPort("tool_pose"))
+            self._wrench = world.GetOutputPort("wrench")
+        return self._wrench
+
+    def _connect_coupling_inputs(self, coupling: CouplingSystem,
+                                 other_plan: ArmPlan | None) -> None:
+        """Connect the inputs ``coupling`` declared: this arm's wrench and pose, the other's."""
+        builder = self._builder
+        if coupling.HasInputPort("wrench"):
+            builder.Connect(self._world_wrench(), coupling.GetInputPort("wrench"))
+        if coupling.HasInputPort("tool_pose"):
+            builder.Connect(self.tool_pose.get_output_port(), coupling.GetInputPort("tool_pose"))
+        if coupling.HasInputPort("other_tool_pose"):
+            if other_plan is None:
+                raise ValueError(f"task.arms.{self.plan.name}.coupling: the virtual spring needs "
+                                 "the other arm's task (its controller plant)")
+            self.other_position_hold = builder.AddNamedSystem(
+                "other_position_measured.hold",
+                ZeroOrderHold(self._period, NUM_ARM_JOINTS, self._offset))
+            builder.ExportInput(self.other_position_hold.get_input_port(),
+                                "other_position_measured")
+            self.other_tool_pose = builder.AddNamedSystem(
+                "other_tool_pose", ToolPose(other_plan.controller_plant, other_plan.tool_frame))
+            builder.Connect(self.other_position_hold.get_output_port(),
+                            self.other_tool_pose.get_input_port())
+            builder.Connect(self.other_tool_pose.get_output_port(),
+                            coupling.GetInputPort("other_tool_pose"))
+        if coupling.HasInputPort("phase"):
+            builder.Connect(self.dmp.GetOutputPort("phase"), coupling.GetInputPort("phase"))
+        if coupling.HasInputPort("dmp_position"):
+            builder.Connect(self.dmp.GetOutputPort("position"),
+                            coupling.GetInputPort("dmp_position"))
+            builder.Connect(self.dmp.GetOutputPort("velocity"),
+                            coupling.GetInputPort("dmp_velocity"))
+
+    def _add_torque_coupling(self, task: ArmTaskConfig, rate_hz: float) -> None:
+        """The orientation's coupling to the measured torque (and its ILC) of a pose DMP."""
+        builder = self._builder
+        rotation = task.orientation_coupling
+        self.torque_coupling = builder.AddNamedSystem("torque_coupling", CouplingSystem(
+            ForceCoupling(float(rotation.c), level_c2(rotation.level, rotation.c2),
+                          level=rotation.level, n_dofs=3),
+            rate_hz, MeasuredTorque(),
+            desired_force=np.asarray(rotation.desired_torque_nm, dtype=float),
+            coupled_axes=np.asarray(rotation.coupled_axes, dtype=bool),
+            learned_coupling=rotation.learn))
+        builder.Connect(self._world_wrench(), self.torque_coupling.GetInputPort("wrench"))
+        for port_name in ("velocity_coupling", "acceleration_coupling"):
+            builder.Connect(self.torque_coupling.GetOutputPort(port_name),
+                            self.dmp.GetInputPort(f"angular_{port_name}"))
+        if rotation.learn:
+            self.torque_ilc = _add_ilc(builder, "torque_ilc", task, float(rotation.c), rate_hz,
+                                       self.dmp, self.torque_coupling)
+
+    # ------------------------------------------------------------------ running
+    @property
+    def reads_other_arm(self) -> bool:
+        """Whether the controller has an ``other_position_measured`` input."""
+        return self.HasInputPort("other_position_measured")
+
+    def learning_systems(self) -> list[ILCMemorySystem]:
+        """The controller's ILC systems."""
+        return [system for system in (self.ilc, self.torque_ilc) if system is not None]
+
+    def start_epoch(self, root_context: Context, q_measured: np.ndarray,
+                    q_other_measured: np.ndarray | None = None) -> None:
+        """Put the controller at the start of an epoch from the measured joints (rad):
+        ``q_measured`` (this arm's) and ``q_other_measured`` (the other's, for the virtual
+        spring); see the module docstring. The root context's other states are left alone."""
+        q = np.asarray(q_measured, dtype=float)
+        self.diff_ik.SetPositions(self.diff_ik.GetMyMutableContextFromRoot(root_context), q)
+        self.position_hold.GetMyMutableContextFromRoot(
+            root_context).get_mutable_discrete_state_vector().SetFromVector(q)
+        if self.other_position_hold is not None:
+            if q_other_measured is None:
+                raise ValueError(f"{self.plan.name} arm: the virtual spring's controller starts "
+                                 "from the other arm's measured joints too")
+            self.other_position_hold.GetMyMutableContextFromRoot(
+                root_context).get_mutable_discrete_state_vector().SetFromVector(
+                np.asarray(q_other_measured, dtype=float))
+        self.wrench_hold.GetMyMutableContextFromRoot(
+            root_context).get_mutable_discrete_state_vector().SetZero()
+        self.dmp.start_epoch(self.dmp.GetMyMutableContextFromRoot(root_context),
+                             self.plan.start_m)
+        for coupling in (self.coupling, self.torque_coupling):
+            if coupling is not None:
+                coupling.start_epoch(coupling.GetMyMutableContextFromRoot(root_context))
+        for ilc in self.learning_systems():
+            ilc.start_epoch(ilc.GetMyMutableContextFromRoot(root_context))
+
+
+def build_controller(scenario: Scenario, plan: ArmPlan, other_plan: ArmPlan | None = None,
+                     hold_offset_s: float | None = None) -> ArmController:
+    """The :class:`ArmController` of ``plan``'s arm (``plan_task(scenario)[arm]``), with
+    ``other_plan`` the other arm's when the coupling is the virtual spring, its inputs sampled
+    ``hold_offset_s`` (s; default one plant step before each tick) after each tick."""
+    if hold_offset_s is None:
+        period = 1.0 / float(scenario.controller_rate_hz)
+        hold_offset_s = hold_offset(period, float(scenario.plant_config.time_step))
+    return ArmController(scenario, plan, other_plan, float(hold_offset_s))
+
+
+#: How far (in plant steps) the holds sample before each controller sample.
+HOLD_LEAD = 1e-3
+
+
+def hold_offset(period: float, plant_step: float) -> float:
+    """Offset (s) of the holds sampling the station for controllers of ``period`` (s):
+    ``HOLD_LEAD`` plant steps (``plant_step``, s) before each controller sample, or 0 at the
+    plant's own rate."""
+    if period <= plant_step * (1.0 + 1e-9):
+        return 0.0
+    return period - HOLD_LEAD * plant_step
+
+
+def _add_ilc(builder: DiagramBuilder, system_name: str, task: ArmTaskConfig, c: float,
+             rate_hz: float, dmp: DMPSystem | PoseDMPSystem,
+             coupling: CouplingSystem) -> ILCMemorySystem:
+    """An ILCMemorySystem (the arm's ``ilc`` settings, gain ``c``) learning ``coupling``'s
+    error over ``dmp``'s phase and feeding the learned term back to it."""
+    memory = ILCMemory(3, n_kernels=task.ilc.n_kernels, alpha_x=task.motion.alpha_x,
+                       q=task.ilc.q, l=task.ilc.l, c=c, update=task.ilc.update,
+                       q_filter_hz=task.ilc.q_filter_hz)
+    ilc = builder.AddNamedSystem(system_name, ILCMemorySystem(memory, rate_hz))
+    builder.Connect(dmp.GetOutputPort("phase"), ilc.GetInputPort("phase"))
+    builder.Connect(coupling.GetOutputPort("error"), ilc.GetInputPort("error"))
+    builder.Connect(ilc.GetOutputPort("learned_coupling"),
+                    coupling.GetInputPort("learned_coupling"))
+    return ilc
+
+
+def _coupling_system(scenario: Scenario, task: ArmTaskConfig,
+                     rate_hz: float) -> CouplingSystem | None:
+    """The arm's CouplingSystem, or None when it is neither coupled nor avoiding obstacles."""
+    coupling = task.coupling
+    avoidance = None
+    if task.obstacle_avoidance.enabled:
+        config = task.obstacle_avoidance
+        names = config.obstacles or list(scenario.obstacles)
+        centres = np.array([scenario.obstacles[obstacle].position_m for obstacle in names],
+                           dtype=float)
+        avoidance = ObstacleAvoidance(centres, gamma=config.gamma, beta=config.beta,
+                                      distance_decay=config.distance_decay_per_m)
+    if coupling.mode == "none":
+        if avoidance is None:
+            return None
+        # Obstacle avoidance alone: a coupling with no coupled axis and c = 0 adds only C_a.
+        return CouplingSystem(ForceCoupling(0.0, 0.0, level="velocity", n_dofs=3), rate_hz,
+                              MeasuredForce(), coupled_axes=np.zeros(3, dtype=bool),
+                              obstacle_avoidance=avoidance)
+    schedule = coupling.desired_force
+    desired_force = ForceSchedule(np.asarray(schedule.breaks, dtype=float),
+                                  np.asarray(schedule.values_n, dtype=float),
+                                  variable=schedule.variable,
+                                  interpolation=schedule.interpolation)
+    if coupling.mode == "virtual_spring":
+        source = VirtualSpring(float(coupling.stiffness_n_per_m),
+                               np.asarray(coupling.desired_distance_m, dtype=float))
+    else:
+        source = MeasuredForce()
+    c2 = level_c2(coupling.level, coupling.c2)
+    return CouplingSystem(
+        ForceCoupling(float(coupling.c), c2, level=coupling.level, n_dofs=3),
+        rate_hz,
+        source,
+        desired_force=desired_force,
+        coupled_axes=np.asarray(coupling.coupled_axes, dtype=bool),
+        leader_follower=float(coupling.leader_follower),
+        learned_coupling=task.ilc.enabled,
+        obstacle_avoidance=avoidance,
+    )
