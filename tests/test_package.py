@@ -20,7 +20,8 @@ PACKAGE_ROOT = Path(coupled_dmp.__file__).resolve().parent
 LAYERS = ("models", "core", "systems", "world", "loop", "experiments")
 #: The loop's modules inside ``station/`` (the LCM path included: it wraps the loop); the rest
 #: of ``station/`` is the world.
-LOOP_MODULES = ("task", "control_loop", "harness", "results", "lcm_station", "lcm_controller")
+LOOP_MODULES = ("task", "arm_controller", "control_loop", "harness", "results", "lcm_station",
+                "lcm_controller")
 
 
 def _layer(module: str) -> str:
