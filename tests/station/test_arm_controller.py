@@ -1,0 +1,103 @@
+"""Each arm's controller is a Diagram of its own whose inputs are what a real arm gives."""
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+
+from coupled_dmp.station.arm_controller import CONTROLLER_SIGNALS, build_controller
+from coupled_dmp.station.control_loop import other_arm_plan
+from coupled_dmp.station.scenario import load_scenario
+from coupled_dmp.station.station import make_station, set_initial_state
+from coupled_dmp.station.task import plan_task
+
+
+def _ports(system, kind):
+    count = system.num_input_ports() if kind == "input" else system.num_output_ports()
+    get = system.get_input_port if kind == "input" else system.get_output_port
+    return {get(index).get_name(): get(index).size() for index in range(count)}
+
+
+@pytest.mark.parametrize("name, arm, inputs", [
+    ("contact-short", "left", {"position_measured": 7, "wrench": 6}),
+    ("bimanual-spring-short", "right",
+     {"position_measured": 7, "wrench": 6, "other_position_measured": 7}),
+])
+def test_the_controller_reads_only_what_a_real_arm_gives(name, arm, inputs):
+    scenario = load_scenario(name)
+    plans = plan_task(scenario, name)
+    controller = build_controller(scenario, plans[arm], other_arm_plan(plans, arm))
+    assert _ports(controller, "input") == inputs
+    outputs = _ports(controller, "output")
+    assert outputs.pop("position") == 7
+    assert outputs == dict(CONTROLLER_SIGNALS)
+
+
+def _standalone(name="contact-short", arm="left"):
+    """The controller alone in a Diagram, its inputs fixed: no station at all."""
+    scenario = load_scenario(name)
+    plan = plan_task(scenario, name)[arm]
+    builder = DiagramBuilder()
+    controller = builder.AddSystem(build_controller(scenario, plan))
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    controller_context = controller.GetMyMutableContextFromRoot(context)
+    return scenario, plan, controller, simulator, context, controller_context
+
+
+def test_the_ik_starts_from_the_measured_joints_not_the_scenarios():
+    scenario, plan, controller, simulator, context, controller_context = _standalone()
+    q_measured = plan.q0 + np.array([0.0, 0.02, 0.0, -0.02, 0.0, 0.01, 0.0])
+    controller.GetInputPort("position_measured").FixValue(controller_context, q_measured)
+    controller.GetInputPort("wrench").FixValue(controller_context, np.zeros(6))
+    controller.start_epoch(context, q_measured)
+    simulator.Initialize()
+    np.testing.assert_array_equal(
+        controller.GetOutputPort("position").Eval(controller_context), q_measured)
+    # Two ticks on (at 0 and one period), the command has moved from there towards the DMP's
+    # start pose, within the joint velocity limits the IK keeps to (joint 4 at its limit): it
+    # integrates from the measured joints, not from q0.
+    period = 1.0 / scenario.controller_rate_hz
+    simulator.AdvanceTo(1.5 * period)
+    command = controller.GetOutputPort("position").Eval(controller_context)
+    limits = plan.controller_plant.GetVelocityUpperLimits()
+    assert np.all(np.abs(command - q_measured) <= limits * 2 * period + 1e-12)
+    assert np.abs(command - plan.q0).max() > 0.005
+    assert np.linalg.norm(command - plan.q0) < np.linalg.norm(q_measured - plan.q0)
+
+
+def test_the_tool_pose_and_world_wrench_come_from_the_measured_joints():
+    scenario, plan, controller, simulator, context, controller_context = _standalone()
+    station = make_station(scenario)
+    station_context = station.CreateDefaultContext()
+    set_initial_state(station, station_context, scenario)
+    q = station.GetOutputPort("left.position_measured").Eval(station_context)
+    reading = np.array([0.1, -0.2, 0.3, 1.0, 2.0, -3.0])  # [torque_T, force_T]
+    controller.GetInputPort("position_measured").FixValue(controller_context, q)
+    controller.GetInputPort("wrench").FixValue(controller_context, reading)
+    controller.start_epoch(context, q)
+    simulator.Initialize()
+    period = 1.0 / scenario.controller_rate_hz
+    simulator.AdvanceTo(period)  # the holds have sampled the inputs
+    X_WT = station.GetOutputPort("left.tool_pose").Eval(station_context)
+    pose = controller.GetSubsystemByName("tool_pose").get_output_port().Eval(
+        controller.GetSubsystemByName("tool_pose").GetMyContextFromRoot(context))
+    np.testing.assert_allclose(pose.GetAsMatrix4(), X_WT.GetAsMatrix4(), atol=1e-12)
+    wrench = controller.GetOutputPort("wrench").Eval(controller_context)
+    rotation = X_WT.rotation().matrix()
+    np.testing.assert_allclose(wrench, np.concatenate(
+        [rotation @ reading[:3], rotation @ reading[3:], reading]), atol=1e-12)
+
+
+def test_the_virtual_spring_needs_the_other_arms_joints_at_the_start():
+    scenario = load_scenario("bimanual-spring-short")
+    plans = plan_task(scenario, "bimanual-spring-short")
+    controller = build_controller(scenario, plans["left"], plans["right"])
+    context = controller.CreateDefaultContext()
+    with pytest.raises(ValueError, match=r"left arm: the virtual spring's controller starts from "
+                                         r"the other arm's measured joints"):
+        controller.start_epoch(context, plans["left"].q0)
+    with pytest.raises(ValueError, match=r"task\.arms\.left\.coupling: the virtual spring needs "
+                                         r"the other arm's task"):
+        build_controller(scenario, plans["left"])
