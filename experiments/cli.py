@@ -363,7 +363,7 @@ def _run_over_lcm(arguments: argparse.Namespace) -> int:
         _check_lcm_url(arguments.lcm_url)
     for flag, given in (("--meshcat", arguments.meshcat), ("--resume", arguments.resume)):
         if given:
-            raise ValueError(f"{flag} does not go with --lcm-url")
+            raise ValueError(f"{flag} does not go with --lcm-url or --lcm")
     if arguments.epochs < 1:
         raise ValueError(f"--epochs must be at least 1, got {arguments.epochs}")
     scenario = _load_scenario(arguments, arguments.scenario)

@@ -195,3 +195,25 @@ def test_sim_hardware_runs_for_its_duration(capsys):
     assert code == 0
     assert "left: command IIWA_COMMAND_LEFT, status IIWA_STATUS_LEFT, wrench WRIST_FT_LEFT" in out
     assert "ran 0.05 s simulated; 0 reset(s)" in out
+
+
+def test_sim_hardware_without_a_url_uses_the_scenarios_bus(capsys):
+    buses = ("{lcm_buses: {arms: {lcm_url: 'memq://'}}, "
+             "model_drivers: {left: {lcm_bus: arms}}}")
+    code = main(["sim-hardware", "contact-short", "--scenario-text", buses, "--duration", "0.02",
+                 "--realtime-rate", "0"])
+    assert code == 0
+    assert "reset: COUPLED_DMP_RESET; bus memq://" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("arguments, message", [
+    (["--lcm", "--lcm-url", "memq://"], "give --lcm-url or --lcm, not both"),
+    (["--lcm-url", "tcp://robot"], "--lcm-url must start with one of"),
+    (["--lcm", "--meshcat"], "--meshcat does not go with --lcm-url or --lcm"),
+])
+def test_run_over_lcm_bad_arguments_exit_two_naming_them(capsys, tmp_path, arguments, message):
+    code = main(["run", "contact-short", "--epochs", "1", "--out", str(tmp_path / "lcm"),
+                 *arguments])
+    assert code == 2
+    assert re.search(message, capsys.readouterr().err)
+    assert not (tmp_path / "lcm").exists()

@@ -5,10 +5,12 @@ import pytest
 from pydrake.manipulation import IiwaDriver, SimIiwaDriver
 
 from coupled_dmp.station.drivers import (
+    DRAKE_DEFAULT_LCM_URL,
     DRIVER_DEFAULT_KP,
     IIWA14_TORQUE_LIMITS_NM,
     driver_gains,
     position_driver,
+    scenario_lcm_url,
 )
 from coupled_dmp.station.scenario import load_scenario
 from coupled_dmp.station.station import (
@@ -131,3 +133,20 @@ def test_position_driver_broadcasts_one_gain():
     driver = position_driver(250.0, 1e-3)
     assert driver.control_mode == "position_only" and driver.lcm_status_period == 1e-3
     np.testing.assert_allclose(driver_gains(driver)[2], np.full(7, 2.0 * np.sqrt(250.0)))
+
+
+def test_the_lcm_url_is_the_bus_every_driver_names():
+    scenario = load_scenario("bimanual-spring-short")
+    assert scenario_lcm_url(scenario) == DRAKE_DEFAULT_LCM_URL
+    both = load_scenario("bimanual-spring-short", overrides_text=(
+        "{lcm_buses: {arms: {lcm_url: 'udpm://239.255.76.67:7691?ttl=0'}}, "
+        "model_drivers: {left: {lcm_bus: arms}, right: {lcm_bus: arms}}}"))
+    assert scenario_lcm_url(both) == "udpm://239.255.76.67:7691?ttl=0"
+    split = load_scenario("bimanual-spring-short", overrides_text=(
+        "{lcm_buses: {arms: {lcm_url: 'memq://'}}, model_drivers: {left: {lcm_bus: arms}}}"))
+    with pytest.raises(ValueError, match=r"model_drivers\.<arm>\.lcm_bus must name one bus for "
+                                         r"every arm .*'left': 'arms', 'right': 'default'"):
+        scenario_lcm_url(split)
+    with pytest.raises(ValueError, match=r"lcm_buses\.arms\.lcm_url must be an LCM URL starting "
+                                         r"with one of .*'tcp://robot'"):
+        load_scenario("contact-short", overrides_text="lcm_buses: {arms: {lcm_url: 'tcp://robot'}}")
