@@ -7,15 +7,15 @@ gives: the measured joints and velocities (``lcmt_iiwa_status``) and the wrist w
 (``lcmt_force_torque``, tool frame).
 
 :class:`RemoteStation` is a Diagram with the ports the in-process loop reads from the simulated
-station (``<arm>.state``, ``<arm>.wrench``, ``<arm>.tool_pose``, ``<arm>.true_force``; input
-``<arm>.position``), made from those messages: the tool pose is the forward kinematics of the
-measured joints on the arm's controller plant, the world-frame wrench the sensor's reading turned
-by it. ``<arm>.true_force`` is the sensor's force (world): a real robot has no other, so the
-"true" figures of an LCM run are the sensor's. Each arm's loop is the in-process one
-(``coupled_dmp.station.control_loop``: DMP, coupling, ILC, differential IK), reading the
-remote station's outputs through holds sampled just before each controller tick; its joint
-command is published at the controller rate. The sim side's moving average takes the place of
-the in-process command filter.
+station (``<arm>.position_measured``, ``<arm>.state``, ``<arm>.wrench``, ``<arm>.tool_pose``,
+``<arm>.true_force``; input ``<arm>.position``), made from those messages: the tool pose is the
+forward kinematics of the measured joints on the arm's controller plant, the world-frame wrench
+the sensor's reading turned by it. ``<arm>.true_force`` is the sensor's force (world): a real
+robot has no other, so the "true" figures of an LCM run are the sensor's. Each arm runs the same
+controller Diagram as in-process (``coupled_dmp.station.arm_controller``: DMP, coupling, ILC,
+differential IK on the measured joints and the tool-frame reading, sampled just before each
+tick); its joint command is published at the controller rate. The sim side's moving average
+takes the place of the in-process command filter.
 
 :func:`run_lcm_epochs` runs the epochs, paced at real time:
 
@@ -29,8 +29,10 @@ the in-process command filter.
 4. start the IK and the tool-pose holds from the measured joints, run the epoch, update the
    ILC and save the epoch as the in-process harness does (``epoch_NNN.npz``, ``ilc_memory.npz``,
    ``summary.json``). The controller's clock follows the robot's: its tick ``k`` runs once the
-   status stamped ``k`` periods after the epoch's start has arrived, and its command answers
-   that status (the sim side waits for it, as the real driver's exchange is in lock-step).
+   status stamped ``k`` periods after the epoch's start has arrived (and the wrist reading of
+   that time, when the readings carry the robot's clock, as the simulated robot's do), and its
+   command answers that status (the sim side waits for it, as the real driver's exchange is in
+   lock-step).
 
 Safety: a wrist force beyond ``task.safety.max_force_n`` or a non-finite signal makes the arms
 hold their measured position (commanded for ``SETTLE_S``) and stops the run with
@@ -94,6 +96,8 @@ LINK_TIMEOUT_S = 0.5
 #: How long to wait for the first status (s), and how long after it the first command may go.
 FIRST_STATUS_TIMEOUT_S = 10.0
 FIRST_COMMAND_DELAY_S = 0.5
+#: How long after the first statuses to wait for the first wrist readings (s).
+SAME_CLOCK_WAIT_S = 0.2
 #: The safety limits are checked every this long (s) of an epoch.
 CHECK_S = 0.05
 #: The holds sample the remote station this fraction of a controller period after the previous
@@ -210,20 +214,33 @@ class RemoteStation(Diagram):
 
 @dataclass
 class _Link:
-    """The newest status of every arm, from a Python subscription beside the Diagram's."""
+    """The newest status of every arm, and the time stamp of its newest wrist reading, from
+    Python subscriptions beside the Diagram's.
+
+    ``same_clock``: whether the wrist readings are stamped on the robot's clock (the simulated
+    robot stamps both with its simulated time; a real sensor's driver has a clock of its own).
+    If so, a tick waits for the reading of its status's time too, so that it never reads the
+    previous one (the two messages of a period arrive microseconds apart)."""
 
     lcm: DrakeLcm
     arms: list[str]
     latest: dict[str, Any] = field(default_factory=dict)
     received_at: dict[str, float] = field(default_factory=dict)
+    wrench_stamp: dict[str, int] = field(default_factory=dict)
+    same_clock: bool = False
     subscriptions: list[Any] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         for arm in self.arms:
-            def handler(data: bytes, arm: str = arm) -> None:
+            def on_status(data: bytes, arm: str = arm) -> None:
                 self.latest[arm] = lcmt_iiwa_status.decode(data)
                 self.received_at[arm] = time.monotonic()
-            self.subscriptions.append(self.lcm.Subscribe(arm_channels(arm).status, handler))
+
+            def on_wrench(data: bytes, arm: str = arm) -> None:
+                self.wrench_stamp[arm] = int(lcmt_force_torque.decode(data).timestamp)
+            channels = arm_channels(arm)
+            self.subscriptions.append(self.lcm.Subscribe(channels.status, on_status))
+            self.subscriptions.append(self.lcm.Subscribe(channels.wrench, on_wrench))
 
     def pump(self, timeout_s: float = 0.0) -> None:
         self.lcm.HandleSubscriptions(int(timeout_s * 1000))
@@ -241,6 +258,13 @@ class _Link:
                 f"no status on {', '.join(arm_channels(a).status for a in missing)} within "
                 f"{timeout_s:g} s on {url}: is `coupled-dmp sim-hardware` (or the driver) "
                 f"running on that bus?")
+        # Readings within a second of the statuses share their clock.
+        deadline = time.monotonic() + SAME_CLOCK_WAIT_S
+        while time.monotonic() < deadline and len(self.wrench_stamp) < len(self.arms):
+            self.pump(0.01)
+        self.same_clock = len(self.wrench_stamp) == len(self.arms) and all(
+            abs(self.wrench_stamp[arm] - int(self.latest[arm].utime)) < 1_000_000
+            for arm in self.arms)
 
     def wait_next(self, url: str) -> None:
         """Return as soon as a new status of the first arm arrives (``LinkLostError`` after
@@ -258,10 +282,13 @@ class _Link:
         return int(self.latest[self.arms[0]].utime)
 
     def wait_status(self, utime: int, url: str) -> None:
-        """Return once every arm's newest status is stamped ``utime`` (us) or later
-        (``LinkLostError`` when none comes for ``LINK_TIMEOUT_S``)."""
+        """Return once every arm's newest status (and, on the same clock, wrist reading) is
+        stamped ``utime`` (us) or later (``LinkLostError`` when none comes for
+        ``LINK_TIMEOUT_S``)."""
         deadline = time.monotonic() + LINK_TIMEOUT_S
-        while any(int(self.latest[arm].utime) < utime - STAMP_TOLERANCE_US for arm in self.arms):
+        while any(int(self.latest[arm].utime) < utime - STAMP_TOLERANCE_US
+                  or (self.same_clock and self.wrench_stamp[arm] < utime - STAMP_TOLERANCE_US)
+                  for arm in self.arms):
             if time.monotonic() > deadline:
                 self.check(url)
                 deadline = time.monotonic() + LINK_TIMEOUT_S

@@ -9,9 +9,9 @@ sensor publishing ``lcmt_force_torque``:
     ``IiwaCommandReceiver``. Until the first command arrives the arm holds the position it was
     measured at when the simulation started, as the driver does.
   - ``IIWA_STATUS_<ARM>`` (``lcmt_iiwa_status``, out, every ``STATUS_PERIOD_S``): the station's
-    driver-named outputs through Drake's ``IiwaStatusSender``: position commanded and measured,
-    velocity estimated, torque commanded (also sent as torque measured: the simulated motors
-    deliver what is asked) and torque external (N m).
+    driver-named outputs (its ``SimIiwaDriver``'s) through Drake's ``IiwaStatusSender``: position
+    commanded and measured, velocity estimated, torque commanded and measured (the same: the
+    simulated motors deliver what is asked) and torque external (N m).
   - ``WRIST_FT_<ARM>`` (``lcmt_force_torque``, out, every ``STATUS_PERIOD_S``): the wrist sensor's
     reading, the environment's wrench on the tool about its ``tool_tip``, expressed in the
     ``tool_tip`` frame T, as a real sensor reports in its own frame (N, N m; ``timestamp`` in us
@@ -203,11 +203,8 @@ def build_lcm_station(scenario: Scenario, lcm: DrakeLcm, meshcat=None) -> LcmSta
 
         status = builder.AddNamedSystem(f"{arm_name}.status_sender", IiwaStatusSender(NUM_JOINTS))
         for port_name in ("position_commanded", "position_measured", "velocity_estimated",
-                          "torque_external"):
+                          "torque_commanded", "torque_measured", "torque_external"):
             builder.Connect(station.GetOutputPort(f"{arm_name}.{port_name}"),
-                            status.GetInputPort(port_name))
-        for port_name in ("torque_commanded", "torque_measured"):
-            builder.Connect(station.GetOutputPort(f"{arm_name}.torque_commanded"),
                             status.GetInputPort(port_name))
         publish(builder, f"{arm_name}.status_publisher", status.get_output_port(),
                  channels.status, lcmt_iiwa_status, interface, use_cpp_serializer=True)

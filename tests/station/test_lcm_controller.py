@@ -55,12 +55,13 @@ def test_two_processes_learn_as_the_in_process_run(tmp_path):
     # Epoch 1 starts from the same state as in-process (the sim's initial one) and is the same
     # loop: the same peak (80.474 N both ways, measured).
     assert lcm_peaks[0] == pytest.approx(own_peaks[0], rel=0.01)
-    # Learning: the peak falls every epoch, to under 60 % of epoch 1's by epoch 3 (in-process
-    # 43 %). Epochs 2 and 3 start after the return moves, from a state a little different from
-    # the in-process reset, and a touch of the stiff box is sensitive to it: 44.5-57.0 N and
-    # 27.3-40.1 N in six runs on a quiet machine (down to 24.6 N beside other runs) against
-    # 55.9 and 34.8 N in-process, so the issue's "each epoch within 20 % of the in-process run"
-    # holds in some runs only and is not asserted (see the README).
+    # Each later epoch starts after the return move, from a state a little different from the
+    # in-process reset; with the tick waiting for the wrist reading of its status's time too,
+    # the run is the same every time (80.474, 56.099, 32.420 N in three fresh runs, against
+    # 80.474, 55.930, 34.801 N in-process: +0.3 % and -6.8 %). Each epoch within 20 %:
+    for epoch, (lcm_peak, own_peak) in enumerate(zip(lcm_peaks, own_peaks), start=1):
+        assert lcm_peak == pytest.approx(own_peak, rel=0.2), (epoch, lcm_peaks, own_peaks)
+    # Learning: the peak falls every epoch, to under 60 % of epoch 1's by epoch 3.
     assert all(later < earlier for earlier, later in zip(lcm_peaks, lcm_peaks[1:])), lcm_peaks
     assert lcm_peaks[-1] < 0.6 * lcm_peaks[0], lcm_peaks
     for epoch in (1, 2, 3):
