@@ -207,11 +207,13 @@ class WristSensors(LeafSystem):
         force_arm_W = X_WJc.rotation().matrix() @ coeffs[3:]
         acceleration = self._accelerations_port.Eval(context)[spec.body_index]
         velocity = self._velocities_port.Eval(context)[spec.body_index]
-        p_BoBcm_W = R_WB @ np.asarray(spec.p_BoBcm_B, dtype=float)
-        omega = velocity.rotational()
-        a_Bcm_W = (acceleration.translational()
-                   + np.cross(acceleration.rotational(), p_BoBcm_W)
-                   + np.cross(omega, np.cross(omega, p_BoBcm_W)))
+        p_BoBcm_W = (R_WB @ np.asarray(spec.p_BoBcm_B, dtype=float)).tolist()
+        omega = velocity.rotational().tolist()
+        # a_Bcm = a_Bo + alpha x p + omega x (omega x p), on floats (np.cross on 3-vectors costs
+        # tens of microseconds a call).
+        alpha_cross_p = _cross(acceleration.rotational().tolist(), p_BoBcm_W)
+        centripetal = _cross(omega, _cross(omega, p_BoBcm_W))
+        a_Bcm_W = acceleration.translational() + np.array(alpha_cross_p) + np.array(centripetal)
         return spec.mass_kg * a_Bcm_W - self._weights_W[arm_index] - force_arm_W
 
     def true_wrench(self, context: Context, arm_index: int) -> np.ndarray:
@@ -286,3 +288,8 @@ class WristSensors(LeafSystem):
         for index in range(len(self._specs)):
             discrete_state.get_mutable_vector(index).SetFromVector(
                 self._measure(context, index, sample_index))
+
+
+def _cross(a: list[float], b: list[float]) -> list[float]:
+    """The cross product a x b of two 3-vectors given as lists of floats."""
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
