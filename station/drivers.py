@@ -31,10 +31,15 @@ What the station supports of the config (:func:`check_driver` says so by field a
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from pydrake.manipulation import IiwaDriver
 
 from coupled_dmp.models import NUM_ARM_JOINTS
+
+if TYPE_CHECKING:  # scenario.py imports this module
+    from coupled_dmp.station.scenario import Scenario
 
 #: The control modes the station's arms can be driven in.
 DRIVER_CONTROL_MODES: tuple[str, ...] = ("position_only",)
@@ -102,7 +107,7 @@ def check_driver(path: str, driver: object, arm_name: str, plant_time_step_s: fl
                          f"{driver.lcm_bus!r}")
 
 
-def scenario_lcm_url(scenario) -> str:
+def scenario_lcm_url(scenario: Scenario) -> str:
     """The LCM URL of the bus the scenario's drivers name (``model_drivers.<arm>.lcm_bus``, a key
     of ``lcm_buses``; "default" without an entry is Drake's default URL), for
     ``coupled-dmp sim-hardware`` / ``run`` without ``--lcm-url``. Raises ``ValueError`` naming the
