@@ -11,8 +11,8 @@ Conventions: lengths in m, masses in kg, angles of poses in degrees (roll-pitch-
 torques in N m. Poses are of a named frame in the world frame W unless a field says otherwise.
 
 Errors: unknown keys and values of the wrong type raise ``KeyError``/``ValueError`` naming the
-scenario and the dotted key (``press-box.arms.left.kp``); bad values raise ``ValueError`` naming the
-field and the value; an unknown scenario name raises ``KeyError`` listing the known names. Loading
+scenario and the dotted key (``press-box.arms.left.tool``); bad values raise ``ValueError``
+naming the field and the value; an unknown scenario name raises ``KeyError`` listing the known names. Loading
 never mutates a scenario passed in (Drake's loader deep-copies its ``defaults``).
 
 The task (``Scenario.task``: per arm a DMP, its coupling, the ILC and obstacle avoidance, plus the
@@ -579,7 +579,7 @@ def check_yaml_against_schema(node: object, schema: object, path: str) -> None:
     ``Optional``/``Union`` and scalars; anything else is left to Drake's loader.
 
     Raises:
-        KeyError: an unknown key; the message holds the dotted path (``press-box.arms.left.kp``).
+        KeyError: an unknown key; the message holds the dotted path (``press-box.arms.left.tol``).
         ValueError: a value of the wrong type; the message holds the dotted path and the value.
     """
     origin = typing.get_origin(schema)
