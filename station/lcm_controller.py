@@ -22,7 +22,8 @@ takes the place of the in-process command filter.
 1. wait for every arm's first status, and ``FIRST_COMMAND_DELAY_S`` more (a command within 0.25 s
    of the first status makes the real driver abort);
 2. refuse to start (``ValueError``) if a measured start pose is more than ``START_TOLERANCE_RAD``
-   from the scenario's initial joints, before anything is commanded;
+   from the scenario's initial joints, and (``LinkLostError``) if an arm's wrist reading has not
+   come by then, before anything is commanded;
 3. before each epoch, bring the arms to the initial joints by a minimum-jerk joint move from the
    measured ones (at most ``RETURN_SPEED_RAD_S`` on any joint, at least ``RETURN_MIN_S``), hold
    ``SETTLE_S``, then send the reset message (the sim side puts the free objects back);
@@ -443,6 +444,12 @@ def run_lcm_epochs(scenario: Scenario, epochs: int, out_dir: str | Path, lcm_url
                 f"{name} arm: measured joint {joint + 1} is {gap[joint]:.3f} rad from the "
                 f"scenario's initial position (arms.{name}.initial_positions_rad), more than "
                 f"{START_TOLERANCE_RAD} rad: move the arm near it first; nothing was commanded")
+    silent = [arm_channels(name).wrench for name in plans if name not in link.wrench_stamp]
+    if silent:
+        raise LinkLostError(
+            f"no wrist reading on {', '.join(silent)} within {FIRST_COMMAND_DELAY_S:g} s of the "
+            f"first status on {lcm_url}: the force coupling and the force limit need it (is the "
+            f"sensor's driver publishing lcmt_force_torque there?); nothing was commanded")
     out.mkdir(parents=True, exist_ok=True)
     memories = {key: memory for arm in loop.arms.values()
                 for key, memory in arm.memories().items()}

@@ -110,7 +110,7 @@ def test_no_robot_on_the_bus_is_a_clear_error_before_anything_is_written(tmp_pat
     assert not (tmp_path / "out").exists()
 
 
-def test_the_lcm_gain_check_and_the_start_pose_check_refuse_before_commanding(tmp_path):
+def test_the_gain_start_pose_and_wrist_reading_checks_refuse_before_commanding(tmp_path):
     # The task's own checks come first: a gain the check with the arm refuses.
     with pytest.raises(ValueError, match="c = 0.04 m/N is too large along z"):
         run_lcm_epochs(load_scenario("contact-short", overrides_text="task: {arms: {left: "
@@ -121,8 +121,8 @@ def test_the_lcm_gain_check_and_the_start_pose_check_refuse_before_commanding(tm
     commands = []
     lcm.Subscribe(arm_channels("left").command, commands.append)
     status = lcmt_iiwa_status()
-    q = np.asarray(load_scenario("contact-short").arms["left"].initial_positions_rad) + [
-        0, 0, 0, 0.3, 0, 0, 0]
+    q0 = np.asarray(load_scenario("contact-short").arms["left"].initial_positions_rad)
+    q = q0 + [0, 0, 0, 0.3, 0, 0, 0]
     status.num_joints = 7
     for name in ("joint_position_measured", "joint_position_commanded",
                  "joint_position_ipo", "joint_velocity_estimated", "joint_torque_measured",
@@ -151,3 +151,18 @@ def test_the_lcm_gain_check_and_the_start_pose_check_refuse_before_commanding(tm
     lcm.HandleSubscriptions(0)
     assert commands == []
     assert not Path(tmp_path / "b").exists()
+    # At the right pose but with no wrist sensor publishing: refused too, before any command.
+    status.joint_position_measured = [float(v) for v in q0]
+    stop.clear()
+    thread = threading.Thread(target=publish)
+    thread.start()
+    try:
+        with pytest.raises(LinkLostError, match="no wrist reading on WRIST_FT_LEFT within 0.5 s "
+                                                "of the first status"):
+            run_lcm_epochs(load_scenario("contact-short"), 2, tmp_path / "c", url, lcm=lcm)
+    finally:
+        stop.set()
+        thread.join()
+    lcm.HandleSubscriptions(0)
+    assert commands == []
+    assert not Path(tmp_path / "c").exists()
