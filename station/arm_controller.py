@@ -140,6 +140,14 @@ class ArmController(Diagram):
         self.tool_pose = builder.AddNamedSystem("tool_pose",
                                                 ToolPose(plan.controller_plant, plan.tool_frame))
         builder.Connect(self.position_hold.get_output_port(), self.tool_pose.get_input_port())
+        # The sensor's tool-frame reading, held likewise, and turned to world by that pose.
+        self.wrench_hold = builder.AddNamedSystem(
+            "wrench.hold", ZeroOrderHold(period, 6, hold_offset_s))
+        builder.ExportInput(self.wrench_hold.get_input_port(), "wrench")
+        world = builder.AddNamedSystem("world_wrench", WorldWrench())
+        builder.Connect(self.wrench_hold.get_output_port(), world.GetInputPort("wrench_tool"))
+        builder.Connect(self.tool_pose.get_output_port(), world.GetInputPort("tool_pose"))
+        self.world_wrench: OutputPort = world.GetOutputPort("wrench")
 
         if plan.pose_dmp is None:
             self.dmp = builder.AddNamedSystem(
@@ -151,9 +159,6 @@ class ArmController(Diagram):
         builder.Connect(self.dmp.GetOutputPort("pose"), self.diff_ik.GetInputPort("X_AE_desired"))
         builder.ExportOutput(self.diff_ik.GetOutputPort("joint_positions"), "position")
 
-        self._wrench: OutputPort | None = None
-        self._builder, self._period, self._offset = builder, period, hold_offset_s
-        self.wrench_hold: ZeroOrderHold | None = None
         self.other_position_hold: ZeroOrderHold | None = None
         self.other_tool_pose: ToolPose | None = None
 
@@ -165,7 +170,8 @@ class ArmController(Diagram):
             coupling_outputs = [zeros, zeros, zeros]
         else:
             builder.AddNamedSystem("coupling", self.coupling)
-            self._connect_coupling_inputs(self.coupling, other_plan)
+            self._connect_coupling_inputs(builder, self.coupling, other_plan, period,
+                                          hold_offset_s)
             for port_name in ("velocity_coupling", "acceleration_coupling"):
                 builder.Connect(self.coupling.GetOutputPort(port_name),
                                 self.dmp.GetInputPort(port_name))
@@ -178,12 +184,12 @@ class ArmController(Diagram):
         self.torque_coupling: CouplingSystem | None = None
         self.torque_ilc: ILCMemorySystem | None = None
         if plan.pose_dmp is not None:
-            self._add_torque_coupling(task, rate_hz)
+            self._add_torque_coupling(builder, task, rate_hz)
 
         signals = [
             self.dmp.GetOutputPort("phase"),
             self.dmp.GetOutputPort("position"),
-            self._world_wrench(),
+            self.world_wrench,
             *coupling_outputs,
             zeros if self.ilc is None else self.ilc.GetOutputPort("learned_coupling"),
         ]
@@ -191,28 +197,15 @@ class ArmController(Diagram):
             builder.ExportOutput(port, signal_name)
         builder.BuildInto(self)
         self.set_name(f"{name}.controller")
-        del self._builder
 
     # ------------------------------------------------------------------ building
-    def _world_wrench(self) -> OutputPort:
-        """The held sensor reading in the station's 12-vector layout (added when first read)."""
-        if self._wrench is None:
-            builder = self._builder
-            self.wrench_hold = builder.AddNamedSystem(
-                "wrench.hold", ZeroOrderHold(self._period, 6, self._offset))
-            builder.ExportInput(self.wrench_hold.get_input_port(), "wrench")
-            world = builder.AddNamedSystem("world_wrench", WorldWrench())
-            builder.Connect(self.wrench_hold.get_output_port(), world.GetInputPort("wrench_tool"))
-            builder.Connect(self.tool_pose.get_output_port(), world.GetInputPort("tool_pose"))
-            self._wrench = world.GetOutputPort("wrench")
-        return self._wrench
-
-    def _connect_coupling_inputs(self, coupling: CouplingSystem,
-                                 other_plan: ArmPlan | None) -> None:
-        """Connect the inputs ``coupling`` declared: this arm's wrench and pose, the other's."""
-        builder = self._builder
+    def _connect_coupling_inputs(self, builder: DiagramBuilder, coupling: CouplingSystem,
+                                 other_plan: ArmPlan | None, period: float,
+                                 hold_offset_s: float) -> None:
+        """Connect the inputs ``coupling`` declared: this arm's wrench and pose, the other's
+        (its joints held every ``period`` s at ``hold_offset_s``, as this arm's)."""
         if coupling.HasInputPort("wrench"):
-            builder.Connect(self._world_wrench(), coupling.GetInputPort("wrench"))
+            builder.Connect(self.world_wrench, coupling.GetInputPort("wrench"))
         if coupling.HasInputPort("tool_pose"):
             builder.Connect(self.tool_pose.get_output_port(), coupling.GetInputPort("tool_pose"))
         if coupling.HasInputPort("other_tool_pose"):
@@ -221,7 +214,7 @@ class ArmController(Diagram):
                                  "the other arm's task (its controller plant)")
             self.other_position_hold = builder.AddNamedSystem(
                 "other_position_measured.hold",
-                ZeroOrderHold(self._period, NUM_ARM_JOINTS, self._offset))
+                ZeroOrderHold(period, NUM_ARM_JOINTS, hold_offset_s))
             builder.ExportInput(self.other_position_hold.get_input_port(),
                                 "other_position_measured")
             self.other_tool_pose = builder.AddNamedSystem(
@@ -238,9 +231,9 @@ class ArmController(Diagram):
             builder.Connect(self.dmp.GetOutputPort("velocity"),
                             coupling.GetInputPort("dmp_velocity"))
 
-    def _add_torque_coupling(self, task: ArmTaskConfig, rate_hz: float) -> None:
+    def _add_torque_coupling(self, builder: DiagramBuilder, task: ArmTaskConfig,
+                             rate_hz: float) -> None:
         """The orientation's coupling to the measured torque (and its ILC) of a pose DMP."""
-        builder = self._builder
         rotation = task.orientation_coupling
         self.torque_coupling = builder.AddNamedSystem("torque_coupling", CouplingSystem(
             ForceCoupling(float(rotation.c), level_c2(rotation.level, rotation.c2),
@@ -249,7 +242,7 @@ class ArmController(Diagram):
             desired_force=np.asarray(rotation.desired_torque_nm, dtype=float),
             coupled_axes=np.asarray(rotation.coupled_axes, dtype=bool),
             learned_coupling=rotation.learn))
-        builder.Connect(self._world_wrench(), self.torque_coupling.GetInputPort("wrench"))
+        builder.Connect(self.world_wrench, self.torque_coupling.GetInputPort("wrench"))
         for port_name in ("velocity_coupling", "acceleration_coupling"):
             builder.Connect(self.torque_coupling.GetOutputPort(port_name),
                             self.dmp.GetInputPort(f"angular_{port_name}"))

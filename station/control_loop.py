@@ -15,6 +15,7 @@ the controller's signals. Rates, sampling and logs: ``docs/control_loop.md``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TypeVar
 
 import numpy as np
 from pydrake.geometry import Meshcat
@@ -80,6 +81,8 @@ def _layout_slices() -> dict[str, slice]:
 
 #: Where each signal of ``LOG_LAYOUT`` lies in the logged vector.
 LOG_SLICES: dict[str, slice] = _layout_slices()
+
+T = TypeVar("T")
 
 
 @dataclass
@@ -247,8 +250,7 @@ class LoopParts:
             station_context).copy() for arm_name in self.scenario.arms}
         for name, loop in self.arms.items():
             q = measured[name]
-            others = [q_other for other, q_other in measured.items() if other != name]
-            loop.controller.start_epoch(context, q, others[0] if len(others) == 1 else None)
+            loop.controller.start_epoch(context, q, other_arm(measured, name))
             if loop.command_filter is not None:
                 loop.command_filter.set_initial_value(context, q)
             loop.log.GetMutableLog(loop.log.GetMyMutableContextFromRoot(context)).Clear()
@@ -383,7 +385,7 @@ def add_control_loop(
     loops = {}
     for arm_name, plan in plans.items():
         loops[arm_name] = add_arm_loop(builder, station, samples, scenario, plan,
-                                       other_arm_plan(plans, arm_name), taps, plant_step, offset)
+                                       other_arm(plans, arm_name), taps, plant_step, offset)
     object_logs = {}
     for object_name in station_parts.free_bodies:
         object_logs[object_name] = builder.AddNamedSystem(
@@ -442,7 +444,8 @@ def add_arm_loop(
     return ArmLoop(plan, controller, command_filter, log)
 
 
-def other_arm_plan(plans: dict[str, ArmPlan], name: str) -> ArmPlan | None:
-    """The plan of the arm other than ``name`` in ``plans``, None when there is none."""
-    others = [plan for arm_name, plan in plans.items() if arm_name != name]
+def other_arm(per_arm: dict[str, T], name: str) -> T | None:
+    """The value of ``per_arm`` (keyed by arm name: plans, measured joints, ...) for the arm
+    other than ``name``, None when there is no single other arm."""
+    others = [value for arm_name, value in per_arm.items() if arm_name != name]
     return others[0] if len(others) == 1 else None

@@ -55,21 +55,20 @@ from pydrake.common.value import AbstractValue
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_data
 from pydrake.lcm import DrakeLcm
 from pydrake.manipulation import IiwaCommandSender, IiwaStatusReceiver
-from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import BasicVector, Context, Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.lcm import LcmInterfaceSystem
-from pydrake.systems.primitives import Multiplexer
+from pydrake.systems.primitives import Demultiplexer, Multiplexer
 from threadpoolctl import threadpool_limits
 
 from coupled_dmp.station import results
-from coupled_dmp.station.arm_controller import ToolPose
+from coupled_dmp.station.arm_controller import ToolPose, WorldWrench
 from coupled_dmp.station.control_loop import (
     LOG_SLICES,
     ArmLoop,
     StationSamples,
     add_arm_loop,
-    other_arm_plan,
+    other_arm,
     read_arm_logs,
 )
 from coupled_dmp.station.harness import BlowUpError, epoch_record
@@ -113,34 +112,20 @@ class LinkLostError(RuntimeError):
     """The robot's status stopped coming (the sim process or the driver went away)."""
 
 
-class _WorldWrench(LeafSystem):
-    """The sensor's ``lcmt_force_torque`` (tool frame T) and the tool pose -> the station's
-    12-vector ``[torque_W, force_W, torque_T, force_T]`` and ``true_force`` (its force_W)."""
+class _ToolFrameReading(LeafSystem):
+    """The sensor's ``lcmt_force_torque`` -> ``wrench_tool`` ``[torque_T, force_T]`` (6; N m, N;
+    tool frame T), the layout the controllers' ``wrench`` input reads."""
 
     def __init__(self) -> None:
         super().__init__()
         self._message = self.DeclareAbstractInputPort(
             "lcmt_force_torque", AbstractValue.Make(lcmt_force_torque()))
-        self._pose = self.DeclareAbstractInputPort("tool_pose",
-                                                   AbstractValue.Make(RigidTransform()))
-        self.DeclareVectorOutputPort("wrench", 12, self._calc_wrench)
-        self.DeclareVectorOutputPort("force", 3, self._calc_force)
+        self.DeclareVectorOutputPort("wrench_tool", 6, self._calc)
 
-    def _read(self, context: Context) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _calc(self, context: Context, output: BasicVector) -> None:
         message = self._message.Eval(context)
-        rotation = self._pose.Eval(context).rotation().matrix()
-        force_t = np.array([message.fx, message.fy, message.fz])
-        torque_t = np.array([message.tx, message.ty, message.tz])
-        return rotation, force_t, torque_t
-
-    def _calc_wrench(self, context: Context, output: BasicVector) -> None:
-        rotation, force_t, torque_t = self._read(context)
-        output.SetFromVector(np.concatenate([rotation @ torque_t, rotation @ force_t,
-                                             torque_t, force_t]))
-
-    def _calc_force(self, context: Context, output: BasicVector) -> None:
-        rotation, force_t, _ = self._read(context)
-        output.SetFromVector(rotation @ force_t)
+        output.SetFromVector([message.tx, message.ty, message.tz,
+                              message.fx, message.fy, message.fz])
 
 
 class _RobotTime(LeafSystem):
@@ -172,8 +157,6 @@ class RemoteStation(Diagram):
         self.stamp = builder.AddNamedSystem("stamp", _RobotTime())
         # Each arm's status receiver (measured joints, velocities, torques) and forward
         # kinematics.
-        self.arms: dict[str, IiwaStatusReceiver] = {}
-        self.tool_poses: dict[str, ToolPose] = {}
         for arm_name, plan in plans.items():
             channels = arm_channels(arm_name)
             receiver = receive(builder, arm_name, "status", channels.status, lcmt_iiwa_status,
@@ -192,11 +175,16 @@ class RemoteStation(Diagram):
             # in general): the Python serializer.
             wrench_message = subscribe(builder, f"{arm_name}.wrench_subscriber", channels.wrench,
                                        lcmt_force_torque, interface, use_cpp_serializer=False)
-            wrench = builder.AddNamedSystem(f"{arm_name}.wrench", _WorldWrench())
-            builder.Connect(wrench_message, wrench.GetInputPort("lcmt_force_torque"))
+            reading = builder.AddNamedSystem(f"{arm_name}.reading", _ToolFrameReading())
+            builder.Connect(wrench_message, reading.get_input_port())
+            wrench = builder.AddNamedSystem(f"{arm_name}.wrench", WorldWrench())
+            builder.Connect(reading.get_output_port(), wrench.GetInputPort("wrench_tool"))
             builder.Connect(pose.get_output_port(), wrench.GetInputPort("tool_pose"))
             builder.ExportOutput(wrench.GetOutputPort("wrench"), f"{arm_name}.wrench")
-            builder.ExportOutput(wrench.GetOutputPort("force"), f"{arm_name}.true_force")
+            # The "true" force of an LCM run is the sensor's, in world: force_W of the wrench.
+            parts = builder.AddNamedSystem(f"{arm_name}.wrench_parts", Demultiplexer([3, 3, 6]))
+            builder.Connect(wrench.GetOutputPort("wrench"), parts.get_input_port())
+            builder.ExportOutput(parts.get_output_port(1), f"{arm_name}.true_force")
             sender = builder.AddNamedSystem(f"{arm_name}.command_sender",
                                             IiwaCommandSender(NUM_JOINTS))
             builder.ExportInput(sender.GetInputPort("position"), f"{arm_name}.position")
@@ -207,8 +195,6 @@ class RemoteStation(Diagram):
             publish(builder, f"{arm_name}.command_publisher", sender.get_output_port(),
                     channels.command, lcmt_iiwa_command, interface, use_cpp_serializer=True,
                     period_s=period_s, offset_s=PUBLISH_PHASE * period_s)
-            self.arms[arm_name] = receiver
-            self.tool_poses[arm_name] = pose
         builder.BuildInto(self)
         self.set_name("station")
 
@@ -367,7 +353,7 @@ def _build(scenario: Scenario, plans: dict[str, ArmPlan], lcm: DrakeLcm) -> _Loo
     samples = StationSamples(builder, remote, period, HOLD_PHASE * period)
     # The same controller Diagrams as in-process; no command filter (the robot smooths).
     arms = {name: add_arm_loop(builder, remote, samples, scenario, plan,
-                               other_arm_plan(plans, name), 1, period, HOLD_PHASE * period)
+                               other_arm(plans, name), 1, period, HOLD_PHASE * period)
             for name, plan in plans.items()}
     diagram = builder.Build()
     return _Loop(diagram, remote, arms, samples)
@@ -381,8 +367,7 @@ def _start_epoch(loop: _Loop, context: Context, link: _Link) -> None:
     loop.diagram.SetDefaultContext(context)
     measured = {name: link.measured(name) for name in link.arms}
     for name, arm in loop.arms.items():
-        others = [q for other, q in measured.items() if other != name]
-        arm.controller.start_epoch(context, measured[name], others[0] if others else None)
+        arm.controller.start_epoch(context, measured[name], other_arm(measured, name))
         arm.log.GetMutableLog(arm.log.GetMyMutableContextFromRoot(context)).Clear()
 
 

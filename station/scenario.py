@@ -12,8 +12,8 @@ torques in N m. Poses are of a named frame in the world frame W unless a field s
 
 Errors: unknown keys and values of the wrong type raise ``KeyError``/``ValueError`` naming the
 scenario and the dotted key (``press-box.arms.left.tool``); bad values raise ``ValueError``
-naming the field and the value; an unknown scenario name raises ``KeyError`` listing the known names. Loading
-never mutates a scenario passed in (Drake's loader deep-copies its ``defaults``).
+naming the field and the value; an unknown scenario name raises ``KeyError`` listing the known
+names. Loading never mutates a scenario passed in (Drake's loader deep-copies its ``defaults``).
 
 The task (``Scenario.task``: per arm a DMP, its coupling, the ILC and obstacle avoidance, plus the
 epoch's settle time and safety limits) is checked here as configuration only; what needs the

@@ -6,7 +6,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from coupled_dmp.station.arm_controller import CONTROLLER_SIGNALS, build_controller
-from coupled_dmp.station.control_loop import other_arm_plan
+from coupled_dmp.station.control_loop import other_arm
 from coupled_dmp.station.scenario import load_scenario
 from coupled_dmp.station.station import make_station, set_initial_state
 from coupled_dmp.station.task import plan_task
@@ -26,7 +26,7 @@ def _ports(system, kind):
 def test_the_controller_reads_only_what_a_real_arm_gives(name, arm, inputs):
     scenario = load_scenario(name)
     plans = plan_task(scenario, name)
-    controller = build_controller(scenario, plans[arm], other_arm_plan(plans, arm))
+    controller = build_controller(scenario, plans[arm], other_arm(plans, arm))
     assert _ports(controller, "input") == inputs
     outputs = _ports(controller, "output")
     assert outputs.pop("position") == 7

@@ -3,9 +3,11 @@ multicast on loopback (``coupled-dmp sim-hardware`` and ``coupled-dmp run --lcm-
 
 from __future__ import annotations
 
+import contextlib
 import json
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -110,27 +112,17 @@ def test_no_robot_on_the_bus_is_a_clear_error_before_anything_is_written(tmp_pat
     assert not (tmp_path / "out").exists()
 
 
-def test_the_gain_start_pose_and_wrist_reading_checks_refuse_before_commanding(tmp_path):
-    # The task's own checks come first: a gain the check with the arm refuses.
-    with pytest.raises(ValueError, match="c = 0.04 m/N is too large along z"):
-        run_lcm_epochs(load_scenario("contact-short", overrides_text="task: {arms: {left: "
-                                     "{coupling: {c: 0.04}}}}"), 2, tmp_path / "a", "memq://")
-    # A robot that reports a pose far from the scenario's: the run refuses, sends no command.
-    url = "udpm://239.255.76.67:7685?ttl=0"
-    lcm = DrakeLcm(url)
-    commands = []
-    lcm.Subscribe(arm_channels("left").command, commands.append)
+@contextlib.contextmanager
+def _status_only_robot(url: str, q: np.ndarray):
+    """A robot on ``url`` that sends the left arm's status at ``q`` (rad) every 5 ms and no
+    wrist reading, until the block ends."""
     status = lcmt_iiwa_status()
-    q0 = np.asarray(load_scenario("contact-short").arms["left"].initial_positions_rad)
-    q = q0 + [0, 0, 0, 0.3, 0, 0, 0]
     status.num_joints = 7
     for name in ("joint_position_measured", "joint_position_commanded",
                  "joint_position_ipo", "joint_velocity_estimated", "joint_torque_measured",
                  "joint_torque_commanded", "joint_torque_external"):
         setattr(status, name, [float(v) for v in (q if "position" in name else np.zeros(7))])
     robot = DrakeLcm(url)
-    import threading
-
     stop = threading.Event()
 
     def publish() -> None:
@@ -142,27 +134,33 @@ def test_the_gain_start_pose_and_wrist_reading_checks_refuse_before_commanding(t
     thread = threading.Thread(target=publish)
     thread.start()
     try:
+        yield
+    finally:
+        stop.set()
+        thread.join()
+
+
+def test_the_gain_start_pose_and_wrist_reading_checks_refuse_before_commanding(tmp_path):
+    # The task's own checks come first: a gain the check with the arm refuses.
+    with pytest.raises(ValueError, match="c = 0.04 m/N is too large along z"):
+        run_lcm_epochs(load_scenario("contact-short", overrides_text="task: {arms: {left: "
+                                     "{coupling: {c: 0.04}}}}"), 2, tmp_path / "a", "memq://")
+    url = "udpm://239.255.76.67:7685?ttl=0"
+    lcm = DrakeLcm(url)
+    commands = []
+    lcm.Subscribe(arm_channels("left").command, commands.append)
+    q0 = np.asarray(load_scenario("contact-short").arms["left"].initial_positions_rad)
+    # A robot that reports a pose far from the scenario's: the run refuses, sends no command.
+    with _status_only_robot(url, q0 + [0, 0, 0, 0.3, 0, 0, 0]):
         with pytest.raises(ValueError, match="left arm: measured joint 4 is 0.300 rad from the "
                                              "scenario's initial position"):
             run_lcm_epochs(load_scenario("contact-short"), 2, tmp_path / "b", url, lcm=lcm)
-    finally:
-        stop.set()
-        thread.join()
-    lcm.HandleSubscriptions(0)
-    assert commands == []
-    assert not Path(tmp_path / "b").exists()
     # At the right pose but with no wrist sensor publishing: refused too, before any command.
-    status.joint_position_measured = [float(v) for v in q0]
-    stop.clear()
-    thread = threading.Thread(target=publish)
-    thread.start()
-    try:
+    with _status_only_robot(url, q0):
         with pytest.raises(LinkLostError, match="no wrist reading on WRIST_FT_LEFT within 0.5 s "
                                                 "of the first status"):
             run_lcm_epochs(load_scenario("contact-short"), 2, tmp_path / "c", url, lcm=lcm)
-    finally:
-        stop.set()
-        thread.join()
     lcm.HandleSubscriptions(0)
     assert commands == []
+    assert not Path(tmp_path / "b").exists()
     assert not Path(tmp_path / "c").exists()
