@@ -12,11 +12,13 @@ to ``tau y'``). ``C`` and ``F_c`` are in the unit of the velocity-level coupling
 
 After an epoch ``update`` refits ``F_c`` from that epoch's samples ``(x_k, e_k)``:
 
-- ``update="error"`` (default): Bristow's P-type learning with a one-sample-ahead error,
-  ``F_c,i(x_k) = Q (F_c,i-1(x_k) + L c e_i-1(k+1))``. ``C`` held over step ``k`` first shows in
-  the error of sample ``k + 1``, hence the shift. This is the variant that converges: the
-  sustained contact force at the end of an approach (the DMP's attractor lies beyond the surface)
-  is itself learned away.
+- ``update="error"`` (default): Bristow's P-type learning with a time-shifted error,
+  ``F_c,i(x_k) = Q (F_c,i-1(x_k) + L c e_i-1(k + d))``, ``d = lead_samples`` (default 1). ``C``
+  held over step ``k`` first shows in the error of sample ``k + 1``, hence the shift; on an arm,
+  whose joint servo and command path delay the force's answer further, a longer lead (Bristow et
+  al.'s time-shift learning function) keeps the update in phase with what caused the error up to
+  higher frequencies. This is the variant that converges: the sustained contact force at the end
+  of an approach (the DMP's attractor lies beyond the surface) is itself learned away.
 - ``update="derivative"``: Eq. (23) taken literally, ``F_c,i = Q (F_c,i-1 + L c de_i-1/dt)``.
   The derivative of a sustained force integrates to zero over the contact, so the steady part of
   the force is never learned, and ``c de/dt`` (m/s) is added to a term in m. Kept for comparison.
@@ -81,6 +83,8 @@ class ILCMemory:
         q_filter_hz: cut-off (Hz) of the zero-phase Q filter of the update, >= 0; 0: none. When
             > 0, ``update`` needs the sample times, and the cut-off must lie below half their
             rate.
+        lead_samples: d of ``update="error"``, the error ``d`` samples ahead drives F_c at a
+            sample (an integer >= 1; 1: the next sample's).
 
     Attributes:
         weights_: (n_dofs, N) weights of ``F_c`` (m), zero before the first update.
@@ -100,6 +104,7 @@ class ILCMemory:
         update: str = "error",
         ridge: float = 1e-6,
         q_filter_hz: float = 0.0,
+        lead_samples: int = 1,
     ):
         self.n_dofs = require_int_at_least("n_dofs", n_dofs, 1)
         self.q = require_in_half_open_unit("q", q)
@@ -110,6 +115,10 @@ class ILCMemory:
         self.update_rule = update
         self.ridge = require_non_negative("ridge", ridge)
         self.q_filter_hz = require_non_negative("q_filter_hz", q_filter_hz)
+        self.lead_samples = require_int_at_least("lead_samples", lead_samples, 1)
+        if update != "error" and self.lead_samples != 1:
+            raise ValueError(f"lead_samples applies to update='error' only, got lead_samples="
+                             f"{lead_samples!r} with update={update!r}")
         self.basis = PhaseBasis(n_kernels, alpha_x, multiply_by_phase=False)
         self.n_kernels = self.basis.n_kernels
         self.alpha_x = self.basis.alpha_x
@@ -209,8 +218,10 @@ class ILCMemory:
             times = as_finite_array("times", times, (x.size,))
             require_increasing("times", times)
         if self.update_rule == "error":
-            # e(k + 1) drives F_c(k); the last sample has no successor and keeps its own error.
-            innovation = np.vstack([errors[1:], errors[-1:]])
+            # e(k + d) drives F_c(k); the last d samples have no such successor and take the
+            # epoch's last error.
+            lead = min(self.lead_samples, x.size - 1)
+            innovation = np.vstack([errors[lead:], np.repeat(errors[-1:], lead, axis=0)])
         else:
             if times is None:
                 raise ValueError("times must be given for update='derivative', got None")
@@ -253,6 +264,7 @@ class ILCMemory:
             "update": np.array(self.update_rule),
             "ridge": np.array(self.ridge),
             "q_filter_hz": np.array(self.q_filter_hz),
+            "lead_samples": np.array(self.lead_samples),
             "weights": self.weights_.copy(),
             "history": np.stack(self.history_),
         }
@@ -294,6 +306,9 @@ class ILCMemory:
             # Saved before the Q filter existed: none.
             q_filter_hz=float(np.asarray(arrays["q_filter_hz"])) if "q_filter_hz" in arrays
             else 0.0,
+            # Saved before the lead existed: the next sample's error.
+            lead_samples=int(np.asarray(arrays["lead_samples"])) if "lead_samples" in arrays
+            else 1,
         )
         shape = (memory.n_dofs, memory.n_kernels)
         memory.weights_ = as_finite_array("weights", arrays["weights"], shape).copy()

@@ -82,15 +82,17 @@ CONTROLLER_SIGNALS: tuple[tuple[str, int], ...] = (
 
 class ToolPose(LeafSystem):
     """Forward kinematics: ``position_measured`` (7; rad) -> ``tool_pose`` (abstract
-    ``RigidTransform`` X_WT of ``tool_frame``, on ``plant``, an arm's controller plant)."""
+    ``RigidTransform`` X_WT of ``tool_frame``, on ``plant``, an arm's controller plant) and
+    ``tool_position`` (3; m, world), its translation."""
 
     def __init__(self, plant: MultibodyPlant, tool_frame: Frame) -> None:
         super().__init__()
         self._plant, self._frame = plant, tool_frame
         self._plant_context = plant.CreateDefaultContext()
         self._q = self.DeclareVectorInputPort("position_measured", NUM_ARM_JOINTS)
-        self.DeclareAbstractOutputPort(
+        self._pose_port = self.DeclareAbstractOutputPort(
             "tool_pose", lambda: AbstractValue.Make(RigidTransform()), self._calc)
+        self.DeclareVectorOutputPort("tool_position", 3, self._calc_position)
 
     def pose(self, q: np.ndarray) -> RigidTransform:
         """X_WT at joint positions ``q`` (rad)."""
@@ -100,6 +102,9 @@ class ToolPose(LeafSystem):
 
     def _calc(self, context: Context, output: AbstractValue) -> None:
         output.set_value(self.pose(self._q.Eval(context)))
+
+    def _calc_position(self, context: Context, output: BasicVector) -> None:
+        output.SetFromVector(self._pose_port.Eval(context).translation())
 
 
 class WorldWrench(LeafSystem):
@@ -146,7 +151,7 @@ class ArmController(Diagram):
         builder.ExportInput(self.wrench_hold.get_input_port(), "wrench")
         world = builder.AddNamedSystem("world_wrench", WorldWrench())
         builder.Connect(self.wrench_hold.get_output_port(), world.GetInputPort("wrench_tool"))
-        builder.Connect(self.tool_pose.get_output_port(), world.GetInputPort("tool_pose"))
+        builder.Connect(self.tool_pose.GetOutputPort("tool_pose"), world.GetInputPort("tool_pose"))
         self.world_wrench: OutputPort = world.GetOutputPort("wrench")
 
         if plan.pose_dmp is None:
@@ -179,7 +184,7 @@ class ArmController(Diagram):
                 "velocity_coupling", "acceleration_coupling", "error")]
             if task.ilc.enabled:
                 self.ilc = _add_ilc(builder, "ilc", task, float(task.coupling.c), rate_hz,
-                                    self.dmp, self.coupling)
+                                    self.dmp, self.coupling, self._tool_inertia(task))
 
         self.torque_coupling: CouplingSystem | None = None
         self.torque_ilc: ILCMemorySystem | None = None
@@ -207,7 +212,7 @@ class ArmController(Diagram):
         if coupling.HasInputPort("wrench"):
             builder.Connect(self.world_wrench, coupling.GetInputPort("wrench"))
         if coupling.HasInputPort("tool_pose"):
-            builder.Connect(self.tool_pose.get_output_port(), coupling.GetInputPort("tool_pose"))
+            builder.Connect(self.tool_pose.GetOutputPort("tool_pose"), coupling.GetInputPort("tool_pose"))
         if coupling.HasInputPort("other_tool_pose"):
             if other_plan is None:
                 raise ValueError(f"task.arms.{self.plan.name}.coupling: the virtual spring needs "
@@ -221,7 +226,7 @@ class ArmController(Diagram):
                 "other_tool_pose", ToolPose(other_plan.controller_plant, other_plan.tool_frame))
             builder.Connect(self.other_position_hold.get_output_port(),
                             self.other_tool_pose.get_input_port())
-            builder.Connect(self.other_tool_pose.get_output_port(),
+            builder.Connect(self.other_tool_pose.GetOutputPort("tool_pose"),
                             coupling.GetInputPort("other_tool_pose"))
         if coupling.HasInputPort("phase"):
             builder.Connect(self.dmp.GetOutputPort("phase"), coupling.GetInputPort("phase"))
@@ -230,6 +235,17 @@ class ArmController(Diagram):
                             coupling.GetInputPort("dmp_position"))
             builder.Connect(self.dmp.GetOutputPort("velocity"),
                             coupling.GetInputPort("dmp_velocity"))
+
+    def _tool_inertia(self, task: ArmTaskConfig) -> tuple[float, np.ndarray, OutputPort] | None:
+        """(tool mass (kg), coupled axes, tool position port) for an ILC that adds the tool's
+        inertia back to the wrist reading's error (``ilc.compensate_tool_inertia``), else None.
+        The mass is that of the tool frame's body on the controller plant: what lies beyond the
+        sensor."""
+        if not task.ilc.compensate_tool_inertia:
+            return None
+        return (float(self.plan.tool_frame.body().default_mass()),
+                np.asarray(task.coupling.coupled_axes, dtype=bool),
+                self.tool_pose.GetOutputPort("tool_position"))
 
     def _add_torque_coupling(self, builder: DiagramBuilder, task: ArmTaskConfig,
                              rate_hz: float) -> None:
@@ -312,14 +328,18 @@ def hold_offset(period: float, plant_step: float) -> float:
 
 
 def _add_ilc(builder: DiagramBuilder, system_name: str, task: ArmTaskConfig, c: float,
-             rate_hz: float, dmp: DMPSystem | PoseDMPSystem,
-             coupling: CouplingSystem) -> ILCMemorySystem:
+             rate_hz: float, dmp: DMPSystem | PoseDMPSystem, coupling: CouplingSystem,
+             tool_inertia: tuple[float, np.ndarray, OutputPort] | None = None) -> ILCMemorySystem:
     """An ILCMemorySystem (the arm's ``ilc`` settings, gain ``c``) learning ``coupling``'s
-    error over ``dmp``'s phase and feeding the learned term back to it."""
+    error over ``dmp``'s phase and feeding the learned term back to it; with ``tool_inertia``
+    (mass, coupled axes, tool position port) it adds the tool's inertia back to that error."""
     memory = ILCMemory(3, n_kernels=task.ilc.n_kernels, alpha_x=task.motion.alpha_x,
                        q=task.ilc.q, l=task.ilc.l, c=c, update=task.ilc.update,
-                       q_filter_hz=task.ilc.q_filter_hz)
-    ilc = builder.AddNamedSystem(system_name, ILCMemorySystem(memory, rate_hz))
+                       q_filter_hz=task.ilc.q_filter_hz, lead_samples=task.ilc.lead_samples)
+    mass, axes, position = tool_inertia if tool_inertia is not None else (0.0, None, None)
+    ilc = builder.AddNamedSystem(system_name, ILCMemorySystem(memory, rate_hz, mass, axes))
+    if position is not None:
+        builder.Connect(position, ilc.GetInputPort("tool_position"))
     builder.Connect(dmp.GetOutputPort("phase"), ilc.GetInputPort("phase"))
     builder.Connect(coupling.GetOutputPort("error"), ilc.GetInputPort("error"))
     builder.Connect(ilc.GetOutputPort("learned_coupling"),

@@ -170,7 +170,7 @@ class RemoteStation(Diagram):
             pose = builder.AddNamedSystem(f"{arm_name}.tool_pose",
                                           ToolPose(plan.controller_plant, plan.tool_frame))
             builder.Connect(receiver.GetOutputPort("position_measured"), pose.get_input_port())
-            builder.ExportOutput(pose.get_output_port(), f"{arm_name}.tool_pose")
+            builder.ExportOutput(pose.GetOutputPort("tool_pose"), f"{arm_name}.tool_pose")
             # lcmt_force_torque is made in Python on the sim side (and by a sensor's driver
             # in general): the Python serializer.
             wrench_message = subscribe(builder, f"{arm_name}.wrench_subscriber", channels.wrench,

@@ -282,6 +282,13 @@ class ILCConfig:
     # Cut-off (Hz) of the zero-phase low-pass Q filter of the update, below half the controller
     # rate; 0: none (the paper's scalar Q only). See controllers/ilc.py.
     q_filter_hz: float = 0.0
+    # Lead d of update "error" (controller samples, >= 1): the error d samples later drives the
+    # learned term at a sample (Bristow's time shift); 1: the next sample's.
+    lead_samples: int = 1
+    # Learn from the wrist reading plus the tool's inertia m a (the force on the tool from what
+    # it touches), with a from the epoch's measured tool positions; coupling mode "environment"
+    # only. See controllers/systems/ilc_memory_system.py.
+    compensate_tool_inertia: bool = False
 
 
 @dataclass
@@ -923,6 +930,16 @@ def _validate_task(scenario: Scenario) -> None:
                  f"{ipath}.q_filter_hz", ilc.q_filter_hz,
                  f"a number in [0, {0.5 * float(scenario.controller_rate_hz):g}) Hz (0: no Q "
                  f"filter; below half the controller rate)")
+        _integer_at_least(f"{ipath}.lead_samples", ilc.lead_samples, 1)
+        _require(ilc.lead_samples == 1 or ilc.update == "error", f"{ipath}.lead_samples",
+                 ilc.lead_samples, f"1 with {ipath}.update {ilc.update!r} (a lead shifts the "
+                 "error of update 'error')")
+        _require(isinstance(ilc.compensate_tool_inertia, bool),
+                 f"{ipath}.compensate_tool_inertia", ilc.compensate_tool_inertia, "true or false")
+        _require(not ilc.compensate_tool_inertia or mode == "environment",
+                 f"{ipath}.compensate_tool_inertia", ilc.compensate_tool_inertia,
+                 f"false unless {cpath}.mode is 'environment' (the wrist reading's force; got "
+                 f"{mode!r})")
 
         rotation = arm_task.orientation_coupling
         rpath = f"{path}.orientation_coupling"

@@ -1,7 +1,7 @@
 """Try a phase lead on the ILC's update, over many epochs of one scenario.
 
 Run: ``python tools/ilc_filter_probe.py [--scenario contact-short] [--epochs 30] [--lead 1]
-[--scenario-text YAML]`` (after ``pip install -e .``). The package's own settings (``q``, ``l``,
+[--scenario-text YAML] [--out DIR]`` (after ``pip install -e .``). The package's own settings (``q``, ``l``,
 ``n_kernels``, the Q filter ``q_filter_hz``) are tried through ``--scenario-text``, e.g.
 ``"task: {arms: {left: {ilc: {q: 1.0, q_filter_hz: 2.0}}}}"``.
 
@@ -52,6 +52,8 @@ def main() -> None:
     parser.add_argument("--epochs", type=int, default=30)
     parser.add_argument("--lead", type=int, default=1)
     parser.add_argument("--scenario-text", default=None)
+    parser.add_argument("--out", default=None,
+                        help="keep the run's folder here (default: a temporary one)")
     arguments = parser.parse_args()
     if arguments.lead < 1:
         parser.error(f"--lead must be >= 1, got {arguments.lead}")
@@ -59,7 +61,8 @@ def main() -> None:
         parser.error(f"--epochs must be at least 11, got {arguments.epochs}")
     scenario = load_scenario(arguments.scenario, overrides_text=arguments.scenario_text)
     ilc.ILCMemory.update = with_lead(ilc.ILCMemory.update, arguments.lead)
-    with tempfile.TemporaryDirectory() as out:
+    with tempfile.TemporaryDirectory() as scratch:
+        out = arguments.out or scratch
         run_experiment(scenario, arguments.epochs, out, quiet=True,
                        scenario_name=arguments.scenario, replays="none")
         summary = read_summary(out)

@@ -14,7 +14,18 @@ periodic publish at ``rate_hz``. Its log lives in the context's cache (Drake's o
 logging), so two contexts record independently and nothing is copied per step; ``end_epoch`` and
 ``start_epoch`` clear it. Sample ``k`` is taken at ``t_k = k / rate_hz`` from the same values the
 DMP's update at ``t_k`` uses (the phase x_k at which F_c was applied and the error e_k), plus one
-sample at the final time of the run. ``ILCMemory.update`` pairs F_c(x_k) with e_{k+1}.
+sample at the final time of the run. ``ILCMemory.update`` pairs F_c(x_k) with e_{k+d}.
+
+The tool's inertia (``tool_mass_kg > 0``): a wrist sensor reads the environment's force on the
+tool minus the tool's own inertia, ``F_read = F_env - m a`` (world, N), ``a`` the tool's
+acceleration. Within an epoch the coupling can only use the reading, but the ILC learns between
+epochs, so it can take the acceleration from the whole epoch's tool positions: with a tool mass
+the system also records the tool's position (input ``tool_position``, m, world) and
+``end_epoch`` learns from ``e + m a`` on the coupled axes, ``a`` the central second difference of
+those positions (zero at the epoch's first and last samples). Without it the learning answers the
+sensor's view of the tool's own accelerations: on ``contact-force`` the learned term's sharp
+shaping of the impact moved the 0.35 kg pad at up to 2.4 m/s^2 in free air, read as 0.8 N of
+force, which the learning then fought (``README.md``, the contact-force section).
 """
 
 from __future__ import annotations
@@ -30,7 +41,7 @@ from pydrake.systems.framework import (
 )
 from pydrake.systems.primitives import Multiplexer, VectorLogSink
 
-from coupled_dmp.controllers._validation import require_positive
+from coupled_dmp.controllers._validation import require_non_negative, require_positive
 from coupled_dmp.controllers.ilc import ILCMemory
 
 
@@ -74,6 +85,8 @@ class ILCMemorySystem(Diagram):
     - ``phase`` (1): the DMP phase x (``DMPSystem`` output ``phase``).
     - ``error`` (n_dofs): the force error e = F - F_d (N, world) (``CouplingSystem`` output
       ``error``).
+    - ``tool_position`` (3), with ``tool_mass_kg > 0`` only: the tool's position (m, world) at
+      the same samples, for the inertia its sensor reads (module docstring).
 
     Output port:
 
@@ -87,24 +100,43 @@ class ILCMemorySystem(Diagram):
     Args:
         memory: the core's ``ILCMemory`` (shared, not copied; ``update`` changes it in place).
         rate_hz: recording rate (Hz), > 0; normally the DMP's rate.
+        tool_mass_kg: mass (kg, >= 0) beyond the wrist sensor whose inertia is added back to the
+            error between epochs; 0: none. Needs a memory of 3 DOFs (the world axes).
+        coupled_axes: with a tool mass, the world axes (3 booleans) whose error is learned; the
+            others stay zero.
     """
 
-    def __init__(self, memory: ILCMemory, rate_hz: float):
+    def __init__(self, memory: ILCMemory, rate_hz: float, tool_mass_kg: float = 0.0,
+                 coupled_axes: np.ndarray | None = None):
         super().__init__()
         if not isinstance(memory, ILCMemory):
             raise ValueError(f"memory must be an ILCMemory, got {type(memory).__name__}")
         self._memory = memory
         self._rate_hz = require_positive("rate_hz", rate_hz)
         n_dofs = memory.n_dofs
+        self._tool_mass = require_non_negative("tool_mass_kg", tool_mass_kg)
+        self._axes = np.ones(n_dofs, dtype=bool)
+        if self._tool_mass > 0.0:
+            if n_dofs != 3:
+                raise ValueError(f"tool_mass_kg > 0 needs a memory of the 3 world axes, got one "
+                                 f"of {n_dofs} DOFs")
+            axes = np.asarray(coupled_axes if coupled_axes is not None else [True] * 3)
+            if axes.shape != (3,) or axes.dtype != bool:
+                raise ValueError(f"coupled_axes must be 3 booleans, got {coupled_axes!r}")
+            self._axes = axes.copy()
+        positions = 3 if self._tool_mass > 0.0 else 0
         builder = DiagramBuilder()
         self._learned = builder.AddNamedSystem("learned_coupling", _LearnedCoupling(memory))
-        samples = builder.AddNamedSystem("samples", Multiplexer([1, n_dofs]))
+        samples = builder.AddNamedSystem(
+            "samples", Multiplexer([1, n_dofs] + ([positions] if positions else [])))
         self._log_sink = builder.AddNamedSystem(
-            "sample_log", VectorLogSink(1 + n_dofs, 1.0 / self._rate_hz)
+            "sample_log", VectorLogSink(1 + n_dofs + positions, 1.0 / self._rate_hz)
         )
         builder.ExportInput(self._learned.get_input_port(0), "phase")
         builder.ConnectInput("phase", samples.get_input_port(0))
         builder.ExportInput(samples.get_input_port(1), "error")
+        if positions:
+            builder.ExportInput(samples.get_input_port(2), "tool_position")
         builder.Connect(samples.get_output_port(0), self._log_sink.get_input_port())
         builder.ExportOutput(self._learned.get_output_port(0), "learned_coupling")
         builder.BuildInto(self)
@@ -120,13 +152,25 @@ class ILCMemorySystem(Diagram):
         """Recording rate (Hz)."""
         return self._rate_hz
 
+    @property
+    def tool_mass_kg(self) -> float:
+        """Mass (kg) whose inertia is added back to the error between epochs (0: none)."""
+        return self._tool_mass
+
     # ------------------------------------------------------------------ epochs
     def samples(self, context: Context) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """This epoch's samples in ``context`` (this system's): times t (s), shape (n,), phases
-        x, shape (n,), and errors e (N), shape (n, n_dofs)."""
+        x, shape (n,), and the errors learned from (N), shape (n, n_dofs): e as recorded, plus
+        the tool's inertia ``m a`` on the coupled axes with a tool mass (module docstring)."""
         log = self._log_sink.GetLog(self.GetSubsystemContext(self._log_sink, context))
         data = log.data()
-        return log.sample_times().copy(), data[0].copy(), data[1:].T.copy()
+        times = log.sample_times().copy()
+        n_dofs = self._memory.n_dofs
+        errors = data[1:1 + n_dofs].T.copy()
+        if self._tool_mass > 0.0:
+            inertia = self._tool_mass * second_difference(data[1 + n_dofs:].T, times)
+            errors[:, self._axes] += inertia[:, self._axes]
+        return times, data[0].copy(), errors
 
     def start_epoch(self, context: Context) -> None:
         """Forget the samples recorded in ``context`` (this system's) and refresh F_c."""
@@ -153,3 +197,20 @@ class ILCMemorySystem(Diagram):
         weights = memory.update(phases, errors, times if uses_times else None)
         self.start_epoch(context)
         return weights
+
+
+def second_difference(positions: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """Acceleration (m/s^2), shape (n, 3), of ``positions`` (n, 3) sampled at ``times`` (s,
+    increasing, possibly unevenly spaced) by the three-point central difference; zero at the
+    first and last samples (and everywhere for fewer than 3 samples)."""
+    positions = np.asarray(positions, dtype=float)
+    times = np.asarray(times, dtype=float)
+    acceleration = np.zeros_like(positions)
+    if times.size < 3:
+        return acceleration
+    before = np.diff(times)[:-1, None]
+    after = np.diff(times)[1:, None]
+    slope_before = (positions[1:-1] - positions[:-2]) / before
+    slope_after = (positions[2:] - positions[1:-1]) / after
+    acceleration[1:-1] = 2.0 * (slope_after - slope_before) / (before + after)
+    return acceleration

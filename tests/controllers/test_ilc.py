@@ -29,6 +29,9 @@ def phase_samples(n, alpha_x=2.0):
         (dict(n_dofs=0), "n_dofs must be >= 1"),
         (dict(q_filter_hz=-1.0), "q_filter_hz must be >= 0, got -1.0"),
         (dict(q_filter_hz=float("nan")), "q_filter_hz must be"),
+        (dict(lead_samples=0), "lead_samples must be >= 1, got 0"),
+        (dict(lead_samples=2.0), "lead_samples must be an integer"),
+        (dict(lead_samples=3, update="derivative"), "lead_samples applies to update='error'"),
     ],
 )
 def test_bad_parameters_name_the_argument(arguments, message):
@@ -81,6 +84,28 @@ def test_error_update_uses_the_next_sample_and_q_forgets():
     before = memory.learned(x)
     memory.update(x, np.zeros(12))
     np.testing.assert_allclose(memory.learned(x), 0.8 * before, atol=1e-9)
+
+
+def test_a_lead_learns_from_the_error_that_many_samples_later():
+    memory = ILCMemory(1, n_kernels=10, q=0.9, l=1.0, c=0.5, ridge=0.0, lead_samples=4)
+    x = phase_samples(12)
+    errors = np.linspace(0.0, 11.0, 12) ** 2
+    memory.update(x, errors)
+    basis = PhaseBasis(10, 2.0, multiply_by_phase=False)
+    shifted = np.append(errors[4:], [errors[-1]] * 4)
+    np.testing.assert_allclose(memory.weights_, basis.fit(x, 0.9 * 0.5 * shifted[:, None]))
+    restored = ILCMemory.from_arrays(memory.to_arrays())
+    assert restored.lead_samples == 4
+    old = memory.to_arrays()
+    del old["lead_samples"]
+    assert ILCMemory.from_arrays(old).lead_samples == 1
+
+
+def test_a_lead_longer_than_the_epoch_takes_the_last_error():
+    memory = ILCMemory(1, n_kernels=3, q=1.0, c=1.0, ridge=0.0, lead_samples=50)
+    x = phase_samples(5)
+    memory.update(x, np.array([1.0, 2.0, 3.0, 4.0, 7.0]))
+    np.testing.assert_allclose(memory.learned(x)[:, 0], 7.0, atol=1e-9)
 
 
 def test_derivative_update_is_eq_23_taken_literally():

@@ -33,7 +33,10 @@ from coupled_dmp.controllers.force_sources import (
 from coupled_dmp.controllers.ilc import ILCMemory
 from coupled_dmp.controllers.systems.coupling_system import CouplingSystem
 from coupled_dmp.controllers.systems.dmp_system import DMPSystem
-from coupled_dmp.controllers.systems.ilc_memory_system import ILCMemorySystem
+from coupled_dmp.controllers.systems.ilc_memory_system import (
+    ILCMemorySystem,
+    second_difference,
+)
 from coupled_dmp.station.kinematics import (
     add_differential_ik,
     check_reachable,
@@ -481,6 +484,52 @@ def test_ilc_memory_system_outputs_f_c_and_learns_as_the_core(update, q_filter_h
     )
     with pytest.raises(ValueError, match="at least 2 recorded samples"):
         ilc.end_epoch(ilc_context)
+
+
+def test_second_difference_is_exact_for_a_parabola_on_uneven_samples():
+    times = np.array([0.0, 0.1, 0.25, 0.3, 0.5, 0.51])
+    positions = np.outer(0.5 * times ** 2, [2.0, -1.0, 0.0]) + [0.1, 0.2, 0.3]
+    acceleration = second_difference(positions, times)
+    np.testing.assert_allclose(acceleration[1:-1], np.tile([2.0, -1.0, 0.0], (4, 1)), atol=1e-9)
+    np.testing.assert_array_equal(acceleration[[0, -1]], 0.0)
+    np.testing.assert_array_equal(second_difference(positions[:2], times[:2]), 0.0)
+
+
+def test_ilc_memory_system_adds_the_tool_inertia_back_on_the_coupled_axes():
+    """A tool accelerating at a known rate: the learned-from error is e + m a on z only."""
+    rate_hz, mass = 100.0, 0.35
+    memory = ILCMemory(3, n_kernels=12, c=0.5)
+    builder = DiagramBuilder()
+    ilc = builder.AddSystem(ILCMemorySystem(memory, rate_hz, mass, np.array([False, True, True])))
+    phase = builder.AddSystem(ConstantVectorSource([0.5]))
+    error = builder.AddSystem(ConstantVectorSource([0.2, -0.1, 1.0]))
+    # The tool's position 1e-4 cos(t) m on every axis: its acceleration is -1e-4 cos(t) m/s^2.
+    clock = builder.AddSystem(Sine(np.full(3, 1e-4), np.full(3, 1.0), np.full(3, np.pi / 2)))
+    builder.Connect(phase.get_output_port(), ilc.GetInputPort("phase"))
+    builder.Connect(error.get_output_port(), ilc.GetInputPort("error"))
+    builder.Connect(clock.get_output_port(0), ilc.GetInputPort("tool_position"))
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    simulator.AdvanceTo(1.0)
+    context = ilc.GetMyMutableContextFromRoot(simulator.get_mutable_context())
+    times, _, errors = ilc.samples(context)
+    expected_a = -1e-4 * np.cos(times)
+    np.testing.assert_allclose(errors[1:-1, 0], 0.2, atol=1e-12)
+    for axis, value in ((1, -0.1), (2, 1.0)):
+        np.testing.assert_allclose(errors[1:-1, axis], value + mass * expected_a[1:-1],
+                                   rtol=0, atol=1e-8)
+    np.testing.assert_allclose(errors[[0, -1]], [[0.2, -0.1, 1.0]] * 2, atol=1e-12)
+    assert ilc.tool_mass_kg == mass
+    assert not ILCMemorySystem(ILCMemory(3), rate_hz).HasInputPort("tool_position")
+
+
+def test_ilc_memory_system_tool_inertia_needs_the_world_axes():
+    with pytest.raises(ValueError, match="needs a memory of the 3 world axes, got one of 1"):
+        ILCMemorySystem(ILCMemory(1), 100.0, 0.35)
+    with pytest.raises(ValueError, match="coupled_axes must be 3 booleans"):
+        ILCMemorySystem(ILCMemory(3), 100.0, 0.35, np.array([1, 0, 1]))
+    with pytest.raises(ValueError, match="tool_mass_kg must be >= 0"):
+        ILCMemorySystem(ILCMemory(3), 100.0, -1.0)
 
 
 def test_epochs_of_dmp_coupling_and_ilc_equal_the_core_loop():

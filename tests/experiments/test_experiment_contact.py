@@ -222,7 +222,7 @@ def test_short_epoch_rms_error_is_that_of_the_measured_force(short_run):
     expected = np.sqrt(np.mean((force[in_phase] - desired) ** 2))
     assert record["contact_rms_force_error_N"] == pytest.approx(expected, rel=1e-9)
     # Unlearned, the feedback alone leaves a large error: measured 7.90 N (contact-box) and
-    # 7.55 N (contact-force), far above contact-force's 0.5 N target.
+    # 7.27 N (contact-force), far above contact-force's 0.5 N target.
     assert record["contact_rms_force_error_N"] > 2.0
 
 
@@ -294,17 +294,39 @@ def test_contact_box_peak_force_falls_every_epoch(short_runs):
 def test_contact_force_rms_error_falls_below_half_a_newton(short_runs):
     out, records = short_runs("contact-force")
     errors = [record["contact_rms_force_error_N"] for record in records]
-    # Measured 7.55, 1.02, 0.371, 0.313 N: falling in every epoch, epoch 4 at 4 % of epoch 1.
+    # Measured 7.27, 1.05, 0.410, 0.375 N: falling in every epoch, epoch 4 at 5 % of epoch 1.
     assert all(later < earlier for earlier, later in pairwise(errors)), errors
     assert errors[-1] <= 0.1 * errors[0], errors
-    # Epoch 4's error is under the paper's 0.5 N (measured 0.313 N) and its mean force close
-    # to F_d = 4 N (measured 4.11 N; epoch 1: 11.3 N).
+    # Epoch 4's error is under the paper's 0.5 N (measured 0.375 N) and its mean force close
+    # to F_d = 4 N (measured 4.05 N; epoch 1: 11.1 N).
     assert errors[-1] < 0.5
     assert records[-1]["contact_mean_force_N"] == pytest.approx(4.0, abs=0.25)
     summary, _ = results.read_results(out)
     ((value, text, met),) = analysis_contact.evaluate(summary).values()
-    # Judged on the true force (measured 0.400 N in epoch 4, the impact's transients included):
+    # Judged on the true force (measured 0.302 N in epoch 4, the impact's transients included):
     # below 0.5 N, but in epoch 4 of the target's 9, so not met.
     assert value == pytest.approx(records[-1]["contact_true_rms_force_error_N"])
     assert value < 0.5 and "epoch 4" in text and "true force" in text
     assert met is False
+
+
+def test_contact_force_learns_from_the_force_on_the_pad_not_its_inertia(short_runs):
+    # contact-force learns from the reading plus the pad's inertia (ilc.compensate_tool_inertia):
+    # recomputed here from the saved arrays, the sensor's reading plus m a (a from the measured
+    # tool positions) is much closer to the plant's true force on the pad than the reading
+    # (measured over the second around the impact in epoch 4: 0.066 against 0.291 N RMS).
+    from coupled_dmp.controllers.systems.ilc_memory_system import second_difference
+
+    out, records = short_runs("contact-force")
+    scenario = load_scenario("contact-force")
+    assert scenario.task.arms["left"].ilc.compensate_tool_inertia
+    with np.load(out / f"epoch_{SHORT_EPOCHS:03d}.npz") as data:
+        times, reading = data["time_s"], data["left.wrist_force_n"][:, 2]
+        true_force = data["left.true_force_n"][:, 2]
+        acceleration = second_difference(data["left.measured_position_m"], times)[:, 2]
+    pad_mass_kg = 0.35  # models/tools/pad.sdf
+    near_impact = np.abs(times - SHORT_CROSSING_S) < 0.5
+    raw = np.sqrt(np.mean((reading - true_force)[near_impact] ** 2))
+    corrected = np.sqrt(np.mean((reading + pad_mass_kg * acceleration
+                                 - true_force)[near_impact] ** 2))
+    assert corrected < 0.5 * raw, (corrected, raw)

@@ -81,7 +81,7 @@ def test_the_tool_pose_and_world_wrench_come_from_the_measured_joints():
     period = 1.0 / scenario.controller_rate_hz
     simulator.AdvanceTo(period)  # the holds have sampled the inputs
     X_WT = station.GetOutputPort("left.tool_pose").Eval(station_context)
-    pose = controller.GetSubsystemByName("tool_pose").get_output_port().Eval(
+    pose = controller.GetSubsystemByName("tool_pose").GetOutputPort("tool_pose").Eval(
         controller.GetSubsystemByName("tool_pose").GetMyContextFromRoot(context))
     np.testing.assert_allclose(pose.GetAsMatrix4(), X_WT.GetAsMatrix4(), atol=1e-12)
     wrench = controller.GetOutputPort("wrench").Eval(controller_context)

@@ -120,6 +120,13 @@ def test_plan_resolves_starts_goals_and_orientation_from_the_initial_pose():
      r"task\.arms\.left\.ilc\.q must be a number in \(0, 1\], got 1\.5"),
     ("contact-short", "task: {arms: {left: {ilc: {q_filter_hz: 100}}}}",
      r"task\.arms\.left\.ilc\.q_filter_hz must be a number in \[0, 100\) Hz .*got 100"),
+    ("contact-short", "task: {arms: {left: {ilc: {lead_samples: 0}}}}",
+     r"task\.arms\.left\.ilc\.lead_samples must be an integer >= 1, got 0"),
+    ("contact-short", "task: {arms: {left: {ilc: {lead_samples: 3, update: derivative}}}}",
+     r"task\.arms\.left\.ilc\.lead_samples must be 1 with .*'derivative'.*got 3"),
+    ("bimanual-spring-short", "task: {arms: {left: {ilc: {compensate_tool_inertia: true}}}}",
+     r"task\.arms\.left\.ilc\.compensate_tool_inertia must be false unless "
+     r"task\.arms\.left\.coupling\.mode is 'environment'.*'virtual_spring'"),
     ("contact-short", "task: {arms: {left: {coupling: {mode: measured_force}}}}",
      r"coupling\.mode must be used by an arm that holds an object"),
     ("contact-short", "task: {arms: {left: {obstacle_avoidance: {enabled: true}}}}",
