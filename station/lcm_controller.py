@@ -179,7 +179,7 @@ class RemoteStation(Diagram):
             builder.Connect(wrench_message, reading.get_input_port())
             wrench = builder.AddNamedSystem(f"{arm_name}.wrench", WorldWrench())
             builder.Connect(reading.get_output_port(), wrench.GetInputPort("wrench_tool"))
-            builder.Connect(pose.get_output_port(), wrench.GetInputPort("tool_pose"))
+            builder.Connect(pose.GetOutputPort("tool_pose"), wrench.GetInputPort("tool_pose"))
             builder.ExportOutput(wrench.GetOutputPort("wrench"), f"{arm_name}.wrench")
             # The "true" force of an LCM run is the sensor's, in world: force_W of the wrench.
             parts = builder.AddNamedSystem(f"{arm_name}.wrench_parts", Demultiplexer([3, 3, 6]))
