@@ -49,6 +49,14 @@ def _one(label: str, key: str, value: str) -> tuple[str, dict]:
 
 RATE = [_one("rate 30 Hz", "controller_rate_hz", "30"),
         _one("rate 1000 Hz", "controller_rate_hz", "1000")]
+#: contact-force's learning is set in controller samples: its lead of 6 samples (30 ms at
+#: 200 Hz) is kept at 30 ms (1 and 30 samples), and its 15 Hz Q filter, at the 15 Hz Nyquist
+#: frequency of a 30 Hz controller, goes to 10 Hz there.
+FORCE_RATE = [
+    ("rate 30 Hz", {"controller_rate_hz": "30", "task.arms.left.ilc.lead_samples": "1",
+                    "task.arms.left.ilc.q_filter_hz": "10"}),
+    ("rate 1000 Hz", {"controller_rate_hz": "1000", "task.arms.left.ilc.lead_samples": "30"}),
+]
 NOISE = [_one(f"noise {sigma} N", "sensor.force_noise_std_n", sigma) for sigma in ("0.5", "1.0")]
 FRICTION = [_one(f"friction {mu}", "boxes.box.friction", mu) for mu in ("0.5", "0.7")]
 BOX_MASS = [_one(f"mass {mass} kg", "boxes.box.mass_kg", mass) for mass in ("0.5", "2.0")]
@@ -63,7 +71,7 @@ CONTACT_STIFFNESS_N_PER_M = 1000.0
 #: Scenario -> its conditions: (label, {dotted key: YAML value}).
 GRID: dict[str, list[tuple[str, dict]]] = {
     "contact-box": _stiffness(CONTACT_MODULUS_PA, CONTACT_STIFFNESS_N_PER_M) + RATE + NOISE,
-    "contact-force": _stiffness(CONTACT_MODULUS_PA, CONTACT_STIFFNESS_N_PER_M) + RATE + NOISE,
+    "contact-force": _stiffness(CONTACT_MODULUS_PA, CONTACT_STIFFNESS_N_PER_M) + FORCE_RATE + NOISE,
     "bimanual-lift": _stiffness(LIFT_MODULUS_PA) + RATE + NOISE + FRICTION + BOX_MASS,
     "bimanual-carry": RATE + NOISE + BAR_MASS + BALL,
     "bimanual-carry-two-obstacles": RATE + NOISE + BAR_MASS + BALL + FOAM,

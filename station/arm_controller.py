@@ -17,7 +17,10 @@ wrist sensor gives:
 Inside, each input is sampled by a ``ZeroOrderHold`` ``hold_offset_s`` after each tick (just before
 the next); the tool pose X_WT is the forward kinematics of the held joints on the arm's controller
 plant, and the world-frame wrench is the reading turned by its rotation. The measured velocities
-are not needed by this controller and are not an input.
+are not needed by this controller and are not an input. An ILC with
+``ilc.compensate_tool_inertia`` also records the tool position of that forward kinematics, from
+which it takes the tool's acceleration between epochs
+(``coupled_dmp.controllers.systems.ilc_memory_system``).
 
 Outputs: ``position`` (7; rad), the IK's joint command, a new value every controller period (the
 joint driver's ``position`` input, through the command path's smoothing in simulation:
@@ -212,7 +215,8 @@ class ArmController(Diagram):
         if coupling.HasInputPort("wrench"):
             builder.Connect(self.world_wrench, coupling.GetInputPort("wrench"))
         if coupling.HasInputPort("tool_pose"):
-            builder.Connect(self.tool_pose.GetOutputPort("tool_pose"), coupling.GetInputPort("tool_pose"))
+            builder.Connect(self.tool_pose.GetOutputPort("tool_pose"),
+                            coupling.GetInputPort("tool_pose"))
         if coupling.HasInputPort("other_tool_pose"):
             if other_plan is None:
                 raise ValueError(f"task.arms.{self.plan.name}.coupling: the virtual spring needs "
