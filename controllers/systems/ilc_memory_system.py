@@ -202,9 +202,13 @@ class ILCMemorySystem(Diagram):
 def second_difference(positions: np.ndarray, times: np.ndarray) -> np.ndarray:
     """Acceleration (m/s^2), shape (n, 3), of ``positions`` (n, 3) sampled at ``times`` (s,
     increasing, possibly unevenly spaced) by the three-point central difference; zero at the
-    first and last samples (and everywhere for fewer than 3 samples)."""
+    first and last samples (and everywhere for fewer than 3 samples). Raises ``ValueError`` when
+    the times are not strictly increasing."""
     positions = np.asarray(positions, dtype=float)
     times = np.asarray(times, dtype=float)
+    if times.size > 1 and not np.all(np.diff(times) > 0.0):
+        raise ValueError(f"times must be strictly increasing, got a step of "
+                         f"{float(np.diff(times).min())!r} s")
     acceleration = np.zeros_like(positions)
     if times.size < 3:
         return acceleration

@@ -493,6 +493,8 @@ def test_second_difference_is_exact_for_a_parabola_on_uneven_samples():
     np.testing.assert_allclose(acceleration[1:-1], np.tile([2.0, -1.0, 0.0], (4, 1)), atol=1e-9)
     np.testing.assert_array_equal(acceleration[[0, -1]], 0.0)
     np.testing.assert_array_equal(second_difference(positions[:2], times[:2]), 0.0)
+    with pytest.raises(ValueError, match="times must be strictly increasing, got a step of 0.0"):
+        second_difference(positions[:3], np.array([0.0, 0.1, 0.1]))
 
 
 def test_ilc_memory_system_adds_the_tool_inertia_back_on_the_coupled_axes():
