@@ -198,8 +198,10 @@ def epoch_metrics(scenario: Scenario, arrays: dict[str, np.ndarray]) -> dict[str
     - ``contact_true_peak_force_N``, ``contact_true_mean_force_N``,
       ``contact_true_rms_force_error_N``: the peak over the epoch, and the mean and the RMS error
       (against the same F_d) over the contact phase, of the physical force on the tool
-      (``<arm>.true_force_n``, from the plant: no sensor noise, bias or tool inertia); None when
-      the arrays hold no true force (result folders written before it was logged).
+      (``<arm>.true_force_n``, from the plant: no sensor noise, bias or tool inertia), and
+      ``contact_true_onset_s``, its first sample above ``ONSET_FORCE_N`` (the sensor's onset can
+      come earlier: it reads the tool's inertia as force); None when the arrays hold no true
+      force (result folders written before it was logged).
     """
     arm, axis = contact_arm(scenario)
     times = np.asarray(arrays["time_s"], dtype=float)
@@ -223,15 +225,18 @@ def epoch_metrics(scenario: Scenario, arrays: dict[str, np.ndarray]) -> dict[str
     true_key = f"{arm}.true_force_n"
     true_figures: dict[str, float | None] = dict.fromkeys(
         ("contact_true_peak_force_N", "contact_true_mean_force_N",
-         "contact_true_rms_force_error_N"))
+         "contact_true_rms_force_error_N", "contact_true_onset_s"))
     if true_key in arrays and force.size:
         true_force = np.asarray(arrays[true_key], dtype=float)[:, axis]
         true_error = true_force - (force - error)
+        true_touching = np.flatnonzero(true_force > ONSET_FORCE_N)
         true_figures = {
             "contact_true_peak_force_N": float(np.abs(true_force).max()),
             "contact_true_mean_force_N": mean(true_force[in_phase]),
             "contact_true_rms_force_error_N": (float(np.sqrt(np.mean(true_error[in_phase] ** 2)))
                                                if in_phase.any() else None),
+            "contact_true_onset_s": (float(times[true_touching[0]]) if true_touching.size
+                                     else None),
         }
 
     return {
@@ -423,6 +428,10 @@ def draw_figures(out_dir: Path, summary: dict[str, Any],
     bottom_axes.plot(numbers, [np.nan if o is None else o for o in onsets], "o-",
                      color=EPOCH_COLOUR,
                      label=f"contact onset (first F > {ONSET_FORCE_N:g} N)")
+    true_onsets = [record.get("contact_true_onset_s") for record in records]
+    if any(value is not None for value in true_onsets):
+        bottom_axes.plot(numbers, [np.nan if o is None else o for o in true_onsets], "o--",
+                         color=EPOCH_COLOUR, alpha=0.6, label="the same, true force (plant)")
     bottom_axes.axhline(phase_start, color="0.5", ls="--", lw=1.0,
                         label="the uncoupled motion reaches the box top"
                         if not with_force else "desired force switched on")

@@ -107,7 +107,20 @@ def test_epoch_metrics_of_synthetic_arrays():
     assert metrics["contact_final_force_N"] == 2.0
     assert metrics["contact_box_top_m"] == pytest.approx(TOP_Z_M)
     assert metrics["contact_penetration_m"] == pytest.approx(0.002, abs=1e-9)
+    assert metrics["contact_true_onset_s"] is None  # no true force in these arrays
     json.dumps(metrics, allow_nan=False)  # JSON-able, as the summary needs
+
+
+def test_true_onset_is_where_the_plants_force_appears_not_the_sensors():
+    # The sensor reads the tool's inertia as force before the touch; the true onset ignores it.
+    arrays = _synthetic_epoch()
+    times = arrays["time_s"]
+    true_force = arrays["left.wrist_force_n"].copy()
+    arrays["left.wrist_force_n"][(times >= 9.9) & (times < 10.0), 2] = 0.3  # inertia read
+    arrays["left.true_force_n"] = true_force
+    metrics = analysis_contact.epoch_metrics(load_scenario("contact-box"), arrays)
+    assert metrics["contact_onset_s"] == pytest.approx(9.9)
+    assert metrics["contact_true_onset_s"] == pytest.approx(10.0)
 
 
 def test_epoch_metrics_with_a_desired_force_take_the_contact_phase_from_the_schedule():
