@@ -24,8 +24,9 @@ the system also records the tool's position (input ``tool_position``, m, world) 
 ``end_epoch`` learns from ``e + m a`` on the coupled axes, ``a`` the central second difference of
 those positions (zero at the epoch's first and last samples). Without it the learning answers the
 sensor's view of the tool's own accelerations: on ``contact-force`` the learned term's sharp
-shaping of the impact moved the 0.35 kg pad at up to 2.4 m/s^2 in free air, read as 0.8 N of
-force, which the learning then fought (``README.md``, the contact-force section).
+shaping of the impact moved the 0.35 kg pad at up to 1.0-1.3 m/s^2 in the 0.1 s before it
+touched the box, read as 0.35-0.45 N of force, which the learning then fought (``README.md``,
+the contact-force section).
 """
 
 from __future__ import annotations
