@@ -546,9 +546,9 @@ def _check_lcm_url(url: str) -> None:
 
 
 def _lcm_url(arguments: argparse.Namespace, scenario: Any) -> str:
-    """``--lcm-url`` if given (checked), else the URL of the bus the scenario's drivers name."""
+    """``--lcm-url`` if given (its callers check it with :func:`_check_lcm_url` before loading
+    the scenario), else the URL of the bus the scenario's drivers name."""
     if arguments.lcm_url is not None:
-        _check_lcm_url(arguments.lcm_url)
         return arguments.lcm_url
     from coupled_dmp.station.drivers import scenario_lcm_url
 

@@ -343,7 +343,6 @@ class _Loop:
     diagram: Diagram
     remote: RemoteStation
     arms: dict[str, ArmLoop]
-    samples: StationSamples
 
 
 def _build(scenario: Scenario, plans: dict[str, ArmPlan], lcm: DrakeLcm) -> _Loop:
@@ -356,7 +355,7 @@ def _build(scenario: Scenario, plans: dict[str, ArmPlan], lcm: DrakeLcm) -> _Loo
                                other_arm(plans, name), 1, period, HOLD_PHASE * period)
             for name, plan in plans.items()}
     diagram = builder.Build()
-    return _Loop(diagram, remote, arms, samples)
+    return _Loop(diagram, remote, arms)
 
 
 def _start_epoch(loop: _Loop, context: Context, link: _Link) -> None:
