@@ -22,7 +22,7 @@ from pathlib import Path
 from coupled_dmp.experiments import registry
 from coupled_dmp.experiments.registry import analysis_for, draw_figures
 from coupled_dmp.experiments.targets import EPOCHS as EXPERIMENTS
-from coupled_dmp.station.results import SUMMARY_FILE
+from coupled_dmp.station.runs.results import SUMMARY_FILE
 from coupled_dmp.station.scenario import load_scenario
 
 

@@ -24,7 +24,7 @@ from pathlib import Path
 
 from coupled_dmp.experiments.registry import run_experiment
 from coupled_dmp.experiments.targets import STAY_FIRST, long_learning_figure, stays_learned
-from coupled_dmp.station.results import read_summary
+from coupled_dmp.station.runs.results import read_summary
 from coupled_dmp.station.scenario import load_scenario, scenario_names
 
 

@@ -45,9 +45,9 @@ from pydrake.trajectories import PiecewisePolynomial
 from threadpoolctl import threadpool_limits
 
 from coupled_dmp.controllers.wrench import FORCE_W
-from coupled_dmp.station.control_loop import build_diagram
+from coupled_dmp.station.loop.control_loop import build_diagram
 from coupled_dmp.station.scenario import Scenario, apply_overrides, load_scenario
-from coupled_dmp.station.station import make_station_parts, set_initial_state
+from coupled_dmp.station.world.station import make_station_parts, set_initial_state
 
 #: Scene -> (scenario name, overrides applied to it).
 SCENES: dict[str, tuple[str, str | None]] = {

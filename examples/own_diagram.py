@@ -41,9 +41,9 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import Context, DiagramBuilder, EventStatus, LeafSystem
 
 from coupled_dmp.controllers.wrench import FORCE_W, WRENCH_SIZE
-from coupled_dmp.station.control_loop import add_control_loop
+from coupled_dmp.station.loop.control_loop import add_control_loop
 from coupled_dmp.station.scenario import load_scenario
-from coupled_dmp.station.station import contact_force_on_body
+from coupled_dmp.station.world.station import contact_force_on_body
 
 ARM = "left"
 #: contact-short with contact-box's soft box and a shorter motion: 1.5 s down, 0.3 s to settle.

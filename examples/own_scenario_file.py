@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from coupled_dmp.experiments.registry import run_experiment
-from coupled_dmp.station.results import read_results
+from coupled_dmp.station.runs.results import read_results
 from coupled_dmp.station.scenario import load_scenario
 
 #: The scenario file shipped beside this script.

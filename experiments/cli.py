@@ -12,7 +12,7 @@ Subcommands (each registered by an ``_add_<name>`` function that sets ``handler`
   N epochs with the epoch harness and the scenario's analysis, saving every epoch into DIR;
   with ``--meshcat`` a live view on localhost (its URL is printed) and offline HTML replays;
   with ``--lcm-url URL`` (or ``--lcm``: the bus the scenario's ``model_drivers`` name in its
-  ``lcm_buses``) against a robot over LCM (``coupled_dmp.station.lcm_controller``).
+  ``lcm_buses``) against a robot over LCM (``coupled_dmp.station.lcm.controller``).
 - ``sweep SCENARIO --set KEY=V1,V2,... [--set ...] --epochs N --out DIR [--workers K]
   [--scheduler ADDRESS] [--resume]``: the scenario at every point of the product of the axes.
 - ``list [--scenario-file F] [--json]``: the named scenarios.
@@ -20,7 +20,7 @@ Subcommands (each registered by an ``_add_<name>`` function that sets ``handler`
 - ``demo [--out DIR] [--epochs N] ...``: the bimanual carry with Meshcat and its figure.
 - ``sim-hardware SCENARIO [--lcm-url URL] [--duration S] [--realtime-rate R] [--meshcat]``: the
   scenario's station as a robot behind the iiwa driver's LCM interface
-  (``coupled_dmp.station.lcm_station``), paced at real time, on ``--lcm-url`` or the scenario's
+  (``coupled_dmp.station.lcm.robot``), paced at real time, on ``--lcm-url`` or the scenario's
   drivers' bus.
 
 ``figures`` and ``stability`` do not import Drake; the numpy core (and, for ``run`` and ``list``,
@@ -308,8 +308,8 @@ def _run_task(arguments: argparse.Namespace, name: str, scenario: Any, meshcat: 
     from pathlib import Path
 
     from coupled_dmp.experiments.registry import analysis_for
-    from coupled_dmp.station.harness import ExistingResultsError, headline, run_epochs
-    from coupled_dmp.station.results import FolderInUseError
+    from coupled_dmp.station.runs.harness import ExistingResultsError, headline, run_epochs
+    from coupled_dmp.station.runs.results import FolderInUseError
 
     if arguments.epochs < 1:
         raise ValueError(f"--epochs must be at least 1, got {arguments.epochs}")
@@ -337,7 +337,7 @@ def _run_task(arguments: argparse.Namespace, name: str, scenario: Any, meshcat: 
 
 
 def _start_meshcat(arguments: argparse.Namespace) -> Any:
-    from coupled_dmp.station.visualization import start_meshcat
+    from coupled_dmp.station.world.visualization import start_meshcat
 
     meshcat = start_meshcat(arguments.port)
     print(f"Meshcat: {meshcat.web_url()}", flush=True)
@@ -368,7 +368,7 @@ def _run_over_lcm(arguments: argparse.Namespace) -> int:
         raise ValueError(f"--epochs must be at least 1, got {arguments.epochs}")
     scenario = _load_scenario(arguments, arguments.scenario)
     lcm_url = _lcm_url(arguments, scenario)
-    from coupled_dmp.station.lcm_controller import run_lcm_epochs
+    from coupled_dmp.station.lcm.controller import run_lcm_epochs
 
     records = run_lcm_epochs(scenario, arguments.epochs, arguments.out, lcm_url,
                              scenario_name=arguments.scenario, quiet=arguments.quiet)
@@ -419,7 +419,7 @@ def _add_sweep(subparsers: argparse._SubParsersAction) -> None:
 
 def _run_sweep(arguments: argparse.Namespace) -> int:
     from coupled_dmp.experiments import sweep
-    from coupled_dmp.station.results import FolderInUseError
+    from coupled_dmp.station.runs.results import FolderInUseError
 
     axes = [sweep.parse_axis(text) for text in arguments.axes]
     _load_scenario(arguments, arguments.scenario)  # the base scenario, errors in our words
@@ -550,7 +550,7 @@ def _lcm_url(arguments: argparse.Namespace, scenario: Any) -> str:
     the scenario), else the URL of the bus the scenario's drivers name."""
     if arguments.lcm_url is not None:
         return arguments.lcm_url
-    from coupled_dmp.station.drivers import scenario_lcm_url
+    from coupled_dmp.station.scenario.drivers import scenario_lcm_url
 
     return scenario_lcm_url(scenario)
 
@@ -597,7 +597,7 @@ def _run_sim_hardware(arguments: argparse.Namespace) -> int:
     if not scenario.arms:
         raise ValueError(f"scenario {arguments.scenario!r} has no arms to drive")
     lcm_url = _lcm_url(arguments, scenario)
-    from coupled_dmp.station.lcm_station import RESET_CHANNEL, arm_channels, run_sim_hardware
+    from coupled_dmp.station.lcm.robot import RESET_CHANNEL, arm_channels, run_sim_hardware
 
     meshcat = _start_meshcat(arguments) if arguments.meshcat else None
     for arm_name in scenario.arms:

@@ -48,7 +48,7 @@ from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from coupled_dmp.experiments.plotting import FINAL_COLOUR, save_figure
 from coupled_dmp.experiments.targets import EPOCHS
-from coupled_dmp.station.results import saved_scenario
+from coupled_dmp.station.runs.results import saved_scenario
 from coupled_dmp.station.scenario import ARM_NAMES
 
 #: The scenario this analysis was written for.
@@ -236,7 +236,7 @@ def original_paths(summary: dict[str, Any], times: np.ndarray) -> dict[str, np.n
     """Each arm's uncoupled DMP path (m, world), shape (len(times), 3), at ``times`` (s): the
     saved DMP fitted again to its demonstration (``coupled_dmp.station.task.fit_motion_dmp``) and
     rolled out without coupling, held at its last value after the rollout's end."""
-    from coupled_dmp.station.task import fit_motion_dmp
+    from coupled_dmp.station.loop.task import fit_motion_dmp
 
     scenario = saved_scenario(summary)
     paths = {}
@@ -343,7 +343,7 @@ class _ArmKinematics:
     """Forward kinematics of the arms (controller plants rebuilt from the saved scenario)."""
 
     def __init__(self, scenario: Any):
-        from coupled_dmp.station.station import make_controller_plant, tool_model_name
+        from coupled_dmp.station.world.station import make_controller_plant, tool_model_name
 
         self._plants = {}
         for arm in ARM_NAMES:
@@ -378,7 +378,7 @@ def _cuboid_faces(centre: np.ndarray, rotation: np.ndarray, size: np.ndarray) ->
 def _uncoupled_goal_joints(kinematics: _ArmKinematics, scenario: Any, summary: dict[str, Any],
                            epochs: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray | None]:
     """Joint positions putting each tool at its original goal (IK); None where IK fails."""
-    from coupled_dmp.station.kinematics import solve_arm_ik
+    from coupled_dmp.station.world.kinematics import solve_arm_ik
 
     joints: dict[str, np.ndarray | None] = {}
     for arm in ARM_NAMES:

@@ -50,7 +50,7 @@ def run_experiment(scenario: Any, epochs: int, out_dir: str | os.PathLike[str],
                    **options: Any) -> list[dict[str, Any]]:
     """``coupled_dmp.station.harness.run_epochs`` with the scenario's own analysis (its name
     checked before anything is built); ``options`` are ``run_epochs``'s keyword arguments."""
-    from coupled_dmp.station.harness import run_epochs
+    from coupled_dmp.station.runs.harness import run_epochs
 
     return run_epochs(scenario, epochs, out_dir, analysis=analysis_for(scenario), **options)
 
@@ -61,7 +61,7 @@ def draw_figures(out_dir: str | os.PathLike[str]) -> list[Path]:
     Raises ``FileNotFoundError`` for a folder without results and ``ValueError`` when the saved
     scenario names no analysis.
     """
-    from coupled_dmp.station.results import SUMMARY_FILE, read_results
+    from coupled_dmp.station.runs.results import SUMMARY_FILE, read_results
 
     summary, epochs = read_results(out_dir)
     name = (summary.get("scenario", {}).get("task", {}) or {}).get("analysis", "")

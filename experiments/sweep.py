@@ -144,8 +144,8 @@ def load_point_scenario(task: PointTask) -> Any:
 def run_point(task: PointTask) -> dict[str, Any]:
     """Run one point (continuing its folder if part of it is there) and return its row."""
     from coupled_dmp.experiments.registry import analysis_for
-    from coupled_dmp.station.harness import BlowUpError, run_epochs
-    from coupled_dmp.station.results import SUMMARY_FILE, read_summary
+    from coupled_dmp.station.runs.harness import BlowUpError, run_epochs
+    from coupled_dmp.station.runs.results import SUMMARY_FILE, read_summary
 
     scenario = load_point_scenario(task)
     analysis = analysis_for(scenario)
@@ -201,7 +201,7 @@ def _spec(scenario_name: str, scenario_file: str | None, base_text: str | None,
 
 
 def _write_tables(out: Path, spec: dict[str, Any], rows: list[dict[str, Any]]) -> None:
-    from coupled_dmp.station.results import save_json, write_text
+    from coupled_dmp.station.runs.results import save_json, write_text
 
     rows = sorted(rows, key=lambda row: row["point"])
     save_json(out / SWEEP_JSON, spec | {"rows": rows})
@@ -229,7 +229,7 @@ def _previous_rows(out: Path, spec: dict[str, Any], resume: bool) -> list[dict[s
     if not resume:
         raise ValueError(f"--out {str(out)!r} already holds a sweep ({SWEEP_JSON}): pass --resume "
                          "to continue it, or choose another --out; nothing was overwritten")
-    from coupled_dmp.station.results import read_json
+    from coupled_dmp.station.runs.results import read_json
 
     saved = read_json(path)
     differing = [key for key in spec if saved.get(key) != spec[key]]
@@ -297,7 +297,7 @@ def run_sweep(
                        str(out.resolve() / point_folder(index)))
              for index, point in enumerate(points, start=1)]
     from coupled_dmp.experiments.registry import analysis_for
-    from coupled_dmp.station.results import RunLock
+    from coupled_dmp.station.runs.results import RunLock
 
     for task in tasks:  # every point's scenario and analysis, checked before anything runs
         analysis_for(load_point_scenario(task))

@@ -16,23 +16,23 @@ import coupled_dmp
 REPOSITORY = Path(__file__).resolve().parents[1]
 PACKAGE_ROOT = Path(coupled_dmp.__file__).resolve().parent
 
-#: Layers from the bottom up; a module may import its own layer and those below it.
-LAYERS = ("models", "core", "systems", "world", "loop", "experiments")
-#: The loop's modules inside ``station/`` (the LCM path included: it wraps the loop); the rest
-#: of ``station/`` is the world.
-LOOP_MODULES = ("task", "arm_controller", "control_loop", "harness", "results", "lcm_station",
-                "lcm_controller")
+#: Layers from the bottom up; a module may import its own layer and those below it. Inside
+#: ``station/`` the layers are its sub-packages, read from the folders.
+LAYERS = ("models", "core", "systems", "scenario", "world", "loop", "runs", "lcm", "experiments")
+STATION_LAYERS = LAYERS[LAYERS.index("scenario"):LAYERS.index("experiments")]
 
 
 def _layer(module: str) -> str:
-    """The layer of ``coupled_dmp.<...>`` module ``module``."""
+    """The layer of ``coupled_dmp.<...>`` module ``module``: its folder."""
     parts = module.split(".")[1:]
     if not parts:
         return "models"  # the top-level package holds only its version
     if parts[0] == "controllers":
         return "systems" if parts[1:2] == ["systems"] else "core"
     if parts[0] == "station":
-        return "loop" if parts[1:2] and parts[1] in LOOP_MODULES else "world"
+        if len(parts) == 1:
+            return "scenario"  # station/__init__.py, a docstring only
+        return parts[1]
     return parts[0]
 
 
@@ -70,8 +70,41 @@ def test_no_module_imports_a_layer_above_its_own():
             if LAYERS.index(_layer(imported)) > own:
                 upward.append(f"{name} ({_layer(name)}) imports {imported} ({_layer(imported)})")
     assert not upward, "\n".join(upward)
-    # The check sees the layers: each one has modules.
+    # The check sees the layers: each one has modules, and every module is in one of them (a
+    # module straight in station/, outside its sub-packages, is in none).
     assert {_layer(name) for name in modules} == set(LAYERS)
+
+
+def test_station_is_only_its_layer_folders():
+    station = REPOSITORY / "station"
+    modules = sorted(path.name for path in station.glob("*.py"))
+    assert modules == ["__init__.py"], modules
+    folders = sorted(path.name for path in station.iterdir()
+                     if path.is_dir() and (path / "__init__.py").exists())
+    assert tuple(sorted(STATION_LAYERS)) == tuple(folders)
+
+
+def test_the_package_has_no_import_circle():
+    modules = _package_modules()
+    graph = {name: {imported for imported in _imports(path)
+                    if imported in modules and imported != name}
+             for name, path in modules.items()}
+    circles = []
+    state: dict[str, str] = {}
+
+    def visit(name: str, trail: list[str]) -> None:
+        state[name] = "open"
+        for imported in sorted(graph[name]):
+            if state.get(imported) == "open":
+                circles.append(" -> ".join([*trail[trail.index(imported):], imported]))
+            elif imported not in state:
+                visit(imported, [*trail, imported])
+        state[name] = "done"
+
+    for name in sorted(graph):
+        if name not in state:
+            visit(name, [name])
+    assert not circles, "\n".join(circles)
 
 
 def test_the_layer_check_would_see_an_upward_import(tmp_path):
@@ -79,7 +112,7 @@ def test_the_layer_check_would_see_an_upward_import(tmp_path):
     source.write_text("def f():\n    from coupled_dmp.experiments.registry import ANALYSES\n")
     assert "coupled_dmp.experiments.registry" in _imports(source)
     assert LAYERS.index(_layer("coupled_dmp.experiments.registry")) > LAYERS.index(
-        _layer("coupled_dmp.station.station"))
+        _layer("coupled_dmp.station.world.station"))
 
 
 def test_nothing_in_the_package_is_a_script():
@@ -104,7 +137,7 @@ def test_the_wheel_holds_only_coupled_dmp(tmp_path):
     tops = {name.split("/")[0] for name in names}
     assert tops == {"coupled_dmp", f"coupled_dmp-{coupled_dmp.__version__}.dist-info"}
     for packaged in ("coupled_dmp/models/iiwa14.sdf", "coupled_dmp/models/package.xml",
-                     "coupled_dmp/station/scenarios.yaml",
+                     "coupled_dmp/station/scenario/scenarios.yaml",
                      "coupled_dmp/controllers/systems/dmp_system.py",
                      "coupled_dmp/experiments/cli.py"):
         assert packaged in names
@@ -127,7 +160,7 @@ def test_a_users_own_models_and_controllers_do_not_shadow_ours(tmp_path):
         "sys.path.insert(0, '.')\n"
         "import models\n"
         "from coupled_dmp.station.scenario import load_scenario\n"
-        "from coupled_dmp.station.station import make_station\n"
+        "from coupled_dmp.station.world.station import make_station\n"
         "station = make_station(load_scenario('press-box'))\n"
         "print(station.get_name(), models.PACKAGE_NAME)\n"
     )

@@ -15,10 +15,10 @@ import sys
 
 import numpy as np
 
-from coupled_dmp.station.drivers import driver_gains
-from coupled_dmp.station.force_loop import arm_axis
+from coupled_dmp.station.scenario.drivers import driver_gains
+from coupled_dmp.station.loop.force_loop import arm_axis
 from coupled_dmp.station.scenario import load_scenario
-from coupled_dmp.station.station import make_controller_plant, tool_model_name
+from coupled_dmp.station.world.station import make_controller_plant, tool_model_name
 
 
 def tool_stiffness(scenario_name: str) -> dict[str, np.ndarray]:

@@ -11,7 +11,7 @@ Run: ``python tools/contact_ripple_probe.py [--gains]`` (after ``pip install -e 
    ratio near its stiffness, with a phase near 180 deg (up against down) that the damper turns
    towards 90 deg as f grows (b = 0.04 s k); a Coulomb relay gives a force amplitude that does
    not depend on the travel's, 90 deg away from it.
-2. The linear model of the loop with the arm in it (``coupled_dmp.station.force_loop``), with
+2. The linear model of the loop with the arm in it (``coupled_dmp.station.loop.force_loop``), with
    and without 0.3 N of Coulomb friction along the press, at 100, 200 and 1000 Hz: the
    ripple's standard deviation and frequency once it has settled.
 3. The whole loop: one epoch of ``contact-force`` (no learning yet) with the box's friction at 0.9
@@ -34,14 +34,14 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import VectorLogSink
 
-from coupled_dmp.station.control_loop import build_diagram
-from coupled_dmp.station.drivers import driver_gains
-from coupled_dmp.station.force_loop import ContactRippleWarning, arm_axis, ripple
-from coupled_dmp.station.harness import run_epochs
-from coupled_dmp.station.kinematics import solve_tool_ik
+from coupled_dmp.station.loop.control_loop import build_diagram
+from coupled_dmp.station.scenario.drivers import driver_gains
+from coupled_dmp.station.loop.force_loop import ContactRippleWarning, arm_axis, ripple
+from coupled_dmp.station.runs.harness import run_epochs
+from coupled_dmp.station.world.kinematics import solve_tool_ik
 from coupled_dmp.station.scenario import apply_overrides, load_scenario
-from coupled_dmp.station.station import make_station, set_initial_state
-from coupled_dmp.station.task import force_loop, plan_task
+from coupled_dmp.station.world.station import make_station, set_initial_state
+from coupled_dmp.station.loop.task import force_loop, plan_task
 
 SCENARIO = "contact-force"
 #: Depth of the pad below the box's top face (m): about 4 N on the 1.0e3 N/m box.

@@ -24,7 +24,7 @@ from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 
 from coupled_dmp import models
-from coupled_dmp.models.coverage import distance_outside, distance_outside_union
+from mesh_coverage import distance_outside, distance_outside_union
 
 REFERENCE = models.MODELS_DIR.parent / "tests" / "data" / "drake_iiwa14_reference.npz"
 QUANTILE = 0.997

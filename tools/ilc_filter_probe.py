@@ -17,7 +17,7 @@ import tempfile
 
 from coupled_dmp.experiments.registry import run_experiment
 from coupled_dmp.experiments.targets import long_learning_figure, stays_learned
-from coupled_dmp.station.results import read_summary
+from coupled_dmp.station.runs.results import read_summary
 from coupled_dmp.station.scenario import load_scenario
 
 

@@ -23,9 +23,9 @@ import numpy as np
 
 from coupled_dmp.experiments.lift import tilt_deg
 from coupled_dmp.experiments.registry import run_experiment
-from coupled_dmp.station.results import read_results
+from coupled_dmp.station.runs.results import read_results
 from coupled_dmp.station.scenario import apply_overrides, load_scenario
-from coupled_dmp.station.station import make_controller_plant, tool_model_name
+from coupled_dmp.station.world.station import make_controller_plant, tool_model_name
 
 SHORT = ("{task: {settle_time_s: 0.5, arms: {"
          "left: {motion: {via_time_s: 0.8, duration_s: 2.4}}, "

@@ -2,14 +2,14 @@
 
 Run: ``python tools/measure_box_stiffness.py`` (after ``pip install -e .``); the numbers are the
 ones in ``docs/station_layout.md``. The measurement itself is
-``coupled_dmp.station.box_press``.
+``box_press``.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from coupled_dmp.station.box_press import fit_stiffness, press_box
+from box_press import fit_stiffness, press_box
 from coupled_dmp.station.scenario import load_scenario
 
 

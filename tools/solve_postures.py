@@ -16,7 +16,7 @@ import argparse
 import numpy as np
 from pydrake.math import RigidTransform
 
-from coupled_dmp.station.kinematics import (
+from coupled_dmp.station.world.kinematics import (
     R_WT_DOWN,
     R_WT_facing,
     manipulability,

@@ -42,7 +42,7 @@ class DMPSystem(LeafSystem):
     - ``phase`` (1): the phase x (unitless, 1 at the start, decaying to 0).
     - ``pose`` (abstract ``RigidTransform``, X_WT): ``position`` with the fixed tool orientation
       ``R_WT`` given at construction; only declared when ``orientation`` is given. For
-      differential IK (``coupled_dmp.station.kinematics``) and for the virtual spring of
+      differential IK (``coupled_dmp.station.world.kinematics``) and for the virtual spring of
       ``CouplingSystem``.
 
     State: four discrete groups, ``position`` y (3, m), ``scaled_velocity`` z = tau ydot (3, m),

@@ -37,7 +37,7 @@ from coupled_dmp.controllers.systems.ilc_memory_system import (
     ILCMemorySystem,
     second_difference,
 )
-from coupled_dmp.station.kinematics import (
+from coupled_dmp.station.world.kinematics import (
     add_differential_ik,
     check_reachable,
     require_reachable,

@@ -11,7 +11,7 @@ import pytest
 from coupled_dmp.experiments import lift as analysis_lift
 from coupled_dmp.experiments.cli import main
 from coupled_dmp.experiments.registry import run_experiment
-from coupled_dmp.station.results import read_results, read_summary
+from coupled_dmp.station.runs.results import read_results, read_summary
 from coupled_dmp.station.scenario import load_scenario
 
 # bimanual-lift shortened: the same 2 cm grasp in 0.8 s, then a 1.6 s lift to goals 3 / 4 cm

@@ -9,7 +9,7 @@ import pytest
 
 from coupled_dmp.experiments import registry
 from coupled_dmp.experiments.cli import main
-from coupled_dmp.station import results
+from coupled_dmp.station.runs import results
 from coupled_dmp.station.scenario import load_scenario
 
 

@@ -11,7 +11,7 @@ import pytest
 
 from coupled_dmp.experiments import sweep
 from coupled_dmp.experiments.cli import main
-from coupled_dmp.station import results
+from coupled_dmp.station.runs import results
 
 SCENARIO = "contact-short"
 #: A 2 s motion into the box: each point's epoch takes about a second (in 1.5 s the arm meets the

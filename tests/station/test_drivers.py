@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from pydrake.manipulation import IiwaDriver, SimIiwaDriver
 
-from coupled_dmp.station.drivers import (
+from coupled_dmp.station.scenario.drivers import (
     DRAKE_DEFAULT_LCM_URL,
     DRIVER_DEFAULT_KP,
     IIWA14_TORQUE_LIMITS_NM,
@@ -13,7 +13,7 @@ from coupled_dmp.station.drivers import (
     scenario_lcm_url,
 )
 from coupled_dmp.station.scenario import load_scenario
-from coupled_dmp.station.station import (
+from coupled_dmp.station.world.station import (
     DRIVER_OUTPUTS,
     make_controller_plant,
     make_station,

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from coupled_dmp.experiments.cli import main
-from coupled_dmp.station import results
-from coupled_dmp.station.harness import run_epochs
+from coupled_dmp.station.runs import results
+from coupled_dmp.station.runs.harness import run_epochs
 from coupled_dmp.station.scenario import load_scenario
 
 SPRING = "bimanual-spring-short"
@@ -25,7 +25,7 @@ CONTACT = "contact-short"
 #: when the test kills it). argv: PAUSE_EPOCH PAUSE_AT_S FLAG RELEASE, then the command line.
 PAUSED_RUN = """
 import pathlib, sys, time
-from coupled_dmp.station import harness
+from coupled_dmp.station.runs import harness
 from coupled_dmp.experiments.cli import main
 
 pause_epoch, pause_at = int(sys.argv[1]), float(sys.argv[2])

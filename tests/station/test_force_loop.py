@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from coupled_dmp.station.force_loop import (
+from coupled_dmp.station.loop.force_loop import (
     ContactRippleWarning,
     ForceLoop,
     check_arm_gains,
@@ -24,7 +24,7 @@ from coupled_dmp.station.force_loop import (
     ripple,
 )
 from coupled_dmp.station.scenario import apply_overrides, load_scenario
-from coupled_dmp.station.task import force_loop, plan_task
+from coupled_dmp.station.loop.task import force_loop, plan_task
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 
 from coupled_dmp.experiments.cli import main
-from coupled_dmp.station import harness
-from coupled_dmp.station.harness import BlowUpError, run_epochs
-from coupled_dmp.station.results import load_memories, read_summary
+from coupled_dmp.station.runs import harness
+from coupled_dmp.station.runs.harness import BlowUpError, run_epochs
+from coupled_dmp.station.runs.results import load_memories, read_summary
 from coupled_dmp.station.scenario import apply_overrides, load_scenario
-from coupled_dmp.station.task import fit_motion_dmp, plan_task
+from coupled_dmp.station.loop.task import fit_motion_dmp, plan_task
 
 SPRING = "bimanual-spring-short"
 #: contact-short at 30 Hz, with a c the gain checks accept there (c < 0.0038 m/N).
@@ -245,7 +245,7 @@ def test_cli_run_errors_exit_with_status_two(tmp_path, capsys, arguments, messag
 
 
 def test_with_meshcat_each_epoch_gets_an_offline_replay(tmp_path):
-    from coupled_dmp.station.visualization import remote_script_sources, start_meshcat
+    from coupled_dmp.station.world.visualization import remote_script_sources, start_meshcat
 
     meshcat = start_meshcat(port=0)
     scenario = load_scenario("contact-short", overrides_text=CONTACT_SHORT_30_HZ)

@@ -16,9 +16,9 @@ import pytest
 from drake import lcmt_iiwa_status
 from pydrake.lcm import DrakeLcm
 
-from coupled_dmp.station.harness import run_epochs
-from coupled_dmp.station.lcm_controller import LinkLostError, run_lcm_epochs
-from coupled_dmp.station.lcm_station import arm_channels
+from coupled_dmp.station.runs.harness import run_epochs
+from coupled_dmp.station.lcm.controller import LinkLostError, run_lcm_epochs
+from coupled_dmp.station.lcm.robot import arm_channels
 from coupled_dmp.station.scenario import load_scenario
 
 
@@ -103,7 +103,7 @@ def test_a_dropped_link_stops_the_controller_and_keeps_the_saved_epochs(tmp_path
 
 def test_no_robot_on_the_bus_is_a_clear_error_before_anything_is_written(tmp_path,
                                                                         monkeypatch):
-    from coupled_dmp.station import lcm_controller
+    from coupled_dmp.station.lcm import controller as lcm_controller
 
     monkeypatch.setattr(lcm_controller, "FIRST_STATUS_TIMEOUT_S", 0.5)
     with pytest.raises(LinkLostError, match="no status on IIWA_STATUS_LEFT within 0.5 s on "

@@ -14,7 +14,7 @@ from pydrake.lcm import DrakeLcm
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
-from coupled_dmp.station.lcm_station import (
+from coupled_dmp.station.lcm.robot import (
     RESET_CHANNEL,
     arm_channels,
     build_lcm_station,

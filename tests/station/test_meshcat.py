@@ -60,8 +60,8 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from coupled_dmp.station.scenario import load_scenario
-from coupled_dmp.station.station import make_station, set_initial_state
-from coupled_dmp.station.visualization import (
+from coupled_dmp.station.world.station import make_station, set_initial_state
+from coupled_dmp.station.world.visualization import (
     MESHCAT_VERTICAL_FOV_DEG,
     MeshcatPortInUseError,
     add_visualization,

@@ -24,8 +24,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from coupled_dmp import models
-from coupled_dmp.models.coverage import distance_outside, distance_outside_union
-from coupled_dmp.station import objects
+from mesh_coverage import distance_outside, distance_outside_union
+from coupled_dmp.station.world import objects
 
 IIWA_URL = f"package://{models.PACKAGE_NAME}/iiwa14.sdf"
 ARM_LINKS = [f"iiwa_link_{i}" for i in range(8)]

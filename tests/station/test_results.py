@@ -6,8 +6,8 @@ import types
 import numpy as np
 import pytest
 
-from coupled_dmp.station import results
-from coupled_dmp.station.harness import run_epochs
+from coupled_dmp.station.runs import results
+from coupled_dmp.station.runs.harness import run_epochs
 from coupled_dmp.station.scenario import load_scenario
 
 # contact-short with a free box (not welded), a 1 s motion that just touches it; c as the

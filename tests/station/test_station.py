@@ -14,20 +14,20 @@ from pydrake.common.yaml import yaml_dump_typed
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
-from coupled_dmp.station.box_press import fit_stiffness, press_box
-from coupled_dmp.station.kinematics import solve_tool_ik
+from box_press import fit_stiffness, press_box
+from coupled_dmp.station.world.kinematics import solve_tool_ik
 from coupled_dmp.station.scenario import (
     Scenario,
     apply_overrides,
     load_scenario,
     scenario_names,
 )
-from coupled_dmp.station.station import (
+from coupled_dmp.station.world.station import (
     make_station,
     make_station_parts,
     set_initial_state,
 )
-from coupled_dmp.station.task import plan_task
+from coupled_dmp.station.loop.task import plan_task
 
 
 def _simulator(scenario: Scenario, positions: dict[str, np.ndarray] | None = None):
@@ -281,7 +281,7 @@ def test_hold_bar_both_wrists_carry_the_bar_and_read_the_force_along_it():
     assert left[2] == pytest.approx(-weight / 2.0, rel=0.1)
     # Spreading the grips by 1 cm pulls on the bar: the two wrists read equal and opposite forces
     # along it (y), the left one pulled towards -y, the right one towards +y.
-    from coupled_dmp.station.kinematics import R_WT_DOWN, solve_arm_ik
+    from coupled_dmp.station.world.kinematics import R_WT_DOWN, solve_arm_ik
 
     positions = {}
     for arm_name, sign in (("left", 1.0), ("right", -1.0)):
@@ -410,7 +410,7 @@ def test_sensor_reading_is_the_quasi_static_wrench_on_the_tool():
     from pydrake.math import RollPitchYaw
     from pydrake.multibody.math import SpatialForce
 
-    from coupled_dmp.station.sensors import WristSensors, WristSensorSpec
+    from coupled_dmp.station.world.sensors import WristSensors, WristSensorSpec
 
     rng = np.random.default_rng(2)
 

@@ -3,7 +3,7 @@
 :func:`run_epochs` plans the task and builds the control loop once, then per epoch resets the
 loop to the scenario's initial state with the memories learned so far, simulates the whole motion
 (checking every ``CHECK_INTERVAL_S`` for a blow-up, :class:`BlowUpError`), updates every ILC
-memory and saves the epoch into the result folder (``coupled_dmp.station.results``). A run killed
+memory and saves the epoch into the result folder (``coupled_dmp.station.runs.results``). A run killed
 mid-epoch loses only that epoch; ``resume=True`` continues after the last complete one.
 
 Noise: epoch ``n`` (1-based) seeds the wrist sensors with ``sensor.seed + n - 1``, so an
@@ -31,10 +31,11 @@ from tqdm import tqdm
 
 from coupled_dmp.controllers.wrench import FORCE_W
 from coupled_dmp.models import NUM_ARM_JOINTS
-from coupled_dmp.station import results
-from coupled_dmp.station.control_loop import LOG_SLICES, LoopParts, build_diagram
+from coupled_dmp.station.runs import results
+from coupled_dmp.station.loop.control_loop import LOG_SLICES, LoopParts, build_diagram
 from coupled_dmp.station.scenario import Scenario
-from coupled_dmp.station.task import plan_task
+from coupled_dmp.station.loop.task import plan_task
+from coupled_dmp.station.world.visualization import export_html, start_recording
 
 #: Simulated time between two blow-up checks (s).
 CHECK_INTERVAL_S = 0.1
@@ -336,7 +337,7 @@ def run_epochs(
         scenario: a validated scenario with a task (``Scenario.task.arms``), as
             ``load_scenario`` returns it; not modified.
         epochs: total number of epochs (>= 1), counting those a resumed run already has.
-        out_dir: the result folder (created if needed), see ``coupled_dmp.station.results``.
+        out_dir: the result folder (created if needed), see ``coupled_dmp.station.runs.results``.
         meshcat: live view; with it, offline HTML replays of the epochs ``replays`` names.
         resume: continue the run saved in ``out_dir``; without it, a folder that holds results
             is refused (:class:`ExistingResultsError`).
@@ -426,8 +427,6 @@ def _run_locked(scenario: Scenario, epochs: int, out: Path, meshcat: Meshcat | N
             parts.start_epoch(context, sensor_seed=seed)
             simulator.Initialize()
             if epoch in replayed:
-                from coupled_dmp.station.visualization import start_recording
-
                 start_recording(meshcat)
             wall = time.perf_counter()
             bar.set_description(f"{label} epoch {epoch}")
@@ -452,8 +451,6 @@ def _run_locked(scenario: Scenario, epochs: int, out: Path, meshcat: Meshcat | N
                 results.save_npz(out / results.MEMORY_FILE,
                                  results.memory_arrays(memories, epoch))
             if epoch in replayed:
-                from coupled_dmp.station.visualization import export_html
-
                 export_html(meshcat, results.replay_path(out, epoch))
             records.append(record)
             results.save_json(out / results.SUMMARY_FILE, summary)

@@ -26,7 +26,6 @@ import socket
 import tempfile
 from collections.abc import Iterable
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatParams, SceneGraph
@@ -37,10 +36,8 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.lcm import LcmBuses
 from pydrake.visualization import ApplyVisualizationConfig, VisualizationConfig
 
-from coupled_dmp.station.station import pose_to_rigid_transform
-
-if TYPE_CHECKING:
-    from coupled_dmp.station.scenario import Scenario
+from coupled_dmp.station.scenario import Scenario
+from coupled_dmp.station.world.poses import pose_to_rigid_transform
 
 __all__ = [
     "CAMERA_VIEW_DIRECTION",

@@ -37,19 +37,19 @@ from coupled_dmp.controllers.systems.dmp_system import DMPSystem
 from coupled_dmp.controllers.systems.ilc_memory_system import ILCMemorySystem
 from coupled_dmp.controllers.systems.pose_dmp_system import PoseDMPSystem
 from coupled_dmp.models import NUM_ARM_JOINTS
-from coupled_dmp.station.arm_controller import (
+from coupled_dmp.station.loop.arm_controller import (
     CONTROLLER_SIGNALS,
     ArmController,
     build_controller,
     hold_offset,
 )
 from coupled_dmp.station.scenario import Scenario
-from coupled_dmp.station.station import (
+from coupled_dmp.station.world.station import (
     StationParts,
     make_station_parts,
     set_initial_state,
 )
-from coupled_dmp.station.task import ArmPlan, plan_task
+from coupled_dmp.station.loop.task import ArmPlan, plan_task
 
 #: The vector each arm's log records at the controller rate: (name, size), in order.
 #: phase x; desired tool position y (m, world); measured arm state [q (rad), v (rad/s)];

@@ -37,7 +37,7 @@ from coupled_dmp.controllers._validation import (
     require_positive,
 )
 from coupled_dmp.station.scenario import ArmConfig, Scenario
-from coupled_dmp.station.station import make_controller_plant, tool_model_name
+from coupled_dmp.station.world.station import make_controller_plant, tool_model_name
 
 
 def find_frame(plant: MultibodyPlant, frame: Frame | str) -> Frame:

@@ -48,9 +48,9 @@ from pydrake.systems.framework import Context, Diagram, DiagramBuilder, LeafSyst
 from pydrake.systems.lcm import LcmInterfaceSystem, LcmPublisherSystem, LcmSubscriberSystem
 
 from coupled_dmp.controllers.wrench import FORCE_T, TORQUE_T
-from coupled_dmp.station.control_loop import CommandFilter, add_command_filter
+from coupled_dmp.station.loop.control_loop import CommandFilter, add_command_filter
 from coupled_dmp.station.scenario import Scenario
-from coupled_dmp.station.station import (
+from coupled_dmp.station.world.station import (
     StationParts,
     make_station_parts,
     place_objects,

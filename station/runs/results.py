@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from pydrake.common.yaml import yaml_dump, yaml_load_typed
 
 from coupled_dmp.controllers.ilc import ILCMemory
 from coupled_dmp.controllers.wrench import FORCE_W, TORQUE_W
@@ -224,8 +225,6 @@ def read_summary(out_dir: str | Path) -> dict[str, Any]:
 
 def saved_scenario(summary: dict[str, Any]) -> Scenario:
     """The run's ``Scenario``, rebuilt from the resolved copy its ``summary.json`` holds."""
-    from pydrake.common.yaml import yaml_dump, yaml_load_typed
-
     return yaml_load_typed(schema=Scenario, data=yaml_dump(summary["scenario"]))
 
 

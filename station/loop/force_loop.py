@@ -119,7 +119,7 @@ class ForceLoop:
             ``tool_mass p''`` (the plant's last step); ``"true"``: the environment's alone.
         reading_delay: 0, or 1: the coupling uses the force read one controller sample earlier
             (a controller that reads a robot's messages up to a period old at its tick; the LCM
-            path of ``coupled_dmp.station.lcm_controller`` answers each status instead, 0).
+            path of ``coupled_dmp.station.lcm.controller`` answers each status instead, 0).
     """
 
     def __init__(self, arm: ArmAxis, environment_stiffness: float, alpha_z: float,

@@ -2,7 +2,7 @@
 
 The robot is ``coupled-dmp sim-hardware`` in another process or, with the same channels, a real
 iiwa pair behind ``drake-iiwa-driver`` and a wrist sensor's own driver
-(``coupled_dmp.station.lcm_station`` lists the channels). This side sees only what a real arm
+(``coupled_dmp.station.lcm.robot`` lists the channels). This side sees only what a real arm
 gives: the measured joints and velocities (``lcmt_iiwa_status``) and the wrist wrench
 (``lcmt_force_torque``, tool frame).
 
@@ -12,7 +12,7 @@ station (``<arm>.position_measured``, ``<arm>.state``, ``<arm>.wrench``, ``<arm>
 forward kinematics of the measured joints on the arm's controller plant, the world-frame wrench
 the sensor's reading turned by it. ``<arm>.true_force`` is the sensor's force (world): a real
 robot has no other, so the "true" figures of an LCM run are the sensor's. Each arm runs the same
-controller Diagram as in-process (``coupled_dmp.station.arm_controller``: DMP, coupling, ILC,
+controller Diagram as in-process (``coupled_dmp.station.loop.arm_controller``: DMP, coupling, ILC,
 differential IK on the measured joints and the tool-frame reading, sampled just before each
 tick); its joint command is published at the controller rate. The sim side's moving average
 takes the place of the in-process command filter.
@@ -61,9 +61,9 @@ from pydrake.systems.lcm import LcmInterfaceSystem
 from pydrake.systems.primitives import Demultiplexer, Multiplexer
 from threadpoolctl import threadpool_limits
 
-from coupled_dmp.station import results
-from coupled_dmp.station.arm_controller import ToolPose, WorldWrench
-from coupled_dmp.station.control_loop import (
+from coupled_dmp.station.runs import results
+from coupled_dmp.station.loop.arm_controller import ToolPose, WorldWrench
+from coupled_dmp.station.loop.control_loop import (
     LOG_SLICES,
     ArmLoop,
     StationSamples,
@@ -71,8 +71,8 @@ from coupled_dmp.station.control_loop import (
     other_arm,
     read_arm_logs,
 )
-from coupled_dmp.station.harness import BlowUpError, epoch_record
-from coupled_dmp.station.lcm_station import (
+from coupled_dmp.station.runs.harness import BlowUpError, epoch_record
+from coupled_dmp.station.lcm.robot import (
     RESET_CHANNEL,
     STAMP_TOLERANCE_US,
     arm_channels,
@@ -82,7 +82,7 @@ from coupled_dmp.station.lcm_station import (
     subscribe,
 )
 from coupled_dmp.station.scenario import Scenario
-from coupled_dmp.station.task import ArmPlan, plan_task
+from coupled_dmp.station.loop.task import ArmPlan, plan_task
 
 #: Largest difference between a measured start joint and the scenario's (rad) before a run.
 START_TOLERANCE_RAD = 0.1

@@ -6,7 +6,7 @@ drives it sees only its exported ports. Inside: one discrete MultibodyPlant (the
 ``MultibodyPlantConfig``: 1 ms, SAP, hydroelastic with fallback) with the arms welded to their
 pedestals, the tools welded to ``iiwa_flange`` (these welds are the wrist sensors), table, boxes,
 bars and obstacles; a SceneGraph; per arm Drake's ``SimIiwaDriver`` built from the arm's entry of
-``Scenario.model_drivers`` (:mod:`coupled_dmp.station.drivers`: an interpolator feeding an
+``Scenario.model_drivers`` (:mod:`coupled_dmp.station.scenario.drivers`: an interpolator feeding an
 ``InverseDynamicsController`` on a controller plant of its own, that arm and its tool only, and
 the iiwa's torque limits); and one :class:`~coupled_dmp.station.sensors.WristSensors` system, the
 only Python system on the per-step path.
@@ -27,7 +27,7 @@ against the station reads what a real arm's driver gives:
 - ``<arm>.tool_pose`` (abstract ``RigidTransform``): ``X_WT`` of the tool's ``tool_tip`` frame.
 - ``<arm>.wrench`` (12; N m, N): ``[torque_W, force_W, torque_T, force_T]``, the wrench the
   environment applies to the tool about ``tool_tip``, as a tared wrist sensor reads it, in world
-  and in the tool frame (see :mod:`coupled_dmp.station.sensors`).
+  and in the tool frame (see :mod:`coupled_dmp.station.world.sensors`).
 - ``<arm>.torque_commanded`` and ``<arm>.torque_measured`` (7; N m): the driver's joint torques
   after its limits (the same in simulation).
 - ``<object>.state`` (13) for every free object (boxes, bars not welded to a tool): the plant's
@@ -57,7 +57,7 @@ from pydrake.geometry import (
     SceneGraphInspector,
 )
 from pydrake.manipulation import SimIiwaDriver
-from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialVelocity
 from pydrake.multibody.parsing import (
     AddModel,
@@ -85,9 +85,11 @@ from pydrake.systems.framework import Context, Diagram, DiagramBuilder
 from pydrake.systems.primitives import StateInterpolatorWithDiscreteDerivative
 
 from coupled_dmp import models
-from coupled_dmp.station import objects
-from coupled_dmp.station.scenario import ARM_NAMES, ArmConfig, Pose, Scenario
-from coupled_dmp.station.sensors import WristSensors, WristSensorSpec
+from coupled_dmp.station.world import objects
+from coupled_dmp.station.scenario import ARM_NAMES, ArmConfig, Scenario
+from coupled_dmp.station.world.poses import pose_to_rigid_transform
+from coupled_dmp.station.world.sensors import WristSensors, WristSensorSpec
+from coupled_dmp.station.world.visualization import add_visualization, set_scenario_camera
 
 IIWA_URL = f"package://{models.PACKAGE_NAME}/iiwa14.sdf"
 TOOL_URLS = {kind: f"package://{models.PACKAGE_NAME}/tools/{kind}.sdf"
@@ -97,11 +99,6 @@ PEDESTAL_COLOR = np.array([0.35, 0.35, 0.38, 1.0])
 DRIVER_OUTPUTS: tuple[str, ...] = (
     "position_commanded", "position_measured", "velocity_estimated", "state_estimated",
     "torque_commanded", "torque_measured", "torque_external")
-
-
-def pose_to_rigid_transform(pose: Pose) -> RigidTransform:
-    """The ``RigidTransform`` of a scenario :class:`Pose` (m, deg)."""
-    return RigidTransform(RollPitchYaw(np.deg2rad(pose.rpy_deg)), np.asarray(pose.xyz_m, float))
 
 
 def tool_model_name(arm_name: str) -> str:
@@ -439,8 +436,6 @@ def make_station_parts(scenario: Scenario, meshcat: Meshcat | None = None) -> St
     builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
 
     if meshcat is not None:
-        from coupled_dmp.station.visualization import add_visualization, set_scenario_camera
-
         add_visualization(builder, plant, scene_graph, meshcat, scenario.visualization)
         set_scenario_camera(meshcat, scenario)
 

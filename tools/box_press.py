@@ -28,9 +28,9 @@ from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from coupled_dmp.controllers.wrench import FORCE_W_Z
-from coupled_dmp.station.kinematics import R_WT_DOWN, solve_arm_ik
+from coupled_dmp.station.world.kinematics import R_WT_DOWN, solve_arm_ik
 from coupled_dmp.station.scenario import Scenario, apply_overrides, load_scenario
-from coupled_dmp.station.station import (
+from coupled_dmp.station.world.station import (
     contact_force_on_body,
     make_station_parts,
     set_initial_state,

@@ -19,8 +19,8 @@ What the station supports of the config (:func:`check_driver` says so by field a
   (``DRIVER_DEFAULT_KP``, "from the FRI driver").
 - ``lcm_status_period``: the driver's interpolator period (s). It must equal the plant's step:
   the servo then follows the station's smoothed command every plant step, which is what
-  :mod:`coupled_dmp.station.force_loop` (the gain check) models. Over LCM the station's status
-  messages go out every 5 ms whatever this is (``coupled_dmp.station.lcm_station``).
+  :mod:`coupled_dmp.station.loop.force_loop` (the gain check) models. Over LCM the station's status
+  messages go out every 5 ms whatever this is (``coupled_dmp.station.lcm.robot``).
 - ``lcm_bus``: the bus of ``Scenario.lcm_buses`` that ``coupled-dmp sim-hardware`` and
   ``coupled-dmp run --lcm-url`` use when no ``--lcm-url`` is given; every arm on one bus.
 - ``ext_joint_filter_tau``: time constant (s) of the low-pass filter on ``torque_external``.
@@ -29,17 +29,11 @@ What the station supports of the config (:func:`check_driver` says so by field a
   the controller plant with it.
 """
 
-from __future__ import annotations
-
-from typing import TYPE_CHECKING
-
 import numpy as np
 from pydrake.manipulation import IiwaDriver
 
 from coupled_dmp.models import NUM_ARM_JOINTS
-
-if TYPE_CHECKING:  # scenario.py imports this module
-    from coupled_dmp.station.scenario import Scenario
+from coupled_dmp.station.scenario.schema import Scenario
 
 #: The control modes the station's arms can be driven in.
 DRIVER_CONTROL_MODES: tuple[str, ...] = ("position_only",)

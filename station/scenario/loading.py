@@ -1,0 +1,223 @@
+"""Loading scenarios: the named scenarios file, overrides, and the key and type check of raw YAML
+against the schema (so that an error names the full dotted key) before Drake's ``yaml_load_typed``
+reads it. Every loaded scenario passes :func:`~coupled_dmp.station.scenario.checks.validate_scenario`.
+"""
+
+import collections.abc
+import dataclasses
+import types
+import typing
+from pathlib import Path
+
+import numpy as np
+import yaml
+from pydrake.common.yaml import yaml_load_data, yaml_load_file, yaml_load_typed
+
+from coupled_dmp.station.scenario.checks import _is_number, validate_scenario
+from coupled_dmp.station.scenario.schema import SCENARIOS_FILE, Scenario
+
+# ------------------------------------------------------------------------------------------------
+# Loading.
+
+
+class MalformedYAMLError(ValueError):
+    """A scenario file or an overrides text that is not valid YAML.
+
+    Attributes:
+        source: the file's path, or ``"overrides text"``.
+    """
+
+    def __init__(self, source: str, error: yaml.YAMLError):
+        self.source = source
+        mark = getattr(error, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(error, "problem", None) or str(error).splitlines()[0]
+        super().__init__(f"malformed YAML in {source}{', ' + where if where else ''}: {problem}")
+
+
+def _read_yaml_file(filename: str | Path) -> object:
+    """The YAML document of ``filename``; ``FileNotFoundError`` naming a missing file and
+    :class:`MalformedYAMLError` naming the line of a malformed one."""
+    path = Path(filename)
+    if not path.is_file():
+        raise FileNotFoundError(f"no scenario file {str(path)!r}")
+    try:
+        return yaml_load_file(str(path))
+    except yaml.YAMLError as error:
+        raise MalformedYAMLError(str(path), error) from None
+
+
+def scenario_names(filename: str | Path | None = None) -> list[str]:
+    """Names of the scenarios in ``filename`` (default: the package's ``scenarios.yaml``); keys
+    starting with "_" are YAML anchors for reuse, not scenarios, and are left out."""
+    document = _read_yaml_file(filename or SCENARIOS_FILE)
+    if not isinstance(document, collections.abc.Mapping):
+        return []
+    return [name for name in document if not str(name).startswith("_")]
+
+
+def load_scenario(
+    name: str,
+    filename: str | Path | None = None,
+    overrides_text: str | None = None,
+    overrides_file: str | Path | None = None,
+) -> Scenario:
+    """Loads the named scenario, applies overrides (file first, then text), and validates it.
+
+    Args:
+        name: key of the scenario in ``filename``.
+        filename: YAML file of named scenarios; default the package's ``scenarios.yaml``.
+        overrides_text: YAML mapping merged over the scenario (maps merge, lists replace).
+        overrides_file: YAML file holding such a mapping.
+
+    Raises:
+        KeyError: unknown scenario name (the message lists the known ones) or unknown key.
+        ValueError: a value of the wrong type or a bad value; the message names the key.
+            :class:`MalformedYAMLError` (a ``ValueError``) for YAML that does not parse.
+        FileNotFoundError: ``filename`` or ``overrides_file`` does not exist.
+    """
+    filename = Path(filename or SCENARIOS_FILE)
+    document = _read_yaml_file(filename)
+    if not isinstance(document, collections.abc.Mapping):
+        raise ValueError(f"{filename} must hold a mapping of named scenarios")
+    if name not in document:
+        known = ", ".join(sorted(document.keys()))
+        raise KeyError(f"unknown scenario {name!r} in {filename.name}; known scenarios: {known}")
+    check_yaml_against_schema(document[name], Scenario, name)
+    scenario = _load_typed(name, dict(filename=str(filename), child_name=name, schema=Scenario))
+    if overrides_file is not None:
+        overrides = _read_yaml_file(overrides_file)
+        check_yaml_against_schema(overrides, Scenario, f"{name} (overrides {overrides_file})")
+        scenario = _load_typed(name, dict(filename=str(overrides_file), defaults=scenario))
+    if overrides_text is not None and overrides_text.strip():
+        scenario = _merge_overrides(scenario, overrides_text, name)
+    validate_scenario(scenario, name)
+    return scenario
+
+
+def apply_overrides(scenario: Scenario, overrides_text: str, label: str = "scenario") -> Scenario:
+    """Returns a validated copy of ``scenario`` with the YAML mapping ``overrides_text`` merged
+    over it; ``scenario`` itself is left unchanged. Errors name ``label`` and the offending key.
+    """
+    merged = _merge_overrides(scenario, overrides_text, label)
+    validate_scenario(merged, label)
+    return merged
+
+
+def _merge_overrides(scenario: Scenario, overrides_text: str, label: str) -> Scenario:
+    try:
+        overrides = yaml_load_data(overrides_text)
+    except yaml.YAMLError as error:
+        raise MalformedYAMLError("overrides text", error) from None
+    check_yaml_against_schema(overrides, Scenario, f"{label} (overrides)")
+    return _load_typed(label, dict(data=overrides_text, defaults=scenario))
+
+
+def _load_typed(label: str, kwargs: dict) -> Scenario:
+    try:
+        return yaml_load_typed(**kwargs)
+    except (RuntimeError, ValueError, TypeError) as error:
+        raise ValueError(f"scenario {label!r}: {error}") from error
+
+
+# ------------------------------------------------------------------------------------------------
+# Key and type checks of raw YAML against a schema, so that errors name the full dotted key.
+
+
+#: Keys that left a schema, with where their meaning went (the error for an old file says so).
+_MOVED_KEYS: dict[tuple[str, str], str] = {
+    ("ArmConfig", gain): "the joint servo's gains are the arm's driver's now: "
+    "model_drivers.<arm>.desired_kp_gains (kp, 1/s^2), with ki = 1 and kd = 2 sqrt(kp) as in "
+    "Drake's SimIiwaDriver" for gain in ("kp", "ki", "kd")}
+
+
+def _schema_fields(schema: type) -> dict[str, object] | None:
+    if dataclasses.is_dataclass(schema):
+        hints = typing.get_type_hints(schema)
+        return {f.name: hints[f.name] for f in dataclasses.fields(schema)}
+    fields = getattr(schema, "__fields__", None)
+    if fields is not None:
+        return {f.name: f.type for f in fields}
+    return None
+
+
+def _type_name(schema: object) -> str:
+    if typing.get_origin(schema) is not None:
+        return str(schema)
+    return getattr(schema, "__name__", None) or str(schema)
+
+
+def check_yaml_against_schema(node: object, schema: object, path: str) -> None:
+    """Raises if raw YAML ``node`` has a key unknown to ``schema`` or a value of the wrong type.
+
+    Covers dataclasses, Drake's bound config structs, ``dict[str, T]``, ``list[T]``,
+    ``Optional``/``Union`` and scalars; anything else is left to Drake's loader.
+
+    Raises:
+        KeyError: an unknown key; the message holds the dotted path (``press-box.arms.left.tol``).
+        ValueError: a value of the wrong type; the message holds the dotted path and the value.
+    """
+    origin = typing.get_origin(schema)
+    args = typing.get_args(schema)
+    if origin in (typing.Union, types.UnionType):
+        if node is None and type(None) in args:
+            return
+        errors = []
+        for option in args:
+            if option is type(None):
+                continue
+            try:
+                check_yaml_against_schema(node, option, path)
+                return
+            except (KeyError, ValueError) as error:
+                errors.append(error)
+        if isinstance(node, collections.abc.Mapping):
+            raise errors[0]
+        options = " or ".join(_type_name(option) for option in args)
+        raise ValueError(f"{path}: expected {options}, got {node!r}")
+    if schema is float or schema is int:
+        if not _is_number(node):
+            raise ValueError(f"{path}: expected a number, got {node!r}")
+        if schema is int and not float(node).is_integer():
+            raise ValueError(f"{path}: expected an integer, got {node!r}")
+        return
+    if schema is bool:
+        if not isinstance(node, bool) and node not in ("true", "false"):
+            raise ValueError(f"{path}: expected true or false, got {node!r}")
+        return
+    if schema is str:
+        if not isinstance(node, str):
+            raise ValueError(f"{path}: expected a string, got {node!r}")
+        return
+    if schema is np.ndarray:
+        values = node if isinstance(node, list) else [node]
+        if not all(_is_number(value) for value in values):
+            raise ValueError(f"{path}: expected a list of numbers, got {node!r}")
+        return
+    if origin in (list, typing.List):
+        if not isinstance(node, list):
+            raise ValueError(f"{path}: expected a list, got {node!r}")
+        for index, item in enumerate(node):
+            check_yaml_against_schema(item, args[0], f"{path}[{index}]")
+        return
+    if origin in (dict, collections.abc.Mapping):
+        if not isinstance(node, collections.abc.Mapping):
+            raise ValueError(f"{path}: expected a mapping, got {node!r}")
+        for key, item in node.items():
+            check_yaml_against_schema(item, args[1], f"{path}.{key}")
+        return
+    fields = _schema_fields(schema) if isinstance(schema, type) else None
+    if fields is None:
+        return  # Not a schema we know how to walk; Drake's loader checks it.
+    if not isinstance(node, collections.abc.Mapping):
+        raise ValueError(f"{path}: expected a mapping for {_type_name(schema)}, got {node!r}")
+    for key, item in node.items():
+        if key == "_tag":
+            continue
+        if key not in fields:
+            known = ", ".join(fields)
+            moved = _MOVED_KEYS.get((_type_name(schema), key))
+            hint = f"; {moved}" if moved else ""
+            raise KeyError(f"{path}.{key}: unknown key for {_type_name(schema)} (known: {known})"
+                           f"{hint}")
+        check_yaml_against_schema(item, fields[key], f"{path}.{key}")
