@@ -16,8 +16,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from coupled_dmp.station.runs.harness import run_epochs
 from coupled_dmp.station.lcm.controller import run_lcm_epochs
+from coupled_dmp.station.runs.harness import run_epochs
 from coupled_dmp.station.scenario import load_scenario
 
 

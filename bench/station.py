@@ -47,8 +47,8 @@ from pydrake.systems.primitives import TrajectorySource, ZeroOrderHold
 from pydrake.trajectories import PiecewisePolynomial
 
 from coupled_dmp.controllers.wrench import FORCE_W_Z
-from coupled_dmp.station.world.kinematics import R_WT_DOWN, solve_arm_ik
 from coupled_dmp.station.scenario import Scenario, apply_overrides, load_scenario
+from coupled_dmp.station.world.kinematics import R_WT_DOWN, solve_arm_ik
 from coupled_dmp.station.world.station import make_station_parts, set_initial_state
 
 TARGETS = {"free air": 8.0, "pressing": 2.0, "bar": 5.0}

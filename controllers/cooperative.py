@@ -4,7 +4,7 @@ For every coupled axis, with the actual distance d_a = y1 - y2 (m) and the desir
 
     F12 = k (d_d - d_a),  F21 = -F12                        (N, Eqs. 14-15)
     e   = F12 - F_d                                          (N, force error)
-    C   = c e + F_c                                          (m, Eq. 22; C = c F12 for F_c = F_d = 0)
+    C   = c e + F_c                                          (m, Eq. 22; c F12 if F_c = F_d = 0)
     DMP 1:  tau * y1dot = z1 + lf1 C,   tau * z1dot = ... + c2 d(lf1 C)/dt     (Eqs. 16-18)
     DMP 2:  tau * y2dot = z2 - lf2 C,   tau * z2dot = ... + c2 d(-lf2 C)/dt    (Eqs. 19-21)
 

@@ -47,7 +47,8 @@ class ExternalLimit:
     """
 
     def __init__(self, limit: np.ndarray | float, gamma: float = 1e5, max_coupling: float = 1e3):
-        self.limit = as_finite_array("limit", np.atleast_1d(np.asarray(limit, dtype=float)), (None,))
+        limit = np.atleast_1d(np.asarray(limit, dtype=float))
+        self.limit = as_finite_array("limit", limit, (None,))
         self.n_dofs = self.limit.size
         self.gamma = require_positive("gamma", gamma)
         self.max_coupling = require_positive("max_coupling", max_coupling)

@@ -53,7 +53,8 @@ _MIN_RECIPROCAL_CONDITION = 1e-8
 
 @dataclass(frozen=True)
 class Rollout:
-    """An open-loop trajectory: ``t`` (s), ``x`` phase, ``y``/``yd``/``ydd`` of shape (n, n_dofs)."""
+    """An open-loop trajectory: ``t`` (s), ``x`` phase, ``y``/``yd``/``ydd`` of shape
+    (n, n_dofs)."""
 
     t: np.ndarray
     x: np.ndarray
@@ -128,7 +129,7 @@ class DMP:
         y: np.ndarray,
         yd: np.ndarray | None = None,
         ydd: np.ndarray | None = None,
-    ) -> "DMP":
+    ) -> DMP:
         """Learn weights from one demonstration by batch least squares over all samples.
 
         Args:

@@ -163,7 +163,7 @@ class ForceSchedule:
         object.__setattr__(self, "_ascending_values", ascending_values.copy())
 
     @classmethod
-    def constant(cls, value: np.ndarray | float) -> "ForceSchedule":
+    def constant(cls, value: np.ndarray | float) -> ForceSchedule:
         """A constant F_d (N, world), scalar or per axis."""
         return cls([0.0], [as_dof_vector("value", value, CARTESIAN_DOFS)])
 

@@ -269,7 +269,7 @@ class ILCMemory:
             "history": np.stack(self.history_),
         }
 
-    def load_state(self, saved: "ILCMemory", n_epochs: int | None = None) -> None:
+    def load_state(self, saved: ILCMemory, n_epochs: int | None = None) -> None:
         """Take over the learned weights and history of ``saved`` (a memory of the same shape),
         keeping its first ``n_epochs`` updates (all when None): the memory is then as it was
         after epoch ``n_epochs``. Raises ``ValueError`` naming the shape or count that does not
@@ -287,7 +287,7 @@ class ILCMemory:
         self.start_epoch()
 
     @classmethod
-    def from_arrays(cls, arrays: dict[str, np.ndarray]) -> "ILCMemory":
+    def from_arrays(cls, arrays: dict[str, np.ndarray]) -> ILCMemory:
         """Rebuild a memory from ``to_arrays()`` output (or an opened ``.npz``)."""
         required = ("n_dofs", "n_kernels", "alpha_x", "q", "l", "c", "update", "ridge",
                     "weights", "history")

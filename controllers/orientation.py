@@ -136,7 +136,7 @@ class OrientationDMP:
 
     # ------------------------------------------------------------------ learning
     def fit(self, t: np.ndarray, q: np.ndarray, omega: np.ndarray | None = None,
-            omega_dot: np.ndarray | None = None) -> "OrientationDMP":
+            omega_dot: np.ndarray | None = None) -> OrientationDMP:
         """Learn the weights from one demonstration by batch least squares over all samples.
 
         Args:
@@ -334,7 +334,7 @@ class PoseDMP:
         # The position's velocity after the last step, (z + C_v) / tau (m/s).
         self.velocity = np.zeros(3)
 
-    def fit(self, t: np.ndarray, p: np.ndarray, q: np.ndarray) -> "PoseDMP":
+    def fit(self, t: np.ndarray, p: np.ndarray, q: np.ndarray) -> PoseDMP:
         """Learn both from one demonstration: positions ``p`` (n, 3; m) and orientations ``q``
         (n, 4) at times ``t`` (s). Returns ``self``."""
         self.position.fit(t, p)

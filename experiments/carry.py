@@ -71,10 +71,10 @@ from pydrake.systems.framework import Context, Diagram
 from coupled_dmp.controllers.orientation import rotation_vector_between
 from coupled_dmp.experiments.plotting import FINAL_COLOUR, save_figure
 from coupled_dmp.experiments.targets import EPOCHS
+from coupled_dmp.station.loop.task import motion_goal
 from coupled_dmp.station.runs.results import saved_scenario
 from coupled_dmp.station.scenario import Scenario
 from coupled_dmp.station.world.station import make_station_parts, tool_model_name
-from coupled_dmp.station.loop.task import motion_goal
 
 #: The paper's targets, one line per scenario.
 #: The figures of an epoch record a sweep's table shows (``coupled_dmp.experiments.sweep``).

@@ -34,7 +34,8 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 PROGRAM = "coupled-dmp"
 EXIT_OK = 0

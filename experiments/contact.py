@@ -46,8 +46,8 @@ from coupled_dmp.experiments.plotting import (
     save_figure,
 )
 from coupled_dmp.experiments.targets import EPOCHS
-from coupled_dmp.station.scenario import MotionConfig, Scenario
 from coupled_dmp.station.loop.task import demonstration, motion_goal
+from coupled_dmp.station.scenario import MotionConfig, Scenario
 
 #: A force along the coupled axis above this (N) counts as contact for ``contact_onset_s``.
 ONSET_FORCE_N = 0.1

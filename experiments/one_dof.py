@@ -25,7 +25,8 @@ dt below about 3 ms (``check_gains`` refuses larger ones).
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 

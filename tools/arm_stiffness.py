@@ -15,9 +15,9 @@ import sys
 
 import numpy as np
 
-from coupled_dmp.station.scenario.drivers import driver_gains
 from coupled_dmp.station.loop.force_loop import arm_axis
 from coupled_dmp.station.scenario import load_scenario
+from coupled_dmp.station.scenario.drivers import driver_gains
 from coupled_dmp.station.world.station import make_controller_plant, tool_model_name
 
 

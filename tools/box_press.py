@@ -28,8 +28,8 @@ from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from coupled_dmp.controllers.wrench import FORCE_W_Z
-from coupled_dmp.station.world.kinematics import R_WT_DOWN, solve_arm_ik
 from coupled_dmp.station.scenario import Scenario, apply_overrides, load_scenario
+from coupled_dmp.station.world.kinematics import R_WT_DOWN, solve_arm_ik
 from coupled_dmp.station.world.station import (
     contact_force_on_body,
     make_station_parts,
@@ -89,7 +89,7 @@ def press_box(
         [0.0, hold_s, hold_s + ramp_s], np.column_stack([q_start, q_start, q_end]))
     source = builder.AddSystem(TrajectorySource(ramp))
     builder.Connect(source.get_output_port(), station.GetInputPort(f"{arm_name}.position"))
-    for other_name, other in scenario.arms.items():
+    for other_name in scenario.arms:
         if other_name != arm_name:
             builder.ExportInput(station.GetInputPort(f"{other_name}.position"),
                                 f"{other_name}.position")

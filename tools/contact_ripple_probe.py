@@ -35,13 +35,13 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import VectorLogSink
 
 from coupled_dmp.station.loop.control_loop import build_diagram
-from coupled_dmp.station.scenario.drivers import driver_gains
 from coupled_dmp.station.loop.force_loop import ContactRippleWarning, arm_axis, ripple
-from coupled_dmp.station.runs.harness import run_epochs
-from coupled_dmp.station.world.kinematics import solve_tool_ik
-from coupled_dmp.station.scenario import apply_overrides, load_scenario
-from coupled_dmp.station.world.station import make_station, set_initial_state
 from coupled_dmp.station.loop.task import force_loop, plan_task
+from coupled_dmp.station.runs.harness import run_epochs
+from coupled_dmp.station.scenario import apply_overrides, load_scenario
+from coupled_dmp.station.scenario.drivers import driver_gains
+from coupled_dmp.station.world.kinematics import solve_tool_ik
+from coupled_dmp.station.world.station import make_station, set_initial_state
 
 SCENARIO = "contact-force"
 #: Depth of the pad below the box's top face (m): about 4 N on the 1.0e3 N/m box.

@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from mesh_coverage import distance_outside, distance_outside_union
 from pydrake.geometry import Capsule, Cylinder, SceneGraph, Shape
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.parsing import Parser
@@ -24,7 +25,6 @@ from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 
 from coupled_dmp import models
-from mesh_coverage import distance_outside, distance_outside_union
 
 REFERENCE = models.MODELS_DIR.parent / "tests" / "data" / "drake_iiwa14_reference.npz"
 QUANTILE = 0.997

@@ -8,8 +8,8 @@ ones in ``docs/station_layout.md``. The measurement itself is
 from __future__ import annotations
 
 import numpy as np
-
 from box_press import fit_stiffness, press_box
+
 from coupled_dmp.station.scenario import load_scenario
 
 

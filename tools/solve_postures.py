@@ -16,6 +16,7 @@ import argparse
 import numpy as np
 from pydrake.math import RigidTransform
 
+from coupled_dmp.station.scenario import load_scenario
 from coupled_dmp.station.world.kinematics import (
     R_WT_DOWN,
     R_WT_facing,
@@ -23,7 +24,6 @@ from coupled_dmp.station.world.kinematics import (
     reachability_table,
     solve_arm_ik,
 )
-from coupled_dmp.station.scenario import load_scenario
 
 
 def _format(q: np.ndarray) -> str:

@@ -61,17 +61,6 @@ from pydrake.systems.lcm import LcmInterfaceSystem
 from pydrake.systems.primitives import Demultiplexer, Multiplexer
 from threadpoolctl import threadpool_limits
 
-from coupled_dmp.station.runs import results
-from coupled_dmp.station.loop.arm_controller import ToolPose, WorldWrench
-from coupled_dmp.station.loop.control_loop import (
-    LOG_SLICES,
-    ArmLoop,
-    StationSamples,
-    add_arm_loop,
-    other_arm,
-    read_arm_logs,
-)
-from coupled_dmp.station.runs.harness import BlowUpError, epoch_record
 from coupled_dmp.station.lcm.robot import (
     RESET_CHANNEL,
     STAMP_TOLERANCE_US,
@@ -81,8 +70,19 @@ from coupled_dmp.station.lcm.robot import (
     receive,
     subscribe,
 )
-from coupled_dmp.station.scenario import Scenario
+from coupled_dmp.station.loop.arm_controller import ToolPose, WorldWrench
+from coupled_dmp.station.loop.control_loop import (
+    LOG_SLICES,
+    ArmLoop,
+    StationSamples,
+    add_arm_loop,
+    other_arm,
+    read_arm_logs,
+)
 from coupled_dmp.station.loop.task import ArmPlan, plan_task
+from coupled_dmp.station.runs import results
+from coupled_dmp.station.runs.harness import BlowUpError, epoch_record
+from coupled_dmp.station.scenario import Scenario
 
 #: Largest difference between a measured start joint and the scenario's (rad) before a run.
 START_TOLERANCE_RAD = 0.1

@@ -24,10 +24,11 @@ which it takes the tool's acceleration between epochs
 
 Outputs: ``position`` (7; rad), the IK's joint command, a new value every controller period (the
 joint driver's ``position`` input, through the command path's smoothing in simulation:
-``coupled_dmp.station.loop.control_loop``); and, for the epoch's log, ``phase`` (1), ``desired_position``
-(3; m, world: the DMP's y), ``wrench`` (12; ``[torque_W, force_W, torque_T, force_T]`` as the
-coupling read it), ``velocity_coupling``, ``acceleration_coupling`` (3; m), ``force_error`` (3; N,
-world, e = F - F_d) and ``learned_coupling`` (3; m).
+``coupled_dmp.station.loop.control_loop``); and, for the epoch's log, ``phase`` (1),
+``desired_position`` (3; m, world: the DMP's y), ``wrench`` (12;
+``[torque_W, force_W, torque_T, force_T]`` as the coupling read it), ``velocity_coupling``,
+``acceleration_coupling`` (3; m), ``force_error`` (3; N, world, e = F - F_d) and
+``learned_coupling`` (3; m).
 
 :meth:`ArmController.start_epoch` puts it at the start of an epoch from the measured joints: the
 IK integrator and the held joints at them, the DMP at its start, the couplings' memories cleared,
@@ -67,9 +68,9 @@ from coupled_dmp.controllers.systems.dmp_system import DMPSystem
 from coupled_dmp.controllers.systems.ilc_memory_system import ILCMemorySystem
 from coupled_dmp.controllers.systems.pose_dmp_system import PoseDMPSystem
 from coupled_dmp.models import NUM_ARM_JOINTS
-from coupled_dmp.station.world.kinematics import add_differential_ik
-from coupled_dmp.station.scenario import ArmTaskConfig, Scenario
 from coupled_dmp.station.loop.task import ArmPlan
+from coupled_dmp.station.scenario import ArmTaskConfig, Scenario
+from coupled_dmp.station.world.kinematics import add_differential_ik
 
 #: The log signals an :class:`ArmController` exports, with their sizes, in the log's order.
 CONTROLLER_SIGNALS: tuple[tuple[str, int], ...] = (

@@ -43,13 +43,13 @@ from coupled_dmp.station.loop.arm_controller import (
     build_controller,
     hold_offset,
 )
+from coupled_dmp.station.loop.task import ArmPlan, plan_task
 from coupled_dmp.station.scenario import Scenario
 from coupled_dmp.station.world.station import (
     StationParts,
     make_station_parts,
     set_initial_state,
 )
-from coupled_dmp.station.loop.task import ArmPlan, plan_task
 
 #: The vector each arm's log records at the controller rate: (name, size), in order.
 #: phase x; desired tool position y (m, world); measured arm state [q (rad), v (rad/s)];

@@ -39,7 +39,6 @@ from coupled_dmp.controllers.coupling import level_c2
 from coupled_dmp.controllers.dmp import DMP, minimum_jerk, minimum_jerk_via
 from coupled_dmp.controllers.orientation import PoseDMP
 from coupled_dmp.controllers.stability import GainCheck, check_gains, check_rotational_gains
-from coupled_dmp.station.scenario.drivers import driver_gains
 from coupled_dmp.station.loop.force_loop import (
     RIPPLE_WARNING_N,
     ArmGainCheck,
@@ -50,8 +49,9 @@ from coupled_dmp.station.loop.force_loop import (
     dent_wall_friction,
     predicted_ripple,
 )
-from coupled_dmp.station.world.kinematics import require_reachable, solve_tool_ik
 from coupled_dmp.station.scenario import ArmTaskConfig, MotionConfig, Scenario
+from coupled_dmp.station.scenario.drivers import driver_gains
+from coupled_dmp.station.world.kinematics import require_reachable, solve_tool_ik
 from coupled_dmp.station.world.station import make_controller_plant, tool_model_name
 
 #: Sample rate of the minimum-jerk demonstrations the DMPs are fitted to (Hz).

@@ -3,8 +3,8 @@
 :func:`run_epochs` plans the task and builds the control loop once, then per epoch resets the
 loop to the scenario's initial state with the memories learned so far, simulates the whole motion
 (checking every ``CHECK_INTERVAL_S`` for a blow-up, :class:`BlowUpError`), updates every ILC
-memory and saves the epoch into the result folder (``coupled_dmp.station.runs.results``). A run killed
-mid-epoch loses only that epoch; ``resume=True`` continues after the last complete one.
+memory and saves the epoch into the result folder (``coupled_dmp.station.runs.results``). A run
+killed mid-epoch loses only that epoch; ``resume=True`` continues after the last complete one.
 
 Noise: epoch ``n`` (1-based) seeds the wrist sensors with ``sensor.seed + n - 1``, so an
 interrupted and resumed run gives the same memories as an uninterrupted one.
@@ -31,10 +31,10 @@ from tqdm import tqdm
 
 from coupled_dmp.controllers.wrench import FORCE_W
 from coupled_dmp.models import NUM_ARM_JOINTS
-from coupled_dmp.station.runs import results
 from coupled_dmp.station.loop.control_loop import LOG_SLICES, LoopParts, build_diagram
-from coupled_dmp.station.scenario import Scenario
 from coupled_dmp.station.loop.task import plan_task
+from coupled_dmp.station.runs import results
+from coupled_dmp.station.scenario import Scenario
 from coupled_dmp.station.world.visualization import export_html, start_recording
 
 #: Simulated time between two blow-up checks (s).

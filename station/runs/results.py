@@ -73,7 +73,7 @@ class RunLock:
         self.path = Path(out_dir) / LOCK_FILE
         self._handle: Any = None
 
-    def acquire(self) -> "RunLock":
+    def acquire(self) -> RunLock:
         """Take the lock; :class:`FolderInUseError` naming the holder if another run has it."""
         while self._handle is None:
             handle = open(self.path, "a+", encoding="utf-8")
@@ -107,7 +107,7 @@ class RunLock:
             self._handle.close()
             self._handle = None
 
-    def __enter__(self) -> "RunLock":
+    def __enter__(self) -> RunLock:
         return self.acquire()
 
     def __exit__(self, *exc_info: object) -> None:

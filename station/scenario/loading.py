@@ -1,6 +1,7 @@
 """Loading scenarios: the named scenarios file, overrides, and the key and type check of raw YAML
 against the schema (so that an error names the full dotted key) before Drake's ``yaml_load_typed``
-reads it. Every loaded scenario passes :func:`~coupled_dmp.station.scenario.checks.validate_scenario`.
+reads it. Every loaded scenario passes
+:func:`~coupled_dmp.station.scenario.checks.validate_scenario`.
 """
 
 import collections.abc
@@ -194,7 +195,7 @@ def check_yaml_against_schema(node: object, schema: object, path: str) -> None:
         if not all(_is_number(value) for value in values):
             raise ValueError(f"{path}: expected a list of numbers, got {node!r}")
         return
-    if origin in (list, typing.List):
+    if origin in (list, list):
         if not isinstance(node, list):
             raise ValueError(f"{path}: expected a list, got {node!r}")
         for index, item in enumerate(node):

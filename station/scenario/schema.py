@@ -17,7 +17,8 @@ names. Loading never mutates a scenario passed in (Drake's loader deep-copies it
 
 The task (``Scenario.task``: per arm a DMP, its coupling, the ILC and obstacle avoidance, plus the
 epoch's settle time and safety limits) is checked here as configuration only; what needs the
-arms' kinematics (start poses, reachability) and the gain check run in ``coupled_dmp.station.loop.task``.
+arms' kinematics (start poses, reachability) and the gain check run in
+``coupled_dmp.station.loop.task``.
 
 To extend the scenario, add a field with a default and a one-line comment to :class:`Scenario`
 (or to one of its parts), and a check to :func:`validate_scenario`. This module does
@@ -394,8 +395,10 @@ class Scenario:
     # The arms, keyed by name ("left", "right"); the name prefixes the station's port names.
     arms: dict[str, ArmConfig] = field(default_factory=dict)
     # Each arm's joint servo, keyed by arm name: Drake's ``IiwaDriver`` config (``!IiwaDriver``
-    # as in Drake's hardware_sim), run as ``SimIiwaDriver``; see ``coupled_dmp.station.scenario.drivers``.
-    model_drivers: dict[str, typing.Union[IiwaDriver, ZeroForceDriver]] = field(
+    # as in Drake's hardware_sim), run as ``SimIiwaDriver``; see
+    # ``coupled_dmp.station.scenario.drivers``. A ``typing.Union``, the form Drake's loader reads
+    # for a tagged choice of structs.
+    model_drivers: dict[str, typing.Union[IiwaDriver, ZeroForceDriver]] = field(  # noqa: UP007
         default_factory=dict)
     # LCM buses by name (Drake's ``DrakeLcmParams``), for the drivers' ``lcm_bus``: the URL of
     # ``coupled-dmp sim-hardware`` / ``run`` without ``--lcm-url``. "default" may be left out

@@ -60,7 +60,7 @@ def _skew(p: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
 
 
-def _wrench_maps(spec: "WristSensorSpec") -> tuple[np.ndarray, np.ndarray]:
+def _wrench_maps(spec: WristSensorSpec) -> tuple[np.ndarray, np.ndarray]:
     """Constant maps (6x6, 6x3) from the weld's reaction coefficients ``[tau, f]`` (F_CJc_Jc, in
     Jc) and the tool's weight f_g in B to the environment's wrench on the tool ``[torque about
     T, force]``, both expressed in T.
@@ -162,7 +162,7 @@ class WristSensors(LeafSystem):
                   self.input_port_ticket(self._poses_port.get_index())}
 
         if self._sample_period > 0.0:
-            for spec in self._specs:
+            for _ in self._specs:
                 self.DeclareDiscreteState(12)
             self.DeclarePeriodicDiscreteUpdateEvent(self._sample_period, 0.0, self._sample)
             for index, spec in enumerate(self._specs):

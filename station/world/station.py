@@ -85,8 +85,8 @@ from pydrake.systems.framework import Context, Diagram, DiagramBuilder
 from pydrake.systems.primitives import StateInterpolatorWithDiscreteDerivative
 
 from coupled_dmp import models
-from coupled_dmp.station.world import objects
 from coupled_dmp.station.scenario import ARM_NAMES, ArmConfig, Scenario
+from coupled_dmp.station.world import objects
 from coupled_dmp.station.world.poses import pose_to_rigid_transform
 from coupled_dmp.station.world.sensors import WristSensors, WristSensorSpec
 from coupled_dmp.station.world.visualization import add_visualization, set_scenario_camera

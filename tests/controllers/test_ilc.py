@@ -192,7 +192,8 @@ def test_bad_samples_name_the_argument():
     with pytest.raises(ValueError, match="error must be finite"):
         memory.record(0.5, [np.inf, 0.0])
     memory.record(0.5, [0.0, 0.0])
-    with pytest.raises(ValueError, match="t must be given for every sample of an epoch or for none"):
+    with pytest.raises(ValueError,
+                       match="t must be given for every sample of an epoch or for none"):
         memory.record(0.4, [0.0, 0.0], t=0.1)
     memory.start_epoch()
     assert memory.n_epochs == 0

@@ -20,8 +20,8 @@ from coupled_dmp.controllers.orientation import (
 )
 from coupled_dmp.controllers.systems.pose_dmp_system import PoseDMPSystem
 from coupled_dmp.station.loop.control_loop import add_command_filter
-from coupled_dmp.station.world.kinematics import add_differential_ik
 from coupled_dmp.station.scenario import load_scenario
+from coupled_dmp.station.world.kinematics import add_differential_ik
 from coupled_dmp.station.world.station import (
     make_controller_plant,
     make_station_parts,

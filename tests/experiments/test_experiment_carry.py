@@ -17,10 +17,10 @@ import pytest
 from coupled_dmp.experiments import carry as analysis_carry
 from coupled_dmp.experiments.cli import main
 from coupled_dmp.experiments.registry import run_experiment
+from coupled_dmp.station.loop.task import plan_task
 from coupled_dmp.station.runs import results
 from coupled_dmp.station.runs.results import read_summary
 from coupled_dmp.station.scenario import load_scenario
-from coupled_dmp.station.loop.task import plan_task
 
 CARRY = "bimanual-carry"
 TWO_OBSTACLES = "bimanual-carry-two-obstacles"

@@ -19,10 +19,10 @@ import pytest
 from coupled_dmp.experiments import contact as analysis_contact
 from coupled_dmp.experiments.cli import main
 from coupled_dmp.experiments.registry import run_experiment
+from coupled_dmp.station.loop.task import plan_task
 from coupled_dmp.station.runs import results
 from coupled_dmp.station.runs.results import read_summary
 from coupled_dmp.station.scenario import apply_overrides, load_scenario
-from coupled_dmp.station.loop.task import plan_task
 
 SHORT_DURATION_S = 3.0
 #: The paper's motion: 1.35 -> 1.0 m; the box's top face at 1.08 m.

@@ -7,9 +7,9 @@ from pydrake.systems.framework import DiagramBuilder
 
 from coupled_dmp.station.loop.arm_controller import CONTROLLER_SIGNALS, build_controller
 from coupled_dmp.station.loop.control_loop import other_arm
+from coupled_dmp.station.loop.task import plan_task
 from coupled_dmp.station.scenario import load_scenario
 from coupled_dmp.station.world.station import make_station, set_initial_state
-from coupled_dmp.station.loop.task import plan_task
 
 
 def _ports(system, kind):

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from pydrake.manipulation import IiwaDriver, SimIiwaDriver
 
+from coupled_dmp.station.scenario import load_scenario
 from coupled_dmp.station.scenario.drivers import (
     DRAKE_DEFAULT_LCM_URL,
     DRIVER_DEFAULT_KP,
@@ -12,7 +13,6 @@ from coupled_dmp.station.scenario.drivers import (
     position_driver,
     scenario_lcm_url,
 )
-from coupled_dmp.station.scenario import load_scenario
 from coupled_dmp.station.world.station import (
     DRIVER_OUTPUTS,
     make_controller_plant,

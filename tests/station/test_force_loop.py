@@ -23,8 +23,8 @@ from coupled_dmp.station.loop.force_loop import (
     dent_wall_friction,
     ripple,
 )
-from coupled_dmp.station.scenario import apply_overrides, load_scenario
 from coupled_dmp.station.loop.task import force_loop, plan_task
+from coupled_dmp.station.scenario import apply_overrides, load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 
 from coupled_dmp.experiments.cli import main
+from coupled_dmp.station.loop.task import fit_motion_dmp, plan_task
 from coupled_dmp.station.runs import harness
 from coupled_dmp.station.runs.harness import BlowUpError, run_epochs
 from coupled_dmp.station.runs.results import load_memories, read_summary
 from coupled_dmp.station.scenario import apply_overrides, load_scenario
-from coupled_dmp.station.loop.task import fit_motion_dmp, plan_task
 
 SPRING = "bimanual-spring-short"
 #: contact-short at 30 Hz, with a c the gain checks accept there (c < 0.0038 m/N).

@@ -16,9 +16,9 @@ import pytest
 from drake import lcmt_iiwa_status
 from pydrake.lcm import DrakeLcm
 
-from coupled_dmp.station.runs.harness import run_epochs
 from coupled_dmp.station.lcm.controller import LinkLostError, run_lcm_epochs
 from coupled_dmp.station.lcm.robot import arm_channels
+from coupled_dmp.station.runs.harness import run_epochs
 from coupled_dmp.station.scenario import load_scenario
 
 

@@ -11,10 +11,10 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Sine, VectorLogSink, ZeroOrderHold
 
-from coupled_dmp.station.runs import harness
 from coupled_dmp.station.loop.control_loop import add_command_filter, build_diagram
-from coupled_dmp.station.scenario import apply_overrides, load_scenario
 from coupled_dmp.station.loop.task import fit_motion_dmp, plan_task
+from coupled_dmp.station.runs import harness
+from coupled_dmp.station.scenario import apply_overrides, load_scenario
 
 UNCOUPLED = (
     "{task: {settle_time_s: 0.2, arms: {"

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from mesh_coverage import distance_outside, distance_outside_union
 from pydrake.geometry import Box, Capsule, Cylinder, SceneGraph, Sphere
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
@@ -24,7 +25,6 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from coupled_dmp import models
-from mesh_coverage import distance_outside, distance_outside_union
 from coupled_dmp.station.world import objects
 
 IIWA_URL = f"package://{models.PACKAGE_NAME}/iiwa14.sdf"

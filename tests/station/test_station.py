@@ -10,24 +10,24 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from box_press import fit_stiffness, press_box
 from pydrake.common.yaml import yaml_dump_typed
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
-from box_press import fit_stiffness, press_box
-from coupled_dmp.station.world.kinematics import solve_tool_ik
+from coupled_dmp.station.loop.task import plan_task
 from coupled_dmp.station.scenario import (
     Scenario,
     apply_overrides,
     load_scenario,
     scenario_names,
 )
+from coupled_dmp.station.world.kinematics import solve_tool_ik
 from coupled_dmp.station.world.station import (
     make_station,
     make_station_parts,
     set_initial_state,
 )
-from coupled_dmp.station.loop.task import plan_task
 
 
 def _simulator(scenario: Scenario, positions: dict[str, np.ndarray] | None = None):
