@@ -223,9 +223,12 @@ def test_the_mass_matrix_is_drakes_at_every_reference_posture(drake_reference):
     for q, expected in zip(postures, drake_reference["mass_matrices"], strict=True):
         plant.SetPositions(context, q)
         mass_matrix = plant.CalcMassMatrix(context)
-        # Within 3 % (Frobenius norm of the difference); measured 6e-16: the same numbers.
-        assert (np.linalg.norm(mass_matrix - expected) / np.linalg.norm(expected)
-                < 0.03), q
+        # Our model carries Drake's inertial parameters, so the two mass matrices are the same
+        # numbers computed by two plants: equal to round-off (relative to the matrix's size, as
+        # another CPU may round the sums differently), not merely close.
+        scale = np.linalg.norm(expected)
+        np.testing.assert_allclose(mass_matrix, expected, rtol=0.0, atol=1e-12 * scale,
+                                   err_msg=f"posture {q}")
         # The reflected rotor inertia is most of the diagonal (3.38 kg m^2 on joints 1-4).
         assert np.diag(expected)[0] > 3.38
 
