@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from coupled_dmp.controllers._validation import require_int_at_least, require_positive
+from coupled_dmp.controllers.validation import require_int_at_least, require_positive
 
 
 class PhaseBasis:

@@ -19,14 +19,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from coupled_dmp.controllers._validation import (
+from coupled_dmp.controllers.dmp import DMP
+from coupled_dmp.controllers.validation import (
     as_dof_vector,
     as_finite_array,
     require_finite,
     require_non_negative,
     require_positive,
 )
-from coupled_dmp.controllers.dmp import DMP
 
 
 class CooperativeDMPs:

@@ -19,11 +19,12 @@ import math
 
 import numpy as np
 
-from coupled_dmp.controllers._validation import (
+from coupled_dmp.controllers.validation import (
     as_dof_vector,
     as_finite_array,
     require_int_at_least,
     require_non_negative,
+    require_one_of,
     require_positive,
 )
 
@@ -85,8 +86,7 @@ def virtual_environment_force(
     Returns:
         F (N), a float for scalar inputs, else an array of the broadcast shape.
     """
-    if free_side not in FREE_SIDES:
-        raise ValueError(f"free_side must be one of {FREE_SIDES}, got {free_side!r}")
+    require_one_of("free_side", free_side, FREE_SIDES)
     y = _finite_array("y", y)
     surface = _finite_array("surface", surface)
     stiffness = _finite_array("stiffness", stiffness)
@@ -141,8 +141,7 @@ class ForceCoupling:
         level: str = "velocity_acceleration",
         n_dofs: int = 1,
     ):
-        if level not in FORCE_COUPLING_LEVELS:
-            raise ValueError(f"level must be one of {FORCE_COUPLING_LEVELS}, got {level!r}")
+        require_one_of("level", level, FORCE_COUPLING_LEVELS)
         self.c = require_non_negative("c", c)
         self.c2 = require_non_negative("c2", c2)
         self.level = level

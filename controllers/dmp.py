@@ -29,14 +29,14 @@ import numpy as np
 from scipy.linalg import expm, lapack
 from scipy.signal import lfilter
 
-from coupled_dmp.controllers._validation import (
+from coupled_dmp.controllers.basis import PhaseBasis
+from coupled_dmp.controllers.validation import (
     as_dof_vector,
     as_finite_array,
     as_sample_times,
     require_int_at_least,
     require_positive,
 )
-from coupled_dmp.controllers.basis import PhaseBasis
 
 # Kernel exponents are floored here: exp(-345) = 1.1e-150 keeps every kernel value, and the
 # product of two, clear of the subnormal range. A value that small is nothing next to the nearest

@@ -18,12 +18,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from coupled_dmp.controllers._validation import (
+from coupled_dmp.controllers.coupling import FREE_SIDES
+from coupled_dmp.controllers.validation import (
     as_dof_vector,
     as_finite_array,
     require_increasing,
+    require_one_of,
 )
-from coupled_dmp.controllers.coupling import FREE_SIDES
 
 #: Cartesian DOFs of a tool position.
 CARTESIAN_DOFS = 3
@@ -94,8 +95,7 @@ class VirtualSurface:
     free_side: str = "above"
 
     def __post_init__(self) -> None:
-        if self.free_side not in FREE_SIDES:
-            raise ValueError(f"free_side must be one of {FREE_SIDES}, got {self.free_side!r}")
+        require_one_of("free_side", self.free_side, FREE_SIDES)
         stiffness = as_dof_vector("stiffness", self.stiffness, CARTESIAN_DOFS)
         if np.any(stiffness < 0.0):
             raise ValueError(f"stiffness must be >= 0 N/m, got {stiffness.tolist()!r}")
@@ -136,15 +136,8 @@ class ForceSchedule:
     _ascending_values: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        if self.variable not in SCHEDULE_VARIABLES:
-            raise ValueError(
-                f"variable must be one of {SCHEDULE_VARIABLES}, got {self.variable!r}"
-            )
-        if self.interpolation not in SCHEDULE_INTERPOLATIONS:
-            raise ValueError(
-                f"interpolation must be one of {SCHEDULE_INTERPOLATIONS}, "
-                f"got {self.interpolation!r}"
-            )
+        require_one_of("variable", self.variable, SCHEDULE_VARIABLES)
+        require_one_of("interpolation", self.interpolation, SCHEDULE_INTERPOLATIONS)
         breaks = as_finite_array("breaks", np.atleast_1d(self.breaks), (None,))
         if breaks.size < 1:
             raise ValueError("breaks must hold at least 1 value, got 0")

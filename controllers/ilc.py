@@ -53,7 +53,8 @@ import math
 import numpy as np
 from scipy.signal import butter, filtfilt
 
-from coupled_dmp.controllers._validation import (
+from coupled_dmp.controllers.basis import PhaseBasis
+from coupled_dmp.controllers.validation import (
     as_dof_vector,
     as_finite_array,
     require_finite,
@@ -61,9 +62,9 @@ from coupled_dmp.controllers._validation import (
     require_increasing,
     require_int_at_least,
     require_non_negative,
+    require_one_of,
     require_positive,
 )
-from coupled_dmp.controllers.basis import PhaseBasis
 
 UPDATES = ("error", "derivative")
 
@@ -110,8 +111,7 @@ class ILCMemory:
         self.q = require_in_half_open_unit("q", q)
         self.l = require_positive("l", l)
         self.c = require_positive("c", c)
-        if update not in UPDATES:
-            raise ValueError(f"update must be one of {list(UPDATES)}, got {update!r}")
+        require_one_of("update", update, UPDATES)
         self.update_rule = update
         self.ridge = require_non_negative("ridge", ridge)
         self.q_filter_hz = require_non_negative("q_filter_hz", q_filter_hz)

@@ -22,14 +22,14 @@ import math
 
 import numpy as np
 
-from coupled_dmp.controllers._validation import (
+from coupled_dmp.controllers.basis import PhaseBasis
+from coupled_dmp.controllers.dmp import DMP, minimum_jerk
+from coupled_dmp.controllers.validation import (
     as_finite_array,
     as_sample_times,
     require_int_at_least,
     require_positive,
 )
-from coupled_dmp.controllers.basis import PhaseBasis
-from coupled_dmp.controllers.dmp import DMP, minimum_jerk
 
 #: Below this rotation (rad) the log and exp maps use their series, not a division by ~0.
 _SMALL_ANGLE = 1e-12

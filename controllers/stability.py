@@ -15,24 +15,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from coupled_dmp.controllers._validation import (
+from coupled_dmp.controllers.dmp import zoh_matrices
+from coupled_dmp.controllers.validation import (
     as_finite_array,
     require_finite,
+    require_one_of,
     require_positive,
 )
-from coupled_dmp.controllers.dmp import zoh_matrices
 
 SCHEMES = ("velocity_acceleration", "velocity", "acceleration")
 """Where the coupling enters: ``tau y'`` and ``tau z'`` (Eqs. 11-12), ``tau y'`` only (Eq. 9),
 ``tau z'`` only (Eq. 6)."""
 
 FORMULAS = ("derived", "paper")
-
-
-def _require_choice(name: str, value: str, choices: tuple[str, ...]) -> str:
-    if value not in choices:
-        raise ValueError(f"{name} must be one of {list(choices)}, got {value!r}")
-    return value
 
 
 def _spring_factor(coupled_pair: bool) -> float:
@@ -70,8 +65,8 @@ def characteristic_coefficients(
     tau = require_positive("tau", tau)
     ck = require_finite("ck", ck)
     c2 = require_finite("c2", c2)
-    _require_choice("scheme", scheme, SCHEMES)
-    _require_choice("formula", formula, FORMULAS)
+    require_one_of("scheme", scheme, SCHEMES)
+    require_one_of("formula", formula, FORMULAS)
     gain = _spring_factor(coupled_pair) * ck
     if scheme == "velocity":
         c2 = 0.0
@@ -145,7 +140,7 @@ class RootLocus:
 
     def max_imag(self, scheme: str) -> float:
         """Largest ``|imag|`` (rad/s) of the scheme's poles over the sweep."""
-        _require_choice("scheme", scheme, ("velocity_acceleration", "acceleration"))
+        require_one_of("scheme", scheme, ("velocity_acceleration", "acceleration"))
         return float(np.max(np.abs(getattr(self, scheme).imag)))
 
     def is_stable(self) -> bool:
@@ -173,7 +168,7 @@ def root_locus(
             always the derived one (the paper prints no matrix for it).
     """
     ck = as_finite_array("ck_values", ck_values, (None,))
-    _require_choice("formula", formula, FORMULAS)
+    require_one_of("formula", formula, FORMULAS)
 
     def poles(scheme: str, chosen_formula: str) -> np.ndarray:
         pairs = [
@@ -216,7 +211,7 @@ def sampled_loop_matrix(
     dt = require_positive("dt", dt)
     ck = require_finite("ck", ck)
     c2 = require_finite("c2", c2)
-    _require_choice("scheme", scheme, SCHEMES)
+    require_one_of("scheme", scheme, SCHEMES)
     a_d, b_d = zoh_matrices(alpha_z, beta_z, tau, dt)
     return _loop_matrix(a_d, b_d, _spring_factor(coupled_pair) * ck, c2, dt, scheme)
 
@@ -352,8 +347,8 @@ def check_gains(
     c = require_finite("c", c)
     k = require_finite("k", k)
     c2 = require_finite("c2", c2)
-    _require_choice("scheme", scheme, SCHEMES)
-    _require_choice("formula", formula, FORMULAS)
+    require_one_of("scheme", scheme, SCHEMES)
+    require_one_of("formula", formula, FORMULAS)
     if dt is not None:
         dt = require_positive("dt", dt)
     factor = _spring_factor(coupled_pair)

@@ -30,12 +30,6 @@ from typing import Any
 
 import numpy as np
 
-from coupled_dmp.controllers._validation import (
-    require_finite,
-    require_int_at_least,
-    require_non_negative,
-    require_positive,
-)
 from coupled_dmp.controllers.cooperative import CooperativeDMPs
 from coupled_dmp.controllers.coupling import (
     ExternalLimit,
@@ -45,6 +39,12 @@ from coupled_dmp.controllers.coupling import (
 from coupled_dmp.controllers.dmp import DMP, minimum_jerk
 from coupled_dmp.controllers.ilc import ILCMemory
 from coupled_dmp.controllers.stability import check_gains, root_locus
+from coupled_dmp.controllers.validation import (
+    require_finite,
+    require_int_at_least,
+    require_non_negative,
+    require_positive,
+)
 
 N_KERNELS = 30
 """Kernels of every fitted DMP here."""

@@ -40,7 +40,6 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem, ValueProducer
 
-from coupled_dmp.controllers._validation import as_finite_array, require_positive
 from coupled_dmp.controllers.coupling import (
     ForceCoupling,
     ObstacleAvoidance,
@@ -99,6 +98,9 @@ class CouplingSystem(LeafSystem):
         leader_follower: lf of this arm, in [0, 1]: 1 adapts, 0 leads (zero force coupling).
         learned_coupling: declare the ``learned_coupling`` input and add F_c (needs c > 0: the
             learned term enters ``ForceCoupling`` as the force F_c / c).
+
+    The values are not checked again here: the scenario (``validate_scenario``) and the core
+    (``ForceCoupling``, ``ForceSchedule``, the force sources) check them where they are made.
         obstacle_avoidance: the core's ``ObstacleAvoidance`` for an arm that avoids obstacles.
     """
 
@@ -128,10 +130,6 @@ class CouplingSystem(LeafSystem):
                 "force_source must be MeasuredForce, MeasuredTorque, VirtualSpring or "
                 f"VirtualSurface, got {type(force_source).__name__}"
             )
-        if learned_coupling and force_coupling.c <= 0.0:
-            raise ValueError(
-                f"learned_coupling needs force_coupling.c > 0, got c={force_coupling.c!r}"
-            )
         if obstacle_avoidance is not None and not isinstance(
             obstacle_avoidance, ObstacleAvoidance
         ):
@@ -139,7 +137,7 @@ class CouplingSystem(LeafSystem):
                 "obstacle_avoidance must be an ObstacleAvoidance or None, got "
                 f"{type(obstacle_avoidance).__name__}"
             )
-        self._rate_hz = require_positive("rate_hz", rate_hz)
+        self._rate_hz = float(rate_hz)
         self._time_step = 1.0 / self._rate_hz
         self._force_source = force_source
         self._desired_force = (
@@ -148,7 +146,7 @@ class CouplingSystem(LeafSystem):
             else ForceSchedule.constant(desired_force)
         )
         self._coupled_axes = _axis_mask(coupled_axes)
-        self._leader_follower = _unit_interval("leader_follower", leader_follower)
+        self._leader_follower = float(leader_follower)
         self._learned_coupling = bool(learned_coupling)
         self._obstacle_avoidance = obstacle_avoidance
         self._force_coupling = copy.deepcopy(force_coupling)
@@ -371,19 +369,7 @@ class CouplingSystem(LeafSystem):
 
 
 def _axis_mask(value: np.ndarray | tuple[bool, bool, bool] | None) -> np.ndarray:
+    """The coupled axes as a boolean array (3,); all of them for None."""
     if value is None:
         return np.ones(CARTESIAN_DOFS, dtype=bool)
-    mask = np.asarray(value)
-    if mask.dtype != bool or mask.shape != (CARTESIAN_DOFS,):
-        raise ValueError(
-            f"coupled_axes must be a boolean array of shape ({CARTESIAN_DOFS},), got dtype "
-            f"{mask.dtype} and shape {mask.shape}"
-        )
-    return mask.copy()
-
-
-def _unit_interval(name: str, value: float) -> float:
-    number = float(as_finite_array(name, value, ()))
-    if not 0.0 <= number <= 1.0:
-        raise ValueError(f"{name} must lie in [0, 1], got {value!r}")
-    return number
+    return np.array(value, dtype=bool).reshape(CARTESIAN_DOFS)

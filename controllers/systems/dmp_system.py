@@ -18,8 +18,8 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
-from coupled_dmp.controllers._validation import as_dof_vector, require_positive
 from coupled_dmp.controllers.dmp import DMP
+from coupled_dmp.controllers.validation import as_dof_vector
 
 CARTESIAN_DOFS = 3
 
@@ -78,7 +78,7 @@ class DMPSystem(LeafSystem):
                 f"dmp must have {CARTESIAN_DOFS} DOFs (a tool position), got n_dofs={dmp.n_dofs}"
             )
         self._dmp = dmp
-        self._rate_hz = require_positive("rate_hz", rate_hz)
+        self._rate_hz = float(rate_hz)
         self._time_step = 1.0 / self._rate_hz
         self._orientation = None if orientation is None else RotationMatrix(orientation)
 

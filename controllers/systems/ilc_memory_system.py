@@ -23,10 +23,13 @@ epochs, so it can take the acceleration from the whole epoch's tool positions: w
 the system also records the tool's position (input ``tool_position``, m, world) and
 ``end_epoch`` learns from ``e + m a`` on the coupled axes, ``a`` the central second difference of
 those positions (zero at the epoch's first and last samples). Without it the learning answers the
-sensor's view of the tool's own accelerations: on ``contact-force`` the learned term's sharp
-shaping of the impact moved the 0.35 kg pad at up to 1.0-1.3 m/s^2 in the 0.1 s before it
-touched the box, read as 0.35-0.45 N of force, which the learning then fought (``README.md``,
-the contact-force section).
+sensor's view of the tool's own accelerations: where the learned term shapes an impact sharply,
+it accelerates the tool before the contact, the sensor reads ``-m a`` as a force, and the next
+update works against the shaping that caused it.
+
+The values given (rate, memory settings) are checked where they are made: the scenario
+(``validate_scenario``) and the core (``ILCMemory``); this system checks only what is its own
+(the tool mass, and that a tool mass comes with a memory of the 3 world axes).
 """
 
 from __future__ import annotations
@@ -42,8 +45,8 @@ from pydrake.systems.framework import (
 )
 from pydrake.systems.primitives import Multiplexer, VectorLogSink
 
-from coupled_dmp.controllers._validation import require_non_negative, require_positive
 from coupled_dmp.controllers.ilc import ILCMemory
+from coupled_dmp.controllers.validation import require_non_negative
 
 
 class _LearnedCoupling(LeafSystem):
@@ -113,7 +116,7 @@ class ILCMemorySystem(Diagram):
         if not isinstance(memory, ILCMemory):
             raise ValueError(f"memory must be an ILCMemory, got {type(memory).__name__}")
         self._memory = memory
-        self._rate_hz = require_positive("rate_hz", rate_hz)
+        self._rate_hz = float(rate_hz)
         n_dofs = memory.n_dofs
         self._tool_mass = require_non_negative("tool_mass_kg", tool_mass_kg)
         self._axes = np.ones(n_dofs, dtype=bool)
@@ -121,10 +124,8 @@ class ILCMemorySystem(Diagram):
             if n_dofs != 3:
                 raise ValueError(f"tool_mass_kg > 0 needs a memory of the 3 world axes, got one "
                                  f"of {n_dofs} DOFs")
-            axes = np.asarray(coupled_axes if coupled_axes is not None else [True] * 3)
-            if axes.shape != (3,) or axes.dtype != bool:
-                raise ValueError(f"coupled_axes must be 3 booleans, got {coupled_axes!r}")
-            self._axes = axes.copy()
+            self._axes = np.array(coupled_axes if coupled_axes is not None else [True] * 3,
+                                  dtype=bool).reshape(3)
         positions = 3 if self._tool_mass > 0.0 else 0
         builder = DiagramBuilder()
         self._learned = builder.AddNamedSystem("learned_coupling", _LearnedCoupling(memory))

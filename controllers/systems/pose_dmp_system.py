@@ -14,7 +14,6 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
-from coupled_dmp.controllers._validation import require_positive
 from coupled_dmp.controllers.orientation import PoseDMP
 
 
@@ -51,7 +50,7 @@ class PoseDMPSystem(LeafSystem):
         if not isinstance(pose_dmp, PoseDMP):
             raise ValueError(f"pose_dmp must be a PoseDMP, got {type(pose_dmp).__name__}")
         self._pose_dmp = pose_dmp
-        self._time_step = 1.0 / require_positive("rate_hz", rate_hz)
+        self._time_step = 1.0 / float(rate_hz)
         self._coupling_ports = [self.DeclareVectorInputPort(name, 3) for name in (
             "velocity_coupling", "angular_velocity_coupling", "acceleration_coupling",
             "angular_acceleration_coupling")]

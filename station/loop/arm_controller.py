@@ -70,6 +70,7 @@ from coupled_dmp.controllers.systems.pose_dmp_system import PoseDMPSystem
 from coupled_dmp.models import NUM_ARM_JOINTS
 from coupled_dmp.station.loop.task import ArmPlan
 from coupled_dmp.station.scenario import ArmTaskConfig, Scenario
+from coupled_dmp.station.scenario.schema import ilc_lead_samples
 from coupled_dmp.station.world.kinematics import add_differential_ik
 
 #: The log signals an :class:`ArmController` exports, with their sizes, in the log's order.
@@ -187,8 +188,8 @@ class ArmController(Diagram):
             coupling_outputs = [self.coupling.GetOutputPort(port_name) for port_name in (
                 "velocity_coupling", "acceleration_coupling", "error")]
             if task.ilc.enabled:
-                self.ilc = _add_ilc(builder, "ilc", task, float(task.coupling.c), rate_hz,
-                                    self.dmp, self.coupling, self._tool_inertia(task))
+                self.ilc = _add_ilc(builder, "ilc", task, rate_hz, self.dmp, self.coupling,
+                                    self._tool_inertia(task))
 
         self.torque_coupling: CouplingSystem | None = None
         self.torque_ilc: ILCMemorySystem | None = None
@@ -268,8 +269,8 @@ class ArmController(Diagram):
             builder.Connect(self.torque_coupling.GetOutputPort(port_name),
                             self.dmp.GetInputPort(f"angular_{port_name}"))
         if rotation.learn:
-            self.torque_ilc = _add_ilc(builder, "torque_ilc", task, float(rotation.c), rate_hz,
-                                       self.dmp, self.torque_coupling)
+            self.torque_ilc = _add_ilc(builder, "torque_ilc", task, rate_hz, self.dmp,
+                                       self.torque_coupling)
 
     # ------------------------------------------------------------------ running
     @property
@@ -332,15 +333,17 @@ def hold_offset(period: float, plant_step: float) -> float:
     return period - HOLD_LEAD * plant_step
 
 
-def _add_ilc(builder: DiagramBuilder, system_name: str, task: ArmTaskConfig, c: float,
-             rate_hz: float, dmp: DMPSystem | PoseDMPSystem, coupling: CouplingSystem,
+def _add_ilc(builder: DiagramBuilder, system_name: str, task: ArmTaskConfig, rate_hz: float,
+             dmp: DMPSystem | PoseDMPSystem, coupling: CouplingSystem,
              tool_inertia: tuple[float, np.ndarray, OutputPort] | None = None) -> ILCMemorySystem:
-    """An ILCMemorySystem (the arm's ``ilc`` settings, gain ``c``) learning ``coupling``'s
-    error over ``dmp``'s phase and feeding the learned term back to it; with ``tool_inertia``
-    (mass, coupled axes, tool position port) it adds the tool's inertia back to that error."""
+    """An ILCMemorySystem (the arm's ``ilc`` settings, its lead ``ilc.lead_s`` in samples of
+    ``rate_hz``, the gain c of ``coupling``'s ``ForceCoupling``) learning ``coupling``'s error
+    over ``dmp``'s phase and feeding the learned term back to it; with ``tool_inertia`` (mass,
+    coupled axes, tool position port) it adds the tool's inertia back to that error."""
     memory = ILCMemory(3, n_kernels=task.ilc.n_kernels, alpha_x=task.motion.alpha_x,
-                       q=task.ilc.q, l=task.ilc.l, c=c, update=task.ilc.update,
-                       q_filter_hz=task.ilc.q_filter_hz, lead_samples=task.ilc.lead_samples)
+                       q=task.ilc.q, l=task.ilc.l, c=coupling.force_coupling.c,
+                       update=task.ilc.update, q_filter_hz=task.ilc.q_filter_hz,
+                       lead_samples=ilc_lead_samples(task.ilc, rate_hz))
     mass, axes, position = tool_inertia if tool_inertia is not None else (0.0, None, None)
     ilc = builder.AddNamedSystem(system_name, ILCMemorySystem(memory, rate_hz, mass, axes))
     if position is not None:

@@ -36,9 +36,9 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame, JacobianWrtVariable
 from scipy.linalg import expm
 
-from coupled_dmp.controllers._validation import require_finite, require_positive
 from coupled_dmp.controllers.dmp import zoh_matrices
 from coupled_dmp.controllers.stability import SCHEMES
+from coupled_dmp.controllers.validation import require_finite, require_positive
 
 #: Oscillatory closed-loop poles must have at least this damping ratio (unitless).
 MIN_DAMPING_RATIO = 0.1

@@ -1,15 +1,24 @@
 """Value checks of a loaded scenario: every value is checked here, once, before anything is built;
 the station, the loop and the systems then trust what they are given."""
 
-import math
-import numbers
-
 import numpy as np
 from pydrake.systems.analysis import GetIntegrationSchemes
 
 from coupled_dmp.controllers.coupling import FORCE_COUPLING_LEVELS
 from coupled_dmp.controllers.force_sources import SCHEDULE_INTERPOLATIONS, SCHEDULE_VARIABLES
 from coupled_dmp.controllers.ilc import UPDATES as ILC_UPDATES
+from coupled_dmp.controllers.validation import (
+    as_finite_array,
+    is_number,
+    require,
+    require_all_positive,
+    require_in_half_open_unit,
+    require_in_unit_interval,
+    require_int_at_least,
+    require_non_negative,
+    require_one_of,
+    require_positive,
+)
 from coupled_dmp.models import NUM_ARM_JOINTS
 from coupled_dmp.station.scenario.drivers import check_driver
 from coupled_dmp.station.scenario.schema import (
@@ -25,65 +34,13 @@ from coupled_dmp.station.scenario.schema import (
     ForceScheduleConfig,
     Pose,
     Scenario,
+    ilc_lead_samples,
 )
 
 
-def _is_number(value: object) -> bool:
-    if isinstance(value, bool):
-        return False
-    if isinstance(value, numbers.Real):
-        return True
-    if isinstance(value, str):  # PyYAML reads "1e-3" as a string; Drake parses it as a number.
-        try:
-            float(value)
-        except ValueError:
-            return False
-        return True
-    return False
-
-
-# ------------------------------------------------------------------------------------------------
-# Value checks.
-
-
-def _require(condition: bool, path: str, value: object, requirement: str) -> None:
-    if not condition:
-        raise ValueError(f"{path} must be {requirement}, got {value!r}")
-
-
-def _finite_vector(path: str, value: object, size: int) -> np.ndarray:
-    ok = isinstance(value, (list, tuple)) and len(value) == size
-    ok = ok and all(_is_number(v) and math.isfinite(float(v)) for v in value)
-    _require(ok, path, value, f"a list of {size} finite numbers")
-    return np.asarray(value, dtype=float)
-
-
-def _positive_vector(path: str, value: object, size: int) -> np.ndarray:
-    vector = _finite_vector(path, value, size)
-    _require(bool(np.all(vector > 0.0)), path, value, f"{size} numbers > 0")
-    return vector
-
-
-def _positive(path: str, value: object) -> float:
-    _require(_is_number(value) and math.isfinite(float(value)) and float(value) > 0.0,
-             path, value, "a finite number > 0")
-    return float(value)
-
-
-def _non_negative(path: str, value: object) -> float:
-    _require(_is_number(value) and math.isfinite(float(value)) and float(value) >= 0.0,
-             path, value, "a finite number >= 0")
-    return float(value)
-
-
-def _one_of(path: str, value: object, choices: tuple[str, ...]) -> str:
-    _require(value in choices, path, value, "one of " + ", ".join(repr(c) for c in choices))
-    return str(value)
-
-
 def _check_pose(path: str, pose: Pose) -> None:
-    _finite_vector(f"{path}.xyz_m", pose.xyz_m, 3)
-    _finite_vector(f"{path}.rpy_deg", pose.rpy_deg, 3)
+    as_finite_array(f"{path}.xyz_m", pose.xyz_m, (3,))
+    as_finite_array(f"{path}.rpy_deg", pose.rpy_deg, (3,))
 
 
 def validate_scenario(scenario: Scenario, label: str = "scenario") -> None:
@@ -100,262 +57,259 @@ def validate_scenario(scenario: Scenario, label: str = "scenario") -> None:
 
 def _validate(scenario: Scenario) -> None:
     plant = scenario.plant_config
-    _positive("plant_config.time_step (the station needs a discrete plant)", plant.time_step)
-    _one_of("plant_config.contact_model", plant.contact_model, CONTACT_MODELS)
-    _one_of("plant_config.discrete_contact_approximation", plant.discrete_contact_approximation,
-            DISCRETE_CONTACT_APPROXIMATIONS)
+    require_positive("plant_config.time_step (the station needs a discrete plant)",
+                     plant.time_step)
+    require_one_of("plant_config.contact_model", plant.contact_model, CONTACT_MODELS)
+    require_one_of("plant_config.discrete_contact_approximation",
+                   plant.discrete_contact_approximation, DISCRETE_CONTACT_APPROXIMATIONS)
     simulator = scenario.simulator_config
-    _one_of("simulator_config.integration_scheme", simulator.integration_scheme,
-            tuple(GetIntegrationSchemes()))
-    _positive("simulator_config.max_step_size", simulator.max_step_size)
-    _positive("controller_rate_hz", scenario.controller_rate_hz)
+    require_one_of("simulator_config.integration_scheme", simulator.integration_scheme,
+                   tuple(GetIntegrationSchemes()))
+    require_positive("simulator_config.max_step_size", simulator.max_step_size)
+    require_positive("controller_rate_hz", scenario.controller_rate_hz)
 
-    _require(len(scenario.arms) > 0, "arms", dict(scenario.arms), "at least one arm")
+    require(len(scenario.arms) > 0, "arms", dict(scenario.arms), "at least one arm")
     for driver_name in scenario.model_drivers:
-        _one_of(f"model_drivers.{driver_name} (an arm of arms)", driver_name,
-                tuple(scenario.arms))
+        require_one_of(f"model_drivers.{driver_name} (an arm of arms)", driver_name,
+                       tuple(scenario.arms))
     for bus_name, bus in scenario.lcm_buses.items():
-        _require(isinstance(bus.lcm_url, str) and bus.lcm_url.startswith(LCM_SCHEMES),
-                 f"lcm_buses.{bus_name}.lcm_url", bus.lcm_url,
-                 f"an LCM URL starting with one of {list(LCM_SCHEMES)}")
-        _require(bus.channel_suffix == "", f"lcm_buses.{bus_name}.channel_suffix",
-                 bus.channel_suffix, "'' (the station's channels are fixed)")
+        require(isinstance(bus.lcm_url, str) and bus.lcm_url.startswith(LCM_SCHEMES),
+                f"lcm_buses.{bus_name}.lcm_url", bus.lcm_url,
+                f"an LCM URL starting with one of {list(LCM_SCHEMES)}")
+        require(bus.channel_suffix == "", f"lcm_buses.{bus_name}.channel_suffix",
+                bus.channel_suffix, "'' (the station's channels are fixed)")
     weld_joints: dict[str, str] = {}
     for arm_name, arm in scenario.arms.items():
         path = f"arms.{arm_name}"
-        _one_of(f"{path} (arm name)", arm_name, ARM_NAMES)
+        require_one_of(f"{path} (arm name)", arm_name, ARM_NAMES)
         _check_pose(f"{path}.base", arm.base)
-        _non_negative(f"{path}.pedestal_width_m", arm.pedestal_width_m)
-        _finite_vector(f"{path}.initial_positions_rad", arm.initial_positions_rad,
-                       NUM_ARM_JOINTS)
-        _one_of(f"{path}.tool", arm.tool, TOOL_KINDS)
-        _require(arm_name in scenario.model_drivers, f"model_drivers.{arm_name}", None,
-                 f"the arm's driver (e.g. !IiwaDriver {{control_mode: position_only, "
-                 f"desired_kp_gains: [400, 400, 400, 400, 400, 400, 400], lcm_status_period: "
-                 f"{plant.time_step}}})")
+        require_non_negative(f"{path}.pedestal_width_m", arm.pedestal_width_m)
+        as_finite_array(f"{path}.initial_positions_rad", arm.initial_positions_rad,
+                        (NUM_ARM_JOINTS,))
+        require_one_of(f"{path}.tool", arm.tool, TOOL_KINDS)
+        require(arm_name in scenario.model_drivers, f"model_drivers.{arm_name}", None,
+                f"the arm's driver (e.g. !IiwaDriver {{control_mode: position_only, "
+                f"desired_kp_gains: [400, 400, 400, 400, 400, 400, 400], lcm_status_period: "
+                f"{plant.time_step}}})")
         check_driver(f"model_drivers.{arm_name}", scenario.model_drivers[arm_name], arm_name,
                      plant.time_step, scenario.lcm_buses)
         if arm.hold is not None:
             hold = arm.hold
-            _one_of(f"{path}.hold.object_name", hold.object_name, tuple(scenario.bars))
-            _one_of(f"{path}.hold.object_frame", hold.object_frame, ("left_grip", "right_grip"))
-            _one_of(f"{path}.hold.attachment", hold.attachment, HOLD_ATTACHMENTS)
-            _require(arm.tool == "grip", f"{path}.tool", arm.tool, "'grip' to hold an object")
+            require_one_of(f"{path}.hold.object_name", hold.object_name, tuple(scenario.bars))
+            require_one_of(f"{path}.hold.object_frame", hold.object_frame,
+                           ("left_grip", "right_grip"))
+            require_one_of(f"{path}.hold.attachment", hold.attachment, HOLD_ATTACHMENTS)
+            require(arm.tool == "grip", f"{path}.tool", arm.tool, "'grip' to hold an object")
             if hold.attachment == "weld_joint":
-                _require(hold.object_name not in weld_joints, f"{path}.hold.attachment",
-                         hold.attachment,
-                         f"'weld_constraint' ({hold.object_name!r} is already welded by a joint "
-                         f"to arm {weld_joints.get(hold.object_name)!r})")
+                require(hold.object_name not in weld_joints, f"{path}.hold.attachment",
+                        hold.attachment,
+                        f"'weld_constraint' ({hold.object_name!r} is already welded by a joint "
+                        f"to arm {weld_joints.get(hold.object_name)!r})")
                 weld_joints[hold.object_name] = arm_name
             else:
-                _require(plant.discrete_contact_approximation == "sap",
-                         "plant_config.discrete_contact_approximation",
-                         plant.discrete_contact_approximation, "'sap' for a weld constraint")
+                require(plant.discrete_contact_approximation == "sap",
+                        "plant_config.discrete_contact_approximation",
+                        plant.discrete_contact_approximation, "'sap' for a weld constraint")
 
     if scenario.table is not None:
-        _positive_vector("table.size_xyz_m", scenario.table.size_xyz_m, 3)
+        require_all_positive("table.size_xyz_m", scenario.table.size_xyz_m, (3,))
         _check_pose("table.top_center", scenario.table.top_center)
     for box_name, box in scenario.boxes.items():
         path = f"boxes.{box_name}"
-        _positive_vector(f"{path}.size_xyz_m", box.size_xyz_m, 3)
-        _positive(f"{path}.mass_kg", box.mass_kg)
-        _positive(f"{path}.hydroelastic_modulus_pa", box.hydroelastic_modulus_pa)
-        _non_negative(f"{path}.friction", box.friction)
+        require_all_positive(f"{path}.size_xyz_m", box.size_xyz_m, (3,))
+        require_positive(f"{path}.mass_kg", box.mass_kg)
+        require_positive(f"{path}.hydroelastic_modulus_pa", box.hydroelastic_modulus_pa)
+        require_non_negative(f"{path}.friction", box.friction)
         _check_pose(f"{path}.pose", box.pose)
     for bar_name, bar in scenario.bars.items():
         path = f"bars.{bar_name}"
-        _positive(f"{path}.length_m", bar.length_m)
-        _positive(f"{path}.radius_m", bar.radius_m)
-        _positive(f"{path}.mass_kg", bar.mass_kg)
+        require_positive(f"{path}.length_m", bar.length_m)
+        require_positive(f"{path}.radius_m", bar.radius_m)
+        require_positive(f"{path}.mass_kg", bar.mass_kg)
         _check_pose(f"{path}.pose", bar.pose)
     for obstacle_name, obstacle in scenario.obstacles.items():
         path = f"obstacles.{obstacle_name}"
-        _one_of(f"{path}.shape", obstacle.shape, OBSTACLE_SHAPES)
-        _finite_vector(f"{path}.position_m", obstacle.position_m, 3)
+        require_one_of(f"{path}.shape", obstacle.shape, OBSTACLE_SHAPES)
+        as_finite_array(f"{path}.position_m", obstacle.position_m, (3,))
         if obstacle.shape == "sphere":
-            _positive(f"{path}.radius_m", obstacle.radius_m)
+            require_positive(f"{path}.radius_m", obstacle.radius_m)
         else:
-            _positive_vector(f"{path}.size_xyz_m", obstacle.size_xyz_m, 3)
+            require_all_positive(f"{path}.size_xyz_m", obstacle.size_xyz_m, (3,))
     names = [*scenario.arms, *scenario.boxes, *scenario.bars, *scenario.obstacles]
     duplicates = sorted({n for n in names if names.count(n) > 1})
-    _require(not duplicates, "model names", duplicates, "unique across arms/boxes/bars/obstacles")
+    require(not duplicates, "model names", duplicates, "unique across arms/boxes/bars/obstacles")
 
     sensor = scenario.sensor
-    _non_negative("sensor.force_noise_std_n", sensor.force_noise_std_n)
-    _non_negative("sensor.torque_noise_std_nm", sensor.torque_noise_std_nm)
-    _finite_vector("sensor.force_bias_n", sensor.force_bias_n, 3)
-    _finite_vector("sensor.torque_bias_nm", sensor.torque_bias_nm, 3)
-    rate = _non_negative("sensor.sample_rate_hz", sensor.sample_rate_hz)
-    _require(rate <= 1.0 / plant.time_step * (1.0 + 1e-9), "sensor.sample_rate_hz", rate,
-             f"<= the plant rate {1.0 / plant.time_step:g} Hz (0 for every step)")
-    _require(isinstance(sensor.seed, int) and not isinstance(sensor.seed, bool)
-             and sensor.seed >= 0, "sensor.seed", sensor.seed, "an integer >= 0")
+    require_non_negative("sensor.force_noise_std_n", sensor.force_noise_std_n)
+    require_non_negative("sensor.torque_noise_std_nm", sensor.torque_noise_std_nm)
+    as_finite_array("sensor.force_bias_n", sensor.force_bias_n, (3,))
+    as_finite_array("sensor.torque_bias_nm", sensor.torque_bias_nm, (3,))
+    rate = require_non_negative("sensor.sample_rate_hz", sensor.sample_rate_hz)
+    require(rate <= 1.0 / plant.time_step * (1.0 + 1e-9), "sensor.sample_rate_hz", rate,
+            f"<= the plant rate {1.0 / plant.time_step:g} Hz (0 for every step)")
+    require_int_at_least("sensor.seed", sensor.seed, 0)
     _validate_task(scenario)
 
 
-def _integer_at_least(path: str, value: object, minimum: int) -> int:
-    _require(isinstance(value, int) and not isinstance(value, bool) and value >= minimum,
-             path, value, f"an integer >= {minimum}")
-    return int(value)
-
-
 def _validate_force_schedule(path: str, schedule: ForceScheduleConfig) -> None:
-    _one_of(f"{path}.variable", schedule.variable, SCHEDULE_VARIABLES)
-    _one_of(f"{path}.interpolation", schedule.interpolation, SCHEDULE_INTERPOLATIONS)
+    require_one_of(f"{path}.variable", schedule.variable, SCHEDULE_VARIABLES)
+    require_one_of(f"{path}.interpolation", schedule.interpolation, SCHEDULE_INTERPOLATIONS)
     breaks = schedule.breaks
-    ok = isinstance(breaks, list) and len(breaks) >= 1
-    ok = ok and all(_is_number(v) and math.isfinite(float(v)) for v in breaks)
-    _require(ok, f"{path}.breaks", breaks, "a list of at least 1 finite number")
-    steps = np.diff(np.asarray(breaks, dtype=float))
+    steps = np.diff(as_finite_array(f"{path}.breaks", breaks, (None,)))
+    require(len(breaks) >= 1, f"{path}.breaks", breaks, "a list of at least 1 number")
     if schedule.variable == "time":
-        _require(bool(np.all(steps > 0.0)), f"{path}.breaks", breaks, "strictly increasing (s)")
+        require(bool(np.all(steps > 0.0)), f"{path}.breaks", breaks, "strictly increasing (s)")
     else:
-        _require(bool(np.all(steps < 0.0)), f"{path}.breaks", breaks,
-                 "strictly decreasing (the phase falls from 1 to 0)")
-    _require(isinstance(schedule.values_n, list) and len(schedule.values_n) == len(breaks),
-             f"{path}.values_n", schedule.values_n, f"a list of {len(breaks)} force vectors "
-             "(one per break)")
+        require(bool(np.all(steps < 0.0)), f"{path}.breaks", breaks,
+                "strictly decreasing (the phase falls from 1 to 0)")
+    require(isinstance(schedule.values_n, list) and len(schedule.values_n) == len(breaks),
+            f"{path}.values_n", schedule.values_n, f"a list of {len(breaks)} force vectors "
+            "(one per break)")
     for index, value in enumerate(schedule.values_n):
-        _finite_vector(f"{path}.values_n[{index}]", value, 3)
+        as_finite_array(f"{path}.values_n[{index}]", value, (3,))
 
 
 def _validate_task(scenario: Scenario) -> None:
     task = scenario.task
-    _non_negative("task.settle_time_s", task.settle_time_s)
-    _positive("task.safety.max_force_n", task.safety.max_force_n)
-    _positive("task.safety.max_joint_tracking_error_rad", task.safety.max_joint_tracking_error_rad)
-    _positive("task.safety.max_ik_error_m", task.safety.max_ik_error_m)
-    _require(isinstance(task.analysis, str), "task.analysis", task.analysis,
-             "a string (an analysis name; coupled_dmp.experiments checks it before a run)")
+    require_non_negative("task.settle_time_s", task.settle_time_s)
+    require_positive("task.safety.max_force_n", task.safety.max_force_n)
+    require_positive("task.safety.max_joint_tracking_error_rad",
+                     task.safety.max_joint_tracking_error_rad)
+    require_positive("task.safety.max_ik_error_m", task.safety.max_ik_error_m)
+    require(isinstance(task.analysis, str), "task.analysis", task.analysis,
+            "a string (an analysis name; coupled_dmp.experiments checks it before a run)")
     if not task.arms:
         return
     plant_rate = 1.0 / scenario.plant_config.time_step
-    _require(scenario.controller_rate_hz <= plant_rate * (1.0 + 1e-9), "controller_rate_hz",
-             scenario.controller_rate_hz, f"<= the plant rate {plant_rate:g} Hz")
+    require(scenario.controller_rate_hz <= plant_rate * (1.0 + 1e-9), "controller_rate_hz",
+            scenario.controller_rate_hz, f"<= the plant rate {plant_rate:g} Hz")
     for arm_name, arm_task in task.arms.items():
         path = f"task.arms.{arm_name}"
-        _one_of(f"{path} (arm name)", arm_name, tuple(scenario.arms))
+        require_one_of(f"{path} (arm name)", arm_name, tuple(scenario.arms))
         motion = arm_task.motion
         for name in ("start_m", "goal_m", "displacement_m", "orientation_rpy_deg"):
             value = getattr(motion, name)
             if value is not None:
-                _finite_vector(f"{path}.motion.{name}", value, 3)
-        _require((motion.goal_m is None) != (motion.displacement_m is None),
-                 f"{path}.motion.goal_m/displacement_m",
-                 {"goal_m": motion.goal_m, "displacement_m": motion.displacement_m},
-                 "exactly one of the two given")
-        _positive(f"{path}.motion.duration_s", motion.duration_s)
+                as_finite_array(f"{path}.motion.{name}", value, (3,))
+        require((motion.goal_m is None) != (motion.displacement_m is None),
+                f"{path}.motion.goal_m/displacement_m",
+                {"goal_m": motion.goal_m, "displacement_m": motion.displacement_m},
+                "exactly one of the two given")
+        require_positive(f"{path}.motion.duration_s", motion.duration_s)
         if motion.via_m is not None:
-            _finite_vector(f"{path}.motion.via_m", motion.via_m, 3)
+            as_finite_array(f"{path}.motion.via_m", motion.via_m, (3,))
             via_time = motion.via_time_s
-            _require(_is_number(via_time) and 0.0 < float(via_time) < float(motion.duration_s),
-                     f"{path}.motion.via_time_s", via_time,
-                     f"a time in (0, motion.duration_s = {motion.duration_s}) s with via_m")
-        _one_of(f"{path}.motion.demonstration", motion.demonstration, DEMONSTRATIONS)
-        _integer_at_least(f"{path}.motion.n_kernels", motion.n_kernels, 2)
+            require(is_number(via_time) and 0.0 < float(via_time) < float(motion.duration_s),
+                    f"{path}.motion.via_time_s", via_time,
+                    f"a time in (0, motion.duration_s = {motion.duration_s}) s with via_m")
+        require_one_of(f"{path}.motion.demonstration", motion.demonstration, DEMONSTRATIONS)
+        require_int_at_least(f"{path}.motion.n_kernels", motion.n_kernels, 2)
         for name in ("alpha_z", "beta_z", "alpha_x"):
-            _positive(f"{path}.motion.{name}", getattr(motion, name))
+            require_positive(f"{path}.motion.{name}", getattr(motion, name))
 
         coupling = arm_task.coupling
         cpath = f"{path}.coupling"
-        mode = _one_of(f"{cpath}.mode", coupling.mode, COUPLING_MODES)
+        mode = require_one_of(f"{cpath}.mode", coupling.mode, COUPLING_MODES)
         axes = coupling.coupled_axes
-        _require(isinstance(axes, list) and len(axes) == 3
-                 and all(isinstance(v, bool) for v in axes),
-                 f"{cpath}.coupled_axes", axes, "a list of 3 booleans [x, y, z]")
-        _one_of(f"{cpath}.level", coupling.level, FORCE_COUPLING_LEVELS)
+        require(isinstance(axes, list) and len(axes) == 3
+                and all(isinstance(v, bool) for v in axes),
+                f"{cpath}.coupled_axes", axes, "a list of 3 booleans [x, y, z]")
+        require_one_of(f"{cpath}.level", coupling.level, FORCE_COUPLING_LEVELS)
         if mode == "none":
-            _non_negative(f"{cpath}.c", coupling.c)
+            require_non_negative(f"{cpath}.c", coupling.c)
         else:
-            _positive(f"{cpath}.c", coupling.c)
-            _require(any(axes), f"{cpath}.coupled_axes", axes,
-                     f"at least one true axis for mode {mode!r}")
-        _non_negative(f"{cpath}.c2", coupling.c2)
-        lf = coupling.leader_follower
-        _require(_is_number(lf) and 0.0 <= float(lf) <= 1.0, f"{cpath}.leader_follower", lf,
-                 "a number in [0, 1]")
-        _finite_vector(f"{cpath}.desired_distance_m", coupling.desired_distance_m, 3)
+            require_positive(f"{cpath}.c", coupling.c)
+            require(any(axes), f"{cpath}.coupled_axes", axes,
+                    f"at least one true axis for mode {mode!r}")
+        require_non_negative(f"{cpath}.c2", coupling.c2)
+        require_in_unit_interval(f"{cpath}.leader_follower", coupling.leader_follower)
+        as_finite_array(f"{cpath}.desired_distance_m", coupling.desired_distance_m, (3,))
         _validate_force_schedule(f"{cpath}.desired_force", coupling.desired_force)
         if mode == "virtual_spring":
-            _positive(f"{cpath}.stiffness_n_per_m", coupling.stiffness_n_per_m)
+            require_positive(f"{cpath}.stiffness_n_per_m", coupling.stiffness_n_per_m)
             others = [name for name in scenario.arms if name != arm_name]
-            _require(bool(others), f"{cpath}.mode", mode,
-                     "used with two arms (the spring joins this tool to the other arm's)")
+            require(bool(others), f"{cpath}.mode", mode,
+                    "used with two arms (the spring joins this tool to the other arm's)")
             other_task = task.arms.get(others[0])
             if other_task is not None and other_task.coupling.mode == "virtual_spring":
                 other = other_task.coupling
                 opath = f"task.arms.{others[0]}.coupling"
-                _require(np.allclose(other.desired_distance_m,
-                                     -np.asarray(coupling.desired_distance_m, float)),
-                         f"{opath}.desired_distance_m", other.desired_distance_m,
-                         f"minus {cpath}.desired_distance_m = "
-                         f"{[0.0 - float(v) for v in coupling.desired_distance_m]} (Eq. 15: one "
-                         "spring seen from both sides)")
-                _require(float(other.stiffness_n_per_m) == float(coupling.stiffness_n_per_m),
-                         f"{opath}.stiffness_n_per_m", other.stiffness_n_per_m,
-                         f"equal to {cpath}.stiffness_n_per_m = {coupling.stiffness_n_per_m}")
-                _require(list(other.coupled_axes) == list(axes), f"{opath}.coupled_axes",
-                         other.coupled_axes, f"equal to {cpath}.coupled_axes = {axes}")
+                require(np.allclose(other.desired_distance_m,
+                                    -np.asarray(coupling.desired_distance_m, float)),
+                        f"{opath}.desired_distance_m", other.desired_distance_m,
+                        f"minus {cpath}.desired_distance_m = "
+                        f"{[0.0 - float(v) for v in coupling.desired_distance_m]} (Eq. 15: one "
+                        "spring seen from both sides)")
+                require(float(other.stiffness_n_per_m) == float(coupling.stiffness_n_per_m),
+                        f"{opath}.stiffness_n_per_m", other.stiffness_n_per_m,
+                        f"equal to {cpath}.stiffness_n_per_m = {coupling.stiffness_n_per_m}")
+                require(list(other.coupled_axes) == list(axes), f"{opath}.coupled_axes",
+                        other.coupled_axes, f"equal to {cpath}.coupled_axes = {axes}")
         else:
-            _non_negative(f"{cpath}.stiffness_n_per_m", coupling.stiffness_n_per_m)
+            require_non_negative(f"{cpath}.stiffness_n_per_m", coupling.stiffness_n_per_m)
         if mode == "measured_force":
-            _require(scenario.arms[arm_name].hold is not None, f"{cpath}.mode", mode,
-                     f"used by an arm that holds an object (arms.{arm_name}.hold)")
+            require(scenario.arms[arm_name].hold is not None, f"{cpath}.mode", mode,
+                    f"used by an arm that holds an object (arms.{arm_name}.hold)")
 
         ilc = arm_task.ilc
         ipath = f"{path}.ilc"
         if ilc.enabled:
-            _require(mode != "none", f"{ipath}.enabled", ilc.enabled,
-                     f"false while {cpath}.mode is 'none' (there is no coupling to learn)")
-        _require(_is_number(ilc.q) and 0.0 < float(ilc.q) <= 1.0, f"{ipath}.q", ilc.q,
-                 "a number in (0, 1]")
-        _positive(f"{ipath}.l", ilc.l)
-        _integer_at_least(f"{ipath}.n_kernels", ilc.n_kernels, 2)
-        _one_of(f"{ipath}.update", ilc.update, ILC_UPDATES)
-        _require(_is_number(ilc.q_filter_hz)
-                 and 0.0 <= float(ilc.q_filter_hz) < 0.5 * float(scenario.controller_rate_hz),
-                 f"{ipath}.q_filter_hz", ilc.q_filter_hz,
-                 f"a number in [0, {0.5 * float(scenario.controller_rate_hz):g}) Hz (0: no Q "
-                 f"filter; below half the controller rate)")
-        _integer_at_least(f"{ipath}.lead_samples", ilc.lead_samples, 1)
-        _require(ilc.lead_samples == 1 or ilc.update == "error", f"{ipath}.lead_samples",
-                 ilc.lead_samples, f"1 with {ipath}.update {ilc.update!r} (a lead shifts the "
-                 "error of update 'error')")
-        _require(isinstance(ilc.compensate_tool_inertia, bool),
-                 f"{ipath}.compensate_tool_inertia", ilc.compensate_tool_inertia, "true or false")
-        _require(not ilc.compensate_tool_inertia or mode == "environment",
-                 f"{ipath}.compensate_tool_inertia", ilc.compensate_tool_inertia,
-                 f"false unless {cpath}.mode is 'environment' (the wrist reading's force; got "
-                 f"{mode!r})")
+            require(mode != "none", f"{ipath}.enabled", ilc.enabled,
+                    f"false while {cpath}.mode is 'none' (there is no coupling to learn)")
+        require_in_half_open_unit(f"{ipath}.q", ilc.q)
+        require_positive(f"{ipath}.l", ilc.l)
+        require_int_at_least(f"{ipath}.n_kernels", ilc.n_kernels, 2)
+        require_one_of(f"{ipath}.update", ilc.update, ILC_UPDATES)
+        require(is_number(ilc.q_filter_hz)
+                and 0.0 <= float(ilc.q_filter_hz) < 0.5 * float(scenario.controller_rate_hz),
+                f"{ipath}.q_filter_hz", ilc.q_filter_hz,
+                f"a number in [0, {0.5 * float(scenario.controller_rate_hz):g}) Hz (0: no Q "
+                f"filter; below half the controller rate)")
+        require(ilc.lead_samples is None, f"{ipath}.lead_samples", ilc.lead_samples,
+                f"unset (deprecated: {ipath}.lead_s holds the lead, in s; load_scenario "
+                "reads an old lead_samples as lead_s)")
+        lead_s = require_non_negative(f"{ipath}.lead_s", ilc.lead_s)
+        samples = ilc_lead_samples(ilc, scenario.controller_rate_hz)
+        require(samples == 1 or ilc.update == "error", f"{ipath}.lead_s", lead_s,
+                f"at most one sample (below {1.5 / scenario.controller_rate_hz:g} s) with "
+                f"{ipath}.update {ilc.update!r} (a lead shifts the error of update 'error'; this "
+                f"one is {samples} samples at controller_rate_hz "
+                f"{scenario.controller_rate_hz:g})")
+        require(isinstance(ilc.compensate_tool_inertia, bool),
+                f"{ipath}.compensate_tool_inertia", ilc.compensate_tool_inertia, "true or false")
+        require(not ilc.compensate_tool_inertia or mode == "environment",
+                f"{ipath}.compensate_tool_inertia", ilc.compensate_tool_inertia,
+                f"false unless {cpath}.mode is 'environment' (the wrist reading's force; got "
+                f"{mode!r})")
 
         rotation = arm_task.orientation_coupling
         rpath = f"{path}.orientation_coupling"
         raxes = rotation.coupled_axes
-        _require(isinstance(raxes, list) and len(raxes) == 3
-                 and all(isinstance(v, bool) for v in raxes),
-                 f"{rpath}.coupled_axes", raxes, "a list of 3 booleans [x, y, z]")
-        _one_of(f"{rpath}.level", rotation.level, FORCE_COUPLING_LEVELS)
-        _non_negative(f"{rpath}.c2", rotation.c2)
-        _finite_vector(f"{rpath}.desired_torque_nm", rotation.desired_torque_nm, 3)
-        _non_negative(f"{rpath}.stiffness_nm_per_rad", rotation.stiffness_nm_per_rad)
+        require(isinstance(raxes, list) and len(raxes) == 3
+                and all(isinstance(v, bool) for v in raxes),
+                f"{rpath}.coupled_axes", raxes, "a list of 3 booleans [x, y, z]")
+        require_one_of(f"{rpath}.level", rotation.level, FORCE_COUPLING_LEVELS)
+        require_non_negative(f"{rpath}.c2", rotation.c2)
+        as_finite_array(f"{rpath}.desired_torque_nm", rotation.desired_torque_nm, (3,))
+        require_non_negative(f"{rpath}.stiffness_nm_per_rad", rotation.stiffness_nm_per_rad)
         if rotation.enabled:
-            _positive(f"{rpath}.c", rotation.c)
-            _require(any(raxes), f"{rpath}.coupled_axes", raxes,
-                     "at least one true axis when enabled")
+            require_positive(f"{rpath}.c", rotation.c)
+            require(any(raxes), f"{rpath}.coupled_axes", raxes,
+                    "at least one true axis when enabled")
         else:
-            _non_negative(f"{rpath}.c", rotation.c)
+            require_non_negative(f"{rpath}.c", rotation.c)
         if rotation.learn:
-            _require(bool(rotation.enabled), f"{rpath}.learn", rotation.learn,
-                     f"false while {rpath}.enabled is false (there is no coupling to learn)")
+            require(bool(rotation.enabled), f"{rpath}.learn", rotation.learn,
+                    f"false while {rpath}.enabled is false (there is no coupling to learn)")
 
         avoidance = arm_task.obstacle_avoidance
         opath = f"{path}.obstacle_avoidance"
         for name in ("gamma", "beta", "distance_decay_per_m"):
-            _non_negative(f"{opath}.{name}", getattr(avoidance, name))
-        _require(isinstance(avoidance.obstacles, list), f"{opath}.obstacles", avoidance.obstacles,
-                 "a list of obstacle names")
+            require_non_negative(f"{opath}.{name}", getattr(avoidance, name))
+        require(isinstance(avoidance.obstacles, list), f"{opath}.obstacles", avoidance.obstacles,
+                "a list of obstacle names")
         for index, name in enumerate(avoidance.obstacles):
-            _one_of(f"{opath}.obstacles[{index}]", name, tuple(scenario.obstacles))
+            require_one_of(f"{opath}.obstacles[{index}]", name, tuple(scenario.obstacles))
         if avoidance.enabled:
-            _require(bool(scenario.obstacles), f"{opath}.enabled", avoidance.enabled,
-                     "false in a scenario without obstacles")
+            require(bool(scenario.obstacles), f"{opath}.enabled", avoidance.enabled,
+                    "false in a scenario without obstacles")

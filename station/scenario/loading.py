@@ -5,16 +5,23 @@ reads it. Every loaded scenario passes
 """
 
 import collections.abc
+import copy
 import dataclasses
 import types
 import typing
+import warnings
 from pathlib import Path
 
 import numpy as np
 import yaml
 from pydrake.common.yaml import yaml_load_data, yaml_load_file, yaml_load_typed
 
-from coupled_dmp.station.scenario.checks import _is_number, validate_scenario
+from coupled_dmp.controllers.validation import (
+    is_number,
+    require_int_at_least,
+    require_positive,
+)
+from coupled_dmp.station.scenario.checks import validate_scenario
 from coupled_dmp.station.scenario.schema import SCENARIOS_FILE, Scenario
 
 # ------------------------------------------------------------------------------------------------
@@ -86,10 +93,13 @@ def load_scenario(
         raise KeyError(f"unknown scenario {name!r} in {filename.name}; known scenarios: {known}")
     check_yaml_against_schema(document[name], Scenario, name)
     scenario = _load_typed(name, dict(filename=str(filename), child_name=name, schema=Scenario))
+    _read_deprecated_keys(scenario, name)
     if overrides_file is not None:
         overrides = _read_yaml_file(overrides_file)
         check_yaml_against_schema(overrides, Scenario, f"{name} (overrides {overrides_file})")
-        scenario = _load_typed(name, dict(filename=str(overrides_file), defaults=scenario))
+        defaults = _replaced_by_deprecated_keys(scenario, overrides)
+        scenario = _load_typed(name, dict(filename=str(overrides_file), defaults=defaults))
+        _read_deprecated_keys(scenario, name)
     if overrides_text is not None and overrides_text.strip():
         scenario = _merge_overrides(scenario, overrides_text, name)
     validate_scenario(scenario, name)
@@ -111,7 +121,10 @@ def _merge_overrides(scenario: Scenario, overrides_text: str, label: str) -> Sce
     except yaml.YAMLError as error:
         raise MalformedYAMLError("overrides text", error) from None
     check_yaml_against_schema(overrides, Scenario, f"{label} (overrides)")
-    return _load_typed(label, dict(data=overrides_text, defaults=scenario))
+    defaults = _replaced_by_deprecated_keys(scenario, overrides)
+    merged = _load_typed(label, dict(data=overrides_text, defaults=defaults))
+    _read_deprecated_keys(merged, label)
+    return merged
 
 
 def _load_typed(label: str, kwargs: dict) -> Scenario:
@@ -119,6 +132,69 @@ def _load_typed(label: str, kwargs: dict) -> Scenario:
         return yaml_load_typed(**kwargs)
     except (RuntimeError, ValueError, TypeError) as error:
         raise ValueError(f"scenario {label!r}: {error}") from error
+
+
+# ------------------------------------------------------------------------------------------------
+# Deprecated keys: read in their new form, with a warning.
+
+
+class ScenarioKeyDeprecationWarning(FutureWarning):
+    """A scenario key that still loads but is deprecated; the message names the key, how it is
+    read and what to write instead. A ``FutureWarning`` (shown by default) rather than a
+    ``DeprecationWarning`` (hidden outside ``__main__``): scenario files are the users' own."""
+
+
+def _ilc_nodes(node: object) -> dict[str, collections.abc.Mapping]:
+    """The raw ``task.arms.<arm>.ilc`` mappings of a raw YAML scenario or overrides mapping."""
+    found: dict[str, collections.abc.Mapping] = {}
+    task = node.get("task") if isinstance(node, collections.abc.Mapping) else None
+    arms = task.get("arms") if isinstance(task, collections.abc.Mapping) else None
+    if isinstance(arms, collections.abc.Mapping):
+        for arm_name, arm in arms.items():
+            ilc = arm.get("ilc") if isinstance(arm, collections.abc.Mapping) else None
+            if isinstance(ilc, collections.abc.Mapping):
+                found[str(arm_name)] = ilc
+    return found
+
+
+def _replaced_by_deprecated_keys(scenario: Scenario, overrides: object) -> Scenario:
+    """``scenario`` as the defaults of ``overrides``: where the overrides give an arm's old
+    ``ilc.lead_samples`` (and not ``ilc.lead_s``), a copy whose ``lead_s`` is unset, so that the
+    override replaces the lead rather than being given alongside it."""
+    arms = [arm_name for arm_name, ilc in _ilc_nodes(overrides).items()
+            if "lead_samples" in ilc and "lead_s" not in ilc and arm_name in scenario.task.arms]
+    if not arms:
+        return scenario
+    defaults = copy.deepcopy(scenario)
+    for arm_name in arms:
+        defaults.task.arms[arm_name].ilc.lead_s = 0.0
+    return defaults
+
+
+def _read_deprecated_keys(scenario: Scenario, label: str) -> None:
+    """Read each arm's deprecated ``ilc.lead_samples`` (controller samples) as ``ilc.lead_s``
+    = lead_samples / controller_rate_hz (s), in place, with a
+    :class:`ScenarioKeyDeprecationWarning`; ``ValueError`` naming both keys if ``lead_s`` is
+    given too, or naming ``lead_samples`` if it is not an integer >= 1."""
+    for arm_name, arm_task in scenario.task.arms.items():
+        ilc = arm_task.ilc
+        if ilc.lead_samples is None:
+            continue
+        path = f"task.arms.{arm_name}.ilc"
+        try:
+            if ilc.lead_s != 0.0:
+                raise ValueError(f"{path}.lead_s and {path}.lead_samples are both given "
+                                 f"({ilc.lead_s!r} s and {ilc.lead_samples!r} samples); give "
+                                 f"lead_s only (lead_samples is deprecated)")
+            samples = require_int_at_least(f"{path}.lead_samples", ilc.lead_samples, 1)
+            rate = require_positive("controller_rate_hz", scenario.controller_rate_hz)
+        except ValueError as error:
+            raise ValueError(f"scenario {label!r}: {error}") from None
+        ilc.lead_s = samples / rate
+        ilc.lead_samples = None
+        warnings.warn(f"scenario {label!r}: {path}.lead_samples: {samples} is deprecated; it is "
+                      f"read as lead_s: {ilc.lead_s:g} at controller_rate_hz {rate:g}; write "
+                      "lead_s instead", ScenarioKeyDeprecationWarning, stacklevel=3)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -177,7 +253,7 @@ def check_yaml_against_schema(node: object, schema: object, path: str) -> None:
         options = " or ".join(_type_name(option) for option in args)
         raise ValueError(f"{path}: expected {options}, got {node!r}")
     if schema is float or schema is int:
-        if not _is_number(node):
+        if not is_number(node, numeric_strings=True):
             raise ValueError(f"{path}: expected a number, got {node!r}")
         if schema is int and not float(node).is_integer():
             raise ValueError(f"{path}: expected an integer, got {node!r}")
@@ -192,7 +268,7 @@ def check_yaml_against_schema(node: object, schema: object, path: str) -> None:
         return
     if schema is np.ndarray:
         values = node if isinstance(node, list) else [node]
-        if not all(_is_number(value) for value in values):
+        if not all(is_number(value, numeric_strings=True) for value in values):
             raise ValueError(f"{path}: expected a list of numbers, got {node!r}")
         return
     if origin in (list, list):

@@ -488,7 +488,7 @@ contact-box-stiff:
 # error over the contact phase (9.814-16 s) of the last epoch below 0.5 N (the paper's; 0.1 N
 # asked since). What is left is the force's rise at the step, so the learned term must shape the
 # impact within tens of ms: 1000 kernels (15 ms apart), the zero-phase Q filter at 15 Hz, the
-# error 6 samples (30 ms, the command path's and servo's lag) ahead, and learning from the force
+# error 30 ms (6 samples; the command path's and servo's lag) ahead, and learning from the force
 # on the pad, not the sensor's reading of the pad's own 0.35 kg inertia (README, contact-force).
 contact-force:
   <<: *press_box
@@ -508,5 +508,5 @@ contact-force:
             interpolation: previous
             breaks: [0.0, 9.814]
             values_n: [[0.0, 0.0, 0.0], [0.0, 0.0, 4.0]]
-        ilc: {enabled: true, q: 0.99, l: 1.0, n_kernels: 1000, q_filter_hz: 15, lead_samples: 6,
+        ilc: {enabled: true, q: 0.99, l: 1.0, n_kernels: 1000, q_filter_hz: 15, lead_s: 0.03,
               compensate_tool_inertia: true}

@@ -1,29 +1,28 @@
-"""Typed scenarios for the two-arm station, in the style of Drake's ``hardware_sim``.
+"""The schema of the scenario: typed dataclasses for the two-arm station, in the style of
+Drake's ``hardware_sim``, and the named values their fields accept.
 
 A :class:`Scenario` is a dataclass whose fields are Drake's own config structs
-(``MultibodyPlantConfig``, ``SimulatorConfig``, ``VisualizationConfig``) and a few small
-dataclasses of ours (arms, table, boxes, bars, obstacles, the wrist sensor model). Named scenarios
-live in ``station/scenarios.yaml``; :func:`load_scenario` reads one with Drake's
-``yaml_load_typed`` and applies overrides with a second ``yaml_load_typed(data=..., defaults=...)``.
+(``MultibodyPlantConfig``, ``SimulatorConfig``, ``VisualizationConfig``, the drivers'
+``IiwaDriver``) and a few small dataclasses of ours (arms, table, boxes, bars, obstacles, the wrist
+sensor model, the task). This is the schema part of the ``coupled_dmp.station.scenario`` package:
+the named scenarios live in ``scenarios.yaml`` beside it; ``loading`` reads them with Drake's
+``yaml_load_typed`` (after a key and type check of the raw YAML that names the dotted key) and
+applies overrides; ``checks.validate_scenario`` checks every value once, at load time.
 
 Conventions: lengths in m, masses in kg, angles of poses in degrees (roll-pitch-yaw, Drake's
 ``RollPitchYaw`` convention: extrinsic x-y-z), joint positions in rad, moduli in Pa, forces in N,
-torques in N m. Poses are of a named frame in the world frame W unless a field says otherwise.
-
-Errors: unknown keys and values of the wrong type raise ``KeyError``/``ValueError`` naming the
-scenario and the dotted key (``press-box.arms.left.tool``); bad values raise ``ValueError``
-naming the field and the value; an unknown scenario name raises ``KeyError`` listing the known
-names. Loading never mutates a scenario passed in (Drake's loader deep-copies its ``defaults``).
+torques in N m, times in s, rates in Hz. Poses are of a named frame in the world frame W unless a
+field says otherwise.
 
 The task (``Scenario.task``: per arm a DMP, its coupling, the ILC and obstacle avoidance, plus the
-epoch's settle time and safety limits) is checked here as configuration only; what needs the
-arms' kinematics (start poses, reachability) and the gain check run in
+epoch's settle time and safety limits) is checked at load time as configuration only; what needs
+the arms' kinematics (start poses, reachability) and the gain check run in
 ``coupled_dmp.station.loop.task``.
 
 To extend the scenario, add a field with a default and a one-line comment to :class:`Scenario`
-(or to one of its parts), and a check to :func:`validate_scenario`. This module does
-not use ``from __future__ import annotations``: Drake's loader reads the dataclass field types as
-real types, not strings.
+(or to one of its parts), and its check to ``checks.validate_scenario``. This module does not use
+``from __future__ import annotations``: Drake's loader reads the dataclass field types as real
+types, not strings.
 """
 
 import math
@@ -269,13 +268,25 @@ class ILCConfig:
     # Cut-off (Hz) of the zero-phase low-pass Q filter of the update, below half the controller
     # rate; 0: none (the paper's scalar Q only). See controllers/ilc.py.
     q_filter_hz: float = 0.0
-    # Lead d of update "error" (controller samples, >= 1): the error d samples later drives the
-    # learned term at a sample (Bristow's time shift); 1: the next sample's.
-    lead_samples: int = 1
+    # Lead of update "error" (s, >= 0): the error this long after a sample drives the learned
+    # term at that sample (Bristow's time shift), d = max(1, round(lead_s * controller_rate_hz))
+    # samples (Python's round: halves go to the even number); 0, or anything under 1.5 periods:
+    # d = 1, the next sample's error. See ilc_lead_samples.
+    lead_s: float = 0.0
+    # Deprecated: the lead in controller samples. load_scenario reads it as lead_s = lead_samples
+    # / controller_rate_hz with a ScenarioKeyDeprecationWarning; giving it with lead_s is an
+    # error. None: not given.
+    lead_samples: int | None = None
     # Learn from the wrist reading plus the tool's inertia m a (the force on the tool from what
     # it touches), with a from the epoch's measured tool positions; coupling mode "environment"
     # only. See controllers/systems/ilc_memory_system.py.
     compensate_tool_inertia: bool = False
+
+
+def ilc_lead_samples(ilc: ILCConfig, controller_rate_hz: float) -> int:
+    """The ILC's lead d in controller samples for ``ilc.lead_s`` (s) at ``controller_rate_hz``
+    (Hz): ``max(1, round(lead_s * controller_rate_hz))``, 1 being the next sample."""
+    return max(1, round(float(ilc.lead_s) * float(controller_rate_hz)))
 
 
 @dataclass
@@ -372,7 +383,7 @@ def _default_plant_config() -> MultibodyPlantConfig:
 
 def _default_simulator_config() -> SimulatorConfig:
     # The InverseDynamicsController's integral state is continuous; explicit Euler at the plant
-    # step evaluates the command once per step (RK3 would evaluate it three times; NOTES).
+    # step evaluates the command once per step (a third-order Runge-Kutta scheme, three times).
     return SimulatorConfig(
         integration_scheme="explicit_euler",
         max_step_size=1e-3,

@@ -31,7 +31,7 @@ from pydrake.multibody.tree import Frame, JacobianWrtVariable
 from pydrake.solvers import Solve
 from pydrake.systems.framework import DiagramBuilder
 
-from coupled_dmp.controllers._validation import (
+from coupled_dmp.controllers.validation import (
     as_finite_array,
     require_non_negative,
     require_positive,

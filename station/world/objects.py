@@ -26,7 +26,12 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from coupled_dmp.controllers._validation import require_non_negative, require_positive
+from coupled_dmp.controllers.validation import (
+    require,
+    require_in_unit_interval,
+    require_non_negative,
+    require_positive,
+)
 
 __all__ = [
     "DEFAULT_BOX_FRICTION",
@@ -41,8 +46,8 @@ __all__ = [
 
 # Soft like a cardboard wall that gives under a squeeze: for the scenario's 0.3 x 0.3 x 0.2 m box
 # (H = 0.1 m) this gives E / H = 1e7 N/m^3, i.e. 5e4 N/m under a pad of radius 0.04 m, so a 30 N
-# squeeze sinks the pad 0.6 mm. Within the 1e6-1e7 Pa that NOTES.md measured to lift a box by
-# friction between two compliant pads without slip.
+# squeeze sinks the pad 0.6 mm. docs/station_layout.md gives the stiffness the pad meets on it;
+# the bimanual-lift scenario (station/scenario/scenarios.yaml) lifts it by friction alone.
 DEFAULT_BOX_MODULUS_PA: float = 1.0e6
 # Cardboard on the pads' rubber or on another box: about 0.9 (Drake combines two friction
 # coefficients as 2 mu1 mu2 / (mu1 + mu2), so rubber pads at 1.0 give 0.95 on the box).
@@ -371,7 +376,9 @@ def _model_xml(model_name: str, contents: str) -> str:
 
 
 # ------------------------------------------------------------------------------------------------
-# Argument checks: each raises ValueError naming the argument and showing the value.
+# Argument checks (``coupled_dmp.controllers.validation``): each raises ValueError naming the
+# argument and showing the value. The station's calls pass values the scenario checked already;
+# these checks serve other callers of the public builders.
 
 
 def _as_items(argument: str, value: object, count: int, meaning: str) -> tuple[object, ...]:
@@ -380,8 +387,7 @@ def _as_items(argument: str, value: object, count: int, meaning: str) -> tuple[o
         items = tuple(value) if not isinstance(value, (str, bytes)) else None
     except TypeError:
         items = None
-    if items is None or len(items) != count:
-        raise ValueError(f"{argument} must be {meaning}, got {value!r}")
+    require(items is not None and len(items) == count, argument, value, meaning)
     return items
 
 
@@ -393,16 +399,11 @@ def _require_size_xyz(argument: str, value: object) -> tuple[float, float, float
 
 def _require_color(argument: str, value: object) -> tuple[float, float, float, float]:
     items = _as_items(argument, value, 4, "four numbers (r, g, b, a) in [0, 1]")
-    channels = tuple(require_non_negative(f"{argument}[{i}]", v) for i, v in enumerate(items))
-    if any(c > 1.0 for c in channels):
-        raise ValueError(f"{argument} entries must lie in [0, 1], got {value!r}")
-    return channels  # type: ignore[return-value]
+    r, g, b, a = (require_in_unit_interval(f"{argument}[{i}]", v) for i, v in enumerate(items))
+    return r, g, b, a
 
 
 def _require_name(argument: str, value: object) -> str:
-    if not isinstance(value, str) or not _NAME_PATTERN.fullmatch(value):
-        raise ValueError(
-            f"{argument} must be a model name of letters, digits and '_' (not starting with a "
-            f"digit), got {value!r}"
-        )
+    require(isinstance(value, str) and _NAME_PATTERN.fullmatch(value) is not None, argument,
+            value, "a model name of letters, digits and '_' (not starting with a digit)")
     return value
