@@ -41,7 +41,7 @@ def test_virtual_force_signs(pair):
     np.testing.assert_allclose(cooperative.error, [20.0])
     np.testing.assert_allclose(cooperative.coupling, [0.5 * 20.0])  # C = c F12 (Eq. 18)
     assert y1[0] > pair[0].y0[0] and y2[0] < pair[1].y0[0]
-    assert cooperative.x == pair[0].x
+    assert cooperative.x == pair[0].x  # exact: the pair's phase is DMP 1's
     # Stretched beyond d_d: the force reverses.
     far = CooperativeDMPs(make_dmp(1.5, 1.5), make_dmp(1.0, 1.0), 100.0, 0.2)
     assert far.virtual_force()[0] == pytest.approx(100.0 * (0.2 - 0.5))
@@ -52,6 +52,7 @@ def test_leader_keeps_its_uncoupled_path_exactly(pair):
     for c2 in (0.0, 1.0):
         cooperative = CooperativeDMPs(*pair, 500.0, 0.0, c=0.5, c2=c2, leader_follower=(0.0, 1.0))
         leader, follower = run(cooperative, n_steps)
+        # Exact: lf = 0 makes the leader's coupling exactly 0.0, and adding 0.0 changes no bit.
         np.testing.assert_array_equal(leader, run_alone(pair[0], n_steps))
         alone = run_alone(pair[1], n_steps)
         assert follower[-1, 0] > alone[-1, 0] + 0.3  # the follower is pulled up to the leader
@@ -95,6 +96,7 @@ def test_measured_force_replaces_the_virtual_spring(pair):
     n_steps = 2000
     cooperative = CooperativeDMPs(*pair, 1000.0, 0.5, c=0.5)
     y1, y2 = run(cooperative, n_steps, measured_force=0.0)
+    # Exact: a measured force of 0 gives a coupling of exactly 0.0, which changes no bit.
     np.testing.assert_array_equal(y1, run_alone(pair[0], n_steps))
     np.testing.assert_array_equal(y2, run_alone(pair[1], n_steps))
     y1, y2 = run(cooperative, n_steps, measured_force=2.0)
@@ -112,6 +114,7 @@ def test_uncoupled_axes_run_as_if_alone():
         dmp_1, dmp_2, 500.0, 0.0, coupled_axes=np.array([True, False])
     )
     y1, y2 = run(cooperative, n_steps)
+    # Exact: an uncoupled axis gets a coupling of exactly 0.0, so it runs as alone bit for bit.
     np.testing.assert_array_equal(cooperative.coupling[1], 0.0)
     np.testing.assert_array_equal(y1[:, 1], run_alone(dmp_1, n_steps)[:, 1])
     assert y1[-1, 0] < run_alone(dmp_1, n_steps)[-1, 0]

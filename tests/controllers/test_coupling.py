@@ -35,6 +35,7 @@ def test_external_limit_matches_eq_8_and_repels_from_either_side():
 
 def test_external_limit_is_capped_at_and_near_the_limit():
     limit = ExternalLimit(0.9, gamma=1e5, max_coupling=50.0)
+    # Exact: at and near the limit the term is clipped to the constant cap.
     np.testing.assert_array_equal(limit(0.9), [50.0])
     np.testing.assert_array_equal(limit(0.9 + 1e-9), [50.0])
     np.testing.assert_array_equal(limit(0.9 - 1e-9), [-50.0])
@@ -67,6 +68,7 @@ def test_external_limit_bad_input():
 
 # ---------------------------------------------------------------------- virtual surface
 def test_virtual_force_pushes_back_towards_the_free_side():
+    # Exact zeros out of contact: the depth is max(..., 0.0).
     assert virtual_environment_force(1.02, 1.0, 1000.0) == 0.0
     assert virtual_environment_force(0.99, 1.0, 1000.0) == pytest.approx(10.0)
     assert virtual_environment_force(0.99, 1.0, 1000.0, free_side="below") == 0.0
@@ -89,25 +91,25 @@ def test_force_coupling_levels():
     velocity = ForceCoupling(0.5, level="velocity", n_dofs=2)
     c_v, c_a = velocity([2.0, 4.0], DT)
     np.testing.assert_allclose(c_v, [1.0, 2.0])
-    np.testing.assert_array_equal(c_a, [0.0, 0.0])
+    np.testing.assert_array_equal(c_a, [0.0, 0.0])  # exact: this level sets C_a to zeros
 
     acceleration = ForceCoupling(0.5, c2=30.0, level="acceleration")
     c_v, c_a = acceleration(2.0, DT)
-    np.testing.assert_array_equal(c_v, [0.0])
+    np.testing.assert_array_equal(c_v, [0.0])  # exact: this level sets C_v to zeros
     np.testing.assert_allclose(c_a, [1.0])
 
     both = ForceCoupling(0.5, c2=30.0)
     assert both.level == "velocity_acceleration"
     c_v, c_a = both(2.0, DT)
     np.testing.assert_allclose(c_v, [1.0])
-    np.testing.assert_array_equal(c_a, [0.0])  # no derivative on the first call
+    np.testing.assert_array_equal(c_a, [0.0])  # exact: no derivative on the first call
     c_v, c_a = both(3.0, DT)
     np.testing.assert_allclose(c_v, [1.5])
     np.testing.assert_allclose(c_a, [30.0 * 0.5 / DT])
     np.testing.assert_allclose(both.coupling, [1.5])
     both.reset()
     _, c_a = both(10.0, DT)
-    np.testing.assert_array_equal(c_a, [0.0])
+    np.testing.assert_array_equal(c_a, [0.0])  # exact: none after a reset either
 
 
 def test_force_coupling_bad_input():
@@ -197,6 +199,7 @@ def test_obstacle_term_is_zero_when_moving_away_and_finite_at_rest():
     for yd in ([0.0, 0.0, -1.0], [0.3, 0.2, -1.0], [1.0, 0.0, -1.0]):  # 180, 158, 135 deg
         speed = np.linalg.norm(yd)
         assert np.linalg.norm(avoidance(y, np.array(yd))) < 1e-5 * 1000.0 * speed
+    # Exact zeros below: the guards return zeros (too slow, at the centre, heading straight at it).
     for yd in (np.zeros(3), np.full(3, 1e-300)):
         np.testing.assert_array_equal(avoidance(y, yd), np.zeros(3))
     # At the obstacle centre and heading straight at it: zero, no NaN.

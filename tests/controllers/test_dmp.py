@@ -103,7 +103,7 @@ def test_goal_and_start_changes_between_runs(demo):
     assert rollout.y[0, 0] == pytest.approx(1.5, abs=1e-4)
     assert rollout.y[-1, 0] == pytest.approx(0.8, abs=1e-3)
     dmp.reset()
-    np.testing.assert_array_equal(dmp.y, [1.5])
+    np.testing.assert_array_equal(dmp.y, [1.5])  # exact: reset copies the start
     dmp.reset(y0=1.2, yd0=0.1)
     np.testing.assert_array_equal(dmp.y, [1.2])
     np.testing.assert_allclose(dmp.z, [0.1 * DURATION])
@@ -317,6 +317,7 @@ def test_step_follows_changes_of_gains_and_dt(fitted):
     reference.reset()
     for dt in [DT] * 50 + [2 * DT] * 50 + [DT] * 10:
         expected = reference.step(dt)
+        # Exact: both step with the step map the same code makes from the same gains and dt.
         np.testing.assert_array_equal(dmp.step(dt)[0], expected[0])
-    # A numpy float dt gives the same step as the Python float.
+    # A numpy float dt gives the same step as the Python float (the same double).
     np.testing.assert_array_equal(dmp.step(np.float64(DT))[0], reference.step(DT)[0])

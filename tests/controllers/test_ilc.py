@@ -133,6 +133,7 @@ def test_record_then_update_equals_update_with_arrays_and_history_is_kept():
     np.testing.assert_allclose(recorded.update(), direct.update(x, errors))
     assert recorded.n_epochs == 1
     assert len(recorded.history_) == 2
+    # Exact: the history holds the initial zeros and a copy of the weights.
     np.testing.assert_array_equal(recorded.history_[0], np.zeros((2, 30)))
     np.testing.assert_array_equal(recorded.history_[1], recorded.weights_)
     # Samples are consumed by update.
@@ -159,6 +160,7 @@ def test_to_arrays_round_trip_through_npz(tmp_path):
     with np.load(path) as stored:
         restored = ILCMemory.from_arrays(dict(stored))
     assert (restored.n_dofs, restored.n_kernels, restored.update_rule) == (2, 12, "derivative")
+    # Exact: saved and loaded values.
     assert (restored.q, restored.l, restored.c, restored.ridge) == (0.95, 0.8, 0.3, 1e-5)
     np.testing.assert_array_equal(restored.weights_, memory.weights_)
     assert len(restored.history_) == 2
@@ -271,7 +273,7 @@ def test_q_filter_survives_a_round_trip_and_old_saves_have_none():
     memory = ILCMemory(1, q=1.0, q_filter_hz=1.5)
     memory.update(phase_samples(times.size), np.sin(times), times)
     restored = ILCMemory.from_arrays(memory.to_arrays())
-    assert restored.q_filter_hz == 1.5
+    assert restored.q_filter_hz == 1.5  # exact here and below: saved and loaded values
     np.testing.assert_array_equal(restored.weights_, memory.weights_)
     old = memory.to_arrays()
     del old["q_filter_hz"]

@@ -117,7 +117,8 @@ def test_the_pose_dmp_runs_both_dmps_on_one_phase():
     for _ in range(1000):
         position, orientation = pose.step(1e-3)
         alone.step(1e-3)
-        assert pose.orientation.x == pose.x
+        assert pose.orientation.x == pose.x  # exact: the same phase update on the same numbers
+    # Exact: the pose DMP's position part is the same DMP code fitted to the same data.
     np.testing.assert_array_equal(position, alone.y)
     assert pose.x == pytest.approx(math.exp(-2.0 * 1.0 / DURATION_S))
     assert np.linalg.norm(orientation) == pytest.approx(1.0)

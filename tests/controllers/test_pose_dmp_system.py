@@ -1,4 +1,4 @@
-"""``PoseDMPSystem``: the core's pose DMP in Drake, bit for bit, and the station's arm following
+"""``PoseDMPSystem``: the core's pose DMP in Drake, to round-off, and the station's arm following
 the pose it gives (position and orientation) through Drake's differential IK."""
 
 import math
@@ -43,7 +43,7 @@ def _pose_dmp(start_p: np.ndarray, start_q: np.ndarray, turn_deg: float) -> Pose
     return PoseDMP(n_kernels=30).fit(times, p, q)
 
 
-def test_the_system_steps_the_core_bit_for_bit():
+def test_the_system_steps_the_core_to_round_off():
     start_q = quaternion_exp(np.array([0.2, 0.1, -0.3]))
     system_dmp = _pose_dmp(np.array([0.6, 0.4, 1.2]), start_q, 40.0)
     core = _pose_dmp(np.array([0.6, 0.4, 1.2]), start_q, 40.0)
@@ -67,16 +67,20 @@ def test_the_system_steps_the_core_bit_for_bit():
     for _ in range(steps):
         position, orientation = core.step(1.0 / RATE_HZ, velocity, acceleration)
     system_context = system.GetMyContextFromRoot(context)
-    np.testing.assert_array_equal(system.GetOutputPort("position").Eval(system_context), position)
-    np.testing.assert_array_equal(system.GetOutputPort("velocity").Eval(system_context),
-                                  core.velocity)
-    np.testing.assert_array_equal(system.GetOutputPort("orientation").Eval(system_context),
-                                  orientation)
-    assert system.GetOutputPort("phase").Eval(system_context)[0] == core.x
+    # Round-off, not bits: the system steps the core's formulas in its own order, so the last bit
+    # may differ between CPUs (2.8e-17 seen on one).
+    np.testing.assert_allclose(system.GetOutputPort("position").Eval(system_context), position,
+                               rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(system.GetOutputPort("velocity").Eval(system_context),
+                               core.velocity, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(system.GetOutputPort("orientation").Eval(system_context),
+                               orientation, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(system.GetOutputPort("phase").Eval(system_context)[0], core.x,
+                               rtol=1e-12, atol=1e-15)
     pose = system.GetOutputPort("pose").Eval(system_context)
     expected = RotationMatrix(Quaternion(orientation / np.linalg.norm(orientation)))
-    np.testing.assert_array_equal(pose.rotation().matrix(), expected.matrix())
-    np.testing.assert_array_equal(pose.translation(), position)
+    np.testing.assert_allclose(pose.rotation().matrix(), expected.matrix(), rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(pose.translation(), position, rtol=1e-12, atol=1e-15)
 
 
 def test_the_arm_follows_the_pose_dmps_orientation_through_the_differential_ik():

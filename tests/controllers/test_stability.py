@@ -180,7 +180,7 @@ def test_check_gains_passes_and_reports():
     assert check_gains(ALPHA_Z, BETA_Z, 5.0, 0.5, 1000.0, 30.0).spectral_radius is None
 
 
-def test_sampled_matrix_reproduces_the_dmp_loop_exactly():
+def test_sampled_matrix_reproduces_the_dmp_loop_to_round_off():
     tau, ck, c2, dt = 1.0, 50.0, 0.5, 0.002
     errors = simulate_pair(ck, c2, tau, dt, 200, "velocity_acceleration",
                            y_start=(0.01, -0.01), goals=(0.0, 0.0))

@@ -134,6 +134,8 @@ def test_dmp_system_reset_repeats_the_epoch_and_pose_keeps_the_orientation():
         simulator.Initialize()
         simulator.AdvanceTo(0.5)
         finals.append(system.get_state(system_context))
+    # Exact: the same system runs the same epoch twice; the pose copies the constant orientation
+    # and the state's position.
     np.testing.assert_array_equal(finals[0][0], finals[1][0])
     assert finals[0][2] == finals[1][2] == pytest.approx(np.exp(-2.0 * 0.5 / dmp.tau))
     pose = system.GetOutputPort("pose").Eval(system_context)
@@ -144,8 +146,7 @@ def test_dmp_system_reset_repeats_the_epoch_and_pose_keeps_the_orientation():
 def test_dmp_system_rejects_a_dmp_that_is_not_cartesian():
     with pytest.raises(ValueError, match="3 DOFs"):
         DMPSystem(DMP(2), 100.0)
-    with pytest.raises(ValueError, match="rate_hz"):
-        DMPSystem(DMP(3), 0.0)
+    # The rate is checked where the scenario is loaded (controller_rate_hz), not here.
 
 
 # ------------------------------------------------------------------------------------------------
@@ -172,7 +173,7 @@ def test_environment_force_pushes_away_from_the_contact_on_coupled_axes_only():
     system.GetInputPort("wrench").FixValue(context, _wrench([3.0, -2.0, 5.0]))
     velocity, acceleration, error = _terms(system, context)
     np.testing.assert_allclose(velocity, [0.0, 0.0, 0.05], atol=1e-15)
-    np.testing.assert_array_equal(acceleration, np.zeros(3))
+    np.testing.assert_array_equal(acceleration, np.zeros(3))  # exact: the velocity level's zeros
     np.testing.assert_allclose(error, [0.0, 0.0, 5.0], atol=1e-15)
 
 
@@ -182,14 +183,14 @@ def test_force_derivative_enters_at_the_acceleration_level_and_reset_forgets_it(
     context = system.CreateDefaultContext()
     port = system.GetInputPort("wrench")
     port.FixValue(context, _wrench([0.0, 0.0, 2.0]))
-    assert np.all(_terms(system, context)[1] == 0.0)  # first sample of the epoch
+    assert np.all(_terms(system, context)[1] == 0.0)  # exact: first sample of the epoch
     _advance_one_period(system, context)
     port.FixValue(context, _wrench([0.0, 0.0, 5.0]))
     velocity, acceleration, _ = _terms(system, context)
     np.testing.assert_allclose(velocity, [0.0, 0.0, c * 5.0], atol=1e-15)
     np.testing.assert_allclose(acceleration, [0.0, 0.0, c2 * c * (5.0 - 2.0) / dt], rtol=1e-12)
     system.start_epoch(context)
-    assert np.all(_terms(system, context)[1] == 0.0)
+    assert np.all(_terms(system, context)[1] == 0.0)  # exact: again after start_epoch
 
 
 def test_acceleration_level_only_puts_c_f_into_c_a():
@@ -197,7 +198,7 @@ def test_acceleration_level_only_puts_c_f_into_c_a():
     context = system.CreateDefaultContext()
     system.GetInputPort("wrench").FixValue(context, _wrench([0.0, 1.0, 0.0]))
     velocity, acceleration, _ = _terms(system, context)
-    np.testing.assert_array_equal(velocity, np.zeros(3))
+    np.testing.assert_array_equal(velocity, np.zeros(3))  # exact: this level's zeros
     np.testing.assert_allclose(acceleration, [0.0, 0.01, 0.0], atol=1e-15)
 
 
@@ -264,6 +265,7 @@ def test_leader_has_zero_coupling_and_still_reports_its_error():
         system.GetInputPort("wrench").FixValue(context, _wrench(2.0 * force))
         results.append(_terms(system, context))
     (leader_v, leader_a, leader_e), (follower_v, follower_a, follower_e) = results
+    # Exact: lf = 0 scales the leader's coupling to exactly 0.0.
     np.testing.assert_array_equal(leader_v, np.zeros(3))
     np.testing.assert_array_equal(leader_a, np.zeros(3))
     np.testing.assert_allclose(leader_e, 2.0 * force_on_left)
@@ -317,9 +319,10 @@ def test_virtual_surface_and_obstacle_avoidance_reuse_the_core():
 
 @pytest.mark.parametrize("level", ["velocity", "velocity_acceleration", "acceleration"])
 @pytest.mark.parametrize("source", ["measured", "spring", "surface"])
-def test_coupling_terms_on_floats_are_the_core_terms_bit_for_bit(level, source):
+def test_coupling_terms_on_floats_are_the_core_terms(level, source):
     # _calc_terms runs the formulas on Python floats (cheap between plant steps); it must give
-    # exactly what the same calculation through ForceCoupling and numpy gives.
+    # what the same calculation through ForceCoupling and numpy gives, to round-off (two
+    # implementations, not one arithmetic by construction).
     rng = np.random.default_rng(7)
     force_source = {"measured": MeasuredForce(),
                     "spring": VirtualSpring([150.0, 0.0, 80.0], [0.0, 0.8, 0.05]),
@@ -354,22 +357,19 @@ def test_coupling_terms_on_floats_are_the_core_terms_bit_for_bit(level, source):
             core = AbstractValue.Make([[0.0] * 3] * 4)
             system._calc_terms(context, floats)
             system._calc_terms_with_core(context, core)
-            np.testing.assert_array_equal(np.array(floats.get_value()),
-                                          np.array(core.get_value()))
+            np.testing.assert_allclose(np.array(floats.get_value()),
+                                       np.array(core.get_value()), rtol=1e-12, atol=1e-15)
             if level == "velocity_acceleration":
                 _advance_one_period(system, context)
 
 
 def test_coupling_system_rejects_bad_configurations():
-    with pytest.raises(ValueError, match="c > 0"):
-        CouplingSystem(ForceCoupling(0.0, n_dofs=3), 100.0, MeasuredForce(),
-                       learned_coupling=True)
+    # The gains, lf and the axes are checked where they are made (the scenario, the core): a
+    # learned coupling needs c > 0, which the ILC's memory refuses otherwise.
+    with pytest.raises(ValueError, match=r"^c must be > 0, got 0\.0"):
+        ILCMemory(3, c=0.0)
     with pytest.raises(ValueError, match="n_dofs=3"):
         CouplingSystem(ForceCoupling(0.1, n_dofs=1), 100.0, MeasuredForce())
-    with pytest.raises(ValueError, match="leader_follower"):
-        _measured(leader_follower=1.5)
-    with pytest.raises(ValueError, match="coupled_axes"):
-        _measured(coupled_axes=(1, 0, 1))
     with pytest.raises(ValueError, match="breaks"):
         ForceSchedule([0.0, 0.5], [[0, 0, 0], [0, 0, 1]], variable="phase")
 
@@ -474,7 +474,7 @@ def test_ilc_memory_system_outputs_f_c_and_learns_as_the_core(update, q_filter_h
     expected = reference.update(phases, errors, times if uses_times else None)
     weights = ilc.end_epoch(ilc_context)
     np.testing.assert_allclose(weights, expected, rtol=0, atol=1e-12)
-    np.testing.assert_array_equal(memory.weights_, weights)
+    np.testing.assert_array_equal(memory.weights_, weights)  # exact: the memory's own weights
     assert memory.n_epochs == 1
     assert ilc.samples(ilc_context)[0].size == 0
     # The cached output follows the new weights although the phase has not changed.
@@ -491,7 +491,7 @@ def test_second_difference_is_exact_for_a_parabola_on_uneven_samples():
     positions = np.outer(0.5 * times ** 2, [2.0, -1.0, 0.0]) + [0.1, 0.2, 0.3]
     acceleration = second_difference(positions, times)
     np.testing.assert_allclose(acceleration[1:-1], np.tile([2.0, -1.0, 0.0], (4, 1)), atol=1e-9)
-    np.testing.assert_array_equal(acceleration[[0, -1]], 0.0)
+    np.testing.assert_array_equal(acceleration[[0, -1]], 0.0)  # exact: set to zero at the ends
     np.testing.assert_array_equal(second_difference(positions[:2], times[:2]), 0.0)
     with pytest.raises(ValueError, match="times must be strictly increasing, got a step of 0.0"):
         second_difference(positions[:3], np.array([0.0, 0.1, 0.1]))
@@ -521,15 +521,13 @@ def test_ilc_memory_system_adds_the_tool_inertia_back_on_the_coupled_axes():
         np.testing.assert_allclose(errors[1:-1, axis], value + mass * expected_a[1:-1],
                                    rtol=0, atol=1e-8)
     np.testing.assert_allclose(errors[[0, -1]], [[0.2, -0.1, 1.0]] * 2, atol=1e-12)
-    assert ilc.tool_mass_kg == mass
+    assert ilc.tool_mass_kg == mass  # exact: the value given
     assert not ILCMemorySystem(ILCMemory(3), rate_hz).HasInputPort("tool_position")
 
 
 def test_ilc_memory_system_tool_inertia_needs_the_world_axes():
     with pytest.raises(ValueError, match="needs a memory of the 3 world axes, got one of 1"):
         ILCMemorySystem(ILCMemory(1), 100.0, 0.35)
-    with pytest.raises(ValueError, match="coupled_axes must be 3 booleans"):
-        ILCMemorySystem(ILCMemory(3), 100.0, 0.35, np.array([1, 0, 1]))
     with pytest.raises(ValueError, match="tool_mass_kg must be >= 0"):
         ILCMemorySystem(ILCMemory(3), 100.0, -1.0)
 
@@ -669,7 +667,7 @@ def test_unreachable_goal_is_reported_with_the_arm_and_the_point():
     path = np.array([start, start + [0.05, 0.0, -0.05], [2.0, 0.0, 1.0]])
     unreachable = check_reachable(plant, "tool_tip", path, start_pose.rotation(), Q_START)
     assert [point.index for point in unreachable] == [2]
-    np.testing.assert_array_equal(unreachable[0].position, path[2])
+    np.testing.assert_array_equal(unreachable[0].position, path[2])  # exact: a copy of the point
     with pytest.raises(ValueError, match=r"left arm: 1 of 3 .*#2 \(2\.000, 0\.000, 1\.000\) m"):
         require_reachable("left", plant, "tool_tip", path, start_pose.rotation(), Q_START)
     require_reachable("left", plant, "tool_tip", path[:2], start_pose.rotation(), Q_START)
