@@ -51,7 +51,7 @@ def test_a_bad_key_or_value_is_refused_before_anything_runs(tmp_path, capsys):
                  "1", "--out", str(out)])
     err = capsys.readouterr().err
     assert code == 2
-    assert "point_002" in err and "task.arms.left.coupling.c must be a finite number > 0, " \
+    assert "point_002" in err and "task.arms.left.coupling.c must be > 0, " \
         "got -1" in err, err
     assert not out.exists()
     assert main(["sweep", SCENARIO, "--set", "task.arms.left.coupling.cc=0.01", "--epochs", "1",

@@ -17,11 +17,14 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from coupled_dmp.station.loop.task import plan_task
 from coupled_dmp.station.scenario import (
+    SCENARIOS_FILE,
     Scenario,
+    ScenarioKeyDeprecationWarning,
     apply_overrides,
     load_scenario,
     scenario_names,
 )
+from coupled_dmp.station.scenario.schema import ilc_lead_samples
 from coupled_dmp.station.world.kinematics import solve_tool_ik
 from coupled_dmp.station.world.station import (
     make_station,
@@ -135,17 +138,21 @@ def test_unknown_scenario_name_lists_the_known_ones():
     ("sensor: {seed: 1.5}", ValueError, r"sensor\.seed: expected an integer"),
     ("arms: {left: {tool: hammer}}", ValueError, r"arms\.left\.tool must be one of .*'hammer'"),
     ("arms: {left: {initial_positions_rad: [0, 0, 0]}}", ValueError,
-     r"arms\.left\.initial_positions_rad must be a list of 7 finite numbers, got \[0\.0"),
+     r"arms\.left\.initial_positions_rad must have shape \(7\), got shape \(3,\): \[0\.0"),
     ("arms: {middle: {}}", ValueError, r"arms\.middle \(arm name\) must be one of 'left', 'right'"),
-    ("table: {size_xyz_m: [1, -1, 0.05]}", ValueError, r"table\.size_xyz_m must be 3 numbers > 0"),
+    ("table: {size_xyz_m: [1, -1, 0.05]}", ValueError,
+     r"table\.size_xyz_m must have every entry > 0, got \[1\.0, -1\.0, 0\.05\]"),
     ("boxes: {crate: {mass_kg: 0}}", ValueError,
-     r"boxes\.crate\.mass_kg must be a finite number > 0"),
+     r"boxes\.crate\.mass_kg must be > 0, got 0\.0"),
     ("obstacles: {ball: {shape: cone}}", ValueError, r"obstacles\.ball\.shape must be one of"),
     ("sensor: {force_noise_std_n: -0.1}", ValueError, r"sensor\.force_noise_std_n must be"),
     ("sensor: {sample_rate_hz: 5000}", ValueError, r"sensor\.sample_rate_hz must be <= the plant"),
     ("simulator_config: {integration_scheme: leapfrog}", ValueError,
      r"simulator_config\.integration_scheme must be one of"),
-    ("plant_config: {time_step: 0}", ValueError, r"plant_config\.time_step .*must be a finite"),
+    ("plant_config: {time_step: 0}", ValueError, r"plant_config\.time_step .*must be > 0, got 0"),
+    # Checked here once; the Drake systems built from the scenario trust these values.
+    ("controller_rate_hz: 0", ValueError, r"controller_rate_hz must be > 0, got 0\.0"),
+    ("controller_rate_hz: .nan", ValueError, r"controller_rate_hz must be finite, got nan"),
 ])
 def test_bad_scenarios_raise_errors_naming_the_key(overrides, error, pattern):
     with pytest.raises(error, match=pattern):
@@ -163,6 +170,76 @@ def test_holding_needs_a_grip_and_a_known_object():
         load_scenario("hold-bar", overrides_text="arms: {left: {tool: pad}}")
     with pytest.raises(ValueError, match=r"arms\.left\.hold\.object_name must be one of 'bar'"):
         load_scenario("hold-bar", overrides_text="arms: {left: {hold: {object_name: rod}}}")
+
+
+@pytest.mark.parametrize("overrides, pattern", [
+    # The coupling's values, checked here only (not again by CouplingSystem or the ILC system).
+    ("task: {arms: {left: {coupling: {c: -1}}}}",
+     r"task\.arms\.left\.coupling\.c must be > 0, got -1\.0"),
+    ("task: {arms: {left: {coupling: {leader_follower: 1.5}}}}",
+     r"task\.arms\.left\.coupling\.leader_follower must lie in \[0, 1\], got 1\.5"),
+    ("task: {arms: {left: {coupling: {coupled_axes: [1, 0, 1]}}}}",
+     r"task\.arms\.left\.coupling\.coupled_axes\[0\]: expected true or false, got 1"),
+    # The ILC's lead in seconds: refused negative or NaN, naming the key.
+    ("task: {arms: {left: {ilc: {lead_s: -0.01}}}}",
+     r"task\.arms\.left\.ilc\.lead_s must be >= 0, got -0\.01"),
+    ("task: {arms: {left: {ilc: {lead_s: .nan}}}}",
+     r"task\.arms\.left\.ilc\.lead_s must be finite, got nan"),
+    ("task: {arms: {left: {ilc: {lead_s: 0.015, update: derivative}}}}",
+     r"task\.arms\.left\.ilc\.lead_s must be at most one sample .*'derivative'.*got 0\.015"),
+    # Both the new key and the deprecated one in one mapping.
+    ("task: {arms: {left: {ilc: {lead_s: 0.03, lead_samples: 6}}}}",
+     r"task\.arms\.left\.ilc\.lead_s and task\.arms\.left\.ilc\.lead_samples are both "
+     r"given"),
+])
+def test_bad_task_values_are_refused_at_load_naming_the_key(overrides, pattern):
+    with pytest.raises(ValueError, match=pattern):
+        load_scenario("contact-short", overrides_text=overrides)
+
+
+@pytest.mark.parametrize("rate_hz, lead_s, samples", [
+    (200.0, 0.03, 6),  # contact-force
+    (1000.0, 0.03, 30),
+    (30.0, 0.03, 1),  # 0.9 samples rounds to 1
+    (30.0, 0.05, 2),  # 1.5 samples rounds to the even 2
+    (200.0, 0.0, 1),  # no lead: the next sample
+])
+def test_the_lead_in_seconds_is_a_number_of_controller_samples(rate_hz, lead_s, samples):
+    ilc = f"{{lead_s: {lead_s}, q_filter_hz: 10}}"  # a Q filter below every rate's Nyquist
+    scenario = load_scenario("contact-force", overrides_text=(
+        f"{{controller_rate_hz: {rate_hz}, task: {{arms: {{left: {{ilc: {ilc}}}}}}}}}"))
+    assert ilc_lead_samples(scenario.task.arms["left"].ilc, scenario.controller_rate_hz) == samples
+
+
+def test_contact_force_keeps_its_lead_of_30_ms_at_other_rates():
+    scenario = load_scenario("contact-force")
+    assert scenario.task.arms["left"].ilc.lead_s == pytest.approx(0.03)
+    assert ilc_lead_samples(scenario.task.arms["left"].ilc, scenario.controller_rate_hz) == 6
+    faster = apply_overrides(scenario, "controller_rate_hz: 1000")
+    assert ilc_lead_samples(faster.task.arms["left"].ilc, faster.controller_rate_hz) == 30
+
+
+def test_an_old_lead_in_samples_loads_with_a_deprecation_warning():
+    message = (r"scenario 'contact-short': task\.arms\.left\.ilc\.lead_samples: 6 is deprecated; "
+               r"it is read as lead_s: 0\.03 at controller_rate_hz 200; write lead_s instead")
+    with pytest.warns(ScenarioKeyDeprecationWarning, match=message):
+        scenario = load_scenario("contact-short",
+                                 overrides_text="task: {arms: {left: {ilc: {lead_samples: 6}}}}")
+    ilc = scenario.task.arms["left"].ilc
+    assert ilc.lead_samples is None
+    assert ilc.lead_s == pytest.approx(0.03)
+    # An old lead given over a scenario that states lead_s replaces it (one key per mapping).
+    with pytest.warns(ScenarioKeyDeprecationWarning, match=r"lead_samples: 3 .* lead_s: 0\.003 at "
+                                                           r"controller_rate_hz 1000"):
+        scenario = load_scenario("contact-force", overrides_text=(
+            "{controller_rate_hz: 1000, task: {arms: {left: {ilc: {lead_samples: 3}}}}}"))
+    assert ilc_lead_samples(scenario.task.arms["left"].ilc, scenario.controller_rate_hz) == 3
+    with pytest.raises(ValueError, match=r"task\.arms\.left\.ilc\.lead_samples must be >= 1, "
+                                         r"got 0"):
+        load_scenario("contact-short", overrides_text="task: {arms: {left: {ilc: "
+                                                      "{lead_samples: 0}}}}")
+    # The scenario's own file holds no deprecated key.
+    assert "lead_samples" not in SCENARIOS_FILE.read_text()
 
 
 # ------------------------------------------------------------------------------------------------
