@@ -108,6 +108,42 @@ def test_a_lead_longer_than_the_epoch_takes_the_last_error():
     np.testing.assert_allclose(memory.learned(x)[:, 0], 7.0, atol=1e-9)
 
 
+def _delayed_contact_epochs(lead_samples: int, delay_samples: int, epochs: int) -> np.ndarray:
+    """RMS force error (N) of each epoch of a 1-DOF loop whose force answers the coupling
+    ``delay_samples`` samples late, as the arm's force answers it through the command path and
+    the servo: e_k = d_k - g C_{k - delay}, C_k = c e_k + F_c(x_k), F_c learned by ILCMemory
+    with ``lead_samples``. d: a smoothed 4 N step at 1.5 s plus a 0.8 Hz ripple (N); g (N/m)."""
+    n, dt, c, gain = 400, 0.01, 0.02, 10.0
+    t = np.arange(n) * dt
+    x = np.exp(-2.0 * t / (n * dt))
+    disturbance = 4.0 / (1.0 + np.exp(-(t - 1.5) / 0.05)) + 0.5 * np.sin(2 * np.pi * 0.8 * t)
+    memory = ILCMemory(1, n_kernels=80, q=1.0, l=5.0, c=c, ridge=1e-6,
+                       lead_samples=lead_samples)
+    rms = []
+    for _ in range(epochs):
+        learned = memory.learned(x)[:, 0]
+        coupling, error = np.zeros(n), np.zeros(n)
+        for k in range(n):
+            late = coupling[k - delay_samples] if k >= delay_samples else 0.0
+            error[k] = disturbance[k] - gain * late
+            coupling[k] = c * error[k] + learned[k]
+        rms.append(np.sqrt(np.mean(error**2)))
+        memory.update(x, error[:, None])
+    return np.array(rms)
+
+
+def test_a_lead_equal_to_the_loop_delay_converges_where_the_next_sample_does_not():
+    # The loop's answer comes 5 samples late; learning from the next sample's error (lead 1)
+    # first falls, then grows epoch after epoch; with the lead at the delay it settles low.
+    delay, epochs = 5, 20
+    matched = _delayed_contact_epochs(delay, delay, epochs)
+    next_sample = _delayed_contact_epochs(1, delay, epochs)
+    assert matched[-1] < 0.01 * matched[0]
+    assert np.all(np.diff(matched) <= 1e-9)  # falls in every epoch
+    assert next_sample[-1] > matched[0]  # lead 1 ends worse than no learning at all
+    assert next_sample[-1] > 1e3 * matched[-1]
+
+
 def test_derivative_update_is_eq_23_taken_literally():
     memory = ILCMemory(1, q=0.99, l=1.0, c=0.5, update="derivative")
     times = np.linspace(0.0, 5.0, 2000)
