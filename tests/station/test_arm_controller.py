@@ -101,3 +101,36 @@ def test_the_virtual_spring_needs_the_other_arms_joints_at_the_start():
     with pytest.raises(ValueError, match=r"task\.arms\.left\.coupling: the virtual spring needs "
                                          r"the other arm's task"):
         build_controller(scenario, plans["left"])
+
+
+def test_the_ilc_gets_the_tools_mass_and_its_forward_kinematics_position():
+    # contact-force learns with compensate_tool_inertia: the ILC adds m a back to the wrist
+    # reading, m the tool's mass on the controller plant, a from the tool positions it records.
+    scenario, plan, controller, simulator, context, controller_context = _standalone(
+        "contact-force")
+    assert scenario.task.arms["left"].ilc.compensate_tool_inertia
+    plant = plan.controller_plant
+    tool = plant.GetModelInstanceByName("left_tool")
+    tool_mass = plant.GetBodyByName("tool_body", tool).default_mass()
+    assert tool_mass > 0.0
+    ilc = controller.GetSubsystemByName("ilc")
+    assert ilc is controller.ilc
+    assert ilc.tool_mass_kg == tool_mass  # exact: the plant's value handed over
+    # The lead in samples of the controller rate (30 ms at 200 Hz), the gain the coupling's.
+    assert ilc.memory.lead_samples == 6
+    assert ilc.memory.c == controller.coupling.force_coupling.c == scenario.task.arms[
+        "left"].coupling.c  # exact: one value handed over
+
+    q = plan.q0 + np.array([0.05, -0.03, 0.02, 0.04, -0.02, 0.03, 0.01])
+    controller.GetInputPort("position_measured").FixValue(controller_context, q)
+    controller.GetInputPort("wrench").FixValue(controller_context, np.zeros(6))
+    controller.start_epoch(context, q)
+    simulator.Initialize()
+    simulator.AdvanceTo(1.0 / scenario.controller_rate_hz)  # the hold has sampled q
+    plant_context = plant.CreateDefaultContext()
+    plant.SetPositions(plant_context, q)
+    expected = plant.GetFrameByName("tool_tip", tool).CalcPoseInWorld(plant_context).translation()
+    assert np.linalg.norm(expected - plant.GetFrameByName("tool_tip", tool).CalcPoseInWorld(
+        plant.CreateDefaultContext()).translation()) > 0.01  # q is not the default pose
+    read = ilc.GetInputPort("tool_position").Eval(ilc.GetMyContextFromRoot(context))
+    np.testing.assert_allclose(read, expected, rtol=0, atol=1e-12)
