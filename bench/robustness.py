@@ -49,13 +49,11 @@ def _one(label: str, key: str, value: str) -> tuple[str, dict]:
 
 RATE = [_one("rate 30 Hz", "controller_rate_hz", "30"),
         _one("rate 1000 Hz", "controller_rate_hz", "1000")]
-#: contact-force's learning is set in controller samples: its lead of 6 samples (30 ms at
-#: 200 Hz) is kept at 30 ms (1 and 30 samples), and its 15 Hz Q filter, at the 15 Hz Nyquist
-#: frequency of a 30 Hz controller, goes to 10 Hz there.
+#: contact-force's lead is in seconds (``ilc.lead_s``), so only the rate changes; its 15 Hz Q
+#: filter, at the 15 Hz Nyquist frequency of a 30 Hz controller, goes to 10 Hz there.
 FORCE_RATE = [
-    ("rate 30 Hz", {"controller_rate_hz": "30", "task.arms.left.ilc.lead_samples": "1",
-                    "task.arms.left.ilc.q_filter_hz": "10"}),
-    ("rate 1000 Hz", {"controller_rate_hz": "1000", "task.arms.left.ilc.lead_samples": "30"}),
+    ("rate 30 Hz", {"controller_rate_hz": "30", "task.arms.left.ilc.q_filter_hz": "10"}),
+    ("rate 1000 Hz", {"controller_rate_hz": "1000"}),
 ]
 NOISE = [_one(f"noise {sigma} N", "sensor.force_noise_std_n", sigma) for sigma in ("0.5", "1.0")]
 FRICTION = [_one(f"friction {mu}", "boxes.box.friction", mu) for mu in ("0.5", "0.7")]

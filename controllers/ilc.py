@@ -85,7 +85,8 @@ class ILCMemory:
             > 0, ``update`` needs the sample times, and the cut-off must lie below half their
             rate.
         lead_samples: d of ``update="error"``, the error ``d`` samples ahead drives F_c at a
-            sample (an integer >= 1; 1: the next sample's).
+            sample (an integer >= 1; 1: the next sample's). The memory knows no rate: the
+            station's scenario gives the lead in seconds (``ilc.lead_s``) and converts it.
 
     Attributes:
         weights_: (n_dofs, N) weights of ``F_c`` (m), zero before the first update.

@@ -2,9 +2,9 @@
 
 Run: ``python tools/ilc_filter_probe.py [--scenario contact-short] [--epochs 30]
 [--scenario-text YAML] [--out DIR]`` (after ``pip install -e .``). The settings are the package's
-own (``q``, ``l``, ``n_kernels``, the Q filter ``q_filter_hz``, ``lead_samples``,
+own (``q``, ``l``, ``n_kernels``, the Q filter ``q_filter_hz``, the lead ``lead_s`` in s,
 ``compensate_tool_inertia``), tried through ``--scenario-text``, e.g.
-``"task: {arms: {left: {ilc: {q: 1.0, q_filter_hz: 2.0, lead_samples: 6}}}}"``. Runs the scenario
+``"task: {arms: {left: {ilc: {q: 1.0, q_filter_hz: 2.0, lead_s: 0.03}}}}"``. Runs the scenario
 with its experiment's analysis into ``--out`` (default: a temporary folder) and prints the figure
 its target is judged on for every epoch (``coupled_dmp.experiments.targets.long_learning_figure``),
 the best of the first ten and the worst after it (the criterion of ``bench/long_learning.py``).
