@@ -140,8 +140,9 @@ def _load_typed(label: str, kwargs: dict) -> Scenario:
 
 class ScenarioKeyDeprecationWarning(FutureWarning):
     """A scenario key that still loads but is deprecated; the message names the key, how it is
-    read and what to write instead. A ``FutureWarning`` (shown by default) rather than a
-    ``DeprecationWarning`` (hidden outside ``__main__``): scenario files are the users' own."""
+    read and what to write instead. A ``FutureWarning``, which Python shows by default, rather
+    than a ``DeprecationWarning``, which it hides outside the script run: scenario files are the
+    users' own, and the command line should tell them."""
 
 
 def _ilc_nodes(node: object) -> dict[str, collections.abc.Mapping]:
