@@ -32,6 +32,7 @@ What the station supports of the config (:func:`check_driver` says so by field a
 import numpy as np
 from pydrake.manipulation import IiwaDriver
 
+from coupled_dmp.controllers.validation import require, require_one_of, require_positive
 from coupled_dmp.models import NUM_ARM_JOINTS
 from coupled_dmp.station.scenario.schema import Scenario
 
@@ -69,36 +70,28 @@ def check_driver(path: str, driver: object, arm_name: str, plant_time_step_s: fl
                  lcm_buses: dict) -> None:
     """Raises ``ValueError`` naming ``path`` (``model_drivers.<arm>``), the field and its value if
     the station cannot drive ``arm_name`` with ``driver`` (see the module docstring)."""
-    if not isinstance(driver, IiwaDriver):
-        raise ValueError(f"{path} must be an !IiwaDriver (the station's arms are iiwas), got "
-                         f"{type(driver).__name__}")
-    if driver.control_mode not in DRIVER_CONTROL_MODES:
-        raise ValueError(f"{path}.control_mode must be one of {DRIVER_CONTROL_MODES} (the "
-                         f"controllers command positions only), got {driver.control_mode!r}")
+    require(isinstance(driver, IiwaDriver), path, type(driver).__name__,
+            "an !IiwaDriver (the station's arms are iiwas)")
+    require_one_of(f"{path}.control_mode (the controllers command positions only)",
+                   driver.control_mode, DRIVER_CONTROL_MODES)
     if driver.desired_kp_gains is not None:
         kp = np.asarray(driver.desired_kp_gains, dtype=float).reshape(-1)
-        if kp.size != NUM_ARM_JOINTS or not np.all(np.isfinite(kp)) or np.any(kp <= 0.0):
-            raise ValueError(f"{path}.desired_kp_gains must be {NUM_ARM_JOINTS} finite values > 0,"
-                             f" got {kp.tolist()}")
+        require(kp.size == NUM_ARM_JOINTS and bool(np.all(np.isfinite(kp)))
+                and bool(np.all(kp > 0.0)), f"{path}.desired_kp_gains", kp.tolist(),
+                f"{NUM_ARM_JOINTS} finite values > 0")
     period = driver.lcm_status_period
-    if not (np.isfinite(period) and abs(period - plant_time_step_s) <= 1e-12):
-        raise ValueError(f"{path}.lcm_status_period must equal plant_config.time_step "
-                         f"({plant_time_step_s} s: the driver's interpolator runs every plant "
-                         f"step, as the gain check models), got {period}")
-    if not (np.isfinite(driver.ext_joint_filter_tau) and driver.ext_joint_filter_tau > 0.0):
-        raise ValueError(f"{path}.ext_joint_filter_tau must be > 0 (s), got "
-                         f"{driver.ext_joint_filter_tau}")
-    if driver.hand_model_name not in ("", f"{arm_name}_tool"):
-        raise ValueError(f"{path}.hand_model_name must be '' or '{arm_name}_tool' (the station "
-                         f"welds the arm's tool itself), got {driver.hand_model_name!r}")
+    require(bool(np.isfinite(period)) and abs(period - plant_time_step_s) <= 1e-12,
+            f"{path}.lcm_status_period", period,
+            f"plant_config.time_step ({plant_time_step_s} s: the driver's interpolator runs "
+            "every plant step, as the gain check models)")
+    require_positive(f"{path}.ext_joint_filter_tau (s)", driver.ext_joint_filter_tau)
+    require_one_of(f"{path}.hand_model_name (the station welds the arm's tool itself)",
+                   driver.hand_model_name, ("", f"{arm_name}_tool"))
     for name in ("arm_child_frame_name", "gripper_parent_frame_name"):
-        if getattr(driver, name) is not None:
-            raise ValueError(f"{path}.{name} must be left unset (the station welds the tool to "
-                             f"iiwa_flange), got {getattr(driver, name)!r}")
-    if driver.lcm_bus != DEFAULT_LCM_BUS and driver.lcm_bus not in lcm_buses:
-        raise ValueError(f"{path}.lcm_bus must name a bus of lcm_buses "
-                         f"({sorted(lcm_buses) or 'none given'}) or be {DEFAULT_LCM_BUS!r}, got "
-                         f"{driver.lcm_bus!r}")
+        require(getattr(driver, name) is None, f"{path}.{name}", getattr(driver, name),
+                "left unset (the station welds the tool to iiwa_flange)")
+    require_one_of(f"{path}.lcm_bus (a bus of lcm_buses, or the default)", driver.lcm_bus,
+                   (DEFAULT_LCM_BUS, *sorted(lcm_buses)))
 
 
 def scenario_lcm_url(scenario: Scenario) -> str:
