@@ -4,7 +4,8 @@ Modules: ``basis`` (phase kernels), ``dmp`` (the DMP and its demonstrations), ``
 (Eqs. 6-13 and obstacle avoidance), ``force_sources`` (what a coupling reads as its force, and
 the desired-force schedule), ``cooperative`` (two coupled DMPs, Eqs. 14-21), ``ilc`` (Eqs.
 22-24), ``stability`` (the Appendix and the sampled loop), ``orientation`` (unit-quaternion
-DMPs and the pose DMP on one phase), ``wrench`` (the wrist wrench layout).
+DMPs and the pose DMP on one phase), ``wrench`` (the wrist wrench layout), ``validation`` (the
+argument checks the whole package shares: ``ValueError`` naming the argument and the value).
 The Drake LeafSystems that wrap them are in ``coupled_dmp.controllers.systems``.
 
 Notation (Gams et al., IROS 2013; equation numbers are the paper's):
