@@ -53,7 +53,8 @@ import math
 import numpy as np
 from scipy.signal import butter, filtfilt
 
-from coupled_dmp.controllers._validation import (
+from coupled_dmp.controllers.basis import PhaseBasis
+from coupled_dmp.controllers.validation import (
     as_dof_vector,
     as_finite_array,
     require_finite,
@@ -61,9 +62,9 @@ from coupled_dmp.controllers._validation import (
     require_increasing,
     require_int_at_least,
     require_non_negative,
+    require_one_of,
     require_positive,
 )
-from coupled_dmp.controllers.basis import PhaseBasis
 
 UPDATES = ("error", "derivative")
 
@@ -84,7 +85,8 @@ class ILCMemory:
             > 0, ``update`` needs the sample times, and the cut-off must lie below half their
             rate.
         lead_samples: d of ``update="error"``, the error ``d`` samples ahead drives F_c at a
-            sample (an integer >= 1; 1: the next sample's).
+            sample (an integer >= 1; 1: the next sample's). The memory knows no rate: the
+            station's scenario gives the lead in seconds (``ilc.lead_s``) and converts it.
 
     Attributes:
         weights_: (n_dofs, N) weights of ``F_c`` (m), zero before the first update.
@@ -110,8 +112,7 @@ class ILCMemory:
         self.q = require_in_half_open_unit("q", q)
         self.l = require_positive("l", l)
         self.c = require_positive("c", c)
-        if update not in UPDATES:
-            raise ValueError(f"update must be one of {list(UPDATES)}, got {update!r}")
+        require_one_of("update", update, UPDATES)
         self.update_rule = update
         self.ridge = require_non_negative("ridge", ridge)
         self.q_filter_hz = require_non_negative("q_filter_hz", q_filter_hz)
