@@ -8,7 +8,7 @@ each scene to ``{rate in Hz: loop / station wall-time ratio over the whole epoch
 
 For each scene and controller rate, in one process:
 
-- ``loop``: the Diagram of ``coupled_dmp.station.control_loop.build_diagram`` (DMPs, couplings,
+- ``loop``: the Diagram of ``coupled_dmp.station.loop.control_loop.build_diagram`` (DMPs, couplings,
   ILC, differential IK, command filters, logs), one epoch from ``start_epoch`` as the harness
   runs it (first epoch: the ILC memory is empty);
 - ``station``: the station alone in the same scene (``make_station_parts``), each arm driven by a

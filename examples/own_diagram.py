@@ -6,7 +6,7 @@ Run it with::
     python examples/own_diagram.py --out log.npz --log-rate 100 --json
 
 What it builds, in one ``DiagramBuilder`` of its own: the station and the left arm's loop
-(``coupled_dmp.station.control_loop.add_control_loop``), plus a system of this file::
+(``coupled_dmp.station.loop.control_loop.add_control_loop``), plus a system of this file::
 
     DMPSystem --X_WT--> differential IK --q--> CommandFilter --> station  left.position
         ^ C_v, C_a                                                  |

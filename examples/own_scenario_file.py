@@ -10,7 +10,7 @@ It loads the scenario ``my-contact`` from ``examples/my_scenarios.yaml`` (beside
 structure of the package's ``contact-short`` with a smaller, softer, shifted box and a larger
 coupling gain c), runs its epochs with ``coupled_dmp.experiments.registry.run_experiment`` (the
 harness with the scenario's own analysis, if it names one) into the folder given on the command
-line, then reads that folder back with ``coupled_dmp.station.results.read_results`` and prints,
+line, then reads that folder back with ``coupled_dmp.station.runs.results.read_results`` and prints,
 per epoch, the peak wrist force and the RMS force error. Headless; about 2 s of simulated time
 per epoch (a few seconds of wall time each). The folder must not hold an earlier run.
 """

@@ -6,7 +6,7 @@ inverse-dynamics controller, so a static external force at the tool is held by j
 kp M(q) dq (the integral term, ki = 1 1/s^3, takes seconds to add to that): the Cartesian
 compliance is J (kp M)^-1 J^T, with M the controller plant's mass matrix and J the tool tip's
 translational Jacobian (world frame), and the stiffness along each world axis is the inverse of
-its diagonal (N/m): ``coupled_dmp.station.force_loop.ArmAxis.stiffness_n_per_m`` per axis.
+its diagonal (N/m): ``coupled_dmp.station.loop.force_loop.ArmAxis.stiffness_n_per_m`` per axis.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Initial arm configurations by inverse kinematics, for the scenarios in ``scenarios.yaml``.
 
 The joint positions stored in ``scenarios.yaml`` were computed once with
-``coupled_dmp.station.kinematics.solve_arm_ik``; ``python tools/solve_postures.py [--table]``
+``coupled_dmp.station.world.kinematics.solve_arm_ik``; ``python tools/solve_postures.py [--table]``
 recomputes and prints them, and a reachability table of the work area (see
 ``docs/station_layout.md``). Nothing here runs when the station is built.
 

@@ -27,7 +27,7 @@ status it answers), so that the answer to the status of ``t`` acts from the firs
 ``t``.
 
 Commands arrive every 5 ms as steps; each arm's command passes through the same moving average
-over one status period (:func:`coupled_dmp.station.control_loop.add_command_filter`) that the
+over one status period (:func:`coupled_dmp.station.loop.control_loop.add_command_filter`) that the
 in-process loop applies over one controller period, so that the joint servo sees the same kind of
 command as in the in-process runs. :func:`run_sim_hardware` paces the simulation at real time.
 """

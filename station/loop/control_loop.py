@@ -1,9 +1,9 @@
 """The closed loop: the station driven by one controller Diagram per arm, with logging.
 
 :func:`build_diagram` wires, per arm with a task, its
-:class:`~coupled_dmp.station.arm_controller.ArmController` (DMP, coupling, ILC, differential IK)
-to what a real arm gives, the station's ``<arm>.position_measured`` and the tool-frame half of
-``<arm>.wrench`` (and, for the virtual spring, the other arm's ``position_measured``), which the
+:class:`~coupled_dmp.station.loop.arm_controller.ArmController` (DMP, coupling, ILC,
+differential IK) to what a real arm gives, the station's ``<arm>.position_measured`` and the
+tool-frame half of ``<arm>.wrench`` (and, for the virtual spring, the other arm's ``position_measured``), which the
 controller samples just before each of its ticks; its joint command (rad) goes through a moving
 average over one controller period at the plant rate (the command path's smoothing, which
 over LCM the simulated robot applies itself) to the station's ``<arm>.position``. The
@@ -232,7 +232,7 @@ class LoopParts:
         Resets every state to its default, then the station to the scenario's initial state
         (arms at rest at ``initial_positions_rad``, objects at their poses; sensor noise seed
         ``sensor_seed``, default the scenario's), each controller from the arms' measured joints
-        (:meth:`~coupled_dmp.station.arm_controller.ArmController.start_epoch`: IK and held
+        (:meth:`~coupled_dmp.station.loop.arm_controller.ArmController.start_epoch`: IK and held
         joints at them, DMP at its start, couplings cleared, ILC showing the memory's current
         weights) and each command filter at them; clears the logs. Call
         ``simulator.Initialize()`` afterwards.
@@ -331,10 +331,11 @@ def build_diagram(
 
     Args:
         scenario: a valid scenario with a task (as ``load_scenario`` returns it), not modified.
-        meshcat: draw the station into it (``coupled_dmp.station.visualization.add_visualization``).
+        meshcat: draw the station into it
+            (``coupled_dmp.station.world.visualization.add_visualization``).
         label: the scenario's name, for error messages.
-        plans: the task already resolved by ``coupled_dmp.station.task.plan_task`` (which checks
-            gains and reachability); resolved here when omitted.
+        plans: the task already resolved by ``coupled_dmp.station.loop.task.plan_task`` (which
+            checks gains and reachability); resolved here when omitted.
 
     Returns:
         The Diagram (no free input ports) and its :class:`LoopParts`.

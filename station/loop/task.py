@@ -13,11 +13,11 @@
 - the 3-DOF ``DMP`` fitted to the minimum-jerk demonstration from start to goal;
 - the gain check of the Appendix (``coupled_dmp.controllers.stability.check_gains``) for every
   coupled arm, at the controller period, and for an arm coupled to its environment the check
-  with the arm in the loop (``coupled_dmp.station.force_loop.check_arm_gains``, per coupled axis
-  at the posture of the DMP's goal), which also warns (``ContactRippleWarning``) when friction on
-  the pad's dent in a compliant box is predicted to make the force ring;
+  with the arm in the loop (``coupled_dmp.station.loop.force_loop.check_arm_gains``, per coupled
+  axis at the posture of the DMP's goal), which also warns (``ContactRippleWarning``) when
+  friction on the pad's dent in a compliant box is predicted to make the force ring;
 - the reachability of the uncoupled DMP path with the fixed orientation
-  (``coupled_dmp.station.kinematics.require_reachable`` on ``REACHABILITY_POINTS`` points and
+  (``coupled_dmp.station.world.kinematics.require_reachable`` on ``REACHABILITY_POINTS`` points and
   the goal).
 
 Every failure raises ``ValueError`` naming the scenario, the dotted field and the value.

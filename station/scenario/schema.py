@@ -430,5 +430,5 @@ class Scenario:
     controller_rate_hz: float = 100.0
     # One line saying what the scenario is for (``coupled-dmp list`` prints it).
     description: str = ""
-    # The DMP/coupling/ILC task run by ``coupled_dmp.station.harness.run_epochs``.
+    # The DMP/coupling/ILC task run by ``coupled_dmp.station.runs.harness.run_epochs``.
     task: TaskConfig = field(default_factory=TaskConfig)

@@ -8,8 +8,8 @@ pedestals, the tools welded to ``iiwa_flange`` (these welds are the wrist sensor
 bars and obstacles; a SceneGraph; per arm Drake's ``SimIiwaDriver`` built from the arm's entry of
 ``Scenario.model_drivers`` (:mod:`coupled_dmp.station.scenario.drivers`: an interpolator feeding an
 ``InverseDynamicsController`` on a controller plant of its own, that arm and its tool only, and
-the iiwa's torque limits); and one :class:`~coupled_dmp.station.sensors.WristSensors` system, the
-only Python system on the per-step path.
+the iiwa's torque limits); and one :class:`~coupled_dmp.station.world.sensors.WristSensors`
+system, the only Python system on the per-step path.
 
 Exported ports (sizes; units; frames):
 
@@ -348,9 +348,9 @@ def make_station_parts(scenario: Scenario, meshcat: Meshcat | None = None) -> St
 
     ``scenario`` is trusted to be valid (``load_scenario`` validates what it loads; call
     ``validate_scenario`` on one built by hand) and is not modified. With ``meshcat``, adds the
-    visualizers of :func:`coupled_dmp.station.visualization.add_visualization` using
+    visualizers of :func:`coupled_dmp.station.world.visualization.add_visualization` using
     ``scenario.visualization`` and points its camera at the arms and objects
-    (:func:`coupled_dmp.station.visualization.set_scenario_camera`).
+    (:func:`coupled_dmp.station.world.visualization.set_scenario_camera`).
     """
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
