@@ -1,16 +1,15 @@
 """The closed loop: the station driven by one controller Diagram per arm, with logging.
 
 :func:`build_diagram` wires, per arm with a task, its
-:class:`~coupled_dmp.station.loop.arm_controller.ArmController` (DMP, coupling, ILC,
-differential IK) to what a real arm gives, the station's ``<arm>.position_measured`` and the
-tool-frame half of ``<arm>.wrench`` (and, for the virtual spring, the other arm's ``position_measured``), which the
+:class:`~coupled_dmp.station.loop.arm_controller.ArmController` (DMP, coupling, ILC, differential
+IK) to what a real arm gives, the station's ``<arm>.position_measured`` and the tool-frame half of
+``<arm>.wrench`` (and, for the virtual spring, the other arm's ``position_measured``), which the
 controller samples just before each of its ticks; its joint command (rad) goes through a moving
-average over one controller period at the plant rate (the command path's smoothing, which
-over LCM the simulated robot applies itself) to the station's ``<arm>.position``. The
-controllers run at ``Scenario.controller_rate_hz``, the plant at 1 kHz; each arm logs
-``LOG_LAYOUT`` at the controller rate, with the station's own state and physical force beside
-the controller's signals. Rates, sampling and logs: ``docs/control_loop.md``.
-"""
+average over one controller period at the plant rate (the command path's smoothing, which over LCM
+the simulated robot applies itself) to the station's ``<arm>.position``. The controllers run at
+``Scenario.controller_rate_hz``, the plant at 1 kHz; each arm logs ``LOG_LAYOUT`` at the controller
+rate, with the station's own state and physical force beside the controller's signals. Rates,
+sampling and logs: ``docs/control_loop.md``. """
 
 from __future__ import annotations
 
