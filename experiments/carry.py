@@ -73,7 +73,7 @@ from coupled_dmp.experiments.plotting import FINAL_COLOUR, save_figure
 from coupled_dmp.experiments.targets import EPOCHS
 from coupled_dmp.station.loop.task import motion_goal
 from coupled_dmp.station.runs.results import saved_scenario
-from coupled_dmp.station.scenario import Scenario
+from coupled_dmp.station.scenario import ArmConfig, Scenario
 from coupled_dmp.station.world.station import make_station_parts, tool_model_name
 
 #: The paper's targets, one line per scenario.
@@ -250,15 +250,13 @@ def obstacle_clearances(scenario: Scenario, arrays: dict[str, np.ndarray]
 
 
 # ---------------------------------------------------------------------- epoch metrics
-def _arm_sides(arms: dict[str, Any]) -> tuple[str, str]:
+def _arm_sides(arms: dict[str, ArmConfig]) -> tuple[str, str]:
     """(arm holding the bar's ``left_grip``, arm holding its ``right_grip``) of a scenario's
-    ``arms``, given as ``ArmConfig``s or as their YAML mappings (``summary.json``)."""
+    ``arms``."""
     sides = {}
     for name, arm in arms.items():
-        hold = arm.get("hold") if isinstance(arm, dict) else arm.hold
-        if hold:
-            frame = hold["object_frame"] if isinstance(hold, dict) else hold.object_frame
-            sides[frame] = name
+        if arm.hold:
+            sides[arm.hold.object_frame] = name
     if set(sides) != {"left_grip", "right_grip"}:
         raise ValueError("the carry analysis needs both grips of a bar held (arms.<arm>.hold), "
                          f"got {sorted(sides)}")
@@ -487,10 +485,9 @@ def evaluate(summary: dict[str, Any]) -> dict[str, tuple[float | bool, str, bool
 
 
 # ---------------------------------------------------------------------- figures
-def _scenario_arms_with_avoidance(scenario: dict[str, Any]) -> list[str]:
-    """The arms whose task avoids obstacles, from a scenario's YAML mapping."""
-    return [arm for arm, task in (scenario.get("task", {}).get("arms") or {}).items()
-            if (task.get("obstacle_avoidance") or {}).get("enabled")]
+def _scenario_arms_with_avoidance(scenario: Scenario) -> list[str]:
+    """The arms whose task avoids obstacles."""
+    return [arm for arm, task in scenario.task.arms.items() if task.obstacle_avoidance.enabled]
 
 
 def _epoch_colour(epoch_index: int, n_epochs: int, base: str) -> tuple[str, float]:
@@ -543,15 +540,14 @@ def _draw_paths(axes: Axes, summary: dict[str, Any], epochs: list[dict[str, np.n
                   if labelled and index == 0 else None)
 
 
-def _draw_front_view(axes: Axes, summary: dict[str, Any], epochs: list[dict[str, np.ndarray]],
-                     left: str, right: str) -> None:
+def _draw_front_view(axes: Axes, scenario: Scenario, summary: dict[str, Any],
+                     epochs: list[dict[str, np.ndarray]], left: str, right: str) -> None:
     """Fig. 8, top: the paths in the y-z plane, each moved towards the centre."""
-    scenario = summary["scenario"]
     _draw_paths(axes, summary, epochs, left, right,
                 lambda points: (_shift(points[:, 1]), points[:, 2]), 1.2, labelled=True)
-    for name, obstacle in (scenario.get("obstacles") or {}).items():
-        centre = np.asarray(obstacle["position_m"], dtype=float)
-        radius = float(obstacle.get("radius_m", 0.05))
+    for name, obstacle in scenario.obstacles.items():
+        centre = np.asarray(obstacle.position_m, dtype=float)
+        radius = float(obstacle.radius_m)
         axes.add_patch(_circle((_shift(centre[1:2])[0], centre[2]), radius))
         axes.annotate(name, (_shift(centre[1:2])[0], centre[2] + radius), ha="center",
                       va="bottom", fontsize=8)
@@ -572,25 +568,24 @@ def _circle(centre: tuple[float, float], radius: float) -> Circle:
     return Circle(centre, radius, facecolor="tab:orange", edgecolor="k", alpha=0.5)
 
 
-def _draw_3d_view(axes: Axes, summary: dict[str, Any], epochs: list[dict[str, np.ndarray]],
-                  left: str, right: str) -> None:
+def _draw_3d_view(axes: Axes, scenario: Scenario, summary: dict[str, Any],
+                  epochs: list[dict[str, np.ndarray]], left: str, right: str) -> None:
     """Fig. 10, top: the paths in 3-D, the final epoch in red, the bar every 5 s."""
-    scenario = summary["scenario"]
     _draw_paths(axes, summary, epochs, left, right,
                 lambda points: (points[:, 0], points[:, 1], points[:, 2]), 1.0, labelled=False)
     u, v = np.meshgrid(np.linspace(0.0, 2.0 * np.pi, 16), np.linspace(0.0, np.pi, 9))
-    for obstacle in (scenario.get("obstacles") or {}).values():
-        centre = np.asarray(obstacle["position_m"], dtype=float)
-        radius = float(obstacle.get("radius_m", 0.05))
+    for obstacle in scenario.obstacles.values():
+        centre = np.asarray(obstacle.position_m, dtype=float)
+        radius = float(obstacle.radius_m)
         axes.plot_wireframe(centre[0] + radius * np.cos(u) * np.sin(v),
                             centre[1] + radius * np.sin(u) * np.sin(v),
                             centre[2] + radius * np.cos(v), color="tab:orange", lw=0.5)
     # x spans a few centimetres, y and z most of a metre: x is stretched to show the
     # deviations (the spheres look like ellipsoids).
     xs = [arrays[f"{arm}.measured_position_m"][:, 0] for arrays in epochs for arm in (left, right)]
-    for obstacle in (scenario.get("obstacles") or {}).values():
-        radius = float(obstacle.get("radius_m", 0.05))
-        xs.append(np.asarray(obstacle["position_m"][0], dtype=float) + np.array([-radius, radius]))
+    for obstacle in scenario.obstacles.values():
+        radius = float(obstacle.radius_m)
+        xs.append(np.asarray(obstacle.position_m[0], dtype=float) + np.array([-radius, radius]))
     x_values = np.concatenate([np.atleast_1d(values) for values in xs])
     axes.set_xlim(x_values.min() - 0.02, x_values.max() + 0.02)
     axes.set_box_aspect((0.8, 1.2, 1.0))
@@ -635,16 +630,17 @@ def draw_figures(out_dir: Path, summary: dict[str, Any],
     """
     if not epochs:
         raise ValueError(f"{out_dir} holds no completed epoch to draw")
-    scenario = summary["scenario"]
-    left, right = _arm_sides(scenario["arms"])
+    scenario = saved_scenario(summary)
+    left, right = _arm_sides(scenario.arms)
     records = summary.get("epochs", [])
     name = summary.get("scenario_name") or "carry"
     series = [bar_force_and_torque(arrays, bar_axes(arrays, left, right), left, right)
               for arrays in epochs]
     figure = Figure(figsize=(12.0, 12.5), layout="constrained")
     grid = figure.add_gridspec(3, 2, height_ratios=[1.5, 1.0, 0.8])
-    _draw_front_view(figure.add_subplot(grid[0, 0]), summary, epochs, left, right)
-    _draw_3d_view(figure.add_subplot(grid[0, 1], projection="3d"), summary, epochs, left, right)
+    _draw_front_view(figure.add_subplot(grid[0, 0]), scenario, summary, epochs, left, right)
+    _draw_3d_view(figure.add_subplot(grid[0, 1], projection="3d"), scenario, summary, epochs,
+                  left, right)
     _draw_over_time(figure.add_subplot(grid[1, 0]), epochs, [force for force, _ in series],
                     "axial force (N), compression > 0",
                     "force along the bar (mean of both wrists)")
@@ -669,7 +665,7 @@ def draw_figures(out_dir: Path, summary: dict[str, Any],
               xticks=numbers)
     peaks.legend(fontsize=7)
     clearance = figure.add_subplot(grid[2, 1])
-    obstacle_names = list(scenario.get("obstacles") or {})
+    obstacle_names = list(scenario.obstacles)
     for obstacle in obstacle_names:
         values = [1000.0 * float(record.get("obstacle_clearance_m", {}).get(obstacle, np.nan))
                   for record in records]
@@ -691,11 +687,11 @@ def draw_figures(out_dir: Path, summary: dict[str, Any],
     avoiding = ", ".join(_scenario_arms_with_avoidance(scenario)) or "none"
     figure.suptitle(f"{name}{headline}; obstacle avoidance: {avoiding}")
     paths = [save_figure(figure, Path(out_dir) / f"{name}.png")]
-    coupled = [arm for arm, task in (scenario.get("task", {}).get("arms") or {}).items()
-               if (task.get("orientation_coupling") or {}).get("enabled")]
+    coupled = [arm for arm, task in scenario.task.arms.items()
+               if task.orientation_coupling.enabled]
     if coupled:
-        paths.append(_draw_orientation(Path(out_dir) / f"{name}_orientation.png", summary,
-                                       epochs, [left, right], coupled, series))
+        paths.append(_draw_orientation(Path(out_dir) / f"{name}_orientation.png", scenario,
+                                       summary, epochs, [left, right], coupled, series))
     return paths
 
 
@@ -704,14 +700,13 @@ def _largest(values: np.ndarray | None) -> float:
     return float(np.abs(values).max()) if values is not None and len(values) else math.nan
 
 
-def _draw_orientation(path: Path, summary: dict[str, Any], epochs: list[dict[str, np.ndarray]],
-                      arms: list[str], coupled: list[str],
+def _draw_orientation(path: Path, scenario: Scenario, summary: dict[str, Any],
+                      epochs: list[dict[str, np.ndarray]], arms: list[str], coupled: list[str],
                       series: list[tuple[np.ndarray, np.ndarray]]) -> Path:
     """The grips' orientation paths: each arm's commanded grip turn about world z from the
     epoch's start over time (deg, :func:`grip_turns`) per epoch, with the measured one of the
     last epoch; below, the peak torque about z and each grip's peak commanded and measured turn
     per epoch."""
-    scenario = saved_scenario(summary)
     turns = [grip_turns(scenario, arrays) for arrays in epochs]
     commanded = [grip_turns(scenario, arrays, "commanded") for arrays in epochs]
     records = summary.get("epochs", [])

@@ -370,9 +370,14 @@ def _run_over_lcm(arguments: argparse.Namespace) -> int:
     scenario = _load_scenario(arguments, arguments.scenario)
     lcm_url = _lcm_url(arguments, scenario)
     from coupled_dmp.station.lcm.controller import run_lcm_epochs
+    from coupled_dmp.station.runs.epochs import headline
 
     records = run_lcm_epochs(scenario, arguments.epochs, arguments.out, lcm_url,
                              scenario_name=arguments.scenario, quiet=arguments.quiet)
+    if not arguments.quiet:
+        for record in records:
+            figures = ", ".join(f"{label} {value}" for label, value in headline(record).items())
+            print(f"epoch {record['epoch']}: {figures} ({record['wall_time_s']:.0f} s)")
     print(f"results: {arguments.out} ({len(records)} epochs over {lcm_url}; "
           "summary.json, ilc_memory.npz, epoch_NNN.npz)")
     return EXIT_OK

@@ -11,8 +11,8 @@ sensor read it: positive when the pad presses down on a box below it (the paper 
 contact as a negative force, "measured force is -4 N" in Fig. 5). The force error is the harness'
 ``e = F - F_d``, so the desired force of an epoch is recovered from its arrays as ``F - e``.
 
-The contact phase, the same in every epoch: from ``contact_phase_start_s`` to the end of the
-epoch, where that start is
+The planned start of the contact phase, the same in every epoch (``contact_planned_start_s``),
+is
 
 - the first break of the desired-force schedule at which F_d on the coupled axis becomes
   non-zero (``contact-force``: the force is to appear only after the impact), or, when F_d is
@@ -20,6 +20,14 @@ epoch, where that start is
 - the time at which the uncoupled motion (the minimum-jerk demonstration the DMP is fitted to,
   from the DMP's start, ``<arm>.desired_position_m[0]``, to its goal) reaches the top face of
   the box below the tool (``contact-box``: 9.81 s for 1.35 -> 1.0 m in 15 s and a top at 1.08 m).
+
+The contact phase of an epoch, over which its contact figures are judged, runs from
+``contact_phase_start_s`` to the end of the epoch: the earlier of the planned start and the
+epoch's first true contact (``contact_true_onset_s``, the plant's force on the tool first above
+``ONSET_FORCE_N``), so that a learned approach which strikes the box before the F_d step has its
+impact counted. Without a true force in the arrays (folders written before it was logged) it is
+the planned start. The RMS errors from the planned start are kept beside the judged ones
+(``contact_planned_rms_force_error_N``, ``contact_true_planned_rms_force_error_N``).
 
 ``epoch_metrics`` adds ``contact_*`` keys to each epoch's record (they do not overwrite the
 harness' own ``peak_force_N`` and ``rms_force_error_N``, which are over the whole epoch and all
@@ -36,7 +44,6 @@ from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
-from pydrake.common.yaml import yaml_dump_typed, yaml_load_data
 from pydrake.math import RollPitchYaw
 
 from coupled_dmp.experiments.plotting import (
@@ -47,7 +54,8 @@ from coupled_dmp.experiments.plotting import (
 )
 from coupled_dmp.experiments.targets import EPOCHS
 from coupled_dmp.station.loop.task import demonstration, motion_goal
-from coupled_dmp.station.scenario import MotionConfig, Scenario
+from coupled_dmp.station.runs.results import saved_scenario
+from coupled_dmp.station.scenario import Scenario
 
 #: A force along the coupled axis above this (N) counts as contact for ``contact_onset_s``.
 ONSET_FORCE_N = 0.1
@@ -80,93 +88,82 @@ _AXIS_NAMES = ("x", "y", "z")
 
 
 # ---------------------------------------------------------------------- the scenario's contact
-def _scenario_mapping(scenario: Scenario | dict[str, Any]) -> dict[str, Any]:
-    """The scenario as the mapping ``summary.json`` holds (None fields left out)."""
-    if isinstance(scenario, dict):
-        return scenario
-    return yaml_load_data(yaml_dump_typed(scenario))
-
-
-def contact_arm(scenario: Scenario | dict[str, Any]) -> tuple[str, int]:
+def contact_arm(scenario: Scenario) -> tuple[str, int]:
     """(arm name, coupled world axis 0-2) of the scenario's environment-coupled arm.
 
     Raises ``ValueError`` when no arm's coupling is ``environment`` or it couples other than
     exactly one axis.
     """
-    mapping = _scenario_mapping(scenario)
-    for arm, task in (mapping.get("task", {}).get("arms", {}) or {}).items():
-        coupling = task.get("coupling", {})
-        if coupling.get("mode") != "environment":
+    for arm, task in scenario.task.arms.items():
+        coupling = task.coupling
+        if coupling.mode != "environment":
             continue
-        axes = np.flatnonzero(np.asarray(coupling.get("coupled_axes"), dtype=bool))
+        axes = np.flatnonzero(np.asarray(coupling.coupled_axes, dtype=bool))
         if axes.size != 1:
             raise ValueError(
                 f"the contact analysis needs exactly one coupled axis, got "
-                f"task.arms.{arm}.coupling.coupled_axes = {coupling.get('coupled_axes')}")
+                f"task.arms.{arm}.coupling.coupled_axes = {coupling.coupled_axes}")
         return str(arm), int(axes[0])
     raise ValueError("the contact analysis needs an arm with task.arms.<arm>.coupling.mode "
                      "'environment', found none")
 
 
-def box_top_below(scenario: Scenario | dict[str, Any], point_m: np.ndarray) -> float | None:
+def box_top_below(scenario: Scenario, point_m: np.ndarray) -> float | None:
     """Height (m, world z) of the top face of the highest box whose footprint (its axis-aligned
     bounding box in x and y) holds ``point_m``'s x and y; None when there is none."""
     tops = []
-    for box in (_scenario_mapping(scenario).get("boxes", {}) or {}).values():
-        centre = np.asarray(box["pose"]["xyz_m"], dtype=float)
-        rotation = RollPitchYaw(np.deg2rad(box["pose"]["rpy_deg"])).ToRotationMatrix().matrix()
-        half_extent = 0.5 * np.abs(rotation) @ np.asarray(box["size_xyz_m"], dtype=float)
+    for box in scenario.boxes.values():
+        centre = np.asarray(box.pose.xyz_m, dtype=float)
+        rotation = RollPitchYaw(np.deg2rad(box.pose.rpy_deg)).ToRotationMatrix().matrix()
+        half_extent = 0.5 * np.abs(rotation) @ np.asarray(box.size_xyz_m, dtype=float)
         if np.all(np.abs(np.asarray(point_m[:2], dtype=float) - centre[:2]) <= half_extent[:2]):
             tops.append(float(centre[2] + half_extent[2]))
     return max(tops) if tops else None
 
 
-def uncoupled_motion(scenario: Scenario | dict[str, Any], start_m: np.ndarray,
-                     times_s: np.ndarray) -> np.ndarray:
+def uncoupled_motion(scenario: Scenario, start_m: np.ndarray, times_s: np.ndarray) -> np.ndarray:
     """The contact arm's uncoupled motion (m, world), shape (n, 3), at ``times_s`` (s): the
     minimum-jerk demonstration from ``start_m`` to the goal (``motion.goal_m``, or the start
     plus ``motion.displacement_m``) in ``motion.duration_s``, through ``motion.via_m`` at
     ``motion.via_time_s`` when the scenario has one (``coupled_dmp.station.task.demonstration``)."""
     arm, _ = contact_arm(scenario)
-    motion = MotionConfig(**_scenario_mapping(scenario)["task"]["arms"][arm]["motion"])
+    motion = scenario.task.arms[arm].motion
     return demonstration(motion, start_m, motion_goal(motion, start_m),
                          np.asarray(times_s, dtype=float))[0]
 
 
-def contact_phase_start(scenario: Scenario | dict[str, Any], start_m: np.ndarray
-                        ) -> tuple[float, str]:
-    """(start of the contact phase (s), how it was found): see the module docstring.
+def contact_phase_start(scenario: Scenario, start_m: np.ndarray) -> tuple[float, str]:
+    """(start of the contact phase by the scenario alone (s), how it was found): the F_d step
+    or the uncoupled motion's arrival at the box top, see the module docstring.
 
     Raises ``ValueError`` when F_d is zero throughout and the uncoupled motion never reaches a
     box top below the tool.
     """
-    mapping = _scenario_mapping(scenario)
-    arm, axis = contact_arm(mapping)
-    task = mapping["task"]["arms"][arm]
-    schedule = task["coupling"]["desired_force"]
-    breaks = np.asarray(schedule["breaks"], dtype=float)
-    values = np.asarray(schedule["values_n"], dtype=float).reshape(breaks.size, 3)[:, axis]
-    if schedule["variable"] == "phase":
-        motion = task["motion"]
+    arm, axis = contact_arm(scenario)
+    task = scenario.task.arms[arm]
+    schedule = task.coupling.desired_force
+    motion = task.motion
+    breaks = np.asarray(schedule.breaks, dtype=float)
+    values = np.asarray(schedule.values_n, dtype=float).reshape(breaks.size, 3)[:, axis]
+    if schedule.variable == "phase":
         with np.errstate(divide="ignore"):
-            breaks = -float(motion["duration_s"]) / float(motion["alpha_x"]) * np.log(breaks)
+            breaks = -float(motion.duration_s) / float(motion.alpha_x) * np.log(breaks)
         order = np.argsort(breaks)
         breaks, values = breaks[order], values[order]
     nonzero = np.flatnonzero(values != 0.0)
     if nonzero.size:
         index = int(nonzero[0])
-        if schedule["interpolation"] == "linear" and index > 0:
+        if schedule.interpolation == "linear" and index > 0:
             index -= 1  # the ramp towards the first non-zero value starts at the break before
         return max(float(breaks[index]), 0.0), "desired-force schedule"
-    top = box_top_below(mapping, start_m)
+    top = box_top_below(scenario, start_m)
     if top is None or axis != 2:
         raise ValueError(
             "the contact analysis needs a non-zero desired force or a box below the tool with "
             f"coupling on z, got F_d = 0 throughout, axis {_AXIS_NAMES[axis]}, box top {top}")
-    motion = task["motion"]
-    duration = float(motion["duration_s"])
+    duration = float(motion.duration_s)
     times = np.linspace(0.0, duration, round(duration * 1000.0) + 1)
-    path = uncoupled_motion(mapping, start_m, times)[:, 2]
+    path = uncoupled_motion(scenario, start_m, times)[:, 2]
     reached = np.flatnonzero(path <= top)
     if not reached.size:
         raise ValueError(f"the uncoupled motion never reaches the box top at {top:.4f} m "
@@ -181,24 +178,36 @@ def contact_phase_start(scenario: Scenario | dict[str, Any], start_m: np.ndarray
 
 
 # ---------------------------------------------------------------------- per epoch
+def _rms(values: np.ndarray) -> float | None:
+    """RMS of ``values``; None for none."""
+    return float(np.sqrt(np.mean(values**2))) if values.size else None
+
+
 def epoch_metrics(scenario: Scenario, arrays: dict[str, np.ndarray]) -> dict[str, Any]:
     """Contact figures of one epoch from its arrays (the content of ``epoch_NNN.npz``).
 
-    Returns (JSON-able; force F along the coupled axis, N; e = F - F_d):
+    Returns (JSON-able; force F along the coupled axis, N; e = F - F_d; times in s):
 
     - ``contact_axis``: "x", "y" or "z";
-    - ``contact_phase_start_s`` and ``contact_phase_source``: see the module docstring;
+    - ``contact_planned_start_s`` and ``contact_planned_source``: the planned start of the
+      contact phase and how it was found (the F_d step, or the uncoupled motion at the box top);
+    - ``contact_phase_start_s`` and ``contact_phase_source``: the start of the judged contact
+      phase, the earlier of the planned start and ``contact_true_onset_s`` (the source is then
+      "first true contact"), see the module docstring;
     - ``contact_peak_force_N``: max |F| over the whole epoch, at ``contact_peak_time_s``;
     - ``contact_onset_s``: the first sample with F > ``ONSET_FORCE_N``, None without one;
-    - ``contact_rms_force_error_N``: RMS of e over the contact phase;
-    - ``contact_mean_force_N``, ``contact_desired_force_N``: mean F and mean F_d over it;
+    - ``contact_rms_force_error_N``: RMS of e over the judged contact phase, and
+      ``contact_planned_rms_force_error_N`` the same from the planned start;
+    - ``contact_mean_force_N``, ``contact_desired_force_N``: mean F and mean F_d over the judged
+      contact phase;
     - ``contact_final_force_N``: F at the last sample;
     - ``contact_box_top_m`` and ``contact_penetration_m``: the box top below the tool and the
       deepest measured tool position below it (>= 0; None without a box below, or off z);
     - ``contact_true_peak_force_N``, ``contact_true_mean_force_N``,
       ``contact_true_rms_force_error_N``: the peak over the epoch, and the mean and the RMS error
-      (against the same F_d) over the contact phase, of the physical force on the tool
-      (``<arm>.true_force_n``, from the plant: no sensor noise, bias or tool inertia), and
+      (against the same F_d) over the judged contact phase, of the physical force on the tool
+      (``<arm>.true_force_n``, from the plant: no sensor noise, bias or tool inertia);
+      ``contact_true_planned_rms_force_error_N``: that RMS error from the planned start; and
       ``contact_true_onset_s``, its first sample above ``ONSET_FORCE_N`` (the sensor's onset can
       come earlier: it reads the tool's inertia as force); None when the arrays hold no true
       force (result folders written before it was logged).
@@ -209,12 +218,22 @@ def epoch_metrics(scenario: Scenario, arrays: dict[str, np.ndarray]) -> dict[str
     error = np.asarray(arrays[f"{arm}.force_error_n"], dtype=float)[:, axis]
     measured = np.asarray(arrays[f"{arm}.measured_position_m"], dtype=float)
     start = np.asarray(arrays[f"{arm}.desired_position_m"], dtype=float)[0]
-    mapping = _scenario_mapping(scenario)
-    phase_start, source = contact_phase_start(mapping, start)
+    planned_start, planned_source = contact_phase_start(scenario, start)
+    true_key = f"{arm}.true_force_n"
+    true_force = (np.asarray(arrays[true_key], dtype=float)[:, axis]
+                  if true_key in arrays and force.size else None)
+    true_onset = None
+    if true_force is not None:
+        true_touching = np.flatnonzero(true_force > ONSET_FORCE_N)
+        true_onset = float(times[true_touching[0]]) if true_touching.size else None
+    phase_start, source = planned_start, planned_source
+    if true_onset is not None and true_onset < planned_start:
+        phase_start, source = true_onset, "first true contact"
     in_phase = times >= phase_start - 1e-9
+    in_planned = times >= planned_start - 1e-9
     touching = np.flatnonzero(force > ONSET_FORCE_N)
     peak = int(np.argmax(np.abs(force))) if force.size else 0
-    top = box_top_below(mapping, start)
+    top = box_top_below(scenario, start)
     penetration = None
     if top is not None and axis == 2:
         penetration = float(max(top - float(measured[:, 2].min(initial=np.inf)), 0.0))
@@ -222,32 +241,31 @@ def epoch_metrics(scenario: Scenario, arrays: dict[str, np.ndarray]) -> dict[str
     def mean(values: np.ndarray) -> float | None:
         return float(values.mean()) if values.size else None
 
-    true_key = f"{arm}.true_force_n"
     true_figures: dict[str, float | None] = dict.fromkeys(
         ("contact_true_peak_force_N", "contact_true_mean_force_N",
-         "contact_true_rms_force_error_N", "contact_true_onset_s"))
-    if true_key in arrays and force.size:
-        true_force = np.asarray(arrays[true_key], dtype=float)[:, axis]
+         "contact_true_rms_force_error_N", "contact_true_planned_rms_force_error_N",
+         "contact_true_onset_s"))
+    if true_force is not None:
         true_error = true_force - (force - error)
-        true_touching = np.flatnonzero(true_force > ONSET_FORCE_N)
         true_figures = {
             "contact_true_peak_force_N": float(np.abs(true_force).max()),
             "contact_true_mean_force_N": mean(true_force[in_phase]),
-            "contact_true_rms_force_error_N": (float(np.sqrt(np.mean(true_error[in_phase] ** 2)))
-                                               if in_phase.any() else None),
-            "contact_true_onset_s": (float(times[true_touching[0]]) if true_touching.size
-                                     else None),
+            "contact_true_rms_force_error_N": _rms(true_error[in_phase]),
+            "contact_true_planned_rms_force_error_N": _rms(true_error[in_planned]),
+            "contact_true_onset_s": true_onset,
         }
 
     return {
         "contact_axis": _AXIS_NAMES[axis],
+        "contact_planned_start_s": planned_start,
+        "contact_planned_source": planned_source,
         "contact_phase_start_s": phase_start,
         "contact_phase_source": source,
         "contact_peak_force_N": float(abs(force[peak])) if force.size else 0.0,
         "contact_peak_time_s": float(times[peak]) if force.size else None,
         "contact_onset_s": float(times[touching[0]]) if touching.size else None,
-        "contact_rms_force_error_N": (float(np.sqrt(np.mean(error[in_phase] ** 2)))
-                                      if in_phase.any() else None),
+        "contact_rms_force_error_N": _rms(error[in_phase]),
+        "contact_planned_rms_force_error_N": _rms(error[in_planned]),
         "contact_mean_force_N": mean(force[in_phase]),
         "contact_desired_force_N": mean(force[in_phase] - error[in_phase]),
         "contact_final_force_N": float(force[-1]) if force.size else None,
@@ -278,8 +296,10 @@ def evaluate(summary: dict[str, Any]) -> dict[str, tuple[float | bool, str, bool
 
     ``contact-box`` and ``contact-box-stiff``: the peak contact force of epoch
     ``PEAK_RATIO_EPOCH`` over epoch 1's (met when at most ``PEAK_RATIO_TARGET`` and no epoch
-    peaks above epoch 1); ``contact-force``: the contact-phase RMS force error of
-    epoch ``RMS_EPOCH`` (N; met when below ``RMS_TARGET_N``). With fewer epochs the last one is
+    peaks above epoch 1); ``contact-force``: the RMS force error over the judged contact phase
+    (from the earlier of the first true contact and the F_d step, see the module docstring) of
+    epoch ``RMS_EPOCH`` (N; met when below ``RMS_TARGET_N``), the figure from the planned start
+    beside it in the description. With fewer epochs the last one is
     reported and the target is not met. Both are judged on the true force (``contact_true_*``,
     from the plant), and on the sensor's figures only for result folders that hold no true
     force (written before it was logged); the description says which.
@@ -308,8 +328,17 @@ def evaluate(summary: dict[str, Any]) -> dict[str, tuple[float | bool, str, bool
         return {name: (ratio if math.isfinite(ratio) else float(last), description, bool(met))}
     epoch = min(RMS_EPOCH, len(records))
     rms = _metric(records, epoch, f"{prefix}rms_force_error_N")
-    description = (f"RMS force error over the contact phase of epoch {epoch} (N; {source}; "
-                   f"wrist sensor {_metric(records, epoch, 'contact_rms_force_error_N'):.3f} N)")
+    record = records[epoch - 1]
+    planned = record.get(f"{prefix}planned_rms_force_error_N")
+    planned_text = ("" if planned is None else
+                    f"; {planned:.3f} N from the planned start at "
+                    f"{float(record['contact_planned_start_s']):.3f} s")
+    judged_from = record.get("contact_phase_start_s")
+    from_text = "" if judged_from is None else f" from {float(judged_from):.3f} s"
+    description = (f"RMS force error over the contact phase{from_text} of epoch {epoch} (N; "
+                   f"{source}; wrist sensor "
+                   f"{_metric(records, epoch, 'contact_rms_force_error_N'):.3f} N"
+                   f"{planned_text})")
     return {name: (rms, description, bool(epoch == RMS_EPOCH and rms < RMS_TARGET_N))}
 
 
@@ -336,7 +365,7 @@ def draw_figures(out_dir: Path, summary: dict[str, Any],
     if not epochs:
         raise ValueError("the result folder holds no completed epoch: nothing to draw")
     out = Path(out_dir)
-    scenario = summary["scenario"]
+    scenario = saved_scenario(summary)
     name = summary.get("scenario_name") or "contact"
     arm, axis = contact_arm(scenario)
     axis_name = _AXIS_NAMES[axis]

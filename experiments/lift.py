@@ -49,7 +49,7 @@ from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 from coupled_dmp.experiments.plotting import FINAL_COLOUR, save_figure
 from coupled_dmp.experiments.targets import EPOCHS
 from coupled_dmp.station.runs.results import saved_scenario
-from coupled_dmp.station.scenario import ARM_NAMES
+from coupled_dmp.station.scenario import ARM_NAMES, Scenario
 
 #: The scenario this analysis was written for.
 SCENARIO_NAME = "bimanual-lift"
@@ -112,7 +112,7 @@ def yaw_deg(quaternions_wxyz: np.ndarray) -> np.ndarray:
     return np.degrees(np.arctan2(rotations[:, 1, 0], rotations[:, 0, 0]))
 
 
-def _object_name(scenario: Any) -> str:
+def _object_name(scenario: Scenario) -> str:
     """The free box the arms lift (the scenario's only box that is not welded)."""
     names = [name for name, box in scenario.boxes.items() if not box.fixed]
     if len(names) != 1:
@@ -179,7 +179,7 @@ def lift_metrics(arrays: dict[str, np.ndarray], object_name: str = "box") -> dic
     }
 
 
-def epoch_metrics(scenario: Any, arrays: dict[str, np.ndarray]) -> dict[str, Any]:
+def epoch_metrics(scenario: Scenario, arrays: dict[str, np.ndarray]) -> dict[str, Any]:
     """The lift figures of one epoch (see the module docstring), for the registry.
 
     Args:
@@ -342,7 +342,7 @@ def _draw_box_signals(path: Path, summary: dict[str, Any],
 class _ArmKinematics:
     """Forward kinematics of the arms (controller plants rebuilt from the saved scenario)."""
 
-    def __init__(self, scenario: Any):
+    def __init__(self, scenario: Scenario):
         from coupled_dmp.station.world.station import make_controller_plant, tool_model_name
 
         self._plants = {}
@@ -375,7 +375,7 @@ def _cuboid_faces(centre: np.ndarray, rotation: np.ndarray, size: np.ndarray) ->
     return [corners[list(quad)] for quad in quads]
 
 
-def _uncoupled_goal_joints(kinematics: _ArmKinematics, scenario: Any, summary: dict[str, Any],
+def _uncoupled_goal_joints(kinematics: _ArmKinematics, scenario: Scenario, summary: dict[str, Any],
                            epochs: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray | None]:
     """Joint positions putting each tool at its original goal (IK); None where IK fails."""
     from coupled_dmp.station.world.kinematics import solve_arm_ik
@@ -395,7 +395,7 @@ def _uncoupled_goal_joints(kinematics: _ArmKinematics, scenario: Any, summary: d
     return joints
 
 
-def _draw_scene(ax: Any, kinematics: _ArmKinematics, scenario: Any, object_name: str,
+def _draw_scene(ax: Any, kinematics: _ArmKinematics, scenario: Scenario, object_name: str,
                 joints: dict[str, np.ndarray | None], box_pose: tuple[np.ndarray, np.ndarray]
                 | None) -> None:
     table = scenario.table

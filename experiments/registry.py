@@ -61,10 +61,10 @@ def draw_figures(out_dir: str | os.PathLike[str]) -> list[Path]:
     Raises ``FileNotFoundError`` for a folder without results and ``ValueError`` when the saved
     scenario names no analysis.
     """
-    from coupled_dmp.station.runs.results import SUMMARY_FILE, read_results
+    from coupled_dmp.station.runs.results import SUMMARY_FILE, read_results, saved_scenario
 
     summary, epochs = read_results(out_dir)
-    name = (summary.get("scenario", {}).get("task", {}) or {}).get("analysis", "")
+    name = saved_scenario(summary).task.analysis if "scenario" in summary else ""
     if not name:
         raise ValueError(f"the scenario saved in {Path(out_dir) / SUMMARY_FILE} names no "
                          "task.analysis, so there are no experiment figures to draw")

@@ -72,9 +72,12 @@ def long_learning_figure(summary: dict[str, Any], record: dict[str, Any],
     (N), the larger final hand difference for the lift (m), the true peak bar force for the
     carries (N), the spring's largest distance error (m), else the true peak force (N).
     Raises ``ValueError`` naming the scenario when the record has none of them."""
+    from coupled_dmp.station.runs.results import saved_scenario  # Drake: not at the CLI's start
+
+    scenario = saved_scenario(summary)
     if "contact_true_rms_force_error_N" in record:
-        coupling = next(iter(summary["scenario"]["task"]["arms"].values()))["coupling"]
-        values = coupling.get("desired_force", {}).get("values_n", [[0.0, 0.0, 0.0]])
+        coupling = next(iter(scenario.task.arms.values())).coupling
+        values = coupling.desired_force.values_n
         if any(abs(float(v)) > 0.0 for row in values for v in row):
             return float(record["contact_true_rms_force_error_N"])
         return float(record["contact_true_peak_force_N"])
@@ -84,6 +87,6 @@ def long_learning_figure(summary: dict[str, Any], record: dict[str, Any],
     for key in ("true_peak_bar_force_N", "max_distance_error_m", "true_peak_force_N"):
         if key in record:
             return float(record[key])
-    analysis = summary["scenario"]["task"].get("analysis")
+    analysis = scenario.task.analysis
     raise ValueError(f"{scenario_name}: no figure to judge in the epoch record (analysis "
                      f"{analysis!r}, keys {sorted(record)[:8]} ...)")

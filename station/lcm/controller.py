@@ -27,18 +27,20 @@ takes the place of the in-process command filter.
 3. before each epoch, bring the arms to the initial joints by a minimum-jerk joint move from the
    measured ones (at most ``RETURN_SPEED_RAD_S`` on any joint, at least ``RETURN_MIN_S``), hold
    ``SETTLE_S``, then send the reset message (the sim side puts the free objects back);
-4. start the IK and the tool-pose holds from the measured joints, run the epoch, update the
-   ILC and save the epoch as the in-process harness does (``epoch_NNN.npz``, ``ilc_memory.npz``,
-   ``summary.json``). The controller's clock follows the robot's: its tick ``k`` runs once the
-   status stamped ``k`` periods after the epoch's start has arrived (and the wrist reading of
-   that time, when the readings carry the robot's clock, as the simulated robot's do), and its
-   command answers that status (the sim side waits for it, as the real driver's exchange is in
-   lock-step).
+4. start the IK and the tool-pose holds from the measured joints, run the epoch; the shared
+   runner (``coupled_dmp.station.runs.epochs``) updates the ILC and saves the epoch as for an
+   in-process run (``epoch_NNN.npz``, ``ilc_memory.npz``, ``summary.json``). The controller's
+   clock follows the robot's: its tick ``k`` runs once the status stamped ``k`` periods after
+   the epoch's start has arrived (and the wrist reading of that time, when the readings carry
+   the robot's clock, as the simulated robot's do), and its command answers that status (the
+   sim side waits for it, as the real driver's exchange is in lock-step).
 
-Safety: a wrist force beyond ``task.safety.max_force_n`` or a non-finite signal makes the arms
-hold their measured position (commanded for ``SETTLE_S``) and stops the run with
-:class:`~coupled_dmp.station.harness.BlowUpError`; a status that stops coming for
-``LINK_TIMEOUT_S`` stops it with :class:`LinkLostError`. Saved epochs are kept in both cases.
+Safety: the in-process run's blow-up check (:class:`~coupled_dmp.station.runs.epochs.EpochCheck`:
+a non-finite signal, a wrist force beyond ``task.safety.max_force_n``, a joint too far from its
+command, the differential IK lost) makes the arms hold their measured position (commanded for
+``SETTLE_S``) and stops the run with :class:`~coupled_dmp.station.runs.epochs.BlowUpError`; a
+status that stops coming for ``LINK_TIMEOUT_S`` stops it with :class:`LinkLostError`. Saved
+epochs are kept in both cases.
 Units: m, rad, s, N; frames: world unless named.
 """
 
@@ -52,14 +54,12 @@ from typing import Any
 import numpy as np
 from drake import lcmt_force_torque, lcmt_iiwa_command, lcmt_iiwa_status
 from pydrake.common.value import AbstractValue
-from pydrake.common.yaml import yaml_dump_typed, yaml_load_data
 from pydrake.lcm import DrakeLcm
 from pydrake.manipulation import IiwaCommandSender, IiwaStatusReceiver
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import BasicVector, Context, Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.lcm import LcmInterfaceSystem
 from pydrake.systems.primitives import Demultiplexer, Multiplexer
-from threadpoolctl import threadpool_limits
 
 from coupled_dmp.station.lcm.robot import (
     RESET_CHANNEL,
@@ -72,16 +72,15 @@ from coupled_dmp.station.lcm.robot import (
 )
 from coupled_dmp.station.loop.arm_controller import ToolPose, WorldWrench
 from coupled_dmp.station.loop.control_loop import (
-    LOG_SLICES,
     ArmLoop,
     StationSamples,
     add_arm_loop,
     other_arm,
-    read_arm_logs,
 )
 from coupled_dmp.station.loop.task import ArmPlan, plan_task
+from coupled_dmp.station.runs import epochs as runner
 from coupled_dmp.station.runs import results
-from coupled_dmp.station.runs.harness import BlowUpError, epoch_record
+from coupled_dmp.station.runs.epochs import BlowUpError, EpochCheck, RunOptions
 from coupled_dmp.station.scenario import Scenario
 
 #: Largest difference between a measured start joint and the scenario's (rad) before a run.
@@ -358,41 +357,119 @@ def _build(scenario: Scenario, plans: dict[str, ArmPlan], lcm: DrakeLcm) -> _Loo
     return _Loop(diagram, remote, arms)
 
 
-def _start_epoch(loop: _Loop, context: Context, link: _Link) -> None:
-    """Every state to its default, then each controller from the measured joints (its IK and
-    held joints at them, the DMP at its start, the ILC showing its current weights); the logs
-    cleared."""
-    context.SetTime(0.0)
-    loop.diagram.SetDefaultContext(context)
-    measured = {name: link.measured(name) for name in link.arms}
-    for name, arm in loop.arms.items():
-        arm.controller.start_epoch(context, measured[name], other_arm(measured, name))
-        arm.log.GetMutableLog(arm.log.GetMyMutableContextFromRoot(context)).Clear()
+class _RemoteLoop:
+    """The :class:`~coupled_dmp.station.runs.epochs.EpochLoop` over LCM: the controllers'
+    Diagram paced by the robot's status (its clock), the robot reached through ``link``."""
 
+    def __init__(self, scenario: Scenario, plans: dict[str, ArmPlan], lcm: DrakeLcm,
+                 lcm_url: str) -> None:
+        self.scenario, self.plans, self.lcm, self.lcm_url = scenario, plans, lcm, lcm_url
+        self.loop = _build(scenario, plans, lcm)
+        self.link = _Link(lcm, list(plans))
+        self.period = 1.0 / float(scenario.controller_rate_hz)
+        self.duration = max(float(plan.task.motion.duration_s) for plan in plans.values()) + (
+            float(scenario.task.settle_time_s))
+        self.simulator = Simulator(self.loop.diagram)
+        self.context = self.simulator.get_mutable_context()
+        self.arms = self.loop.arms
+        self.plant = None
+        self._base_us = 0
 
-def _check_epoch(loop: _Loop, context: Context, scenario: Scenario, epoch: int) -> None:
-    """``BlowUpError`` on a non-finite logged signal or a wrist force beyond the limit."""
-    limit = scenario.task.safety.max_force_n
-    for name, arm in loop.arms.items():
-        log = arm.log.GetLog(arm.log.GetMyContextFromRoot(context))
-        if log.num_samples() == 0:
-            continue
-        data = log.data()[:, -max(1, round(CHECK_S * float(scenario.controller_rate_hz))):]
-        if not np.all(np.isfinite(data)):
-            raise BlowUpError(f"epoch {epoch}, {name} arm: a non-finite signal at t = "
-                              f"{context.get_time():.3f} s; the arms hold their position")
-        force = np.linalg.norm(data[LOG_SLICES["wrench"]][3:6], axis=0)
-        if force.max() > limit:
-            raise BlowUpError(f"epoch {epoch}, {name} arm: wrist force {force.max():.1f} N "
-                              f"exceeds task.safety.max_force_n = {limit} N; the arms hold "
-                              f"their position")
+    def connect(self) -> None:
+        """Steps 1 and 2 of the module docstring: the first statuses and readings, the start
+        pose; ``ValueError`` or ``LinkLostError`` before anything is commanded."""
+        link, url = self.link, self.lcm_url
+        link.wait_first(FIRST_STATUS_TIMEOUT_S, url)
+        # drake-iiwa-driver aborts on a command that comes within 0.25 s of its first status.
+        quiet_until = time.monotonic() + FIRST_COMMAND_DELAY_S
+        while time.monotonic() < quiet_until:
+            link.pump(0.01)
+        for name, plan in self.plans.items():
+            gap = np.abs(link.measured(name) - plan.q0)
+            if gap.max() > START_TOLERANCE_RAD:
+                joint = int(np.argmax(gap))
+                raise ValueError(
+                    f"{name} arm: measured joint {joint + 1} is {gap[joint]:.3f} rad from the "
+                    f"scenario's initial position (arms.{name}.initial_positions_rad), more "
+                    f"than {START_TOLERANCE_RAD} rad: move the arm near it first; nothing was "
+                    f"commanded")
+        silent = [arm_channels(name).wrench for name in self.plans
+                  if name not in link.wrench_stamp]
+        if silent:
+            raise LinkLostError(
+                f"no wrist reading on {', '.join(silent)} within {FIRST_COMMAND_DELAY_S:g} s of "
+                f"the first status on {url}: the force coupling and the force limit need it (is "
+                f"the sensor's driver publishing lcmt_force_torque there?); nothing was "
+                f"commanded")
+
+    def task_summary(self) -> dict[str, dict[str, Any]]:
+        return {arm: {"start_m": plan.start_m.tolist(), "goal_m": plan.goal_m.tolist(),
+                      "initial_positions_rad": plan.q0.tolist(),
+                      "controller_rate_hz": float(self.scenario.controller_rate_hz),
+                      "lcm_url": self.lcm_url}
+                for arm, plan in self.plans.items()}
+
+    def sensor_seed(self, epoch: int) -> int:
+        # The noise is the robot's own (the sim side seeds it); the scenario's seed is recorded.
+        return int(self.scenario.sensor.seed)
+
+    def start_epoch(self, epoch: int, sensor_seed: int) -> None:
+        """Step 3 and the start of step 4: the return move, the reset message, every state to
+        its default and each controller from the measured joints (its IK and held joints at
+        them, the DMP at its start, the ILC showing its current weights), the logs cleared."""
+        link, loop, context = self.link, self.loop, self.context
+        _return_to_start(link, self.plans, self.period, self.lcm_url)
+        self.lcm.Publish(RESET_CHANNEL, b"reset")
+        link.pump(0.0)
+        link.wait_next(self.lcm_url)
+        self._base_us = link.utime()
+        context.SetTime(0.0)
+        loop.diagram.SetDefaultContext(context)
+        measured = {name: link.measured(name) for name in link.arms}
+        for name, arm in loop.arms.items():
+            arm.controller.start_epoch(context, measured[name], other_arm(measured, name))
+            arm.log.GetMutableLog(arm.log.GetMyMutableContextFromRoot(context)).Clear()
+        loop.remote.stamp.set_start(loop.remote.stamp.GetMyMutableContextFromRoot(context),
+                                    self._base_us * 1e-6)
+        # The controller's time follows the robot's: tick k runs once the status of k periods
+        # after the epoch's start has come (the robot paces the run at real time).
+        self.simulator.set_target_realtime_rate(0.0)
+        self.simulator.Initialize()
+
+    def run_epoch(self, epoch: int) -> None:
+        """The epoch's ticks, the safety limits checked every ``CHECK_S``; on a blow-up the
+        arms hold their measured position for ``SETTLE_S`` before ``BlowUpError`` goes on."""
+        period = self.period
+        ticks = round(self.duration / period)
+        check_every = max(1, round(CHECK_S / period))
+        check = EpochCheck(self.arms, self.scenario.task.safety, epoch,
+                           advice="; the arms hold their position")
+        try:
+            for tick in range(ticks + 1):
+                # Tick k, run once the robot's status of k periods in has come, ends with its
+                # command sent half a period later.
+                self.link.wait_status(self._base_us + round(tick * period * 1e6), self.lcm_url)
+                self.simulator.AdvanceTo((tick + PUBLISH_PHASE) * period)
+                if tick % check_every == 0 or tick == ticks:
+                    check(self.context)
+        except BlowUpError:
+            _hold(self.link, period, self.lcm_url)
+            raise
+
+    def read_object_logs(self) -> dict[str, dict[str, np.ndarray]]:
+        return {}  # a robot over LCM reports no object poses
+
+    def finish(self) -> None:
+        # Back to the start, so that the next run finds the arms where it begins.
+        _return_to_start(self.link, self.plans, self.period, self.lcm_url)
 
 
 def run_lcm_epochs(scenario: Scenario, epochs: int, out_dir: str | Path, lcm_url: str,
                    scenario_name: str | None = None, quiet: bool = False,
                    lcm: DrakeLcm | None = None) -> list[dict[str, Any]]:
     """Run ``scenario``'s task for ``epochs`` epochs against the robot on ``lcm_url`` (see the
-    module docstring); returns the epoch records (as ``summary.json`` holds them).
+    module docstring) through the shared runner (``coupled_dmp.station.runs.epochs``); returns
+    the epoch records (as ``summary.json`` holds them). ``quiet``: no progress bar.
 
     Raises:
         ValueError: a bad epoch count, a folder that already holds results, gains or paths the
@@ -401,103 +478,25 @@ def run_lcm_epochs(scenario: Scenario, epochs: int, out_dir: str | Path, lcm_url
         LinkLostError: no status at the start, or the status stopped.
         BlowUpError: a safety limit was passed (the arms were told to hold).
     """
-    if isinstance(epochs, bool) or not isinstance(epochs, int) or epochs < 1:
-        raise ValueError(f"epochs must be an integer >= 1, got {epochs!r}")
-    out = Path(out_dir)
+    options = RunOptions(epochs=epochs, out_dir=Path(out_dir), quiet=quiet,
+                         scenario_name=scenario_name, replays="none")
+    options.check()
+    out = options.out_dir
     if out.exists() and results.saved_files(out):
         raise ValueError(f"--out {str(out)!r} already holds results; an LCM run starts a new "
                          "folder (choose another --out)")
-    label = scenario_name or "scenario"
-    # The controller answers each status with the command computed from it (the ticks follow
-    # the robot's status), so the force is no older than in-process: the same gain check.
-    plans = plan_task(scenario, label)
-    lcm = DrakeLcm(lcm_url) if lcm is None else lcm
-    loop = _build(scenario, plans, lcm)
-    link = _Link(lcm, list(plans))
-    period = 1.0 / float(scenario.controller_rate_hz)
-    link.wait_first(FIRST_STATUS_TIMEOUT_S, lcm_url)
-    # drake-iiwa-driver aborts on a command that comes within 0.25 s of its first status.
-    quiet_until = time.monotonic() + FIRST_COMMAND_DELAY_S
-    while time.monotonic() < quiet_until:
-        link.pump(0.01)
-    for name, plan in plans.items():
-        gap = np.abs(link.measured(name) - plan.q0)
-        if gap.max() > START_TOLERANCE_RAD:
-            joint = int(np.argmax(gap))
-            raise ValueError(
-                f"{name} arm: measured joint {joint + 1} is {gap[joint]:.3f} rad from the "
-                f"scenario's initial position (arms.{name}.initial_positions_rad), more than "
-                f"{START_TOLERANCE_RAD} rad: move the arm near it first; nothing was commanded")
-    silent = [arm_channels(name).wrench for name in plans if name not in link.wrench_stamp]
-    if silent:
-        raise LinkLostError(
-            f"no wrist reading on {', '.join(silent)} within {FIRST_COMMAND_DELAY_S:g} s of the "
-            f"first status on {lcm_url}: the force coupling and the force limit need it (is the "
-            f"sensor's driver publishing lcmt_force_torque there?); nothing was commanded")
-    out.mkdir(parents=True, exist_ok=True)
-    memories = {key: memory for arm in loop.arms.values()
-                for key, memory in arm.memories().items()}
-    summary: dict[str, Any] = {
-        "scenario_name": scenario_name,
-        "scenario": yaml_load_data(yaml_dump_typed(scenario)),
-        "task": {arm: {"start_m": plan.start_m.tolist(), "goal_m": plan.goal_m.tolist(),
-                       "initial_positions_rad": plan.q0.tolist(),
-                       "controller_rate_hz": float(scenario.controller_rate_hz),
-                       "lcm_url": lcm_url}
-                 for arm, plan in plans.items()},
-        "epochs": [],
-    }
-    duration = max(float(plan.task.motion.duration_s) for plan in plans.values()) + float(
-        scenario.task.settle_time_s)
-    simulator = Simulator(loop.diagram)
-    context = simulator.get_mutable_context()
-    with results.RunLock(out), threadpool_limits(limits=1, user_api="blas"):
-        for epoch in range(1, epochs + 1):
-            _return_to_start(link, plans, period, lcm_url)
-            lcm.Publish(RESET_CHANNEL, b"reset")
-            link.pump(0.0)
-            link.wait_next(lcm_url)
-            base_us = link.utime()
-            _start_epoch(loop, context, link)
-            loop.remote.stamp.set_start(loop.remote.stamp.GetMyMutableContextFromRoot(context),
-                                        base_us * 1e-6)
-            # The controller's time follows the robot's: tick k runs once the status of k
-            # periods after the epoch's start has come (the robot paces the run at real time).
-            simulator.set_target_realtime_rate(0.0)
-            simulator.Initialize()
-            wall = time.perf_counter()
-            ticks = round(duration / period)
-            check_every = max(1, round(CHECK_S / period))
-            try:
-                for tick in range(ticks + 1):
-                    # Tick k, run once the robot's status of k periods in has come, ends with
-                    # its command sent half a period later.
-                    link.wait_status(base_us + round(tick * period * 1e6), lcm_url)
-                    simulator.AdvanceTo((tick + PUBLISH_PHASE) * period)
-                    if tick % check_every == 0 or tick == ticks:
-                        _check_epoch(loop, context, scenario, epoch)
-            except BlowUpError:
-                _hold(link, period, lcm_url)
-                raise
-            wall = time.perf_counter() - wall
-            for arm in loop.arms.values():
-                for ilc in arm.learning_systems():
-                    ilc.end_epoch(ilc.GetMyMutableContextFromRoot(context))
-            times, signals = read_arm_logs(loop.arms, context)
-            record = epoch_record(scenario, epoch, context.get_time(), wall,
-                                  int(scenario.sensor.seed), times, signals)
-            results.save_npz(results.epoch_path(out, epoch),
-                             results.epoch_arrays(times, signals, {}))
-            if memories:
-                results.save_npz(out / results.MEMORY_FILE, results.memory_arrays(memories, epoch))
-            summary["epochs"].append(record)
-            results.save_json(out / results.SUMMARY_FILE, summary)
-            if not quiet:
-                print(f"epoch {epoch}: peak |F| {record['peak_force_N']:.2f} N, rms e "
-                      f"{record['rms_force_error_N']:.3f} N ({wall:.1f} s)", flush=True)
-        # Back to the start, so that the next run finds the arms where it begins.
-        _return_to_start(link, plans, period, lcm_url)
-    return summary["epochs"]
+
+    def make_loop() -> _RemoteLoop:
+        # The controller answers each status with the command computed from it (the ticks
+        # follow the robot's status), so the force is no older than in-process: the same gain
+        # check.
+        plans = plan_task(scenario, options.label)
+        remote = _RemoteLoop(scenario, plans, DrakeLcm(lcm_url) if lcm is None else lcm,
+                             lcm_url)
+        remote.connect()
+        return remote
+
+    return runner.run(scenario, options, make_loop)
 
 
 __all__ = ["LinkLostError", "RemoteStation", "run_lcm_epochs"]
