@@ -242,8 +242,26 @@ def read_results(out_dir: str | Path) -> tuple[dict[str, Any], list[dict[str, np
         path = epoch_path(out, record["epoch"])
         if not path.is_file():
             raise FileNotFoundError(f"{path} is listed in {SUMMARY_FILE} but missing")
-        epochs.append(_read_npz(path))
+        epochs.append(_check_epoch_arrays(path, _read_npz(path)))
     return summary, epochs
+
+
+def _check_epoch_arrays(path: Path, arrays: dict[str, Any]) -> dict[str, np.ndarray]:
+    """``arrays`` read from the epoch file ``path`` if they are an epoch's (:func:`epoch_arrays`:
+    a one-dimensional ``time_s`` and arrays of one row per sample); else
+    :class:`CorruptResultError` naming the file (a zip or ``.npz`` of something else)."""
+    times = arrays.get("time_s")
+    if not isinstance(times, np.ndarray) or times.ndim != 1:
+        raise CorruptResultError(f"{path} holds no one-dimensional 'time_s': not a coupled-dmp "
+                                 "epoch file, or corrupted; nothing was changed")
+    for key, value in arrays.items():
+        # NpzFile gives the raw bytes of a member that is not an .npy array.
+        if not isinstance(value, np.ndarray) or value.ndim < 1 or len(value) != times.size:
+            shape = value.shape if isinstance(value, np.ndarray) else type(value).__name__
+            raise CorruptResultError(
+                f"{path}: {key!r} is {shape}, not {times.size} samples as 'time_s': not a "
+                "coupled-dmp epoch file, or corrupted; nothing was changed")
+    return arrays
 
 
 def _read_npz(path: Path) -> dict[str, np.ndarray]:
@@ -255,7 +273,6 @@ def _read_npz(path: Path) -> dict[str, np.ndarray]:
     except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as error:
         raise CorruptResultError(f"{path} cannot be read ({error}): truncated or corrupted; "
                                  "nothing was changed") from None
-
 
 
 # ---------------------------------------------------------------------- an epoch's arrays

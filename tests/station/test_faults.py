@@ -1,5 +1,5 @@
-"""Runs that survive faults and each other: a SIGKILL mid-epoch, corrupted files on --resume, and
-two runs started into the same folder."""
+"""Runs that survive faults and each other: a SIGKILL mid-epoch, corrupted files on --resume and
+where the epochs are read, and two runs started into the same folder."""
 
 import os
 import shutil
@@ -131,6 +131,34 @@ def test_a_corrupted_file_is_refused_on_resume_naming_it_and_nothing_is_overwrit
     assert code == 2
     assert len(err.splitlines()) == 1, err
     assert f"{path} cannot be read" in err and "nothing was changed" in err, err
+    assert _snapshot(out) == before
+
+
+@pytest.mark.parametrize("damage", ["truncate", "garbage", "another npz", "a sample short"])
+def test_a_corrupted_epoch_file_is_refused_naming_it_where_epochs_are_read(
+        uninterrupted, tmp_path, capsys, damage):
+    reference_dir, _ = uninterrupted
+    out = tmp_path / "copy"
+    shutil.copytree(reference_dir, out)
+    path = out / "epoch_002.npz"
+    content = path.read_bytes()
+    if damage == "truncate":
+        path.write_bytes(content[:len(content) // 2])
+    elif damage == "garbage":
+        path.write_bytes(b"\x00\x17 not what was saved \xff" * 10)
+    elif damage == "another npz":  # a valid .npz, but not of an epoch
+        results.save_npz(path, {"weights": np.zeros(3)})
+    else:  # a valid .npz of an epoch, one array a sample short
+        arrays = dict(np.load(path))
+        arrays["left.force_error_n"] = arrays["left.force_error_n"][:-1]
+        results.save_npz(path, arrays)
+    before = _snapshot(out)
+    with pytest.raises(results.CorruptResultError, match=rf"^{path}[ :].*nothing was changed"):
+        results.read_results(out)
+    # The plot command reads the epochs the same way: one line naming the file, exit 2.
+    assert main(["plot", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and str(path) in err, err
     assert _snapshot(out) == before
 
 

@@ -21,6 +21,12 @@ from coupled_dmp.station.lcm.robot import arm_channels
 from coupled_dmp.station.runs.harness import run_epochs
 from coupled_dmp.station.scenario import load_scenario
 
+#: The peak wrist force (N) of each epoch of contact-short over LCM, as measured in three fresh
+#: two-process runs (80.47445187583872, 80.47445187621011, 80.47445187621017; 56.099045535855545,
+#: 56.09904608710632, 56.09904608702636; 32.42014139237406, 32.420143805903514,
+#: 32.42014407699318).
+LCM_PEAKS_N = (80.474451876, 56.099046087, 32.420143806)
+
 
 def _cli(*arguments: str) -> list[str]:
     return [sys.executable, "-m", "coupled_dmp.experiments.cli", *arguments]
@@ -54,15 +60,20 @@ def test_two_processes_learn_as_the_in_process_run(tmp_path):
                             quiet=True, replays="none")
     lcm_peaks = [record["peak_force_N"] for record in over_lcm]
     own_peaks = [record["peak_force_N"] for record in in_process]
-    # Epoch 1 starts from the same state as in-process (the sim's initial one) and is the same
-    # loop: the same peak (80.474 N both ways, measured).
-    assert lcm_peaks[0] == pytest.approx(own_peaks[0], rel=0.01)
+    # Epoch 1 starts from the same state as in-process (the sim's initial one) and runs the same
+    # loop, in lock-step with the robot: its peak is the in-process one at round-off (measured
+    # 80.47445187621 N over LCM, 80.47445187498 N in-process: 1.5e-11 apart).
+    assert lcm_peaks[0] == pytest.approx(own_peaks[0], rel=1e-9), (lcm_peaks, own_peaks)
     # Each later epoch starts after the return move, from a state a little different from the
-    # in-process reset; with the tick waiting for the wrist reading of its status's time too,
-    # the run is the same every time (80.474, 56.099, 32.420 N in three fresh runs, against
-    # 80.474, 55.930, 34.801 N in-process: +0.3 % and -6.8 %). Each epoch within 20 %:
+    # in-process reset: measured 56.099 and 32.420 N against 55.930 and 34.801 N in-process
+    # (+0.3 %, -6.8 %), so within 10 % of in-process. The run over LCM is not the same bit for
+    # bit each time, but nearly: three fresh runs spread by 5e-12, 1e-8 and 8e-8 of the peak in
+    # epochs 1, 2 and 3 (the spread starts in epoch 1 and grows with the learning). The peaks
+    # are held to those runs at 1e-6, ten times that spread: a change in the loop over LCM
+    # (its clock, the return move, the commands it answers) shows here.
     for epoch, (lcm_peak, own_peak) in enumerate(zip(lcm_peaks, own_peaks), start=1):
-        assert lcm_peak == pytest.approx(own_peak, rel=0.2), (epoch, lcm_peaks, own_peaks)
+        assert lcm_peak == pytest.approx(own_peak, rel=0.1), (epoch, lcm_peaks, own_peaks)
+    assert lcm_peaks == pytest.approx(LCM_PEAKS_N, rel=1e-6), lcm_peaks
     # Learning: the peak falls every epoch, to under 60 % of epoch 1's by epoch 3.
     assert all(later < earlier for earlier, later in zip(lcm_peaks, lcm_peaks[1:])), lcm_peaks
     assert lcm_peaks[-1] < 0.6 * lcm_peaks[0], lcm_peaks
