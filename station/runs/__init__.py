@@ -1,2 +1,3 @@
-"""Runs of epochs: the epoch harness that saves, locks and resumes (``harness``) and the result
-folder's format (``results``)."""
+"""Runs of epochs: the epoch runner shared by every run, with its options, blow-up check and
+epoch records (``epochs``); the in-process run on the simulated station (``harness``); and the
+result folder's format (``results``)."""

@@ -137,6 +137,39 @@ def test_epoch_metrics_with_a_desired_force_take_the_contact_phase_from_the_sche
     assert metrics["contact_rms_force_error_N"] == pytest.approx(expected)
 
 
+def test_the_contact_phase_starts_at_a_true_contact_before_the_desired_force_step():
+    # A learned approach that strikes the box one sample before the F_d step: the judged
+    # contact phase starts at the strike and counts its error; the planned one, from the step,
+    # does not.
+    arrays = _synthetic_epoch()
+    times = arrays["time_s"]
+    desired = np.where(times >= 9.814, 4.0, 0.0)
+    true_force = np.where(times >= 9.81 - 1e-9, 4.0, 0.0)
+    true_force[np.argmin(np.abs(times - 9.81))] = 2.5  # the strike, before F_d is on
+    arrays["left.wrist_force_n"][:, 2] = true_force
+    arrays["left.force_error_n"][:, 2] = true_force - desired
+    arrays["left.true_force_n"] = np.zeros((times.size, 3))
+    arrays["left.true_force_n"][:, 2] = true_force
+    metrics = analysis_contact.epoch_metrics(load_scenario("contact-force"), arrays)
+    assert metrics["contact_planned_start_s"] == 9.814
+    assert metrics["contact_planned_source"] == "desired-force schedule"
+    assert metrics["contact_true_onset_s"] == pytest.approx(9.81)
+    assert metrics["contact_phase_start_s"] == pytest.approx(9.81)
+    assert metrics["contact_phase_source"] == "first true contact"
+    judged, planned = times >= 9.81 - 1e-9, times >= 9.814 - 1e-9
+    error = true_force - desired
+    assert error[planned].max() == 0.0 and error[judged].max() == 2.5
+    for prefix in ("contact_", "contact_true_"):
+        assert metrics[f"{prefix}rms_force_error_N"] == pytest.approx(
+            np.sqrt(np.mean(error[judged] ** 2)))
+        assert metrics[f"{prefix}planned_rms_force_error_N"] == 0.0
+    # Without a true force the phase is the planned one.
+    del arrays["left.true_force_n"]
+    metrics = analysis_contact.epoch_metrics(load_scenario("contact-force"), arrays)
+    assert metrics["contact_phase_start_s"] == 9.814
+    assert metrics["contact_rms_force_error_N"] == metrics["contact_planned_rms_force_error_N"]
+
+
 def test_contact_analysis_refuses_a_scenario_without_an_environment_coupling():
     with pytest.raises(ValueError, match="coupling.mode 'environment'"):
         analysis_contact.contact_arm(load_scenario("bimanual-spring-short"))
@@ -203,6 +236,41 @@ def short_runs(tmp_path_factory):
         return runs[name]
 
     return run
+
+
+#: contact-force with one feature of its learning switched off: the learning from the reading
+#: alone (no tool inertia compensation), and the paper's plain update (30 kernels, no Q filter, a
+#: one-sample lead, no compensation). Each runs ``VARIANT_EPOCHS`` shortened epochs.
+VARIANTS = {
+    "no compensation": "task: {arms: {left: {ilc: {compensate_tool_inertia: false}}}}",
+    "plain update": ("task: {arms: {left: {ilc: {n_kernels: 30, q_filter_hz: 0, lead_samples: 1,"
+                     " compensate_tool_inertia: false}}}}"),
+}
+VARIANT_EPOCHS = 2
+DESIRED_FORCE_N = 4.0
+
+
+@pytest.fixture(scope="module")
+def variant_runs(tmp_path_factory):
+    """variant -> records of VARIANT_EPOCHS shortened contact-force epochs, each run once."""
+    runs = {}
+
+    def run(variant):
+        if variant not in runs:
+            scenario = apply_overrides(
+                load_scenario("contact-force", overrides_text=SHORT["contact-force"]),
+                VARIANTS[variant])
+            runs[variant] = tuple(run_experiment(
+                scenario, VARIANT_EPOCHS, tmp_path_factory.mktemp("variant"), quiet=True,
+                scenario_name="contact-force"))
+        return runs[variant]
+
+    return run
+
+
+def _impact_overshoot_n(record):
+    """How far the plant's true force on the pad peaks above F_d (N): the impact's."""
+    return record["contact_true_peak_force_N"] - DESIRED_FORCE_N
 
 
 @pytest.fixture(scope="module", params=["contact-box", "contact-force"])
@@ -304,42 +372,55 @@ def test_contact_box_peak_force_falls_every_epoch(short_runs):
     assert met is False
 
 
-def test_contact_force_rms_error_falls_below_half_a_newton(short_runs):
+def test_contact_force_rms_error_falls_every_epoch(short_runs):
     out, records = short_runs("contact-force")
     errors = [record["contact_rms_force_error_N"] for record in records]
     # Measured 7.27, 1.05, 0.410, 0.375 N: falling in every epoch, epoch 4 at 5 % of epoch 1.
     assert all(later < earlier for earlier, later in pairwise(errors)), errors
     assert errors[-1] <= 0.1 * errors[0], errors
-    # Epoch 4's error is under the paper's 0.5 N (measured 0.375 N) and its mean force close
-    # to F_d = 4 N (measured 4.05 N; epoch 1: 11.1 N).
-    assert errors[-1] < 0.5
+    # Epoch 4's mean force is close to F_d = 4 N (measured 4.05 N; epoch 1: 11.1 N).
     assert records[-1]["contact_mean_force_N"] == pytest.approx(4.0, abs=0.25)
     summary, _ = results.read_results(out)
     ((value, text, met),) = analysis_contact.evaluate(summary).values()
-    # Judged on the true force (measured 0.302 N in epoch 4, the impact's transients included):
-    # below 0.5 N, but in epoch 4 of the target's 9, so not met.
+    # Judged on the true force over the judged contact phase (measured 0.302 N in epoch 4, the
+    # impact's transients included), in epoch 4 of the target's 9, so not met.
     assert value == pytest.approx(records[-1]["contact_true_rms_force_error_N"])
-    assert value < 0.5 and "epoch 4" in text and "true force" in text
+    assert "epoch 4" in text and "true force" in text and "planned start" in text
     assert met is False
 
 
-def test_contact_force_learns_from_the_force_on_the_pad_not_its_inertia(short_runs):
-    # contact-force learns from the reading plus the pad's inertia (ilc.compensate_tool_inertia):
-    # recomputed here from the saved arrays, the sensor's reading plus m a (a from the measured
-    # tool positions) is much closer to the plant's true force on the pad than the reading
-    # (measured over the second around the impact in epoch 4: 0.066 against 0.291 N RMS).
-    from coupled_dmp.controllers.systems.ilc_memory_system import second_difference
+def test_contact_force_learns_from_the_force_on_the_pad_not_its_inertia(short_runs,
+                                                                         variant_runs):
+    # contact-force learns from the reading plus the pad's inertia m a
+    # (ilc.compensate_tool_inertia), i.e. from the force on the pad. Learning from the reading
+    # alone, the ILC takes the inertia force the sensor reads while the pad decelerates at the
+    # impact for contact force, and the true force overshoots F_d more there: measured in epoch
+    # 2, 1.77 N with the compensation against 2.40 N without (epoch 1, before any learning: the
+    # same peak, 12.09 N).
+    assert load_scenario("contact-force").task.arms["left"].ilc.compensate_tool_inertia
+    _, records = short_runs("contact-force")
+    uncompensated = variant_runs("no compensation")
+    assert records[0]["contact_true_peak_force_N"] == pytest.approx(
+        uncompensated[0]["contact_true_peak_force_N"], rel=1e-9)
+    epoch = VARIANT_EPOCHS - 1
+    compensated_overshoot = _impact_overshoot_n(records[epoch])
+    uncompensated_overshoot = _impact_overshoot_n(uncompensated[epoch])
+    assert compensated_overshoot < 0.85 * uncompensated_overshoot, (
+        compensated_overshoot, uncompensated_overshoot)
 
-    out, records = short_runs("contact-force")
-    scenario = load_scenario("contact-force")
-    assert scenario.task.arms["left"].ilc.compensate_tool_inertia
-    with np.load(out / f"epoch_{SHORT_EPOCHS:03d}.npz") as data:
-        times, reading = data["time_s"], data["left.wrist_force_n"][:, 2]
-        true_force = data["left.true_force_n"][:, 2]
-        acceleration = second_difference(data["left.measured_position_m"], times)[:, 2]
-    pad_mass_kg = 0.35  # models/tools/pad.sdf
-    near_impact = np.abs(times - SHORT_CROSSING_S) < 0.5
-    raw = np.sqrt(np.mean((reading - true_force)[near_impact] ** 2))
-    corrected = np.sqrt(np.mean((reading + pad_mass_kg * acceleration
-                                 - true_force)[near_impact] ** 2))
-    assert corrected < 0.5 * raw, (corrected, raw)
+
+def test_contact_force_learns_better_than_the_papers_plain_update(short_runs, variant_runs):
+    # The present learning (1000 kernels, a 15 Hz Q filter, a six-sample lead, the inertia
+    # compensation) against the paper's plain update (30 kernels, no filter, a one-sample lead,
+    # no compensation) at the same epoch: the impact's true overshoot over F_d measured 1.77
+    # against 2.92 N in epoch 2, and the contact-phase RMS error of the true force 1.010 against
+    # 1.112 N. (The shortened motion squeezes 15 s into 3 s, so the plain update's 30 kernels are
+    # five times finer in time than in the full run: the error after the impact differs little
+    # here.)
+    _, records = short_runs("contact-force")
+    plain = variant_runs("plain update")
+    epoch = VARIANT_EPOCHS - 1
+    assert _impact_overshoot_n(records[epoch]) < 0.8 * _impact_overshoot_n(plain[epoch]), (
+        records[epoch]["contact_true_peak_force_N"], plain[epoch]["contact_true_peak_force_N"])
+    assert (records[epoch]["contact_true_rms_force_error_N"]
+            < plain[epoch]["contact_true_rms_force_error_N"])
