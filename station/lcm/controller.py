@@ -372,7 +372,6 @@ class _RemoteLoop:
         self.simulator = Simulator(self.loop.diagram)
         self.context = self.simulator.get_mutable_context()
         self.arms = self.loop.arms
-        self.plant = None
         self._base_us = 0
 
     def connect(self) -> None:

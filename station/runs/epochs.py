@@ -137,13 +137,11 @@ class EpochLoop(Protocol):
     """The clock and the link of a run: what the runner needs from the loop it drives.
 
     ``arms``: each arm's loop (its controller, ILC and log) inside the Diagram whose root
-    context is ``context``; ``plant``: the simulated plant (its state is checked for blow-ups),
-    None when the robot is elsewhere.
+    context is ``context``.
     """
 
     arms: dict[str, ArmLoop]
     context: Context
-    plant: MultibodyPlant | None
 
     def task_summary(self) -> dict[str, dict[str, Any]]:
         """The ``task`` block of ``summary.json``: per arm its resolved start and goal (m),

@@ -69,7 +69,6 @@ class _StationLoop:
         ApplySimulatorConfig(scenario.simulator_config, self.simulator)
         self.context = self.simulator.get_mutable_context()
         self.arms = parts.arms
-        self.plant = parts.station.plant
 
     def task_summary(self) -> dict[str, dict[str, Any]]:
         return {arm: {"start_m": plan.start_m.tolist(), "goal_m": plan.goal_m.tolist(),
