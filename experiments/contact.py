@@ -125,7 +125,8 @@ def uncoupled_motion(scenario: Scenario, start_m: np.ndarray, times_s: np.ndarra
     """The contact arm's uncoupled motion (m, world), shape (n, 3), at ``times_s`` (s): the
     minimum-jerk demonstration from ``start_m`` to the goal (``motion.goal_m``, or the start
     plus ``motion.displacement_m``) in ``motion.duration_s``, through ``motion.via_m`` at
-    ``motion.via_time_s`` when the scenario has one (``coupled_dmp.station.task.demonstration``)."""
+    ``motion.via_time_s`` when the scenario has one
+    (``coupled_dmp.station.loop.task.demonstration``)."""
     arm, _ = contact_arm(scenario)
     motion = scenario.task.arms[arm].motion
     return demonstration(motion, start_m, motion_goal(motion, start_m),

@@ -4,7 +4,7 @@ A scenario names its analysis in ``task.analysis`` (one of :data:`ANALYSES`, or 
 An analysis module defines
 
 - ``epoch_metrics(scenario, arrays) -> dict``: JSON-able figures of one epoch from its saved
-  arrays (``coupled_dmp.station.results.epoch_arrays``), merged into the epoch's record;
+  arrays (``coupled_dmp.station.runs.results.epoch_arrays``), merged into the epoch's record;
 - ``headline(record) -> dict[str, str]``: the experiment's own headline figures of a record;
 - ``draw_figures(out_dir, summary, epochs) -> list[Path]``: the figures, from a result folder;
 - ``TARGETS`` (scenario name -> the target in words) and ``evaluate(summary) -> {scenario name:
@@ -48,7 +48,7 @@ def analysis_for(scenario: Any) -> ModuleType | None:
 
 def run_experiment(scenario: Any, epochs: int, out_dir: str | os.PathLike[str],
                    **options: Any) -> list[dict[str, Any]]:
-    """``coupled_dmp.station.harness.run_epochs`` with the scenario's own analysis (its name
+    """``coupled_dmp.station.runs.harness.run_epochs`` with the scenario's own analysis (its name
     checked before anything is built); ``options`` are ``run_epochs``'s keyword arguments."""
     from coupled_dmp.station.runs.harness import run_epochs
 

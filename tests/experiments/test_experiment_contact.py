@@ -243,7 +243,7 @@ def short_runs(tmp_path_factory):
 #: one-sample lead, no compensation). Each runs ``VARIANT_EPOCHS`` shortened epochs.
 VARIANTS = {
     "no compensation": "task: {arms: {left: {ilc: {compensate_tool_inertia: false}}}}",
-    "plain update": ("task: {arms: {left: {ilc: {n_kernels: 30, q_filter_hz: 0, lead_samples: 1,"
+    "plain update": ("task: {arms: {left: {ilc: {n_kernels: 30, q_filter_hz: 0, lead_s: 0,"
                      " compensate_tool_inertia: false}}}}"),
 }
 VARIANT_EPOCHS = 2
