@@ -235,7 +235,8 @@ def evaluate(summary: dict[str, Any]) -> dict[str, tuple[float | bool, str, bool
 def original_paths(summary: dict[str, Any], times: np.ndarray) -> dict[str, np.ndarray]:
     """Each arm's uncoupled DMP path (m, world), shape (len(times), 3), at ``times`` (s): the
     saved DMP fitted again to its demonstration
-    (``coupled_dmp.station.loop.task.fit_motion_dmp``) and rolled out without coupling, held at its last value after the rollout's end."""
+    (``coupled_dmp.station.loop.task.fit_motion_dmp``) and rolled out without coupling, held at
+    its last value after the rollout's end."""
     from coupled_dmp.station.loop.task import fit_motion_dmp
 
     scenario = saved_scenario(summary)
