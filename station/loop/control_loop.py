@@ -31,10 +31,7 @@ from pydrake.systems.primitives import (
 )
 
 from coupled_dmp.controllers.ilc import ILCMemory
-from coupled_dmp.controllers.systems.coupling_system import CouplingSystem
-from coupled_dmp.controllers.systems.dmp_system import DMPSystem
 from coupled_dmp.controllers.systems.ilc_memory_system import ILCMemorySystem
-from coupled_dmp.controllers.systems.pose_dmp_system import PoseDMPSystem
 from coupled_dmp.models import NUM_ARM_JOINTS
 from coupled_dmp.station.loop.arm_controller import (
     CONTROLLER_SIGNALS,
@@ -149,44 +146,19 @@ class ArmLoop:
     log: VectorLogSink
 
     @property
-    def dmp(self) -> DMPSystem | PoseDMPSystem:
-        """The controller's DMP."""
-        return self.controller.dmp
-
-    @property
     def diff_ik(self) -> DifferentialInverseKinematicsIntegrator:
         """The controller's DifferentialInverseKinematicsIntegrator (controller rate)."""
         return self.controller.diff_ik
-
-    @property
-    def coupling(self) -> CouplingSystem | None:
-        """The coupling; None for an arm that is neither coupled nor avoiding obstacles."""
-        return self.controller.coupling
 
     @property
     def ilc(self) -> ILCMemorySystem | None:
         """The ILC; None without learning."""
         return self.controller.ilc
 
-    @property
-    def torque_coupling(self) -> CouplingSystem | None:
-        """With a pose DMP: the orientation's coupling to the measured torque."""
-        return self.controller.torque_coupling
-
-    @property
-    def torque_ilc(self) -> ILCMemorySystem | None:
-        """With a pose DMP and learning: the torque coupling's ILC."""
-        return self.controller.torque_ilc
-
-    @property
-    def memory(self) -> ILCMemory | None:
-        """The ILC's memory (weights carried from epoch to epoch), None without learning."""
-        return None if self.ilc is None else self.ilc.memory
-
     def memories(self) -> dict[str, ILCMemory]:
         """Every memory of this arm by the name it is saved under: ``<arm>`` for the force
         coupling's, ``<arm>_torque`` for the torque coupling's."""
-        named = {self.plan.name: self.ilc, f"{self.plan.name}_torque": self.torque_ilc}
+        named = {self.plan.name: self.ilc, f"{self.plan.name}_torque": self.controller.torque_ilc}
         return {key: system.memory for key, system in named.items() if system is not None}
 
     def learning_systems(self) -> list[ILCMemorySystem]:
