@@ -1,9 +1,9 @@
 # A user's own scenario file, read by examples/own_scenario_file.py with
 #   load_scenario("my-contact", filename="examples/my_scenarios.yaml").
-# It has the structure of `contact-short` in station/scenarios.yaml (the left pad pointing down
+# It has the structure of `contact-short` in station/scenario/scenarios.yaml (the left pad pointing down
 # above a box on a table, force coupling on z with F_d = 0, ILC), written out in full: YAML anchors
 # (&name / *name) work only within one file, so the package's own anchors are not available here.
-# Every key is checked against the typed schema (station/scenario.py); a misspelt key or a bad
+# Every key is checked against the typed schema (station/scenario/schema.py); a misspelt key or a bad
 # value is an error naming the dotted key. Units: m, deg, kg, Pa, N, s; positions in the world
 # frame (z up, floor at 0, the arms' bases on 0.9 m pedestals at y = +-0.4 m, facing +x).
 #

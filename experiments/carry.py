@@ -6,7 +6,7 @@ identical vertical paths; the left arm leads and avoids an obstacle (and in
 ``bimanual-carry-two-obstacles`` the follower avoids one too), the right one follows through the
 force it measures along the bar, learned over epochs by ILC. This module is the scenarios'
 ``task.analysis`` ("carry"), see ``coupled_dmp.experiments.registry`` and
-``station/scenarios.yaml``.
+``station/scenario/scenarios.yaml``.
 
 Per epoch (:func:`epoch_metrics`, from the arrays of ``epoch_NNN.npz``):
 

@@ -17,7 +17,7 @@ Units: positions in m, forces in N, times in s. Every gain set is passed through
 
 Step size: Figs. 1 and 2 run at 1 ms. The ILC and cooperative runs default to 2 ms (7 500 steps
 per 15 s epoch; the stretch before first contact runs open loop, see ``_contact_epochs``): at
-1 ms their noise-free results agree with 2 ms within 1-2 % (the README lists both). The noisy
+1 ms their noise-free results agree with 2 ms within 1-2 % (docs/results.md lists both). The noisy
 run depends on dt (white force noise per sample drives the position through the velocity-level
 feedback, a jitter that grows like sqrt(dt)), so keep it at 2 ms or less. Fig. 2's gains need
 dt below about 3 ms (``check_gains`` refuses larger ones).

@@ -14,7 +14,7 @@ from typing import Any
 class PaperExperiment:
     """One experiment of the paper run on the station."""
 
-    # The named scenario (``coupled_dmp/station/scenarios.yaml``).
+    # The named scenario (``coupled_dmp/station/scenario/scenarios.yaml``).
     scenario: str
     # Epochs, as in the paper; the targets are judged on this epoch.
     epochs: int

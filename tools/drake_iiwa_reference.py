@@ -30,7 +30,7 @@ SDF_PATH = "iiwa_description/sdf/iiwa14_no_collision.sdf"
 MESH_PATH = "iiwa_description/meshes/iiwa14/collision/link_{}.obj"
 OUT = Path(__file__).resolve().parents[1] / "tests" / "data" / "drake_iiwa14_reference.npz"
 #: Postures (rad) at which M(q) is compared: zero, the press and lift and carry postures of
-#: ``station/scenarios.yaml``, and two spread over the joint ranges.
+#: ``station/scenario/scenarios.yaml``, and two spread over the joint ranges.
 POSTURES = np.array([
     [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
     [0.589504, 1.884419, -1.254781, -1.258742, -0.124381, 0.875947, 2.082376],

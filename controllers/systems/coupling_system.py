@@ -271,7 +271,7 @@ class CouplingSystem(LeafSystem):
         # The module docstring's formulas, those of ForceCoupling included, element by element on
         # Python floats: the same operations in the same order as ``_calc_terms_with_core``, so
         # the same numbers up to round-off; plain floats keep numpy's per-call cost off the
-        # controller sample (README, Performance).
+        # controller sample (docs/performance.md).
         if self._phase_port is not None:
             desired = self._desired_force(float(self._phase_port.Eval(context)[0])).tolist()
         elif self._constant_desired is not None:

@@ -1,5 +1,5 @@
 # Named scenarios of the coupled-dmp station; load one with station.scenario.load_scenario(name).
-# Layout (station/README_layout.md): arm bases on 0.9 m pedestals at x = 0, y = +-0.4 m (left is
+# Layout (docs/station_layout.md): arm bases on 0.9 m pedestals at x = 0, y = +-0.4 m (left is
 # +y), facing +x; the work area is x 0.5-0.7 m, z 0.9-1.4 m. Initial joint positions come from
 # `python -m station.layout` (Drake IK, tool_tip at the pose named in each comment).
 # Keys starting with "_" are YAML anchors for reuse, not scenarios.
@@ -8,7 +8,7 @@ _arm: &arm
   pedestal_width_m: 0.3
   tool: pad
 
-# Each arm's joint servo: Drake's SimIiwaDriver (station/drivers.py), kp 400 /s^2 (kd = 2 sqrt(kp)
+# Each arm's joint servo: Drake's SimIiwaDriver (station/scenario/drivers.py), kp 400 /s^2 (kd = 2 sqrt(kp)
 # = 40 /s, ki = 1 /s^3), its interpolator every plant step.
 _driver: &driver !IiwaDriver
   control_mode: position_only
@@ -119,13 +119,13 @@ squeeze-box:
       pose: {xyz_m: [0.6, 0.0, 0.98], rpy_deg: [0.0, 0.0, 0.0]}
 
 # ------------------------------------------------------------------------------------------------
-# Tasks (station/harness.py runs their epochs: coupled-dmp run NAME --epochs N --out DIR).
+# Tasks (station/runs/harness.py runs their epochs: coupled-dmp run NAME --epochs N --out DIR).
 
 # The press-box station with a 3 s motion of the pad from 1.35 m down to 1.07 m, 1 cm below the
 # box's top face (1.08 m): force coupling on z with F_d = 0, learned over epochs (a short Fig. 3).
 # The pad meets the box at ~3 cm/s. stiffness_n_per_m is the box's, 4.25e4 N/m under the pad
 # (tools/measure_box_stiffness.py); the arm (5.5e3 N/m at the pad, tools/arm_stiffness.py) is in
-# series with it. c = 0.008 m/N: the check with the arm in the loop (station/force_loop.py) gives
+# series with it. c = 0.008 m/N: the check with the arm in the loop (station/loop/force_loop.py) gives
 # the force loop a damping ratio of 0.16 at 33 Hz; c = 0.01 gave 0.07, below the 0.1 it asks for,
 # and the loop is unstable from c = 0.0122 m/N.
 # ILC: Q = 1 with a 1 Hz zero-phase Q filter (controllers/ilc.py). With the paper's scalar
@@ -262,7 +262,7 @@ bimanual-lift:
         ilc: {enabled: true}
 
 # ------------------------------------------------------------------------------------------------
-# Bimanual carry with obstacle avoidance (Sec. IV-C, Figs. 8-10; analysis: station/analysis_carry.py).
+# Bimanual carry with obstacle avoidance (Sec. IV-C, Figs. 8-10; analysis: experiments/carry.py).
 # Both grips hold the 0.86 m bar as in hold-bar (a weld joint to the left grip, a SAP weld
 # constraint to the right one, so the force along the bar is real and both wrists measure it),
 # but point forward (+x, rpy (0, 90, 0) deg): with the grips pointing down, the links above the
@@ -399,7 +399,7 @@ bimanual-carry-two-obstacles-torque:
         orientation_coupling: *carry_yaw
 
 # ------------------------------------------------------------------------------------------------
-# Section IV-A, contact with the environment (station/analysis_contact.py: contact metrics per
+# Section IV-A, contact with the environment (experiments/contact.py: contact metrics per
 # epoch, Figs. 3 and 5 from a result folder with `coupled-dmp plot DIR`).
 #
 # The press-box station with the paper's motion: the left pad, pointing down, on a minimum-jerk
@@ -414,7 +414,7 @@ bimanual-carry-two-obstacles-torque:
 #   spikes of 65-127 N, each lifting the DMP by millimetres
 #   through c F, the pad leaving the box and the attractor bringing it back) at 200, 500 and
 #   1000 Hz alike, and with c = 0.1 at 200 Hz too. The check with the arm in the loop
-#   (station/force_loop.py) refuses these: on the stiff box it accepts c up to 0.046 m/N at 200
+#   (station/loop/force_loop.py) refuses these: on the stiff box it accepts c up to 0.046 m/N at 200
 #   Hz (contact-box-stiff). With the soft box and c = 0.5 the force settles at 200 Hz (damping
 #   ratio 0.25 at 47 Hz; unstable from c = 0.99); 500 Hz and 1 kHz gave the same forces at 3-5x
 #   the wall time.
@@ -461,7 +461,7 @@ contact-box:
         ilc: {enabled: true, q: 0.99, l: 1.0}
 
 # As contact-box on press-box's stiff box (modulus 1e6 Pa, 4.25e4 N/m under the pad), F_d = 0,
-# 10 epochs; target as contact-box. The check with the arm in the loop (station/force_loop.py)
+# 10 epochs; target as contact-box. The check with the arm in the loop (station/loop/force_loop.py)
 # accepts c up to 0.046 m/N here at 200 Hz (stable up to 0.060): c = 0.04 m/N, the damping ratio
 # of the force loop 0.15 at 33 Hz. The paper's c = 0.5 is refused (unstable: the pad bounced with
 # 65-127 N spikes). In epoch 1 the pad hits the box at 9.82 s (a 60 N impact peak), and the

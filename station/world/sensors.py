@@ -134,7 +134,7 @@ class WristSensors(LeafSystem):
         self._R_BT = [spec.X_BT.rotation().matrix() for spec in self._specs]
         self._maps = [_wrench_maps(spec) for spec in self._specs]
         # The same constants as Python floats for ``_world_and_tool`` (rows of the maps and
-        # of R_BT), which keeps numpy's per-call cost off a reading (README, Performance).
+        # of R_BT), which keeps numpy's per-call cost off a reading (docs/performance.md).
         self._float_constants = [
             (reaction_map.tolist(), weight_map.tolist(), weight_W.tolist(), R_BT.tolist())
             for (reaction_map, weight_map), weight_W, R_BT in zip(

@@ -1,4 +1,4 @@
-"""The bimanual carry (Sec. IV-C): its scenarios, station/analysis_carry.py, ``coupled-dmp demo``.
+"""The bimanual carry (Sec. IV-C): its scenarios, experiments/carry.py, ``coupled-dmp demo``.
 
 The scenarios run here with their motion shortened to 3 s (0.1 m up), one epoch each, and with
 their full 0.5 m rise in 5 s over four epochs each, to see the ILC learn; the analysis is checked
@@ -32,8 +32,8 @@ SHORT = (f"{{task: {{settle_time_s: 0.3, arms: {{left: {{motion: {SHORT_MOTION}}
 # tau zdot in proportion to the velocity, so the path's deflection scales with gamma / tau:
 # gamma = 2e4 s * 5 / 20 keeps the deflection of the 20 s run. c and the ILC gains are the
 # scenarios' own. The peak bar forces of its first four epochs (measured 94.42, 41.94, 19.18,
-# 9.23 N; two obstacles 82.97, 32.24, 12.69, 4.92 N) are within 1-6 % of the full runs' (README:
-# 95.23, 43.05, 20.04, 9.78 N; 84.03, 33.21, 13.28, 5.21 N).
+# 9.23 N; two obstacles 82.97, 32.24, 12.69, 4.92 N) are within 1-6 % of the full runs
+# (docs/results.md: 95.23, 43.05, 20.04, 9.78 N; 84.03, 33.21, 13.28, 5.21 N).
 FAST_MOTION = "motion: {duration_s: 5.0}, obstacle_avoidance: {gamma: 5000}"
 FAST = (f"{{task: {{settle_time_s: 0.3, arms: {{left: {{{FAST_MOTION}}}, "
         f"right: {{{FAST_MOTION}}}}}}}}}")

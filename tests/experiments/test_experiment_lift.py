@@ -25,7 +25,7 @@ SHORT_HEIGHT_DIFFERENCE_M = 0.04
 # bimanual-lift with the paper's via points, goals (0.2 m apart in z, 0.14 m in x) and gains, only
 # faster: the grasp in 0.8 s instead of 1 s, the lift in 1.6 s instead of 5 s, 0.2 s to settle. Its
 # final differences (31.5, 5.3, 1.2, 0.53, 0.42 mm in z) match those of the full 7 s run
-# (README: 31.4, 5.3, 1.2, 0.52, 0.40 mm) to 0.1 mm.
+# (docs/results.md: 31.4, 5.3, 1.2, 0.52, 0.40 mm) to 0.1 mm.
 FAST_LIFT = (
     "{task: {settle_time_s: 0.2, arms: {"
     "left: {motion: {via_time_s: 0.8, duration_s: 2.4}}, "
@@ -217,8 +217,8 @@ def test_the_lift_learns_a_common_height_and_meets_its_target_on_epoch_five(fast
     assert records[0]["final_object_tilt_deg"] > analysis_lift.TILT_TARGET_DEG
     assert records[-1]["final_object_tilt_deg"] < 0.5
     # The box pivots on the pads' small patches: its tilt is that of the line between the pad
-    # centres, atan(dz / distance across), in every epoch (measured within 0.06 deg; README,
-    # "Why there is no bimanual-lift-level", and tools/lift_tilt_probe.py).
+    # centres, atan(dz / distance across), in every epoch (measured within 0.06 deg;
+    # docs/results.md, "Why there is no level-keeping lift", and tools/lift_tilt_probe.py).
     _, epochs = read_results(out)
     for record, arrays in zip(records, epochs, strict=True):
         gap = arrays["left.measured_position_m"][-1] - arrays["right.measured_position_m"][-1]

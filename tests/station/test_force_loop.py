@@ -1,4 +1,4 @@
-"""The force loop with the arm in it (station/force_loop.py) and what it explains.
+"""The force loop with the arm in it (station/loop/force_loop.py) and what it explains.
 
 Measured on the station (docs/contact_oscillation.md): with the soft box's friction at 0.9 the
 contact force rang at 20 Hz at a 100 Hz controller, 33.4 Hz at 200 Hz and 100 Hz at 1 kHz, with

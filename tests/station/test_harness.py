@@ -1,6 +1,6 @@
-"""The epoch harness (station/harness.py) and the ``run``/``list`` commands, headless.
+"""The epoch harness (station/runs/harness.py) and the ``run``/``list`` commands, headless.
 
-Short task scenarios of station/scenarios.yaml, 3.5 s of simulated time per epoch at most.
+Short task scenarios of station/scenario/scenarios.yaml, 3.5 s of simulated time per epoch at most.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The closed loop of station/diagram.py and the task checks of station/task.py.
+"""The closed loop of station/loop/control_loop.py and the task checks of station/loop/task.py.
 
 Headless and short: the longest simulation covers 1.2 s.
 """
@@ -145,7 +145,7 @@ def test_plan_resolves_starts_goals_and_orientation_from_the_initial_pose():
       r"task\.arms\.left\.coupling\.desired_distance_m")),
     ("bimanual-spring-short", "task: {arms: {left: {coupling: {leader_follower: 1.5}}}}",
      r"leader_follower must lie in \[0, 1\], got 1\.5"),
-    # Needs the arms' kinematics or the gain check: station/task.py.
+    # Needs the arms' kinematics or the gain check: station/loop/task.py.
     ("contact-short", "task: {arms: {left: {motion: {start_m: [0.6, 0.4, 1.25]}}}}",
      r"task\.arms\.left\.motion\.start_m must lie within 0\.01 m of the tool position"),
     ("contact-short", "task: {arms: {left: {motion: {orientation_rpy_deg: [180, 0, 0]}}}}",

@@ -1,4 +1,4 @@
-"""Tests of the model files in models/ and of the SDFormat builders in station/objects.py.
+"""Tests of the model files in models/ and of the SDFormat builders in station/world/objects.py.
 
 The forward-kinematics reference is derived independently of Drake and of the SDF's frame
 conventions: a product of exponentials over the joint axes of the all-zero configuration, taken
@@ -358,7 +358,7 @@ def test_tool_on_the_flange_is_filtered_against_link_7_only():
 
 
 # ------------------------------------------------------------------------------------------------
-# Objects from station/objects.py.
+# Objects from station/world/objects.py.
 
 OBJECTS = [
     # builder, arguments, compliant, {frame: expected position in the body frame (m)}
