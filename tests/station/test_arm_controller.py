@@ -53,6 +53,7 @@ def test_the_ik_starts_from_the_measured_joints_not_the_scenarios():
     controller.GetInputPort("wrench").FixValue(controller_context, np.zeros(6))
     controller.start_epoch(context, q_measured)
     simulator.Initialize()
+    # Exact: at the start the IK's integrator state is the measured joints, copied.
     np.testing.assert_array_equal(
         controller.GetOutputPort("position").Eval(controller_context), q_measured)
     # Two ticks on (at 0 and one period), the command has moved from there towards the DMP's

@@ -205,6 +205,8 @@ def test_a_desired_force_over_the_phase_reaches_the_force_error(tmp_path):
     with np.load(tmp_path / "epoch_001.npz") as epoch:
         desired = np.where(epoch["left.phase"] <= 0.3, 4.0, 0.0)
         assert np.count_nonzero(desired) > 10
+        # Exact: the coupling forms e = F - F_d by one subtraction of these same numbers (F_d
+        # is exactly 4 or 0), which IEEE arithmetic rounds the same on every CPU.
         np.testing.assert_array_equal(epoch["left.force_error_n"][:, 2],
                                       epoch["left.wrist_force_n"][:, 2] - desired)
 
@@ -237,6 +239,8 @@ def test_measured_force_along_a_held_bar_couples_the_follower(tmp_path):
     assert record["peak_force_N"] > 1.0  # the bar's weight, at least
     force = coupled["right.wrist_force_n"]
     error = coupled["right.force_error_n"]
+    # Exact: with F_d = 0 the error on the coupled axis is the reading itself (F - 0), and the
+    # uncoupled axes are zero by construction.
     np.testing.assert_array_equal(error[:, 1], force[:, 1])
     assert not np.any(error[:, [0, 2]])
     assert not np.any(coupled["left.velocity_coupling_m"])  # the leader

@@ -346,6 +346,7 @@ def test_set_scenario_camera_returns_the_pose_it_sets():
     scenario = load_scenario("free-air")
     p_WC, p_WT = set_scenario_camera(meshcat, scenario)
     expected = scenario_camera_pose(scenario)
+    # Exact: set_scenario_camera returns what the same function computes from the same input.
     np.testing.assert_array_equal(p_WC, expected[0])
     np.testing.assert_array_equal(p_WT, expected[1])
     _assert_camera_commands(meshcat.StaticHtml(), p_WC, p_WT, "free-air")
