@@ -206,7 +206,7 @@ def check_reachable(
     Solves ``solve_tool_ik`` for each row of ``positions`` (m, world), shape (n, 3), in order,
     seeding each with the previous solution (``q_seed`` for the first and after a failure), so a
     continuous path is followed through one posture family. Pass a subsampled path (tens of
-    points, ~5-20 ms each) rather than every controller sample.
+    points, each a nonlinear program) rather than every controller sample.
 
     Returns:
         the unreachable points, in path order; empty when all are reachable.
