@@ -37,6 +37,7 @@ from coupled_dmp.models import NUM_ARM_JOINTS
 from coupled_dmp.station.loop.control_loop import LOG_SLICES, ArmLoop, read_arm_logs
 from coupled_dmp.station.runs import results
 from coupled_dmp.station.scenario import Scenario
+from coupled_dmp.station.scenario.loading import upgrade_saved_scenario
 from coupled_dmp.station.scenario.schema import SafetyConfig
 from coupled_dmp.station.world.visualization import export_html, start_recording
 
@@ -386,7 +387,9 @@ def previous_results(out_dir: Path, resolved: dict[str, Any], scenario_name: str
     if not (out_dir / results.SUMMARY_FILE).exists():
         return []
     summary = results.read_summary(out_dir)
-    differences = scenario_differences(summary.get("scenario", {}), resolved)
+    # A folder saved by an earlier version may hold deprecated keys: compared in today's form.
+    saved = upgrade_saved_scenario(summary.get("scenario", {}))
+    differences = scenario_differences(saved, resolved)
     saved_name = summary.get("scenario_name")
     if scenario_name is not None and saved_name is not None and saved_name != scenario_name:
         differences.insert(0, f"scenario name: {saved_name!r} -> {scenario_name!r}")

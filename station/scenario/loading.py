@@ -299,3 +299,21 @@ def check_yaml_against_schema(node: object, schema: object, path: str) -> None:
             raise KeyError(f"{path}.{key}: unknown key for {_type_name(schema)} (known: {known})"
                            f"{hint}")
         check_yaml_against_schema(item, fields[key], f"{path}.{key}")
+
+
+def upgrade_saved_scenario(saved: collections.abc.Mapping) -> dict:
+    """A copy of a resolved scenario as a run saved it (``summary.json``'s ``scenario``) with its
+    deprecated keys in their present form, so that it compares with a scenario loaded today.
+
+    Each arm's ``ilc.lead_samples`` n becomes ``ilc.lead_s``: 0 (the next sample, the default)
+    for n = 1, else n / ``controller_rate_hz`` (s), the rate the run was saved with. Nothing is
+    warned: the file was written by an earlier version, not by the user.
+    """
+    upgraded = copy.deepcopy(dict(saved))
+    rate = float(upgraded.get("controller_rate_hz", Scenario.controller_rate_hz))
+    for ilc in _ilc_nodes(upgraded).values():
+        if "lead_samples" not in ilc or "lead_s" in ilc or not isinstance(ilc, dict):
+            continue
+        samples = ilc.pop("lead_samples")
+        ilc["lead_s"] = 0.0 if samples == 1 else samples / rate
+    return upgraded

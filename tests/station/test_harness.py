@@ -5,7 +5,9 @@ Short task scenarios of station/scenario/scenarios.yaml, 3.5 s of simulated time
 
 from __future__ import annotations
 
+import json
 import re
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +19,7 @@ from coupled_dmp.station.runs import harness
 from coupled_dmp.station.runs.harness import BlowUpError, run_epochs
 from coupled_dmp.station.runs.results import load_memories, read_summary
 from coupled_dmp.station.scenario import apply_overrides, load_scenario
+from coupled_dmp.station.scenario.loading import upgrade_saved_scenario
 
 SPRING = "bimanual-spring-short"
 #: contact-short at 30 Hz, with a c the gain checks accept there (c < 0.0038 m/N).
@@ -171,6 +174,28 @@ def test_resuming_with_another_scenario_or_overwriting_is_refused(spring_run):
                          scenario_name=SPRING)
     assert len(records) == 3
     assert _snapshot(out_dir) == before
+
+
+def test_a_run_saved_with_the_lead_in_samples_still_resumes(spring_run, tmp_path):
+    # A folder saved before ilc.lead_s existed holds each arm's lead as ilc.lead_samples: 1 (the
+    # next sample). It is the scenario of today's lead_s: 0, so it resumes.
+    out_dir, _ = spring_run
+    old = tmp_path / "old"
+    shutil.copytree(out_dir, old)
+    summary = json.loads((old / "summary.json").read_text())
+    for arm in summary["scenario"]["task"]["arms"].values():
+        assert arm["ilc"].pop("lead_s") == 0.0
+        arm["ilc"]["lead_samples"] = 1
+    (old / "summary.json").write_text(json.dumps(summary))
+    records = run_epochs(load_scenario(SPRING), 3, old, resume=True, quiet=True,
+                         scenario_name=SPRING)
+    assert len(records) == 3
+    # A lead of several samples is the time it spanned at the saved rate.
+    saved = {"controller_rate_hz": 200.0,
+             "task": {"arms": {"left": {"ilc": {"lead_samples": 6, "q": 0.99}}}}}
+    upgraded = upgrade_saved_scenario(saved)
+    assert upgraded["task"]["arms"]["left"]["ilc"] == {"lead_s": 6 / 200.0, "q": 0.99}
+    assert saved["task"]["arms"]["left"]["ilc"]["lead_samples"] == 6  # not changed in place
 
 
 def test_a_30_hz_controller_runs_and_learns(tmp_path):
