@@ -328,13 +328,20 @@ def _run_task(arguments: argparse.Namespace, name: str, scenario: Any, meshcat: 
         raise ValueError(f"--out {arguments.out!r} already holds results ({listed}): pass "
                          "--resume to continue them, or choose another --out; nothing was "
                          "overwritten") from None
-    show = analysis.headline if analysis is not None else headline
     if not arguments.quiet:
-        for record in records:
-            figures = ", ".join(f"{label} {value}" for label, value in show(record).items())
-            print(f"epoch {record['epoch']}: {figures} ({record['wall_time_s']:.0f} s for "
-                  f"{record['sim_time_s']:.1f} s simulated)")
+        _print_epochs(records, analysis.headline if analysis is not None else headline)
     return records
+
+
+def _print_epochs(records: list[dict[str, Any]], show: Any, simulated: bool = True) -> None:
+    """One line per epoch record: its headline figures (``show(record)``) and its wall time,
+    with the simulated time it took when ``simulated``."""
+    for record in records:
+        figures = ", ".join(f"{label} {value}" for label, value in show(record).items())
+        took = f"{record['wall_time_s']:.0f} s"
+        if simulated:
+            took += f" for {record['sim_time_s']:.1f} s simulated"
+        print(f"epoch {record['epoch']}: {figures} ({took})")
 
 
 def _start_meshcat(arguments: argparse.Namespace) -> Any:
@@ -375,9 +382,7 @@ def _run_over_lcm(arguments: argparse.Namespace) -> int:
     records = run_lcm_epochs(scenario, arguments.epochs, arguments.out, lcm_url,
                              scenario_name=arguments.scenario, quiet=arguments.quiet)
     if not arguments.quiet:
-        for record in records:
-            figures = ", ".join(f"{label} {value}" for label, value in headline(record).items())
-            print(f"epoch {record['epoch']}: {figures} ({record['wall_time_s']:.0f} s)")
+        _print_epochs(records, headline, simulated=False)
     print(f"results: {arguments.out} ({len(records)} epochs over {lcm_url}; "
           "summary.json, ilc_memory.npz, epoch_NNN.npz)")
     return EXIT_OK

@@ -440,9 +440,8 @@ def _draw_scene(ax: Any, kinematics: _ArmKinematics, scenario: Scenario, object_
     ax.tick_params(labelsize=6, pad=-2)
 
 
-def _draw_snapshots(path: Path, summary: dict[str, Any], epochs: list[dict[str, np.ndarray]],
-                    object_name: str) -> Path:
-    scenario = saved_scenario(summary)
+def _draw_snapshots(path: Path, scenario: Scenario, summary: dict[str, Any],
+                    epochs: list[dict[str, np.ndarray]], object_name: str) -> Path:
     kinematics = _ArmKinematics(scenario)
     panels = len(epochs) + 1
     columns = min(panels, 3)
@@ -492,9 +491,10 @@ def draw_figures(out_dir: Path, summary: dict[str, Any],
         raise ValueError(f"{out_dir} holds no completed epoch to draw")
     out = Path(out_dir)
     name = summary.get("scenario_name") or SCENARIO_NAME
-    object_name = _object_name(saved_scenario(summary))
+    scenario = saved_scenario(summary)
+    object_name = _object_name(scenario)
     return [
         _draw_distances(out / f"{name}_distances.png", summary, epochs),
-        _draw_snapshots(out / f"{name}_snapshots.png", summary, epochs, object_name),
+        _draw_snapshots(out / f"{name}_snapshots.png", scenario, summary, epochs, object_name),
         _draw_box_signals(out / f"{name}_box.png", summary, epochs, object_name),
     ]

@@ -98,10 +98,10 @@ class CouplingSystem(LeafSystem):
         leader_follower: lf of this arm, in [0, 1]: 1 adapts, 0 leads (zero force coupling).
         learned_coupling: declare the ``learned_coupling`` input and add F_c (needs c > 0: the
             learned term enters ``ForceCoupling`` as the force F_c / c).
+        obstacle_avoidance: the core's ``ObstacleAvoidance`` for an arm that avoids obstacles.
 
     The values are not checked again here: the scenario (``validate_scenario``) and the core
     (``ForceCoupling``, ``ForceSchedule``, the force sources) check them where they are made.
-        obstacle_avoidance: the core's ``ObstacleAvoidance`` for an arm that avoids obstacles.
     """
 
     def __init__(
@@ -269,9 +269,9 @@ class CouplingSystem(LeafSystem):
 
     def _calc_terms(self, context: Context, value: AbstractValue) -> None:
         # The module docstring's formulas, those of ForceCoupling included, element by element on
-        # Python floats: the same operations in the same order as ``_calc_terms_with_core``, so
-        # the same numbers up to round-off; plain floats keep numpy's per-call cost off the
-        # controller sample (docs/performance.md).
+        # Python floats: the same operations in the same order as ``_calc_terms_with_core``, whose
+        # numbers these match to round-off (numpy may fuse or reorder a product); plain floats
+        # keep numpy's per-call cost off the controller sample (docs/performance.md).
         if self._phase_port is not None:
             desired = self._desired_force(float(self._phase_port.Eval(context)[0])).tolist()
         elif self._constant_desired is not None:
