@@ -20,7 +20,9 @@ pointing down, moves 1.35 m -> 1.07 m onto the box whose top is at 1.08 m, force
 with c = 0.01 m/N and F_d = 0, one epoch (the ILC learns only between epochs).
 ``WristForceLogger`` is a LeafSystem written here: at its own rate it records the station's
 wrist force (``left.wrench``, world frame) and, as a cross-check, the contact force on the pad
-computed from the plant's contact results. The script simulates the 1.8 s epoch with Drake's
+computed from the plant's contact results; the sensor here reads the environment's wrench alone
+(``sensor.reads_tool_weight: false``; a raw reading would carry the pad's weight too, which the
+controllers take out). The script simulates the 1.8 s epoch with Drake's
 ``Simulator`` and saves the log (``times_s``, ``wrist_force_n``, ``contact_force_n``,
 ``final_port_force_n``) to ``--out``.
 """
@@ -48,6 +50,7 @@ from coupled_dmp.station.world.station import contact_force_on_body
 ARM = "left"
 #: contact-short with contact-box's soft box and a shorter motion: 1.5 s down, 0.3 s to settle.
 OVERRIDES = ("{boxes: {box: {hydroelastic_modulus_pa: 2.27e+4}}, "
+             "sensor: {reads_tool_weight: false}, "
              "task: {settle_time_s: 0.3, arms: {left: {motion: {duration_s: 1.5}, "
              "coupling: {stiffness_n_per_m: 1000}}}}}")
 

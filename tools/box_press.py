@@ -79,8 +79,11 @@ def press_box(
     q_end = solve_arm_ik(arm_name, arm, RigidTransform(
         R_WT_DOWN, [x, y, box_top_m - commanded_depth_m]), q_nominal=q_start)
     q_text = "[" + ", ".join(repr(float(v)) for v in q_start) + "]"
+    # The sensor reads the environment's wrench alone here (the tool's weight not in it), to
+    # compare with the contact results.
     scenario = apply_overrides(
-        scenario, f"arms: {{{arm_name}: {{initial_positions_rad: {q_text}}}}}", "press")
+        scenario, f"{{arms: {{{arm_name}: {{initial_positions_rad: {q_text}}}}}, "
+        "sensor: {reads_tool_weight: false}}", "press")
 
     parts = make_station_parts(scenario)
     builder = DiagramBuilder()

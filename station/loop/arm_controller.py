@@ -72,6 +72,7 @@ from coupled_dmp.station.loop.task import ArmPlan
 from coupled_dmp.station.scenario import ArmTaskConfig, Scenario
 from coupled_dmp.station.scenario.schema import ilc_lead_samples
 from coupled_dmp.station.world.kinematics import add_differential_ik
+from coupled_dmp.station.world.sensors import tool_weight_wrench
 
 #: The log signals an :class:`ArmController` exports, with their sizes, in the log's order.
 CONTROLLER_SIGNALS: tuple[tuple[str, int], ...] = (
@@ -130,6 +131,60 @@ class WorldWrench(LeafSystem):
                                              reading]))
 
 
+class WristTare(LeafSystem):
+    """The wrist sensor's reading ``wrench_tool`` ``[torque_T, force_T]`` (6; N m, N; tool frame
+    T) less the sensor's offset (a numeric parameter, set by a tare: :meth:`tare`) and, when the
+    sensor reads it (``with_weight``), the tool's own weight at the orientation of ``tool_pose``
+    (:func:`~coupled_dmp.station.world.sensors.tool_weight_wrench`, its mass and centre of mass
+    from the arm's controller plant): ``wrench_tool`` out, the environment's wrench on the tool
+    about T, in T."""
+
+    def __init__(self, plant: MultibodyPlant, tool_frame: Frame, with_weight: bool) -> None:
+        super().__init__()
+        body = tool_frame.body()
+        self._mass = float(body.default_mass())
+        # The tool's centre of mass from T, in T.
+        X_TB = tool_frame.GetFixedPoseInBodyFrame().inverse()
+        self._p_TC_T = X_TB @ np.asarray(body.default_com(), dtype=float)
+        self._gravity_W = np.asarray(plant.gravity_field().gravity_vector(), dtype=float)
+        self._with_weight = bool(with_weight)
+        self._reading = self.DeclareVectorInputPort("wrench_tool", 6)
+        self._pose = self.DeclareAbstractInputPort("tool_pose",
+                                                   AbstractValue.Make(RigidTransform()))
+        self._offset = self.DeclareNumericParameter(BasicVector(np.zeros(6)))
+        self.DeclareVectorOutputPort("wrench_tool", 6, self._calc)
+
+    def weight(self, R_WT: np.ndarray) -> np.ndarray:
+        """The part of a reading that is the tool's weight at orientation ``R_WT`` (6; zeros for
+        a sensor that does not read it)."""
+        if not self._with_weight:
+            return np.zeros(6)
+        return tool_weight_wrench(self._mass, self._p_TC_T, R_WT, self._gravity_W)
+
+    def tare(self, context: Context, readings: np.ndarray, R_WT: np.ndarray) -> np.ndarray:
+        """Set the offset from ``readings`` (n x 6, ``[torque_T, force_T]``) taken at rest at
+        tool orientation ``R_WT``: their mean less the tool's weight there; returns it. In this
+        system's ``context``."""
+        readings = np.asarray(readings, dtype=float)
+        if readings.ndim != 2 or readings.shape[1] != 6 or readings.shape[0] < 1:
+            raise ValueError(f"tare readings must have shape (n >= 1, 6), got {readings.shape}")
+        offset = readings.mean(axis=0) - self.weight(R_WT)
+        context.get_mutable_numeric_parameter(self._offset).SetFromVector(offset)
+        return offset
+
+    def offset(self, context: Context) -> np.ndarray:
+        """The offset now taken out (6; N m, N; tool frame), in this system's ``context``."""
+        return context.get_numeric_parameter(self._offset).CopyToVector()
+
+    def _calc(self, context: Context, output: BasicVector) -> None:
+        reading = self._reading.Eval(context)
+        offset = context.get_numeric_parameter(self._offset).get_value()
+        tared = reading - offset
+        if self._with_weight:
+            tared = tared - self.weight(self._pose.Eval(context).rotation().matrix())
+        output.SetFromVector(tared)
+
+
 class ArmController(Diagram):
     """One arm's controller (see the module docstring); build with :func:`build_controller`."""
 
@@ -154,8 +209,15 @@ class ArmController(Diagram):
         self.wrench_hold = builder.AddNamedSystem(
             "wrench.hold", ZeroOrderHold(period, 6, hold_offset_s))
         builder.ExportInput(self.wrench_hold.get_input_port(), "wrench")
+        self.wrist_tare = builder.AddNamedSystem("wrist_tare", WristTare(
+            plan.controller_plant, plan.tool_frame, scenario.sensor.reads_tool_weight))
+        builder.Connect(self.wrench_hold.get_output_port(),
+                        self.wrist_tare.GetInputPort("wrench_tool"))
+        builder.Connect(self.tool_pose.GetOutputPort("tool_pose"),
+                        self.wrist_tare.GetInputPort("tool_pose"))
         world = builder.AddNamedSystem("world_wrench", WorldWrench())
-        builder.Connect(self.wrench_hold.get_output_port(), world.GetInputPort("wrench_tool"))
+        builder.Connect(self.wrist_tare.GetOutputPort("wrench_tool"),
+                        world.GetInputPort("wrench_tool"))
         builder.Connect(self.tool_pose.GetOutputPort("tool_pose"), world.GetInputPort("tool_pose"))
         self.world_wrench: OutputPort = world.GetOutputPort("wrench")
 
@@ -281,6 +343,15 @@ class ArmController(Diagram):
     def learning_systems(self) -> list[ILCMemorySystem]:
         """The controller's ILC systems."""
         return [system for system in (self.ilc, self.torque_ilc) if system is not None]
+
+    def tare(self, root_context: Context, readings: np.ndarray, q_measured: np.ndarray
+             ) -> np.ndarray:
+        """Tare the wrist reading (:class:`WristTare`) from ``readings`` (n x 6, ``[torque_T,
+        force_T]``, N m, N) taken at rest at the measured joints ``q_measured`` (rad); returns
+        the offset (6) now taken out of every reading."""
+        R_WT = self.tool_pose.pose(np.asarray(q_measured, dtype=float)).rotation().matrix()
+        return self.wrist_tare.tare(self.wrist_tare.GetMyMutableContextFromRoot(root_context),
+                                    readings, R_WT)
 
     def start_epoch(self, root_context: Context, q_measured: np.ndarray,
                     q_other_measured: np.ndarray | None = None) -> None:

@@ -19,6 +19,7 @@ from typing import TypeVar
 import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.multibody.inverse_kinematics import DifferentialInverseKinematicsIntegrator
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder, OutputPort
 from pydrake.systems.primitives import (
     ConstantVectorSource,
@@ -45,6 +46,7 @@ from coupled_dmp.station.world.station import (
     StationParts,
     make_station_parts,
     set_initial_state,
+    set_station_state,
 )
 
 #: The vector each arm's log records at the controller rate: (name, size), in order.
@@ -65,6 +67,11 @@ LOG_LAYOUT: tuple[tuple[str, int], ...] = (
     ("joint_command", NUM_ARM_JOINTS),
     ("true_force", 3),
 )
+
+
+#: Simulated time (s) the tare's still window starts at in its own context (after any epoch's end,
+#: so that its sensor noise samples are not an epoch's).
+TARE_TIME_S = 1.0e4
 
 
 def _layout_slices() -> dict[str, slice]:
@@ -185,6 +192,9 @@ class LoopParts:
     samplers: dict[str, ZeroOrderHold] = field(default_factory=dict)
     # Logs of the free objects' states ``<object>.state`` at the controller rate, by object name.
     object_logs: dict[str, VectorLogSink] = field(default_factory=dict)
+    # The station alone in a context of its own, for the tare's still window (made when first
+    # needed).
+    _tare_simulator: Simulator | None = field(default=None, repr=False)
 
     @property
     def rate_hz(self) -> float:
@@ -227,6 +237,42 @@ class LoopParts:
             loop.log.GetMutableLog(loop.log.GetMyMutableContextFromRoot(context)).Clear()
         for log in self.object_logs.values():
             log.GetMutableLog(log.GetMyMutableContextFromRoot(context)).Clear()
+        if float(self.scenario.task.tare_s) > 0.0:
+            self.tare(context, sensor_seed)
+
+    def tare(self, context: Context, sensor_seed: int | None = None) -> dict[str, np.ndarray]:
+        """Tare every arm's wrist reading as a lab does before a trial: the station alone, in a
+        context of its own, in the scenario's initial state with every arm holding its initial
+        joints, is simulated for ``task.tare_s``; the readings the controller would sample in
+        that still window (tool frame, at the controller rate) are averaged and, less the
+        tool's weight, set as each controller's offset (``ArmController.tare``) in ``context``
+        (the root's). The window's sensor noise is drawn from times ``TARE_TIME_S`` on, apart
+        from any epoch's. Returns the offsets ``[torque_T (N m), force_T (N)]`` by arm."""
+        station = self.station.diagram
+        if self._tare_simulator is None:
+            self._tare_simulator = Simulator(station)
+            ApplySimulatorConfig(self.scenario.simulator_config, self._tare_simulator)
+        simulator = self._tare_simulator
+        tare_context = simulator.get_mutable_context()
+        set_station_state(station, tare_context, self.scenario, sensor_seed)
+        tare_context.SetTime(TARE_TIME_S)
+        for arm_name, arm in self.scenario.arms.items():
+            station.GetInputPort(f"{arm_name}.position").FixValue(
+                tare_context, np.asarray(arm.initial_positions_rad, dtype=float))
+        simulator.Initialize()
+        period = 1.0 / self.rate_hz
+        samples = max(1, round(float(self.scenario.task.tare_s) * self.rate_hz))
+        readings: dict[str, list[np.ndarray]] = {name: [] for name in self.arms}
+        for k in range(1, samples + 1):
+            simulator.AdvanceTo(TARE_TIME_S + k * period)
+            for name in self.arms:
+                wrench = station.GetOutputPort(f"{name}.wrench").Eval(tare_context)
+                readings[name].append(np.array(wrench[6:12]))
+        offsets = {}
+        for name, loop in self.arms.items():
+            q = station.GetOutputPort(f"{name}.position_measured").Eval(tare_context)
+            offsets[name] = loop.controller.tare(context, np.array(readings[name]), q)
+        return offsets
 
     def read_logs(self, context: Context) -> tuple[np.ndarray, dict[str, dict[str, np.ndarray]]]:
         """The epoch's samples so far: times t (s), shape (n,), and per arm the ``LOG_LAYOUT``

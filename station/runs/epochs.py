@@ -334,6 +334,17 @@ def epoch_record(scenario: Scenario, epoch: int, sim_time_s: float, wall_time_s:
     return record
 
 
+def wrist_offsets(arms: dict[str, ArmLoop], context: Context) -> dict[str, dict[str, list]]:
+    """Each arm's wrist-sensor offset that the epoch's tare set (``ArmController.tare``), for the
+    epoch's record: ``torque_T_nm`` and ``force_T_n`` (3 each; tool frame T)."""
+    offsets = {}
+    for name, arm in arms.items():
+        tare = arm.controller.wrist_tare
+        offset = tare.offset(tare.GetMyContextFromRoot(context))
+        offsets[name] = {"torque_T_nm": offset[:3].tolist(), "force_T_n": offset[3:].tolist()}
+    return offsets
+
+
 def headline(record: dict[str, Any]) -> dict[str, str]:
     """The headline of an epoch record without an experiment analysis: the wrist force figures
     and, with a virtual spring, the distance error."""
@@ -476,6 +487,8 @@ def _run_locked(scenario: Scenario, options: RunOptions, resolved: dict[str, Any
             times, signals = read_arm_logs(loop.arms, context)
             record = epoch_record(scenario, epoch, context.get_time(), wall, seed, times,
                                   signals)
+            if float(scenario.task.tare_s) > 0.0:
+                record["wrist_offset"] = wrist_offsets(loop.arms, context)
             arrays = results.epoch_arrays(times, signals, loop.read_object_logs())
             if options.analysis is not None:
                 record.update(options.analysis.epoch_metrics(scenario, arrays))

@@ -148,6 +148,8 @@ def _validate(scenario: Scenario) -> None:
     require(rate <= 1.0 / plant.time_step * (1.0 + 1e-9), "sensor.sample_rate_hz", rate,
             f"<= the plant rate {1.0 / plant.time_step:g} Hz (0 for every step)")
     require_int_at_least("sensor.seed", sensor.seed, 0)
+    require(isinstance(sensor.reads_tool_weight, bool), "sensor.reads_tool_weight",
+            sensor.reads_tool_weight, "true or false")
     _validate_task(scenario)
 
 
@@ -172,6 +174,11 @@ def _validate_force_schedule(path: str, schedule: ForceScheduleConfig) -> None:
 def _validate_task(scenario: Scenario) -> None:
     task = scenario.task
     require_non_negative("task.settle_time_s", task.settle_time_s)
+    tare_s = require_non_negative("task.tare_s", task.tare_s)
+    if tare_s > 0.0:
+        require(tare_s * scenario.controller_rate_hz >= 1.0 - 1e-9, "task.tare_s", tare_s,
+                f"0 (no tare) or at least one controller period "
+                f"({1.0 / scenario.controller_rate_hz:g} s)")
     require_positive("task.safety.max_force_n", task.safety.max_force_n)
     require_positive("task.safety.max_joint_tracking_error_rad",
                      task.safety.max_joint_tracking_error_rad)

@@ -306,10 +306,18 @@ def upgrade_saved_scenario(saved: collections.abc.Mapping) -> dict:
     deprecated keys in their present form, so that it compares with a scenario loaded today.
 
     Each arm's ``ilc.lead_samples`` n becomes ``ilc.lead_s``: 0 (the next sample, the default)
-    for n = 1, else n / ``controller_rate_hz`` (s), the rate the run was saved with. Nothing is
-    warned: the file was written by an earlier version, not by the user.
+    for n = 1, else n / ``controller_rate_hz`` (s), the rate the run was saved with. A run saved
+    before the sensor read the tool's weight and the controller tared it gets
+    ``sensor.reads_tool_weight: false`` and ``task.tare_s: 0``, as it ran, so that resuming it
+    today names those keys as the difference. Nothing is warned: the file was written by an
+    earlier version, not by the user.
     """
     upgraded = copy.deepcopy(dict(saved))
+    sensor, task = upgraded.get("sensor"), upgraded.get("task")
+    if isinstance(sensor, dict) and "reads_tool_weight" not in sensor:
+        upgraded["sensor"] = {**sensor, "reads_tool_weight": False}
+    if isinstance(task, dict) and "tare_s" not in task:
+        upgraded["task"] = {**task, "tare_s": 0.0}
     rate = float(upgraded.get("controller_rate_hz", Scenario.controller_rate_hz))
     for ilc in _ilc_nodes(upgraded).values():
         if "lead_samples" not in ilc or "lead_s" in ilc or not isinstance(ilc, dict):

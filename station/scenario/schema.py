@@ -168,6 +168,11 @@ class SensorConfig:
     sample_rate_hz: float = 0.0
     # Seed of the noise; arm i uses seed + i, so the same seed gives the same readings.
     seed: int = 0
+    # The reading includes the tool's own weight (and its moment about the tool tip), as a real
+    # sensor's raw reading does; the controller takes it out at the measured orientation (its
+    # tool's mass and centre of mass from the controller plant), after the tare. False: the
+    # reading is of the environment's wrench alone (a sensor whose driver compensates the tool).
+    reads_tool_weight: bool = True
 
 
 # ------------------------------------------------------------------------------------------------
@@ -366,6 +371,12 @@ class TaskConfig:
     arms: dict[str, ArmTaskConfig] = field(default_factory=dict)
     # Simulated time after the longest DMP's duration, to let the motion settle (s).
     settle_time_s: float = 0.5
+    # Tare of the wrist sensors before each epoch, with the arms at rest at the start: the
+    # readings of this long (s; at the controller rate) are averaged, the tool's weight at the
+    # measured orientation taken out (with ``sensor.reads_tool_weight``), and the rest is the
+    # sensor's offset, taken out of every reading of the epoch. 0: no tare, no offset taken out
+    # (a sensor tared by its own driver); the tool's weight is still taken out when read.
+    tare_s: float = 0.5
     # Blow-up limits.
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     # Experiment analysis adding metrics to each epoch's record and drawing the paper's figures:

@@ -1,16 +1,21 @@
-"""Wrist force/torque sensors: the reaction force of the flange-tool weld, tared and noisy.
+"""Wrist force/torque sensors: the reaction force of the flange-tool weld, with the tool's weight,
+an offset and noise, as a real sensor reads it.
 
 Each arm's tool is welded to ``iiwa_flange`` by a weld joint; the plant's reaction-force port gives
 the spatial force ``F_CJc_Jc`` that the arm applies to the tool at the weld's child frame ``Jc``,
-expressed in ``Jc``. In quasi-static conditions the environment's wrench on the tool is minus that
-force minus the tool's weight, which is what a tared wrist sensor reads. :class:`WristSensors`
-computes it at the tool's ``tool_tip`` frame ``T``, adds a constant bias and Gaussian noise in the
-tool frame (where a real sensor has them) and rotates the result back to world.
+expressed in ``Jc``. Minus that force is what a raw wrist sensor reads: in quasi-static conditions
+the environment's wrench on the tool plus the tool's own weight. :class:`WristSensors` computes it
+at the tool's ``tool_tip`` frame ``T`` (with ``reads_tool_weight`` false, less the tool's weight:
+the environment's wrench alone, as from a sensor whose driver compensates its tool), adds a
+constant bias (the sensor's offset, which a tare takes out) and Gaussian noise in the tool frame
+(where a real sensor has them) and rotates the result back to world.
 
 Output per arm, ``<arm>.wrench`` (12): ``[torque_W (N m), force_W (N), torque_T (N m), force_T
-(N)]``, the wrench the environment applies to the tool about ``tool_tip``, expressed in world W
-and in the tool frame T. Inertial forces of the tool when it accelerates are read too, as on a real
-sensor. ``<arm>.tool_pose`` (abstract ``RigidTransform``) is ``X_WT``.
+(N)]``, that reading about ``tool_tip``, expressed in world W and in the tool frame T. Inertial
+forces of the tool when it accelerates are read too, as on a real sensor.
+:func:`tool_weight_wrench` gives the weight's part at a tool orientation, which the controllers
+take out (``coupled_dmp.station.loop.arm_controller``). ``<arm>.tool_pose`` (abstract
+``RigidTransform``) is ``X_WT``.
 
 ``<arm>.true_force`` (3, N, world) is the physical force everything but the arm applies to the
 tool, from the plant alone: Newton on the tool body, ``F = m (a_Bcm - g) - F_arm``, with the
@@ -123,8 +128,10 @@ class WristSensors(LeafSystem):
         torque_bias_nm: np.ndarray | list[float] = (0.0, 0.0, 0.0),
         sample_rate_hz: float = 0.0,
         seed: int = 0,
+        reads_tool_weight: bool = False,
     ) -> None:
         super().__init__()
+        self._reads_tool_weight = bool(reads_tool_weight)
         self._specs = list(specs)
         gravity_W = np.asarray(gravity_W, dtype=float)
         # Per arm: the tool's weight f_g (in W), R_BT, and the constant maps from the weld's
@@ -217,7 +224,8 @@ class WristSensors(LeafSystem):
         return spec.mass_kg * a_Bcm_W - self._weights_W[arm_index] - force_arm_W
 
     def true_wrench(self, context: Context, arm_index: int) -> np.ndarray:
-        """Noise- and bias-free wrench [torque_W, force_W, torque_T, force_T] now (N m, N)."""
+        """Noise- and bias-free wrench [torque_W, force_W, torque_T, force_T] of the environment
+        alone (the tool's weight never in it) now (N m, N)."""
         return np.array(self._world_and_tool(context, arm_index, bias=None))
 
     # --------------------------------------------------------------------------------------------
@@ -234,9 +242,11 @@ class WristSensors(LeafSystem):
         return X_WB @ self._specs[arm_index].X_BT
 
     def _world_and_tool(self, context: Context, arm_index: int, bias: list[float] | None,
-                        noise: list[float] | None = None) -> list[float]:
-        """[torque_W, force_W, torque_T, force_T] of the environment's wrench on the tool (plus
-        ``bias`` and ``noise``, both in T, when given), as 12 floats."""
+                        noise: list[float] | None = None, with_weight: bool = False
+                        ) -> list[float]:
+        """[torque_W, force_W, torque_T, force_T] of the environment's wrench on the tool (with
+        the tool's weight when ``with_weight``: minus the arm's wrench; plus ``bias`` and
+        ``noise``, both in T, when given), as 12 floats."""
         spec = self._specs[arm_index]
         R_WB = self._poses_port.Eval(context)[spec.body_index].rotation().matrix().tolist()
         # F_CJc_Jc: the arm's wrench on the tool at Jc, expressed in Jc. It is all zeros until
@@ -246,8 +256,11 @@ class WristSensors(LeafSystem):
         if any(coeffs):
             # The weight in B (R_WB^T f_g), then [torque about T, force] in T (``_wrench_maps``).
             weight_B = [sum(map(mul, column, weight_W)) for column in zip(*R_WB)]
-            reading = [sum(map(mul, reaction_row, coeffs)) + sum(map(mul, weight_row, weight_B))
-                       for reaction_row, weight_row in zip(reaction_map, weight_map)]
+            reading = [sum(map(mul, reaction_row, coeffs)) for reaction_row in reaction_map]
+            if not with_weight:
+                # The environment's wrench alone: the tool weight's part taken out.
+                reading = [value + sum(map(mul, weight_row, weight_B))
+                           for value, weight_row in zip(reading, weight_map)]
         else:
             reading = [0.0] * 6
         if bias is not None:
@@ -281,7 +294,8 @@ class WristSensors(LeafSystem):
             if sample_index is None:
                 sample_index = self._sample_index(context)
             noise = self._noise(context, arm_index, sample_index).tolist()
-        return self._world_and_tool(context, arm_index, self._bias_values, noise)
+        return self._world_and_tool(context, arm_index, self._bias_values, noise,
+                                    self._reads_tool_weight)
 
     def _sample(self, context: Context, discrete_state) -> None:
         sample_index = self._sample_index(context)
@@ -293,3 +307,13 @@ class WristSensors(LeafSystem):
 def _cross(a: list[float], b: list[float]) -> list[float]:
     """The cross product a x b of two 3-vectors given as lists of floats."""
     return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+
+
+def tool_weight_wrench(mass_kg: float, p_TC_T: np.ndarray, R_WT: np.ndarray,
+                       gravity_W: np.ndarray) -> np.ndarray:
+    """The wrench of a tool's own weight ``[torque about T (N m), force (N)]``, expressed in the
+    tool frame T, at the tool's orientation ``R_WT`` (3x3): the weight ``mass_kg * gravity_W``
+    (N, world) at the centre of mass ``p_TC_T`` (m, from T, in T). A raw wrist sensor's reading
+    is the environment's wrench on the tool plus this."""
+    force_T = np.asarray(R_WT, dtype=float).T @ (float(mass_kg) * np.asarray(gravity_W, float))
+    return np.concatenate([np.cross(np.asarray(p_TC_T, dtype=float), force_T), force_T])

@@ -410,7 +410,8 @@ def make_station_parts(scenario: Scenario, meshcat: Meshcat | None = None) -> St
         force_bias_n=sensor.force_bias_n,
         torque_bias_nm=sensor.torque_bias_nm,
         sample_rate_hz=sensor.sample_rate_hz,
-        seed=sensor.seed))
+        seed=sensor.seed,
+        reads_tool_weight=sensor.reads_tool_weight))
     builder.Connect(plant.get_reaction_forces_output_port(),
                     sensors.GetInputPort("reaction_forces"))
     builder.Connect(plant.get_body_poses_output_port(), sensors.GetInputPort("body_poses"))
@@ -469,23 +470,33 @@ def set_initial_state(station: Diagram, context: Context, scenario: Scenario,
     """
     if station.get_name() != "station" and station.HasSubsystemNamed("station"):
         station = station.GetSubsystemByName("station")
+    set_station_state(station, station.GetMyMutableContextFromRoot(context), scenario,
+                      sensor_seed)
+
+
+def set_station_state(station: Diagram, station_context: Context, scenario: Scenario,
+                      sensor_seed: int | None = None) -> None:
+    """:func:`set_initial_state` in ``station_context``, the station's own context (its
+    subsystem context within a larger Diagram's, or one it made itself)."""
     parts = station_handles(station)
+
+    def context_of(system) -> Context:
+        return station.GetMutableSubsystemContext(system, station_context)
+
     # Every state and parameter of the station back to its default first (this includes the
     # plant's sampled outputs, so the first step after a reset reads as the first step of a run).
-    station.SetDefaultContext(station.GetMyMutableContextFromRoot(context))
+    station.SetDefaultContext(station_context)
     plant = parts.plant
-    plant_context = plant.GetMyMutableContextFromRoot(context)
+    plant_context = context_of(plant)
     for arm_name, arm in scenario.arms.items():
         arm_parts = parts.arms[arm_name]
         q0 = np.asarray(arm.initial_positions_rad, float)
         plant.SetPositions(plant_context, arm_parts.model_instance, q0)
         plant.SetVelocities(plant_context, arm_parts.model_instance, np.zeros(q0.size))
-        arm_parts.interpolator.set_initial_position(
-            arm_parts.interpolator.GetMyMutableContextFromRoot(context), q0)
-        controller_context = arm_parts.controller.GetMyMutableContextFromRoot(context)
-        controller_context.get_mutable_continuous_state_vector().SetZero()
+        arm_parts.interpolator.set_initial_position(context_of(arm_parts.interpolator), q0)
+        context_of(arm_parts.controller).get_mutable_continuous_state_vector().SetZero()
     place_objects(parts, plant_context, scenario)
-    sensors_context = parts.sensors.GetMyMutableContextFromRoot(context)
+    sensors_context = context_of(parts.sensors)
     parts.sensors.set_seed(sensors_context,
                            scenario.sensor.seed if sensor_seed is None else sensor_seed)
     if sensors_context.num_discrete_state_groups() > 0:

@@ -9,6 +9,7 @@ from coupled_dmp.station.loop.arm_controller import CONTROLLER_SIGNALS, build_co
 from coupled_dmp.station.loop.control_loop import other_arm
 from coupled_dmp.station.loop.task import plan_task
 from coupled_dmp.station.scenario import load_scenario
+from coupled_dmp.station.world.sensors import tool_weight_wrench
 from coupled_dmp.station.world.station import make_station, set_initial_state
 
 
@@ -85,10 +86,56 @@ def test_the_tool_pose_and_world_wrench_come_from_the_measured_joints():
     pose = controller.GetSubsystemByName("tool_pose").GetOutputPort("tool_pose").Eval(
         controller.GetSubsystemByName("tool_pose").GetMyContextFromRoot(context))
     np.testing.assert_allclose(pose.GetAsMatrix4(), X_WT.GetAsMatrix4(), atol=1e-12)
-    wrench = controller.GetOutputPort("wrench").Eval(controller_context)
+    # The reading less the tool's weight (the sensor reads it: sensor.reads_tool_weight), its
+    # mass and centre of mass those of the station's tool, at the tool's orientation; no offset
+    # before a tare.
     rotation = X_WT.rotation().matrix()
+    tared = reading - _station_tool_weight(station, station_context, "left")
+    wrench = controller.GetOutputPort("wrench").Eval(controller_context)
     np.testing.assert_allclose(wrench, np.concatenate(
-        [rotation @ reading[:3], rotation @ reading[3:], reading]), atol=1e-12)
+        [rotation @ tared[:3], rotation @ tared[3:], tared]), atol=1e-12)
+
+
+def _station_tool_weight(station, station_context, arm_name: str) -> np.ndarray:
+    """The weight's wrench ``[torque_T, force_T]`` of the station's tool of ``arm_name``."""
+    plant = station.GetSubsystemByName("plant")
+    plant_context = plant.GetMyContextFromRoot(station_context)
+    tool = plant.GetModelInstanceByName(f"{arm_name}_tool")
+    body = plant.GetBodyByName("tool_body", tool)
+    tip = plant.GetFrameByName("tool_tip", tool)
+    p_TC_T = tip.GetFixedPoseInBodyFrame().inverse() @ body.default_com()
+    return tool_weight_wrench(body.default_mass(), p_TC_T,
+                              tip.CalcPoseInWorld(plant_context).rotation().matrix(),
+                              plant.gravity_field().gravity_vector())
+
+
+def test_a_tare_takes_the_mean_reading_at_rest_less_the_tools_weight_out():
+    scenario, plan, controller, simulator, context, controller_context = _standalone()
+    station = make_station(scenario)
+    station_context = station.CreateDefaultContext()
+    set_initial_state(station, station_context, scenario)
+    q = station.GetOutputPort("left.position_measured").Eval(station_context)
+    weight = _station_tool_weight(station, station_context, "left")
+    controller.start_epoch(context, q)
+    offset = np.array([0.05, -0.1, 0.02, 1.5, -2.0, 3.0])
+    rng = np.random.default_rng(4)
+    at_rest = weight + offset + rng.normal(0.0, 0.3, (200, 6))
+    found = controller.tare(context, at_rest, q)
+    np.testing.assert_allclose(found, at_rest.mean(axis=0) - weight, atol=1e-12)
+    tare = controller.GetSubsystemByName("wrist_tare")
+    np.testing.assert_array_equal(tare.offset(tare.GetMyContextFromRoot(context)), found)
+    # A touch of 4 N along the tool's z and 0.1 N m about it: read as that, offset and weight
+    # taken out, to the tare's noise (0.3 N / sqrt(200) per component).
+    touch = np.array([0.0, 0.0, 0.1, 0.0, 0.0, 4.0])
+    controller.GetInputPort("position_measured").FixValue(controller_context, q)
+    controller.GetInputPort("wrench").FixValue(controller_context, weight + offset + touch)
+    simulator.Initialize()
+    simulator.AdvanceTo(1.0 / scenario.controller_rate_hz)
+    tared = controller.GetOutputPort("wrench").Eval(controller_context)[6:]
+    np.testing.assert_allclose(tared, touch, atol=0.1)
+    with pytest.raises(ValueError, match=r"tare readings must have shape \(n >= 1, 6\), got "
+                                         r"\(3,\)"):
+        controller.tare(context, np.zeros(3), q)
 
 
 def test_the_virtual_spring_needs_the_other_arms_joints_at_the_start():

@@ -60,11 +60,16 @@ def test_the_station_holds_then_follows_commands_and_reports_status_and_wrench()
     np.testing.assert_allclose(last.joint_position_commanded, target, atol=1e-12)
     np.testing.assert_allclose(last.joint_position_measured, target, atol=2e-3)
     assert np.max(np.abs(last.joint_velocity_estimated)) < 0.05
-    # The pad is in free air above the box: the reading is the bias, in the sensor's frame, and
-    # the messages carry the simulated time (us).
+    # The pad is in free air above the box: the raw reading is the bias plus the pad's weight,
+    # in the sensor's frame, and the messages carry the simulated time (us).
     last_wrench = wrenches[-1]
+    plant = robot.station.plant
+    pad = plant.GetBodyByName("tool_body", plant.GetModelInstanceByName("left_tool"))
+    R_WT = robot.station.diagram.GetOutputPort("left.tool_pose").Eval(
+        robot.station.diagram.GetMyContextFromRoot(context)).rotation().matrix()
+    weight_T = R_WT.T @ (pad.default_mass() * plant.gravity_field().gravity_vector())
     np.testing.assert_allclose([last_wrench.fx, last_wrench.fy, last_wrench.fz],
-                               [1.0, -2.0, 3.0], atol=0.05)
+                               np.array([1.0, -2.0, 3.0]) + weight_T, atol=0.05)
     assert abs(last_wrench.timestamp - last.utime) <= 5000
 
 

@@ -292,9 +292,12 @@ def test_every_controller_sample_reads_the_station_after_the_previous_plant_step
     # wrench and the coupling's force error at t_k are the station's reading between the plant
     # steps before t_k, for every sample (a hold offset by a whole plant step skipped samples).
     # At 30 Hz with a gain the checks accept there.
-    gain = ", task: {arms: {left: {coupling: {c: 0.003}}}}" if rate_hz == 30 else ""
-    scenario = load_scenario("contact-short",
-                             overrides_text=f"{{controller_rate_hz: {rate_hz}{gain}}}")
+    # A sensor that reads the environment's wrench alone and no tare: the controller's reading is
+    # the station's as it is (the tare and the tool's weight: test_arm_controller.py).
+    gain = ", arms: {left: {coupling: {c: 0.003}}}" if rate_hz == 30 else ""
+    scenario = load_scenario("contact-short", overrides_text=(
+        f"{{controller_rate_hz: {rate_hz}, sensor: {{reads_tool_weight: false}}, "
+        f"task: {{tare_s: 0{gain}}}}}"))
     parts, simulator, context = _start_epoch(scenario)
     station = parts.station.diagram
     station_context = station.GetMyContextFromRoot(context)

@@ -334,20 +334,26 @@ def test_initial_state_puts_the_tools_where_the_layout_says():
 
 def test_both_arms_hold_their_configuration_under_gravity():
     scenario = load_scenario("free-air")
-    station, simulator, _ = _simulator(scenario)
+    station, simulator, parts = _simulator(scenario)
     context = simulator.get_context()
     start = {arm_name: _tool_position(station, context, arm_name) for arm_name in scenario.arms}
     simulator.AdvanceTo(2.0)
     for arm_name in scenario.arms:
         drift = np.linalg.norm(_tool_position(station, context, arm_name) - start[arm_name])
         assert drift < 1e-3, f"{arm_name} tool drifted {drift * 1e3:.3f} mm"
-        # A tared sensor on a tool touching nothing reads (close to) zero.
+        # A raw sensor on a tool touching nothing reads the tool's weight: the pad's, whose
+        # centre of mass lies on its axis through the tool tip, so no torque about it.
         wrench = station.GetOutputPort(f"{arm_name}.wrench").Eval(context)
-        assert np.max(np.abs(wrench)) < 1e-3
+        pad = parts.plant.GetBodyByName("tool_body", parts.plant.GetModelInstanceByName(
+            f"{arm_name}_tool"))
+        np.testing.assert_allclose(wrench[3:6], [0.0, 0.0, -9.81 * pad.default_mass()],
+                                   atol=1e-3)
+        assert np.max(np.abs(wrench[0:3])) < 1e-3
 
 
 def test_hold_bar_both_wrists_carry_the_bar_and_read_the_force_along_it():
-    scenario = load_scenario("hold-bar")
+    # Sensors that read the environment's wrench alone (the grips' own weight not in it).
+    scenario = load_scenario("hold-bar", overrides_text="sensor: {reads_tool_weight: false}")
     station, simulator, parts = _simulator(scenario)
     context = simulator.get_context()
     simulator.AdvanceTo(0.3)
@@ -419,7 +425,10 @@ def test_pressing_the_box_measures_the_documented_stiffness(press_record, reposi
 
 
 def _record_wrenches(overrides: str, duration_s: float = 0.3) -> np.ndarray:
-    scenario = apply_overrides(load_scenario("free-air"), overrides)
+    """The left wrist's readings at every plant step of the free-air station, its sensor reading
+    the environment's wrench alone (zero here) plus what ``overrides`` add."""
+    scenario = apply_overrides(load_scenario(
+        "free-air", overrides_text="sensor: {reads_tool_weight: false}"), overrides)
     station, simulator, _ = _simulator(scenario)
     context = simulator.get_context()
     samples = []
@@ -449,6 +458,40 @@ def test_sensor_noise_is_seeded_sampled_and_biased():
     # World and tool frame readings are the same wrench: equal norms.
     np.testing.assert_allclose(np.linalg.norm(held[:, 3:6], axis=1),
                                np.linalg.norm(force_T, axis=1), rtol=1e-9)
+
+
+def test_a_raw_reading_is_the_environments_wrench_plus_the_tools_weight():
+    # With the left pad tilted by 0.6 rad at joint 6 (its centre of mass on its axis but away from
+    # the tool tip, so its weight has a moment about the tip), the reading with the tool's weight
+    # less the one without it is the weight's wrench about the tool tip at the tool's
+    # orientation, as the controllers take it out.
+    from coupled_dmp.station.world.sensors import tool_weight_wrench
+
+    q = list(load_scenario("free-air").arms["left"].initial_positions_rad)
+    q[5] += 0.6
+    readings = {}
+    for reads in (True, False):
+        scenario = load_scenario("free-air", overrides_text=(
+            f"{{arms: {{left: {{initial_positions_rad: {q}}}}}, "
+            f"sensor: {{reads_tool_weight: {str(reads).lower()}}}}}"))
+        station, simulator, parts = _simulator(scenario)
+        context = simulator.get_context()
+        simulator.AdvanceTo(0.2)
+        readings[reads] = station.GetOutputPort("left.wrench").Eval(context).copy()
+    plant = parts.plant
+    plant_context = plant.GetMyContextFromRoot(context)
+    tool = plant.GetModelInstanceByName("left_tool")
+    body = plant.GetBodyByName("tool_body", tool)
+    tip = plant.GetFrameByName("tool_tip", tool)
+    X_WT = tip.CalcPoseInWorld(plant_context)
+    p_TC_T = tip.GetFixedPoseInBodyFrame().inverse() @ body.default_com()
+    weight = tool_weight_wrench(body.default_mass(), p_TC_T, X_WT.rotation().matrix(),
+                                plant.gravity_field().gravity_vector())
+    assert np.linalg.norm(weight[:3]) > 0.01  # a moment about the tip
+    np.testing.assert_allclose(readings[True][6:] - readings[False][6:], weight, atol=1e-9)
+    R_WT = X_WT.rotation().matrix()
+    np.testing.assert_allclose(readings[True][:6] - readings[False][:6],
+                               np.concatenate([R_WT @ weight[:3], R_WT @ weight[3:]]), atol=1e-9)
 
 
 def test_an_epoch_reset_repeats_the_run_exactly():
