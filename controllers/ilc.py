@@ -41,6 +41,19 @@ be trusted (a contact's impact lasts one or two samples), while with ``Q = 1`` n
 low frequency is forgotten. ``q_filter_hz = 0`` (default) is the paper's scalar ``Q``, the kernel
 fit being then the only low-pass.
 
+Noise gain (``noise_gain``, with the sensor's noise given by ``set_noise_std``): a correction
+that the sensor's noise alone could have made is not learned in full. Before the update, the
+correction ``L c e(k + d)`` and ``NOISE_PROBES`` draws of white noise of the sensor's standard
+deviation (through the same ``L c``) go through the update's own Q filter and kernel fit; at each
+sample the correction is scaled by the Wiener gain ``max(0, 1 - V / P)``, ``P`` the fitted
+correction's power and ``V`` the fitted noise's, both averaged over ``NOISE_WINDOW`` of the
+update's resolutions (the Q filter's period ``1 / q_filter_hz`` or the epoch's length over the
+kernels, the larger) around the sample. Where the error repeats above the noise the gain is about
+1 and the learning is as without it; where the correction is of the noise's size the gain goes to
+0, so that a converged memory stops taking in each epoch's noise (the stochastic learning gains of
+Saab, IEEE TAC 46(6), 2001, shrink with the measurement noise's covariance in the same spirit).
+Without noise (``set_noise_std`` of zeros, the default) the update is exactly as above.
+
 The same memory serves one DMP against the environment (``n_dofs`` DOFs of one DMP) and the
 cooperative pair, where one memory learns ``C_i``, passed to DMP 1 as ``l_f1 C_i`` and to DMP 2 as
 ``-l_f2 C_i``.
@@ -51,6 +64,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.ndimage import uniform_filter1d
 from scipy.signal import butter, filtfilt
 
 from coupled_dmp.controllers.basis import PhaseBasis
@@ -67,6 +81,10 @@ from coupled_dmp.controllers.validation import (
 )
 
 UPDATES = ("error", "derivative")
+#: Draws of white noise that measure the noise's power after the update's filter and fit.
+NOISE_PROBES = 8
+#: Width of the noise gain's averaging window, in resolutions of the update.
+NOISE_WINDOW = 4.0
 
 
 class ILCMemory:
@@ -87,6 +105,9 @@ class ILCMemory:
         lead_samples: d of ``update="error"``, the error ``d`` samples ahead drives F_c at a
             sample (an integer >= 1; 1: the next sample's). The memory knows no rate: the
             station's scenario gives the lead in seconds (``ilc.lead_s``) and converts it.
+        noise_gain: scale each correction by the Wiener gain of the sensor's noise (see the
+            module docstring); it needs the sample times and acts once ``set_noise_std`` gave a
+            noise.
 
     Attributes:
         weights_: (n_dofs, N) weights of ``F_c`` (m), zero before the first update.
@@ -107,6 +128,7 @@ class ILCMemory:
         ridge: float = 1e-6,
         q_filter_hz: float = 0.0,
         lead_samples: int = 1,
+        noise_gain: bool = False,
     ):
         self.n_dofs = require_int_at_least("n_dofs", n_dofs, 1)
         self.q = require_in_half_open_unit("q", q)
@@ -120,6 +142,10 @@ class ILCMemory:
         if update != "error" and self.lead_samples != 1:
             raise ValueError(f"lead_samples applies to update='error' only, got lead_samples="
                              f"{lead_samples!r} with update={update!r}")
+        if not isinstance(noise_gain, bool):
+            raise ValueError(f"noise_gain must be True or False, got {noise_gain!r}")
+        self.noise_gain = noise_gain
+        self.noise_std_ = np.zeros(self.n_dofs)
         self.basis = PhaseBasis(n_kernels, alpha_x, multiply_by_phase=False)
         self.n_kernels = self.basis.n_kernels
         self.alpha_x = self.basis.alpha_x
@@ -175,6 +201,14 @@ class ILCMemory:
         self._x.append(x)
         self._errors.append(error)
 
+    def set_noise_std(self, noise_std: np.ndarray | float) -> None:
+        """The standard deviation (N) of the white noise on the recorded errors, per DOF (a
+        scalar is broadcast), e.g. measured at a tare; used by the noise gain."""
+        std = as_dof_vector("noise_std", noise_std, self.n_dofs)
+        if np.any(std < 0.0):
+            raise ValueError(f"noise_std must be >= 0, got {std.tolist()!r}")
+        self.noise_std_ = std.copy()
+
     def start_epoch(self) -> None:
         """Start an epoch: forget the samples recorded so far."""
         self._x, self._errors, self._times = [], [], []
@@ -227,13 +261,45 @@ class ILCMemory:
             if times is None:
                 raise ValueError("times must be given for update='derivative', got None")
             innovation = np.gradient(errors, times, axis=0)
-        targets = self.basis.evaluate(self.weights_, x) + self.l * self.c * innovation
+        correction = self.l * self.c * innovation
+        if self.noise_gain and np.any(self.noise_std_ > 0.0):
+            if times is None:
+                raise ValueError("times must be given for the noise gain (noise_gain=True with "
+                                 "a noise std set), got None")
+            correction = correction * self.noise_gains(x, correction, times)
+        targets = self.basis.evaluate(self.weights_, x) + correction
         if self.q_filter_hz > 0.0:
             targets = self._q_filtered(targets, times)
         self.weights_ = self.basis.fit(x, self.q * targets, ridge=self.ridge)
         self.history_.append(self.weights_.copy())
         self.start_epoch()
         return self.weights_.copy()
+
+    def noise_gains(self, x: np.ndarray, correction: np.ndarray, times: np.ndarray
+                    ) -> np.ndarray:
+        """The noise gain (n, n_dofs), in [0, 1], of ``correction`` (n, n_dofs; m) at the samples
+        of phase ``x`` and ``times`` (s): see the module docstring. The noise draws are seeded by
+        the update's number, so a resumed run draws the same."""
+        n, dofs = correction.shape
+        rng = np.random.default_rng([20261224, self.n_epochs])
+        scale = np.tile(self.l * self.c * self.noise_std_, NOISE_PROBES)
+        probes = rng.standard_normal((n, dofs * NOISE_PROBES)) * scale
+        stacked = np.hstack([correction, probes])
+        if self.q_filter_hz > 0.0:
+            stacked = self._q_filtered(stacked, times)
+        fitted = self.basis.evaluate(self.basis.fit(x, stacked, ridge=self.ridge), x)
+        signal_power = fitted[:, :dofs] ** 2
+        noise_power = (fitted[:, dofs:].reshape(n, NOISE_PROBES, dofs) ** 2).mean(axis=1)
+        duration = float(times[-1] - times[0])
+        resolution = max(duration / self.n_kernels,
+                         1.0 / self.q_filter_hz if self.q_filter_hz > 0.0 else 0.0)
+        width = max(1, round(NOISE_WINDOW * resolution * (n - 1) / duration))
+        signal_power = uniform_filter1d(signal_power, width, axis=0, mode="nearest")
+        noise_power = uniform_filter1d(noise_power, width, axis=0, mode="nearest")
+        with np.errstate(divide="ignore", invalid="ignore"):
+            gains = np.where(signal_power > noise_power, 1.0 - noise_power / signal_power, 0.0)
+        gains[:, self.noise_std_ == 0.0] = 1.0
+        return gains
 
     def _q_filtered(self, targets: np.ndarray, times: np.ndarray | None) -> np.ndarray:
         """``targets`` (n, n_dofs) low-passed at ``q_filter_hz`` forwards and backwards over

@@ -185,8 +185,8 @@ class ILCMemorySystem(Diagram):
         """Learn from the epoch recorded in ``context`` (this system's) and start the next one.
 
         Calls ``memory.update(x, e, times)`` with the recorded samples (times only for
-        ``update="derivative"`` and for a Q filter), clears the samples and returns the new
-        weights (n_dofs, N).
+        ``update="derivative"``, a Q filter and the noise gain), clears the samples and returns
+        the new weights (n_dofs, N).
         """
         times, phases, errors = self.samples(context)
         if times.size < 2:
@@ -195,7 +195,8 @@ class ILCMemorySystem(Diagram):
                 f"simulation for at least one period (1/{self._rate_hz:g} s) first"
             )
         memory = self._memory
-        uses_times = memory.update_rule == "derivative" or memory.q_filter_hz > 0.0
+        uses_times = (memory.update_rule == "derivative" or memory.q_filter_hz > 0.0
+                      or memory.noise_gain)
         weights = memory.update(phases, errors, times if uses_times else None)
         self.start_epoch(context)
         return weights

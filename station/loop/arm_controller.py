@@ -7,17 +7,20 @@ wrist sensor gives:
 
 - input ``position_measured`` (7; rad): the arm's measured joints (the driver's output of that
   name, or ``lcmt_iiwa_status.joint_position_measured``);
-- input ``wrench`` (6; N m, N): ``[torque_T, force_T]``, the wrist sensor's tared reading of the
-  environment's wrench on the tool about its ``tool_tip``, in the ``tool_tip`` frame T (as
-  ``lcmt_force_torque`` carries it);
+- input ``wrench`` (6; N m, N): ``[torque_T, force_T]``, the wrist sensor's raw reading about the
+  tool's ``tool_tip``, in the ``tool_tip`` frame T (as ``lcmt_force_torque`` carries it): the
+  environment's wrench on the tool plus the sensor's offset and, with
+  ``sensor.reads_tool_weight``, the tool's own weight. :class:`WristTare` takes both out: the
+  offset found by :meth:`ArmController.tare` (before each epoch, at rest) and the weight at the
+  orientation of the measured joints;
 - input ``other_position_measured`` (7; rad): the other arm's measured joints, only for the
   virtual spring (its tool position is their forward kinematics on the other arm's controller
   plant).
 
 Inside, each input is sampled by a ``ZeroOrderHold`` ``hold_offset_s`` after each tick (just before
 the next); the tool pose X_WT is the forward kinematics of the held joints on the arm's controller
-plant, and the world-frame wrench is the reading turned by its rotation. The measured velocities
-are not needed by this controller and are not an input. An ILC with
+plant, and the world-frame wrench is the tared reading turned by its rotation. The measured
+velocities are not needed by this controller and are not an input. An ILC with
 ``ilc.compensate_tool_inertia`` also records the tool position of that forward kinematics, from
 which it takes the tool's acceleration between epochs
 (``coupled_dmp.controllers.systems.ilc_memory_system``).
@@ -129,6 +132,29 @@ class WorldWrench(LeafSystem):
         rotation = self._pose.Eval(context).rotation().matrix()
         output.SetFromVector(np.concatenate([rotation @ reading[:3], rotation @ reading[3:],
                                              reading]))
+
+
+#: Coupling modes whose error is a measured force (N), which the sensor's noise is on.
+FORCE_MODES = ("environment", "measured_force")
+#: A spread at rest below this (N, N m) is no noise: the readings of a noise-free simulated
+#: sensor (round-off) or steadier than any real sensor resolves.
+NOISE_FLOOR = 1e-3
+
+
+def noise_std_world(readings: np.ndarray, R_WT: np.ndarray) -> np.ndarray:
+    """The standard deviation of ``readings`` (n x 6, ``[torque_T, force_T]``, taken at rest at
+    tool orientation ``R_WT``) along each world axis: ``[torque (N m), force (N)]`` (6), the
+    tool-frame covariance turned to world; values below ``NOISE_FLOOR`` are 0."""
+    readings = np.asarray(readings, dtype=float)
+    if readings.shape[0] < 2:
+        return np.zeros(6)
+    stds = []
+    for part in (readings[:, :3], readings[:, 3:]):
+        covariance = R_WT @ np.cov(part, rowvar=False) @ R_WT.T
+        stds.append(np.sqrt(np.clip(np.diag(covariance), 0.0, None)))
+    std = np.concatenate(stds)
+    std[std < NOISE_FLOOR] = 0.0
+    return std
 
 
 class WristTare(LeafSystem):
@@ -344,14 +370,31 @@ class ArmController(Diagram):
         """The controller's ILC systems."""
         return [system for system in (self.ilc, self.torque_ilc) if system is not None]
 
+    def _hold_reading_at_rest(self, root_context: Context, R_WT: np.ndarray) -> None:
+        """The held wrist reading, until the first sample, as one that tares to zero: the
+        offset plus the tool's weight at ``R_WT`` (the couplings read no force then)."""
+        tare_context = self.wrist_tare.GetMyContextFromRoot(root_context)
+        self.wrench_hold.GetMyMutableContextFromRoot(
+            root_context).get_mutable_discrete_state_vector().SetFromVector(
+            self.wrist_tare.offset(tare_context) + self.wrist_tare.weight(R_WT))
+
     def tare(self, root_context: Context, readings: np.ndarray, q_measured: np.ndarray
              ) -> np.ndarray:
         """Tare the wrist reading (:class:`WristTare`) from ``readings`` (n x 6, ``[torque_T,
         force_T]``, N m, N) taken at rest at the measured joints ``q_measured`` (rad); returns
         the offset (6) now taken out of every reading."""
         R_WT = self.tool_pose.pose(np.asarray(q_measured, dtype=float)).rotation().matrix()
-        return self.wrist_tare.tare(self.wrist_tare.GetMyMutableContextFromRoot(root_context),
-                                    readings, R_WT)
+        offset = self.wrist_tare.tare(self.wrist_tare.GetMyMutableContextFromRoot(root_context),
+                                      readings, R_WT)
+        self._hold_reading_at_rest(root_context, R_WT)
+        # The readings' spread at rest is the sensor's noise: the noise gain of the ILCs that
+        # learn a force or a torque (per world axis, as their errors are).
+        noise = noise_std_world(readings, R_WT)
+        if self.ilc is not None and self.plan.task.coupling.mode in FORCE_MODES:
+            self.ilc.memory.set_noise_std(noise[3:])
+        if self.torque_ilc is not None:
+            self.torque_ilc.memory.set_noise_std(noise[:3])
+        return offset
 
     def start_epoch(self, root_context: Context, q_measured: np.ndarray,
                     q_other_measured: np.ndarray | None = None) -> None:
@@ -369,8 +412,8 @@ class ArmController(Diagram):
             self.other_position_hold.GetMyMutableContextFromRoot(
                 root_context).get_mutable_discrete_state_vector().SetFromVector(
                 np.asarray(q_other_measured, dtype=float))
-        self.wrench_hold.GetMyMutableContextFromRoot(
-            root_context).get_mutable_discrete_state_vector().SetZero()
+        self._hold_reading_at_rest(
+            root_context, self.tool_pose.pose(q).rotation().matrix())
         self.dmp.start_epoch(self.dmp.GetMyMutableContextFromRoot(root_context),
                              self.plan.start_m)
         for coupling in (self.coupling, self.torque_coupling):
@@ -414,7 +457,8 @@ def _add_ilc(builder: DiagramBuilder, system_name: str, task: ArmTaskConfig, rat
     memory = ILCMemory(3, n_kernels=task.ilc.n_kernels, alpha_x=task.motion.alpha_x,
                        q=task.ilc.q, l=task.ilc.l, c=coupling.force_coupling.c,
                        update=task.ilc.update, q_filter_hz=task.ilc.q_filter_hz,
-                       lead_samples=ilc_lead_samples(task.ilc, rate_hz))
+                       lead_samples=ilc_lead_samples(task.ilc, rate_hz),
+                       noise_gain=bool(task.ilc.noise_gain))
     mass, axes, position = tool_inertia if tool_inertia is not None else (0.0, None, None)
     ilc = builder.AddNamedSystem(system_name, ILCMemorySystem(memory, rate_hz, mass, axes))
     if position is not None:

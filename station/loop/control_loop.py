@@ -243,11 +243,12 @@ class LoopParts:
     def tare(self, context: Context, sensor_seed: int | None = None) -> dict[str, np.ndarray]:
         """Tare every arm's wrist reading as a lab does before a trial: the station alone, in a
         context of its own, in the scenario's initial state with every arm holding its initial
-        joints, is simulated for ``task.tare_s``; the readings the controller would sample in
-        that still window (tool frame, at the controller rate) are averaged and, less the
-        tool's weight, set as each controller's offset (``ArmController.tare``) in ``context``
-        (the root's). The window's sensor noise is drawn from times ``TARE_TIME_S`` on, apart
-        from any epoch's. Returns the offsets ``[torque_T (N m), force_T (N)]`` by arm."""
+        joints, is simulated for ``task.tare_s``; every reading the sensor makes in that still
+        window (tool frame; at ``sensor.sample_rate_hz``, or at each plant step) is averaged
+        and, less the tool's weight, set as each controller's offset (``ArmController.tare``) in
+        ``context`` (the root's); their spread is the noise the ILCs' noise gain uses. The
+        window's sensor noise is drawn from times ``TARE_TIME_S`` on, apart from any epoch's.
+        Returns the offsets ``[torque_T (N m), force_T (N)]`` by arm."""
         station = self.station.diagram
         if self._tare_simulator is None:
             self._tare_simulator = Simulator(station)
@@ -260,8 +261,12 @@ class LoopParts:
             station.GetInputPort(f"{arm_name}.position").FixValue(
                 tare_context, np.asarray(arm.initial_positions_rad, dtype=float))
         simulator.Initialize()
-        period = 1.0 / self.rate_hz
-        samples = max(1, round(float(self.scenario.task.tare_s) * self.rate_hz))
+        # Every reading the sensor makes in the window: at its sample rate, or at every plant
+        # step when it has none.
+        sensor_rate = float(self.scenario.sensor.sample_rate_hz) or (
+            1.0 / float(self.scenario.plant_config.time_step))
+        period = 1.0 / sensor_rate
+        samples = max(1, round(float(self.scenario.task.tare_s) * sensor_rate))
         readings: dict[str, list[np.ndarray]] = {name: [] for name in self.arms}
         for k in range(1, samples + 1):
             simulator.AdvanceTo(TARE_TIME_S + k * period)

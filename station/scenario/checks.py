@@ -282,6 +282,8 @@ def _validate_task(scenario: Scenario) -> None:
                 f"{ipath}.update {ilc.update!r} (a lead shifts the error of update 'error'; this "
                 f"one is {samples} samples at controller_rate_hz "
                 f"{scenario.controller_rate_hz:g})")
+        require(isinstance(ilc.noise_gain, bool), f"{ipath}.noise_gain", ilc.noise_gain,
+                "true or false")
         require(isinstance(ilc.compensate_tool_inertia, bool),
                 f"{ipath}.compensate_tool_inertia", ilc.compensate_tool_inertia, "true or false")
         require(not ilc.compensate_tool_inertia or mode == "environment",

@@ -286,6 +286,11 @@ class ILCConfig:
     # it touches), with a from the epoch's measured tool positions; coupling mode "environment"
     # only. See controllers/systems/ilc_memory_system.py.
     compensate_tool_inertia: bool = False
+    # Learn each epoch's correction only as far as it stands above the wrist sensor's noise (the
+    # noise measured at the tare, task.tare_s): a Wiener gain per sample, about 1 where the error
+    # repeats above the noise, 0 where it is of the noise's size (controllers/ilc.py). No effect
+    # without noise or a tare, nor for the virtual spring (its error is no force).
+    noise_gain: bool = True
 
 
 def ilc_lead_samples(ilc: ILCConfig, controller_rate_hz: float) -> int:
@@ -372,10 +377,12 @@ class TaskConfig:
     # Simulated time after the longest DMP's duration, to let the motion settle (s).
     settle_time_s: float = 0.5
     # Tare of the wrist sensors before each epoch, with the arms at rest at the start: the
-    # readings of this long (s; at the controller rate) are averaged, the tool's weight at the
-    # measured orientation taken out (with ``sensor.reads_tool_weight``), and the rest is the
-    # sensor's offset, taken out of every reading of the epoch. 0: no tare, no offset taken out
-    # (a sensor tared by its own driver); the tool's weight is still taken out when read.
+    # readings of this long (s; every reading the sensor makes in-process, every message over
+    # LCM) are averaged, the tool's weight at the measured orientation taken out (with
+    # ``sensor.reads_tool_weight``), and the rest is the sensor's offset, taken out of every
+    # reading of the epoch; their spread is the noise the ILC's noise gain uses. 0: no tare, no
+    # offset taken out (a sensor tared by its own driver); the tool's weight is still taken out
+    # when read.
     tare_s: float = 0.5
     # Blow-up limits.
     safety: SafetyConfig = field(default_factory=SafetyConfig)
