@@ -321,3 +321,59 @@ def test_q_filter_with_q_one_drives_the_contact_force_down():
     assert peaks[0] > 1.5
     assert peaks[-1] < 0.2 * peaks[0]
     assert all(later < earlier for earlier, later in zip(peaks, peaks[1:]))
+
+
+# ---------------------------------------------------------------------- the noise gain
+def _noisy_epochs(noise_gain: bool, repeating: np.ndarray, noise_std: float, epochs: int,
+                  seed: int = 3) -> ILCMemory:
+    """``epochs`` updates of a memory from errors ``repeating + noise`` (open loop: the error
+    does not answer the learned term, as in free air), the memory told the noise's std."""
+    rng = np.random.default_rng(seed)
+    n = repeating.size
+    memory = ILCMemory(1, n_kernels=30, c=0.5, noise_gain=noise_gain)
+    memory.set_noise_std(noise_std)
+    x, times = phase_samples(n), np.arange(n) * 0.005
+    for _ in range(epochs):
+        memory.update(x, repeating + rng.normal(0.0, noise_std, n), times)
+    return memory
+
+
+def test_the_noise_gain_does_not_take_in_noise_the_plant_does_not_answer():
+    # Pure noise on an error that the learned term does not change (free air): with Q = 0.99
+    # and L = 1 the memory integrates it over epochs; the noise gain leaves a fraction.
+    n = 3200
+    x = phase_samples(n)
+    plain = _noisy_epochs(False, np.zeros(n), 0.5, 10)
+    gained = _noisy_epochs(True, np.zeros(n), 0.5, 10)
+    plain_rms = np.sqrt(np.mean(plain.learned(x) ** 2))
+    gained_rms = np.sqrt(np.mean(gained.learned(x) ** 2))
+    assert gained_rms < 0.3 * plain_rms, (gained_rms, plain_rms)
+
+
+def test_the_noise_gain_learns_an_error_well_above_the_noise_as_without_it():
+    n = 3200
+    x = phase_samples(n)
+    repeating = np.where(np.arange(n) > n // 2, 3.0, 0.0)  # a sustained 3 N contact force
+    plain = _noisy_epochs(False, repeating, 0.5, 1)
+    gained = _noisy_epochs(True, repeating, 0.5, 1)
+    in_contact = np.arange(n) > n // 2 + 200
+    np.testing.assert_allclose(gained.learned(x)[in_contact], plain.learned(x)[in_contact],
+                               rtol=0.05)
+
+
+def test_without_a_noise_the_noise_gain_changes_nothing():
+    n = 800
+    x, times = phase_samples(n), np.arange(n) * 0.005
+    errors = np.sin(np.linspace(0.0, 6.0, n))
+    memories = [ILCMemory(1, noise_gain=gain) for gain in (False, True)]
+    for memory in memories:
+        memory.update(x, errors, times)
+    np.testing.assert_array_equal(memories[0].weights_, memories[1].weights_)
+    with pytest.raises(ValueError, match=r"noise_std must be >= 0, got \[-0.1\]"):
+        memories[1].set_noise_std(-0.1)
+    with pytest.raises(ValueError, match="noise_gain must be True or False, got 1"):
+        ILCMemory(1, noise_gain=1)
+    noisy = ILCMemory(1, noise_gain=True)
+    noisy.set_noise_std(0.5)
+    with pytest.raises(ValueError, match="times must be given for the noise gain"):
+        noisy.update(x, errors)
