@@ -12,16 +12,19 @@ Subcommands (each registered by an ``_add_<name>`` function that sets ``handler`
   N epochs with the epoch harness and the scenario's analysis, saving every epoch into DIR;
   with ``--meshcat`` a live view on localhost (its URL is printed) and offline HTML replays;
   with ``--lcm-url URL`` (or ``--lcm``: the bus the scenario's ``model_drivers`` name in its
-  ``lcm_buses``) against a robot over LCM (``coupled_dmp.station.lcm.controller``).
+  ``lcm_buses``) against a robot over LCM (``coupled_dmp.station.lcm.controller``), stopping
+  after ``--max-missed-periods N`` controller periods in a row without a timely command.
 - ``sweep SCENARIO --set KEY=V1,V2,... [--set ...] --epochs N --out DIR [--workers K]
   [--scheduler ADDRESS] [--resume]``: the scenario at every point of the product of the axes.
 - ``list [--scenario-file F] [--json]``: the named scenarios.
 - ``plot DIR``: an experiment's figures from its result folder.
 - ``demo [--out DIR] [--epochs N] ...``: the bimanual carry with Meshcat and its figure.
-- ``sim-hardware SCENARIO [--lcm-url URL] [--duration S] [--realtime-rate R] [--meshcat]``: the
-  scenario's station as a robot behind the iiwa driver's LCM interface
-  (``coupled_dmp.station.lcm.robot``), paced at real time, on ``--lcm-url`` or the scenario's
-  drivers' bus.
+- ``sim-hardware SCENARIO [--lcm-url URL] [--duration S] [--realtime-rate R] [--lock-step]
+  [--meshcat]``: the scenario's station as a robot behind the iiwa driver's LCM interface
+  (``coupled_dmp.station.lcm.robot``) on ``--lcm-url`` or the scenario's drivers' bus:
+  free-running at real time as the real driver is (a status every 5 ms, the newest command
+  used), or with ``--lock-step`` waiting for the controller's answer to each status (for
+  deterministic tests only); it prints its real-time factor on exit.
 
 ``figures`` and ``stability`` do not import Drake; the numpy core (and, for ``run`` and ``list``,
 Drake) is imported only inside the handlers, so ``--help`` is quick. Errors in the arguments (bad
@@ -284,6 +287,10 @@ def _add_run(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--lcm", action="store_true",
                         help="as --lcm-url, on the bus the scenario's model_drivers name in its "
                         "lcm_buses (else Drake's default bus)")
+    parser.add_argument("--max-missed-periods", type=int, default=None, metavar="N",
+                        help="with --lcm-url or --lcm: hold the arms and stop (exit 1) after N "
+                        "controller periods in a row whose command was skipped or late "
+                        "(default 20)")
     _add_run_arguments(parser, epochs_default=None, out_default=None)
     parser.set_defaults(handler=_run_epochs)
 
@@ -374,15 +381,29 @@ def _run_over_lcm(arguments: argparse.Namespace) -> int:
             raise ValueError(f"{flag} does not go with --lcm-url or --lcm")
     if arguments.epochs < 1:
         raise ValueError(f"--epochs must be at least 1, got {arguments.epochs}")
-    scenario = _load_scenario(arguments, arguments.scenario)
-    lcm_url = _lcm_url(arguments, scenario)
-    from coupled_dmp.station.lcm.controller import run_lcm_epochs
+    from coupled_dmp.station.lcm.controller import (
+        MAX_MISSED_PERIODS,
+        check_max_missed_periods,
+        run_lcm_epochs,
+    )
     from coupled_dmp.station.runs.epochs import headline
 
+    missed = MAX_MISSED_PERIODS if arguments.max_missed_periods is None else (
+        check_max_missed_periods(arguments.max_missed_periods, "--max-missed-periods"))
+    scenario = _load_scenario(arguments, arguments.scenario)
+    lcm_url = _lcm_url(arguments, scenario)
     records = run_lcm_epochs(scenario, arguments.epochs, arguments.out, lcm_url,
-                             scenario_name=arguments.scenario, quiet=arguments.quiet)
+                             scenario_name=arguments.scenario, quiet=arguments.quiet,
+                             max_missed_periods=missed)
+
+    def show(record: dict[str, Any]) -> dict[str, str]:
+        return {**headline(record),
+                "latency p99": f"{record['latency_p99_ms']:.2f} ms",
+                "late": f"{record['late_ticks']}/{record['ticks']}",
+                "skipped": str(record["skipped_ticks"])}
+
     if not arguments.quiet:
-        _print_epochs(records, headline, simulated=False)
+        _print_epochs(records, show, simulated=False)
     print(f"results: {arguments.out} ({len(records)} epochs over {lcm_url}; "
           "summary.json, ilc_memory.npz, epoch_NNN.npz)")
     return EXIT_OK
@@ -393,6 +414,8 @@ def _run_epochs(arguments: argparse.Namespace) -> int:
         return _run_over_lcm(arguments)
     if arguments.port is not None and not arguments.meshcat:
         raise ValueError("--port needs --meshcat")
+    if arguments.max_missed_periods is not None:
+        raise ValueError("--max-missed-periods goes with --lcm-url or --lcm")
     scenario = _load_scenario(arguments, arguments.scenario)
     meshcat = _start_meshcat(arguments) if arguments.meshcat else None
     records = _run_task(arguments, arguments.scenario, scenario, meshcat)
@@ -570,10 +593,14 @@ def _add_sim_hardware(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "sim-hardware",
         help="run a scenario's station as a robot behind the iiwa driver's LCM interface",
-        description="Simulate the scenario's station at real time behind the iiwa driver's LCM "
-        "interface: per arm IIWA_COMMAND_<ARM> in, IIWA_STATUS_<ARM> and WRIST_FT_<ARM> "
+        description="Simulate the scenario's station behind the iiwa driver's LCM interface: "
+        "per arm IIWA_COMMAND_<ARM> in, IIWA_STATUS_<ARM> and WRIST_FT_<ARM> "
         "(lcmt_force_torque, tool frame) out every 5 ms; a message on COUPLED_DMP_RESET puts "
-        "the free objects back. Runs until --duration or Ctrl-C.",
+        "the free objects back. Free-running by default, as the real driver is: the plant "
+        "advances at the wall clock's pace whether or not a controller answers, and each plant "
+        "step uses the newest command received (the last one held; until the first, the arm "
+        "holds where it started); a machine too slow for real time runs as fast as it can. "
+        "Runs until --duration or Ctrl-C, then prints its real-time factor.",
     )
     parser.add_argument("scenario", help="name of the scenario (see: coupled-dmp list)")
     _add_scenario_arguments(parser)
@@ -586,14 +613,23 @@ def _add_sim_hardware(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--realtime-rate", type=float, default=1.0,
                         help="pace of the simulation against the wall clock (default 1; 0: as "
                         "fast as it goes)")
+    parser.add_argument("--lock-step", action="store_true",
+                        help="wait (up to 0.25 s) for the controller's answer to each status "
+                        "before simulating on: for deterministic tests, not how a robot behaves "
+                        "(a real driver never waits)")
     parser.add_argument("--meshcat", action="store_true", help="live view in Meshcat")
     parser.add_argument("--port", type=int, default=None,
                         help="Meshcat's port (default: the first free one from 7000)")
+    # Fault injection for the tests: the wrist readings stop S simulated seconds after the first
+    # command (the statuses go on).
+    parser.add_argument("--wrench-stops-after", type=float, default=None, metavar="S",
+                        help=argparse.SUPPRESS)
     parser.set_defaults(handler=_run_sim_hardware)
 
 
 def _run_sim_hardware(arguments: argparse.Namespace) -> int:
     import math
+    import signal
 
     if arguments.lcm_url is not None:
         _check_lcm_url(arguments.lcm_url)
@@ -604,6 +640,9 @@ def _run_sim_hardware(arguments: argparse.Namespace) -> int:
         raise ValueError(f"--realtime-rate must be a number >= 0, got {arguments.realtime_rate}")
     if arguments.port is not None and not arguments.meshcat:
         raise ValueError("--port needs --meshcat")
+    stops = arguments.wrench_stops_after
+    if stops is not None and not (math.isfinite(stops) and stops >= 0.0):
+        raise ValueError(f"--wrench-stops-after must be a number >= 0 (s), got {stops}")
     scenario = _load_scenario(arguments, arguments.scenario)
     if not scenario.arms:
         raise ValueError(f"scenario {arguments.scenario!r} has no arms to drive")
@@ -616,14 +655,33 @@ def _run_sim_hardware(arguments: argparse.Namespace) -> int:
         print(f"{arm_name}: command {channels.command}, status {channels.status}, wrench "
               f"{channels.wrench}", flush=True)
     print(f"reset: {RESET_CHANNEL}; bus {lcm_url}", flush=True)
+    mode = ("lock-step: waits for the controller's answer to each status (for deterministic "
+            "tests)" if arguments.lock_step else
+            "free-running: does not wait for commands, uses the newest")
+    print(f"mode: {mode}", flush=True)
     duration = math.inf if arguments.duration is None else arguments.duration
+
+    def interrupt(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    # A termination request ends the run as Ctrl-C does, so that its figures are printed.
+    previous = signal.signal(signal.SIGTERM, interrupt)
     try:
         robot = run_sim_hardware(scenario, lcm_url, duration, arguments.realtime_rate,
-                                 meshcat)
-    except KeyboardInterrupt:
+                                 meshcat, lock_step=arguments.lock_step,
+                                 wrench_stops_after_s=stops)
+    except KeyboardInterrupt:  # before the simulation started
         print("stopped", flush=True)
         return EXIT_OK
-    print(f"ran {duration:g} s simulated; {robot.resets} reset(s)", flush=True)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    if robot.interrupted:
+        print("stopped", flush=True)
+    print(f"ran {robot.sim_time_s:g} s simulated; {robot.resets} reset(s)", flush=True)
+    target = "as fast as it goes" if arguments.realtime_rate == 0.0 else (
+        f"target {arguments.realtime_rate:g}")
+    print(f"real-time factor {robot.realtime_factor:.3f} ({robot.sim_time_s:.3f} s simulated in "
+          f"{robot.wall_time_s:.3f} s of wall time; {target})", flush=True)
     return EXIT_OK
 
 

@@ -3,8 +3,8 @@
 The robot is ``coupled-dmp sim-hardware`` in another process or, with the same channels, a real
 iiwa pair behind ``drake-iiwa-driver`` and a wrist sensor's own driver
 (``coupled_dmp.station.lcm.robot`` lists the channels). This side sees only what a real arm
-gives: the measured joints and velocities (``lcmt_iiwa_status``) and the wrist wrench
-(``lcmt_force_torque``, tool frame).
+gives: the measured joints and velocities (``lcmt_iiwa_status``; its torques are not read) and
+the wrist wrench (``lcmt_force_torque``, tool frame).
 
 :class:`RemoteStation` is a Diagram with the ports the in-process loop reads from the simulated
 station (``<arm>.position_measured``, ``<arm>.state``, ``<arm>.wrench``, ``<arm>.tool_pose``,
@@ -14,59 +14,89 @@ the sensor's reading turned by it. ``<arm>.true_force`` is the sensor's force (w
 robot has no other, so the "true" figures of an LCM run are the sensor's. Each arm runs the same
 controller Diagram as in-process (``coupled_dmp.station.loop.arm_controller``: DMP, coupling, ILC,
 differential IK on the measured joints and the tool-frame reading, sampled just before each
-tick); its joint command is published at the controller rate. The sim side's moving average
-takes the place of the in-process command filter.
+tick). The sim side's moving average takes the place of the in-process command filter.
 
-:func:`run_lcm_epochs` runs the epochs, paced at real time:
+The robot runs on its own clock, as the real driver does (200 Hz; it uses the newest command it
+has, a late one is simply late), and the controller measures itself against the period.
+:func:`run_lcm_epochs` runs the epochs:
 
-1. wait for every arm's first status, and ``FIRST_COMMAND_DELAY_S`` more (a command within 0.25 s
-   of the first status makes the real driver abort);
+1. wait for every arm's first status, then until every arm's status is stamped > 0
+   (``drake-iiwa-driver`` stamps -1 until its clock filter has synced, about 200 statuses, then
+   host time in us; ``CLOCK_SYNC_TIMEOUT_S``), and until ``FIRST_COMMAND_DELAY_S`` after the
+   first status (a command within 0.25 s of it makes the real driver abort);
 2. refuse to start (``ValueError``) if a measured start pose is more than ``START_TOLERANCE_RAD``
    from the scenario's initial joints, and (``LinkLostError``) if an arm's wrist reading has not
    come by then, before anything is commanded;
 3. before each epoch, bring the arms to the initial joints by a minimum-jerk joint move from the
    measured ones (at most ``RETURN_SPEED_RAD_S`` on any joint, at least ``RETURN_MIN_S``), hold
-   ``SETTLE_S``, then send the reset message (the sim side puts the free objects back);
-4. start the IK and the tool-pose holds from the measured joints, run the epoch; the shared
-   runner (``coupled_dmp.station.runs.epochs``) updates the ILC and saves the epoch as for an
-   in-process run (``epoch_NNN.npz``, ``ilc_memory.npz``, ``summary.json``). The controller's
-   clock follows the robot's: its tick ``k`` runs once the status stamped ``k`` periods after
-   the epoch's start has arrived (and the wrist reading of that time, when the readings carry
-   the robot's clock, as the simulated robot's do), and its command answers that status (the
-   sim side waits for it, as the real driver's exchange is in lock-step).
+   ``SETTLE_S``, then send the reset message (the sim side puts the free objects back). These
+   moves, and every hold, answer each status with one command, but are timed by the wall clock
+   (``time.monotonic()``), never by the stamps: the move's time advances by one status period
+   per command and never runs more than ``MOVE_LEAD_PERIODS`` periods ahead of the wall-clock
+   time since the move's first command, so that no joint is commanded faster than the bound
+   (one status period per command at most) whatever the stamps do;
+4. start the IK and the tool-pose holds from the measured joints and run the epoch on the
+   robot's clock: the epoch's time 0 is the stamp of the newest status at its start, and
+   controller tick ``k`` (period ``1 / controller_rate_hz``) belongs to the status stamped ``k``
+   periods later (to within half a status period). Each tick waits for the newest status (and,
+   when the wrist readings carry the robot's clock, as the simulated robot's do, for the reading
+   of its time) and answers it: the controller's Simulator advances to the tick of that status
+   and its command, stamped with the status's ``utime``, is published at once. When the
+   controller has fallen behind, the statuses it did not get to are skipped, not answered: the
+   Simulator still runs their ticks (the DMP, the ILC and the logs stay on the robot's clock)
+   with the newest measurements, but only the newest tick's command is sent, so the latency
+   stays bounded (``skipped_ticks``). The shared runner (``coupled_dmp.station.runs.epochs``)
+   updates the ILC and saves the epoch as for an in-process run (``epoch_NNN.npz``,
+   ``ilc_memory.npz``, ``summary.json``).
+
+The timing of each epoch goes into its record in ``summary.json`` (the loop's ``epoch_extras``):
+``ticks`` (the epoch's controller ticks), ``skipped_ticks``, ``late_ticks`` (a command published
+more than one controller period after its status arrived), ``latency_worst_ms`` and
+``latency_p99_ms`` (status arrival -> command published, over the answered ticks),
+``compute_mean_ms``, ``compute_p99_ms`` and ``compute_worst_ms`` (the controller's own work per
+answered tick: its Simulator's advance and the publish). A status's arrival is when this
+process's LCM handling delivers it: it is looked for while waiting and between the steps of the
+controller's Simulator, so a status that comes during a long computation counts from a little
+later than it came. A tick whose computation takes more than half the period gives a
+:class:`ControllerTimingWarning` (once per epoch).
 
 Safety: the in-process run's blow-up check (:class:`~coupled_dmp.station.runs.epochs.EpochCheck`:
 a non-finite signal, a wrist force beyond ``task.safety.max_force_n``, a joint too far from its
-command, the differential IK lost) makes the arms hold their measured position (commanded for
-``SETTLE_S``) and stops the run with :class:`~coupled_dmp.station.runs.epochs.BlowUpError`; a
-status that stops coming for ``LINK_TIMEOUT_S`` stops it with :class:`LinkLostError`. Saved
-epochs are kept in both cases.
+command, the differential IK lost), ``max_missed_periods`` controller periods in a row without a
+timely answer (skipped, or answered late; :class:`ControllerTooSlowError`) and a wrist reading
+that stops while the statuses still come (none for ``WRENCH_TIMEOUT_S``, at any time once
+connected; :class:`WristReadingLostError`) make the arms hold their measured position (commanded
+for ``SETTLE_S``) and stop the run; a status that stops coming for ``LINK_TIMEOUT_S``, or whose
+stamps stop advancing, stops it with :class:`LinkLostError`. Saved epochs are kept in every case.
 Units: m, rad, s, N; frames: world unless named.
 """
 
 from __future__ import annotations
 
+import math
+import sys
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from drake import lcmt_force_torque, lcmt_iiwa_command, lcmt_iiwa_status
+from drake import lcmt_force_torque, lcmt_iiwa_status
 from pydrake.common.value import AbstractValue
 from pydrake.lcm import DrakeLcm
-from pydrake.manipulation import IiwaCommandSender, IiwaStatusReceiver
+from pydrake.manipulation import IiwaStatusReceiver
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import BasicVector, Context, Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.lcm import LcmInterfaceSystem
-from pydrake.systems.primitives import Demultiplexer, Multiplexer
+from pydrake.systems.primitives import Demultiplexer, Multiplexer, PassThrough
 
 from coupled_dmp.station.lcm.robot import (
     RESET_CHANNEL,
     STAMP_TOLERANCE_US,
+    STATUS_PERIOD_S,
     arm_channels,
     command_bytes,
-    publish,
     receive,
     subscribe,
 )
@@ -90,25 +120,63 @@ RETURN_SPEED_RAD_S = 0.3
 RETURN_MIN_S = 1.0
 #: Hold after the return move and after a stop (s).
 SETTLE_S = 0.5
-#: A status older than this (s of wall time) means the link is lost.
+#: A status older than this (s of wall time) means the link is lost; so do statuses whose stamps
+#: have not advanced for as long.
 LINK_TIMEOUT_S = 0.5
-#: How long to wait for the first status (s), and how long after it the first command may go.
+#: How long to wait for the first status (s), for a status stamped > 0 after it (s), and how long
+#: after it the first command may go (s).
 FIRST_STATUS_TIMEOUT_S = 10.0
+CLOCK_SYNC_TIMEOUT_S = 10.0
 FIRST_COMMAND_DELAY_S = 0.5
-#: How long after the first statuses to wait for the first wrist readings (s).
+#: How long after the first statuses stamped > 0 to wait for the first wrist readings (s).
 SAME_CLOCK_WAIT_S = 0.2
+#: A wrist reading older than this (s of wall time), with at least ``WRENCH_TIMEOUT_STATUSES``
+#: statuses of that arm come since it, stops the run (five status periods: a sensor's driver
+#: that stopped, while the robot's status still comes; a stall of the whole link, after which
+#: the status and the reading of a period come together, is not one).
+WRENCH_TIMEOUT_S = 5 * STATUS_PERIOD_S
+WRENCH_TIMEOUT_STATUSES = 2
+#: The controller periods in a row without a timely answer after which the run stops (the
+#: default of ``run_lcm_epochs(max_missed_periods=...)`` and ``run --max-missed-periods``).
+MAX_MISSED_PERIODS = 20
+#: The moves' time runs at most this many status periods ahead of the wall clock (the start of
+#: a move is counted from its first command, which answers a status that came a little earlier).
+MOVE_LEAD_PERIODS = 2
 #: The safety limits are checked every this long (s) of an epoch.
 CHECK_S = 0.05
 #: The holds sample the remote station this fraction of a controller period after the previous
 #: tick, i.e. just before the next one (so a tick uses the newest status); the command of a tick
-#: is published ``PUBLISH_PHASE`` of a period after it.
+#: is taken ``PUBLISH_PHASE`` of a period after it (the IK's output of that tick: at the tick
+#: itself the state before the tick's update would be read, one period old).
 HOLD_PHASE = 0.98
 PUBLISH_PHASE = 0.5
 NUM_JOINTS = 7
 
 
 class LinkLostError(RuntimeError):
-    """The robot's status stopped coming (the sim process or the driver went away)."""
+    """The robot's status stopped coming (the sim process or the driver went away), or its
+    stamps stopped advancing, or a wrist reading is missing."""
+
+
+class WristReadingLostError(LinkLostError):
+    """An arm's wrist reading stopped coming while its status still comes (the sensor's driver
+    stopped); the arms were told to hold."""
+
+
+class ControllerTooSlowError(RuntimeError):
+    """The controller missed ``max_missed_periods`` controller periods in a row (skipped them,
+    or answered late); the arms were told to hold."""
+
+
+class ControllerTimingWarning(RuntimeWarning):
+    """A tick's computation took more than half the controller period."""
+
+
+def check_max_missed_periods(value: Any, name: str = "max_missed_periods") -> int:
+    """``value`` if it is an integer >= 1, else ``ValueError`` naming ``name`` and the value."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+    return value
 
 
 class _ToolFrameReading(LeafSystem):
@@ -127,35 +195,19 @@ class _ToolFrameReading(LeafSystem):
                               message.fx, message.fy, message.fz])
 
 
-class _RobotTime(LeafSystem):
-    """``time`` (s): the robot's time of the epoch's first status plus the controller's time
-    (its parameter ``start_s`` set at each epoch's start), the stamp of each command."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self._start = self.DeclareNumericParameter(BasicVector([0.0]))
-        self.DeclareVectorOutputPort("time", 1, self._calc)
-
-    def set_start(self, context: Context, start_s: float) -> None:
-        context.get_mutable_numeric_parameter(self._start).SetAtIndex(0, start_s)
-
-    def _calc(self, context: Context, output: BasicVector) -> None:
-        output.SetAtIndex(0, context.get_numeric_parameter(self._start).GetAtIndex(0)
-                          + context.get_time())
-
-
 class RemoteStation(Diagram):
     """A Diagram named "station" with the simulated station's controller-facing ports, made from
     the robot's LCM messages (see the module docstring), for the arms of ``plans`` (each gives
-    its arm's controller plant and tool frame); commands go out every ``period_s`` (s)."""
+    its arm's controller plant and tool frame). Its ``<arm>.position`` inputs are the joint
+    commands (rad); the epoch loop publishes them (:meth:`command`), the Diagram does not."""
 
-    def __init__(self, plans: dict[str, ArmPlan], lcm: DrakeLcm, period_s: float) -> None:
+    def __init__(self, plans: dict[str, ArmPlan], lcm: DrakeLcm) -> None:
         super().__init__()
         builder = DiagramBuilder()
         interface = builder.AddNamedSystem("lcm", LcmInterfaceSystem(lcm))
-        self.stamp = builder.AddNamedSystem("stamp", _RobotTime())
-        # Each arm's status receiver (measured joints, velocities, torques) and forward
-        # kinematics.
+        self._commands: dict[str, PassThrough] = {}
+        # Each arm's status receiver (measured joints, velocities; the torques are not read)
+        # and forward kinematics.
         for arm_name, plan in plans.items():
             channels = arm_channels(arm_name)
             receiver = receive(builder, arm_name, "status", channels.status, lcmt_iiwa_status,
@@ -184,57 +236,78 @@ class RemoteStation(Diagram):
             parts = builder.AddNamedSystem(f"{arm_name}.wrench_parts", Demultiplexer([3, 3, 6]))
             builder.Connect(wrench.GetOutputPort("wrench"), parts.get_input_port())
             builder.ExportOutput(parts.get_output_port(1), f"{arm_name}.true_force")
-            sender = builder.AddNamedSystem(f"{arm_name}.command_sender",
-                                            IiwaCommandSender(NUM_JOINTS))
-            builder.ExportInput(sender.GetInputPort("position"), f"{arm_name}.position")
-            # Each command is stamped with the robot's time of the status it answers.
-            builder.Connect(self.stamp.get_output_port(), sender.GetInputPort("time"))
-            # Half a period after each tick: the IK's output of that tick (a publish at the
-            # tick itself would send the state before the tick's update, one period old).
-            publish(builder, f"{arm_name}.command_publisher", sender.get_output_port(),
-                    channels.command, lcmt_iiwa_command, interface, use_cpp_serializer=True,
-                    period_s=period_s, offset_s=PUBLISH_PHASE * period_s)
+            command = builder.AddNamedSystem(f"{arm_name}.command", PassThrough(NUM_JOINTS))
+            builder.ExportInput(command.get_input_port(), f"{arm_name}.position")
+            self._commands[arm_name] = command
         builder.BuildInto(self)
         self.set_name("station")
+
+    def command(self, arm_name: str, root_context: Context) -> np.ndarray:
+        """The joint command (rad) of arm ``arm_name`` in ``root_context`` (the root's)."""
+        command = self._commands[arm_name]
+        return command.get_output_port().Eval(command.GetMyContextFromRoot(root_context))
 
 
 @dataclass
 class _Link:
-    """The newest status of every arm, and the time stamp of its newest wrist reading, from
-    Python subscriptions beside the Diagram's.
+    """The newest status of every arm, with when it came (``time.monotonic()``) and how many came,
+    and the stamp and arrival of the newest wrist reading, from Python subscriptions beside the
+    Diagram's; the watchdogs on them (:meth:`check`).
 
     ``same_clock``: whether the wrist readings are stamped on the robot's clock (the simulated
     robot stamps both with its simulated time; a real sensor's driver has a clock of its own).
     If so, a tick waits for the reading of its status's time too, so that it never reads the
-    previous one (the two messages of a period arrive microseconds apart)."""
+    previous one (the two messages of a period arrive microseconds apart).
+    ``watch_wrench``: whether :meth:`check` stops on a wrist reading that stopped."""
 
     lcm: DrakeLcm
     arms: list[str]
+    url: str
     latest: dict[str, Any] = field(default_factory=dict)
     received_at: dict[str, float] = field(default_factory=dict)
+    count: dict[str, int] = field(default_factory=dict)
     wrench_stamp: dict[str, int] = field(default_factory=dict)
+    wrench_at: dict[str, float] = field(default_factory=dict)
+    since_wrench: dict[str, int] = field(default_factory=dict)
+    first_status_at: float = math.nan
     same_clock: bool = False
+    watch_wrench: bool = False
     subscriptions: list[Any] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         for arm in self.arms:
+            self.count[arm] = 0
+            self.since_wrench[arm] = 0
+
             def on_status(data: bytes, arm: str = arm) -> None:
+                now = time.monotonic()
                 self.latest[arm] = lcmt_iiwa_status.decode(data)
-                self.received_at[arm] = time.monotonic()
+                self.received_at[arm] = now
+                self.count[arm] += 1
+                self.since_wrench[arm] += 1
+                if math.isnan(self.first_status_at):
+                    self.first_status_at = now
 
             def on_wrench(data: bytes, arm: str = arm) -> None:
                 self.wrench_stamp[arm] = int(lcmt_force_torque.decode(data).timestamp)
+                self.wrench_at[arm] = time.monotonic()
+                self.since_wrench[arm] = 0
             channels = arm_channels(arm)
             self.subscriptions.append(self.lcm.Subscribe(channels.status, on_status))
             self.subscriptions.append(self.lcm.Subscribe(channels.wrench, on_wrench))
 
     def pump(self, timeout_s: float = 0.0) -> None:
-        self.lcm.HandleSubscriptions(int(timeout_s * 1000))
+        self.lcm.HandleSubscriptions(int(round(timeout_s * 1000)))
 
     def measured(self, arm: str) -> np.ndarray:
         return np.asarray(self.latest[arm].joint_position_measured, dtype=float)
 
-    def wait_first(self, timeout_s: float, url: str) -> None:
+    def utime(self, arm: str | None = None) -> int:
+        """The time stamp (us) of the newest status of ``arm`` (the first arm's by default)."""
+        return int(self.latest[self.arms[0] if arm is None else arm].utime)
+
+    def wait_first(self, timeout_s: float) -> None:
+        """Every arm's first status within ``timeout_s`` (``LinkLostError`` if not)."""
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline and len(self.latest) < len(self.arms):
             self.pump(0.05)
@@ -242,71 +315,98 @@ class _Link:
         if missing:
             raise LinkLostError(
                 f"no status on {', '.join(arm_channels(a).status for a in missing)} within "
-                f"{timeout_s:g} s on {url}: is `coupled-dmp sim-hardware` (or the driver) "
+                f"{timeout_s:g} s on {self.url}: is `coupled-dmp sim-hardware` (or the driver) "
                 f"running on that bus?")
-        # Readings within a second of the statuses share their clock.
+
+    def wait_synced(self, timeout_s: float) -> None:
+        """Every arm's newest status stamped > 0 within ``timeout_s`` (``LinkLostError`` if
+        not): ``drake-iiwa-driver`` stamps -1 until its clock filter has synced."""
+        deadline = time.monotonic() + timeout_s
+        while any(self.utime(arm) <= 0 for arm in self.arms):
+            if time.monotonic() > deadline:
+                unsynced = [arm for arm in self.arms if self.utime(arm) <= 0]
+                raise LinkLostError(
+                    f"{', '.join(arm_channels(a).status for a in unsynced)} still stamped "
+                    f"utime = {self.utime(unsynced[0])} (<= 0) {timeout_s:g} s after the first "
+                    f"status on {self.url}: the robot's clock has not synced (drake-iiwa-driver "
+                    f"stamps -1 until it has); nothing was commanded")
+            self.check()
+            self.pump(0.01)
+
+    def detect_clock(self) -> None:
+        """Wait ``SAME_CLOCK_WAIT_S`` for every arm's wrist reading; readings within a second
+        of the statuses share their clock."""
         deadline = time.monotonic() + SAME_CLOCK_WAIT_S
         while time.monotonic() < deadline and len(self.wrench_stamp) < len(self.arms):
             self.pump(0.01)
         self.same_clock = len(self.wrench_stamp) == len(self.arms) and all(
-            abs(self.wrench_stamp[arm] - int(self.latest[arm].utime)) < 1_000_000
-            for arm in self.arms)
+            abs(self.wrench_stamp[arm] - self.utime(arm)) < 1_000_000 for arm in self.arms)
 
-    def wait_next(self, url: str) -> None:
-        """Return as soon as a new status of the first arm arrives (``LinkLostError`` after
-        ``LINK_TIMEOUT_S``)."""
-        arm = self.arms[0]
-        before = self.received_at.get(arm)
-        deadline = time.monotonic() + LINK_TIMEOUT_S
-        while self.received_at.get(arm) == before:
-            if time.monotonic() > deadline:
-                self.check(url)
+    def wait_new(self, after: dict[str, int]) -> None:
+        """Return once every arm has a status newer than the ``after[arm]``-th (checking the
+        watchdogs while waiting)."""
+        while any(self.count[arm] <= after[arm] for arm in self.arms):
+            self.check()
             self.pump(0.001)
 
-    def utime(self) -> int:
-        """The robot's time stamp (us) of the first arm's newest status."""
-        return int(self.latest[self.arms[0]].utime)
-
-    def wait_status(self, utime: int, url: str) -> None:
+    def wait_status(self, utime: int, tolerance_us: int = STAMP_TOLERANCE_US) -> None:
         """Return once every arm's newest status (and, on the same clock, wrist reading) is
-        stamped ``utime`` (us) or later (``LinkLostError`` when none comes for
-        ``LINK_TIMEOUT_S``)."""
-        deadline = time.monotonic() + LINK_TIMEOUT_S
-        while any(int(self.latest[arm].utime) < utime - STAMP_TOLERANCE_US
-                  or (self.same_clock and self.wrench_stamp[arm] < utime - STAMP_TOLERANCE_US)
+        stamped ``utime - tolerance_us`` (us) or later (checking the watchdogs)."""
+        since = time.monotonic()
+        while any(self.utime(arm) < utime - tolerance_us
+                  or (self.same_clock and self.wrench_stamp[arm] < utime - tolerance_us)
                   for arm in self.arms):
-            if time.monotonic() > deadline:
-                self.check(url)
-                deadline = time.monotonic() + LINK_TIMEOUT_S
+            self.check(waiting_since=since)
             self.pump(0.001)
 
-    def check(self, url: str) -> None:
+    def check(self, waiting_since: float | None = None) -> None:
+        """``LinkLostError`` when an arm's status is older than ``LINK_TIMEOUT_S``, or (with
+        ``waiting_since``) when no awaited status came within as long since then;
+        :class:`WristReadingLostError` when watching the readings and one stopped."""
         now = time.monotonic()
         for arm in self.arms:
             age = now - self.received_at[arm]
+            channel = arm_channels(arm).status
             if age > LINK_TIMEOUT_S:
                 raise LinkLostError(
-                    f"the link to the robot is lost: no {arm_channels(arm).status} for "
-                    f"{age:.2f} s on {url} (the sim process or the driver stopped); the saved "
-                    f"epochs are kept")
+                    f"the link to the robot is lost: no {channel} for {age:.2f} s on "
+                    f"{self.url} (the sim process or the driver stopped); the saved epochs are "
+                    f"kept")
+            if waiting_since is not None and now - waiting_since > LINK_TIMEOUT_S:
+                raise LinkLostError(
+                    f"the link to the robot is lost: {channel} still comes but its stamps have "
+                    f"not advanced for {now - waiting_since:.2f} s (newest utime "
+                    f"{self.utime(arm)}) on {self.url}; the saved epochs are kept")
+        if self.watch_wrench:
+            for arm in self.arms:
+                age = now - self.wrench_at[arm]
+                if age > WRENCH_TIMEOUT_S and self.since_wrench[arm] >= WRENCH_TIMEOUT_STATUSES:
+                    raise WristReadingLostError(
+                        f"no wrist reading on {arm_channels(arm).wrench} for {age:.3f} s while "
+                        f"{arm_channels(arm).status} still comes, on {self.url} (the sensor's "
+                        f"driver stopped?): the arms hold their position; the saved epochs "
+                        f"are kept")
 
 
-def _stream(link: _Link, targets: dict[str, Any], duration_s: float, period_s: float,
-            url: str) -> None:
-    """Command ``targets[arm](s)`` (joint positions at ``s`` in [0, 1] of ``duration_s``), one
-    command answering each status (stamped with it), on the robot's clock; ``period_s`` is the
-    controller period the statuses are awaited at."""
-    start = link.utime()
-    step = round(period_s * 1e6)
-    stamp = start
+def _stream(link: _Link, targets: dict[str, Any], duration_s: float) -> None:
+    """Command ``targets[arm](s)`` (joint positions at ``s`` in [0, 1] of ``duration_s`` s), one
+    command answering each arm's newest status (stamped with it), timed by the wall clock: the
+    move's time advances by one status period per command and never runs more than
+    ``MOVE_LEAD_PERIODS`` periods ahead of the wall-clock time since the first command."""
+    step_us = round(STATUS_PERIOD_S * 1e6)
+    lead_us = MOVE_LEAD_PERIODS * step_us
+    start = time.monotonic()
+    elapsed_us = 0
     while True:
-        s = min(1.0, (stamp - start) / (1e6 * duration_s)) if duration_s > 0.0 else 1.0
+        s = min(1.0, elapsed_us / (1e6 * duration_s)) if duration_s > 0.0 else 1.0
+        answered = dict(link.count)
         for arm, target in targets.items():
-            link.lcm.Publish(arm_channels(arm).command, command_bytes(target(s), stamp))
+            link.lcm.Publish(arm_channels(arm).command, command_bytes(target(s), link.utime(arm)))
         if s >= 1.0:
             return
-        stamp += step
-        link.wait_status(stamp, url)
+        link.wait_new(answered)
+        wall_us = int((time.monotonic() - start) * 1e6)
+        elapsed_us = min(elapsed_us + step_us, wall_us + lead_us)
 
 
 def _minimum_jerk(start: np.ndarray, goal: np.ndarray):
@@ -316,25 +416,37 @@ def _minimum_jerk(start: np.ndarray, goal: np.ndarray):
     return at
 
 
-def _hold(link: _Link, period_s: float, url: str) -> None:
-    """Hold every arm where it was last measured for ``SETTLE_S``."""
+def _hold(link: _Link) -> None:
+    """Hold every arm where it was last measured for ``SETTLE_S``, whatever the wrist readings
+    do (the hold after a stop); a link lost meanwhile ends it quietly (the stop's own error is
+    the one to report)."""
     held = {arm: (lambda s, q=link.measured(arm): q) for arm in link.arms}
-    _stream(link, held, SETTLE_S, period_s, url)
+    watching, link.watch_wrench = link.watch_wrench, False
+    try:
+        _stream(link, held, SETTLE_S)
+    except LinkLostError:
+        pass
+    finally:
+        link.watch_wrench = watching
 
 
-def _return_to_start(link: _Link, plans: dict[str, ArmPlan], period_s: float, url: str) -> None:
+def _return_to_start(link: _Link, plans: dict[str, ArmPlan]) -> None:
     """A minimum-jerk joint move of every arm from its measured joints to the plan's initial
     ones (at most ``RETURN_SPEED_RAD_S``, at least ``RETURN_MIN_S``), then a hold of
-    ``SETTLE_S``."""
+    ``SETTLE_S``; on a wrist reading lost meanwhile, the arms hold where they are."""
     moves, length = {}, RETURN_MIN_S
     for name, plan in plans.items():
         q = link.measured(name)
         moves[name] = _minimum_jerk(q, plan.q0)
         # The minimum-jerk profile's peak speed is 1.875 times its mean.
         length = max(length, 1.875 * float(np.max(np.abs(plan.q0 - q))) / RETURN_SPEED_RAD_S)
-    _stream(link, moves, length, period_s, url)
-    _stream(link, {name: (lambda s, q=plan.q0: q) for name, plan in plans.items()}, SETTLE_S,
-            period_s, url)
+    try:
+        _stream(link, moves, length)
+        _stream(link, {name: (lambda s, q=plan.q0: q) for name, plan in plans.items()},
+                SETTLE_S)
+    except WristReadingLostError:
+        _hold(link)
+        raise
 
 
 @dataclass
@@ -347,7 +459,7 @@ class _Loop:
 def _build(scenario: Scenario, plans: dict[str, ArmPlan], lcm: DrakeLcm) -> _Loop:
     period = 1.0 / float(scenario.controller_rate_hz)
     builder = DiagramBuilder()
-    remote = builder.AddSystem(RemoteStation(plans, lcm, period))
+    remote = builder.AddSystem(RemoteStation(plans, lcm))
     samples = StationSamples(builder, remote, period, HOLD_PHASE * period)
     # The same controller Diagrams as in-process; no command filter (the robot smooths).
     arms = {name: add_arm_loop(builder, remote, samples, scenario, plan,
@@ -357,15 +469,44 @@ def _build(scenario: Scenario, plans: dict[str, ArmPlan], lcm: DrakeLcm) -> _Loo
     return _Loop(diagram, remote, arms)
 
 
+def _percentile_ms(values: list[float], q: float) -> float:
+    return float(np.percentile(values, q) * 1e3) if values else 0.0
+
+
+@dataclass
+class _EpochTiming:
+    """The timing figures of one epoch (the lists in s)."""
+
+    ticks: int = 0
+    skipped: int = 0
+    late: int = 0
+    latencies: list[float] = field(default_factory=list)
+    computes: list[float] = field(default_factory=list)
+
+    def record(self) -> dict[str, Any]:
+        return {
+            "ticks": self.ticks,
+            "skipped_ticks": self.skipped,
+            "late_ticks": self.late,
+            "latency_worst_ms": max(self.latencies, default=0.0) * 1e3,
+            "latency_p99_ms": _percentile_ms(self.latencies, 99),
+            "compute_mean_ms": float(np.mean(self.computes) * 1e3) if self.computes else 0.0,
+            "compute_p99_ms": _percentile_ms(self.computes, 99),
+            "compute_worst_ms": max(self.computes, default=0.0) * 1e3,
+        }
+
+
 class _RemoteLoop:
     """The :class:`~coupled_dmp.station.runs.epochs.EpochLoop` over LCM: the controllers'
-    Diagram paced by the robot's status (its clock), the robot reached through ``link``."""
+    Diagram on the robot's clock, the robot reached through ``link``."""
 
     def __init__(self, scenario: Scenario, plans: dict[str, ArmPlan], lcm: DrakeLcm,
-                 lcm_url: str) -> None:
+                 lcm_url: str, max_missed_periods: int = MAX_MISSED_PERIODS,
+                 quiet: bool = True) -> None:
         self.scenario, self.plans, self.lcm, self.lcm_url = scenario, plans, lcm, lcm_url
+        self.max_missed_periods, self.quiet = max_missed_periods, quiet
         self.loop = _build(scenario, plans, lcm)
-        self.link = _Link(lcm, list(plans))
+        self.link = _Link(lcm, list(plans), lcm_url)
         self.period = 1.0 / float(scenario.controller_rate_hz)
         self.duration = max(float(plan.task.motion.duration_s) for plan in plans.values()) + (
             float(scenario.task.settle_time_s))
@@ -373,16 +514,22 @@ class _RemoteLoop:
         self.context = self.simulator.get_mutable_context()
         self.arms = self.loop.arms
         self._base_us = 0
+        self._timing: dict[int, _EpochTiming] = {}
 
     def connect(self) -> None:
-        """Steps 1 and 2 of the module docstring: the first statuses and readings, the start
-        pose; ``ValueError`` or ``LinkLostError`` before anything is commanded."""
+        """Steps 1 and 2 of the module docstring: the first statuses, the robot's clock, the
+        first readings, the start pose; ``ValueError`` or ``LinkLostError`` before anything is
+        commanded."""
         link, url = self.link, self.lcm_url
-        link.wait_first(FIRST_STATUS_TIMEOUT_S, url)
+        if not self.quiet:
+            channels = ", ".join(arm_channels(name).status for name in self.plans)
+            print(f"waiting for the robot: {channels} on {url}", file=sys.stderr, flush=True)
+        link.wait_first(FIRST_STATUS_TIMEOUT_S)
+        link.wait_synced(CLOCK_SYNC_TIMEOUT_S)
         # drake-iiwa-driver aborts on a command that comes within 0.25 s of its first status.
-        quiet_until = time.monotonic() + FIRST_COMMAND_DELAY_S
-        while time.monotonic() < quiet_until:
+        while time.monotonic() < link.first_status_at + FIRST_COMMAND_DELAY_S:
             link.pump(0.01)
+        link.detect_clock()
         for name, plan in self.plans.items():
             gap = np.abs(link.measured(name) - plan.q0)
             if gap.max() > START_TOLERANCE_RAD:
@@ -400,12 +547,14 @@ class _RemoteLoop:
                 f"the first status on {url}: the force coupling and the force limit need it (is "
                 f"the sensor's driver publishing lcmt_force_torque there?); nothing was "
                 f"commanded")
+        link.watch_wrench = True
 
     def task_summary(self) -> dict[str, dict[str, Any]]:
         return {arm: {"start_m": plan.start_m.tolist(), "goal_m": plan.goal_m.tolist(),
                       "initial_positions_rad": plan.q0.tolist(),
                       "controller_rate_hz": float(self.scenario.controller_rate_hz),
-                      "lcm_url": self.lcm_url}
+                      "lcm_url": self.lcm_url,
+                      "max_missed_periods": self.max_missed_periods}
                 for arm, plan in self.plans.items()}
 
     def sensor_seed(self, epoch: int) -> int:
@@ -415,68 +564,138 @@ class _RemoteLoop:
     def start_epoch(self, epoch: int, sensor_seed: int) -> None:
         """Step 3 and the start of step 4: the return move, the reset message, every state to
         its default and each controller from the measured joints (its IK and held joints at
-        them, the DMP at its start, the ILC showing its current weights), the logs cleared."""
+        them, the DMP at its start, the ILC showing its current weights), the logs cleared; the
+        epoch's time 0 is the newest status's stamp once all that is done."""
         link, loop, context = self.link, self.loop, self.context
-        _return_to_start(link, self.plans, self.period, self.lcm_url)
+        _return_to_start(link, self.plans)
+        answered = dict(link.count)
         self.lcm.Publish(RESET_CHANNEL, b"reset")
-        link.pump(0.0)
-        link.wait_next(self.lcm_url)
-        self._base_us = link.utime()
+        link.wait_new(answered)
         context.SetTime(0.0)
         loop.diagram.SetDefaultContext(context)
         measured = {name: link.measured(name) for name in link.arms}
         for name, arm in loop.arms.items():
             arm.controller.start_epoch(context, measured[name], other_arm(measured, name))
             arm.log.GetMutableLog(arm.log.GetMyMutableContextFromRoot(context)).Clear()
-        loop.remote.stamp.set_start(loop.remote.stamp.GetMyMutableContextFromRoot(context),
-                                    self._base_us * 1e-6)
-        # The controller's time follows the robot's: tick k runs once the status of k periods
-        # after the epoch's start has come (the robot paces the run at real time).
+        # The controller's time follows the robot's: its ticks run on the statuses' stamps.
         self.simulator.set_target_realtime_rate(0.0)
         self.simulator.Initialize()
+        link.pump(0.0)
+        self._base_us = link.utime()
 
     def run_epoch(self, epoch: int) -> None:
-        """The epoch's ticks, the safety limits checked every ``CHECK_S``; on a blow-up the
-        arms hold their measured position for ``SETTLE_S`` before ``BlowUpError`` goes on."""
+        """The epoch's ticks (step 4 of the module docstring), the safety limits checked every
+        ``CHECK_S``; on a blow-up, a wrist reading lost or too many missed periods the arms hold
+        their measured position for ``SETTLE_S`` before the error goes on."""
         period = self.period
         ticks = round(self.duration / period)
         check_every = max(1, round(CHECK_S / period))
         check = EpochCheck(self.arms, self.scenario.task.safety, epoch,
                            advice="; the arms hold their position")
+        timing = self._timing[epoch] = _EpochTiming(ticks=ticks + 1)
         try:
-            for tick in range(ticks + 1):
-                # Tick k, run once the robot's status of k periods in has come, ends with its
-                # command sent half a period later.
-                self.link.wait_status(self._base_us + round(tick * period * 1e6), self.lcm_url)
-                self.simulator.AdvanceTo((tick + PUBLISH_PHASE) * period)
-                if tick % check_every == 0 or tick == ticks:
-                    check(self.context)
-        except BlowUpError:
-            _hold(self.link, period, self.lcm_url)
+            self._run_ticks(epoch, ticks, check, check_every, timing)
+        except (BlowUpError, WristReadingLostError, ControllerTooSlowError):
+            _hold(self.link)
             raise
+
+    def _tick_of(self, utime: int) -> int:
+        """The controller tick the robot's status stamped ``utime`` (us) belongs to: the last
+        one due by then, to within half a status period."""
+        tolerance_us = 0.5 * min(self.period, STATUS_PERIOD_S) * 1e6
+        return math.floor((utime - self._base_us + tolerance_us) / (self.period * 1e6))
+
+    def _run_ticks(self, epoch: int, ticks: int, check: EpochCheck, check_every: int,
+                   timing: _EpochTiming) -> None:
+        link, period = self.link, self.period
+        period_us = period * 1e6
+        missed, last, last_check, warned = 0, -1, -check_every, False
+        while last < ticks:
+            # The newest status of a later tick than the last one answered.
+            since = time.monotonic()
+            while self._tick_of(link.utime()) <= last:
+                link.check(waiting_since=since)
+                link.pump(0.001)
+            arrived = link.received_at[link.arms[0]]
+            tick = min(ticks, self._tick_of(link.utime()))
+            # The other arms' statuses (and readings on the robot's clock) of that time.
+            link.wait_status(round(self._base_us + tick * period_us),
+                             round(0.5 * min(period, STATUS_PERIOD_S) * 1e6))
+            answered = {name: link.utime(name) for name in link.arms}
+            started = time.monotonic()
+            self._advance(tick)
+            for name in link.arms:
+                link.lcm.Publish(arm_channels(name).command, command_bytes(
+                    self.loop.remote.command(name, self.context), answered[name]))
+            published = time.monotonic()
+            compute, latency = published - started, published - arrived
+            skipped = tick - last - 1
+            late = latency > period
+            timing.skipped += skipped
+            timing.late += int(late)
+            timing.latencies.append(latency)
+            timing.computes.append(compute)
+            if compute > 0.5 * period and not warned:
+                warned = True
+                warnings.warn(ControllerTimingWarning(
+                    f"epoch {epoch}: a controller tick took {compute * 1e3:.1f} ms to compute, "
+                    f"more than half the {period * 1e3:g} ms period (t = {tick * period:.3f} s); "
+                    f"commands risk coming late"), stacklevel=2)
+            missed += skipped + int(late)
+            if missed >= self.max_missed_periods:
+                raise ControllerTooSlowError(
+                    f"epoch {epoch}: the controller missed {missed} periods of "
+                    f"{period * 1e3:g} ms in a row (skipped or answered late) by t = "
+                    f"{tick * period:.3f} s, the limit being max_missed_periods "
+                    f"(--max-missed-periods) = {self.max_missed_periods}: it is too slow for "
+                    f"the robot's rate (latest latency {latency * 1e3:.1f} ms, computation "
+                    f"{compute * 1e3:.1f} ms); the arms hold their position; the saved epochs "
+                    f"are kept")
+            if not late:
+                missed = 0
+            last = tick
+            if tick - last_check >= check_every or tick == ticks:
+                last_check = tick
+                check(self.context)
+
+    def _advance(self, tick: int) -> None:
+        """The controller's Simulator to the command of tick ``tick``."""
+        self.simulator.AdvanceTo((tick + PUBLISH_PHASE) * self.period)
+
+    def epoch_extras(self, epoch: int) -> dict[str, Any]:
+        """The timing figures of epoch ``epoch`` for its record (see the module docstring)."""
+        return self._timing[epoch].record()
 
     def read_object_logs(self) -> dict[str, dict[str, np.ndarray]]:
         return {}  # a robot over LCM reports no object poses
 
     def finish(self) -> None:
         # Back to the start, so that the next run finds the arms where it begins.
-        _return_to_start(self.link, self.plans, self.period, self.lcm_url)
+        _return_to_start(self.link, self.plans)
 
 
 def run_lcm_epochs(scenario: Scenario, epochs: int, out_dir: str | Path, lcm_url: str,
                    scenario_name: str | None = None, quiet: bool = False,
-                   lcm: DrakeLcm | None = None) -> list[dict[str, Any]]:
+                   lcm: DrakeLcm | None = None,
+                   max_missed_periods: int = MAX_MISSED_PERIODS) -> list[dict[str, Any]]:
     """Run ``scenario``'s task for ``epochs`` epochs against the robot on ``lcm_url`` (see the
     module docstring) through the shared runner (``coupled_dmp.station.runs.epochs``); returns
-    the epoch records (as ``summary.json`` holds them). ``quiet``: no progress bar.
+    the epoch records (as ``summary.json`` holds them, with the timing figures). ``quiet``: no
+    progress bar and no line while waiting for the robot; ``max_missed_periods``: the controller
+    periods in a row without a timely answer after which the run stops.
 
     Raises:
-        ValueError: a bad epoch count, a folder that already holds results, gains or paths the
-            task's checks refuse, a measured start pose far from the scenario's; before anything
-            is commanded.
-        LinkLostError: no status at the start, or the status stopped.
+        ValueError: a bad epoch count or ``max_missed_periods`` (an integer >= 1), a folder that
+            already holds results, gains or paths the task's checks refuse, a measured start
+            pose far from the scenario's; before anything is commanded.
+        LinkLostError: no status at the start, a robot clock that does not sync, no wrist
+            reading at the start, or the status stopped; :class:`WristReadingLostError`: a wrist
+            reading stopped while the statuses came (the arms were told to hold).
+        ControllerTooSlowError: ``max_missed_periods`` missed in a row (the arms were told to
+            hold).
         BlowUpError: a safety limit was passed (the arms were told to hold).
     """
+    check_max_missed_periods(max_missed_periods)
     options = RunOptions(epochs=epochs, out_dir=Path(out_dir), quiet=quiet,
                          scenario_name=scenario_name, replays="none")
     options.check()
@@ -491,11 +710,13 @@ def run_lcm_epochs(scenario: Scenario, epochs: int, out_dir: str | Path, lcm_url
         # check.
         plans = plan_task(scenario, options.label)
         remote = _RemoteLoop(scenario, plans, DrakeLcm(lcm_url) if lcm is None else lcm,
-                             lcm_url)
+                             lcm_url, max_missed_periods, quiet)
         remote.connect()
         return remote
 
     return runner.run(scenario, options, make_loop)
 
 
-__all__ = ["LinkLostError", "RemoteStation", "run_lcm_epochs"]
+__all__ = ["ControllerTimingWarning", "ControllerTooSlowError", "LinkLostError",
+           "MAX_MISSED_PERIODS", "RemoteStation", "WristReadingLostError",
+           "check_max_missed_periods", "run_lcm_epochs"]

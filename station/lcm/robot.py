@@ -11,25 +11,38 @@ sensor publishing ``lcmt_force_torque``:
   - ``IIWA_STATUS_<ARM>`` (``lcmt_iiwa_status``, out, every ``STATUS_PERIOD_S``): the station's
     driver-named outputs (its ``SimIiwaDriver``'s) through Drake's ``IiwaStatusSender``: position
     commanded and measured, velocity estimated, torque commanded and measured (the same: the
-    simulated motors deliver what is asked) and torque external (N m).
+    simulated motors deliver what is asked; Drake's sign of ``torque_measured`` is the opposite
+    of the real iiwa's, Drake issue #13374) and torque external (N m). ``utime``: the simulated
+    time (us), from 0.
   - ``WRIST_FT_<ARM>`` (``lcmt_force_torque``, out, every ``STATUS_PERIOD_S``): the wrist sensor's
     reading, the environment's wrench on the tool about its ``tool_tip``, expressed in the
     ``tool_tip`` frame T, as a real sensor reports in its own frame (N, N m; ``timestamp`` in us
-    of simulated time).
+    of simulated time, the status's clock).
 - ``COUPLED_DMP_RESET`` (any payload, in): put the free objects (boxes and bars no arm holds by a
   weld) back at the scenario's poses, at rest, at the end of the status period it arrives in.
   The arms are not moved: a controller brings them back itself, as on a real robot.
 
-While a controller is commanding, the exchange is in lock-step as the real driver's is: after each
-status stamped ``t`` the station waits (up to ``ANSWER_TIMEOUT_S`` of wall time) until every arm's
-newest command is stamped ``t`` or later (``utime``: the controller stamps each command with the
-status it answers), so that the answer to the status of ``t`` acts from the first plant step after
-``t``.
+:func:`run_sim_hardware` runs it in one of two modes:
+
+- free-running (the default), as the real driver runs: the plant advances at the wall clock's
+  pace (``realtime_rate``, 1 by default), a status and a wrist reading go out every
+  ``STATUS_PERIOD_S`` whether or not a controller answers, and every plant step uses the newest
+  command received by then (Drake's ``LcmInterfaceSystem`` hands the subscribers what has come
+  before each step; the last command is held when none came). A late controller is simply late.
+  A machine too slow to keep the pace runs as fast as it can, and a period it fell behind in is
+  not made up later (the pacing starts again from there: no burst of statuses faster than real
+  time); the achieved real-time factor is reported on exit (:class:`LcmStation`).
+- lock-step (``lock_step=True``, ``coupled-dmp sim-hardware --lock-step``), for deterministic
+  tests only, not how a robot behaves: while a controller is commanding, after each status
+  stamped ``t`` the station waits (up to ``ANSWER_TIMEOUT_S`` of wall time) until every arm's
+  newest command is stamped ``t`` or later (``utime``: ``coupled-dmp run --lcm-url`` stamps each
+  command with the status it answers), so that the answer to the status of ``t`` acts from the
+  first plant step after ``t`` whatever the two processes' timing.
 
 Commands arrive every 5 ms as steps; each arm's command passes through the same moving average
 over one status period (:func:`coupled_dmp.station.loop.control_loop.add_command_filter`) that the
 in-process loop applies over one controller period, so that the joint servo sees the same kind of
-command as in the in-process runs. :func:`run_sim_hardware` paces the simulation at real time.
+command as in the in-process runs.
 """
 
 from __future__ import annotations
@@ -40,7 +53,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from drake import lcmt_force_torque, lcmt_iiwa_command, lcmt_iiwa_status
-from pydrake.common.value import AbstractValue
 from pydrake.lcm import DrakeLcm
 from pydrake.manipulation import IiwaCommandReceiver, IiwaStatusSender
 from pydrake.systems.analysis import Simulator
@@ -62,8 +74,8 @@ from coupled_dmp.station.world.station import (
 STATUS_PERIOD_S = 0.005
 #: Channel of the reset message.
 RESET_CHANNEL = "COUPLED_DMP_RESET"
-#: Lock-step with a controller while one was heard within this long (s of wall time), waiting
-#: at most ``ANSWER_TIMEOUT_S`` (s of wall time) for each answer.
+#: Lock-step mode: wait for answers while a controller was heard within this long (s of wall
+#: time), at most ``ANSWER_TIMEOUT_S`` (s of wall time) for each answer.
 COMMANDED_WINDOW_S = 0.5
 ANSWER_TIMEOUT_S = 0.25
 #: Stamps within this many microseconds count as the same time.
@@ -99,23 +111,39 @@ def command_bytes(q: np.ndarray, utime: int) -> bytes:
     return message.encode()
 
 
-class WrenchMessageSender(LeafSystem):
-    """The 12-vector ``<arm>.wrench`` of the station as an ``lcmt_force_torque`` message: the
-    force and torque in the tool frame T (N, N m), ``timestamp`` the context time in us."""
+def wrench_message(wrench: np.ndarray, time_s: float) -> lcmt_force_torque:
+    """The ``lcmt_force_torque`` of the station's 12-vector ``<arm>.wrench`` ``wrench``: the force
+    and torque in the tool frame T (N, N m), ``timestamp`` ``time_s`` (s) in us."""
+    message = lcmt_force_torque()
+    message.timestamp = int(round(time_s * 1e6))
+    message.fx, message.fy, message.fz = (float(v) for v in wrench[FORCE_T])
+    message.tx, message.ty, message.tz = (float(v) for v in wrench[TORQUE_T])
+    return message
 
-    def __init__(self) -> None:
+
+class WrenchPublisher(LeafSystem):
+    """Publishes its input ``wrench`` (the station's 12-vector ``<arm>.wrench``) as an
+    ``lcmt_force_torque`` (:func:`wrench_message`, stamped with the context time) on ``channel``
+    of ``lcm`` every ``period_s`` (s) from time 0, as Drake's ``LcmPublisherSystem`` would.
+
+    :meth:`silence` stops the messages for good (fault injection: a wrist sensor whose driver
+    stopped while the robot's status still comes)."""
+
+    def __init__(self, lcm: DrakeLcm, channel: str, period_s: float = STATUS_PERIOD_S) -> None:
         super().__init__()
+        self._lcm, self._channel = lcm, channel
+        self.silenced = False
         self._wrench = self.DeclareVectorInputPort("wrench", 12)
-        self.DeclareAbstractOutputPort(
-            "lcmt_force_torque", lambda: AbstractValue.Make(lcmt_force_torque()), self._calc)
+        self.DeclarePeriodicPublishEvent(period_s, 0.0, self._publish)
 
-    def _calc(self, context: Context, output: AbstractValue) -> None:
-        wrench = self._wrench.Eval(context)
-        message = lcmt_force_torque()
-        message.timestamp = int(round(context.get_time() * 1e6))
-        message.fx, message.fy, message.fz = (float(v) for v in wrench[FORCE_T])
-        message.tx, message.ty, message.tz = (float(v) for v in wrench[TORQUE_T])
-        output.set_value(message)
+    def silence(self) -> None:
+        """Publish nothing from now on."""
+        self.silenced = True
+
+    def _publish(self, context: Context) -> None:
+        if not self.silenced:
+            message = wrench_message(self._wrench.Eval(context), context.get_time())
+            self._lcm.Publish(self._channel, message.encode())
 
 
 @dataclass
@@ -126,7 +154,19 @@ class LcmStation:
     station: StationParts
     scenario: Scenario
     command_filters: dict[str, CommandFilter] = field(default_factory=dict)
+    wrench_publishers: dict[str, WrenchPublisher] = field(default_factory=dict)
     resets: int = 0
+    #: Filled in by :func:`run_sim_hardware` when it returns: simulated and wall time (s) of the
+    #: run, whether it was stopped by an interrupt, and whether it ran in lock-step.
+    sim_time_s: float = 0.0
+    wall_time_s: float = 0.0
+    interrupted: bool = False
+    lock_step: bool = False
+
+    @property
+    def realtime_factor(self) -> float:
+        """Simulated over wall time of the run (1: real time; NaN before it ran)."""
+        return self.sim_time_s / self.wall_time_s if self.wall_time_s > 0.0 else math.nan
 
     def set_initial_state(self, context: Context) -> None:
         """The scenario's initial state (``station.set_initial_state``), each arm's command
@@ -209,32 +249,50 @@ def build_lcm_station(scenario: Scenario, lcm: DrakeLcm, meshcat=None) -> LcmSta
         publish(builder, f"{arm_name}.status_publisher", status.get_output_port(),
                  channels.status, lcmt_iiwa_status, interface, use_cpp_serializer=True)
 
-        wrench = builder.AddNamedSystem(f"{arm_name}.wrench_sender", WrenchMessageSender())
+        wrench = builder.AddNamedSystem(f"{arm_name}.wrench_publisher",
+                                        WrenchPublisher(lcm, channels.wrench))
         builder.Connect(station.GetOutputPort(f"{arm_name}.wrench"), wrench.get_input_port())
-        # The message is made in Python, so it is serialized by the Python serializer.
-        publish(builder, f"{arm_name}.wrench_publisher", wrench.get_output_port(),
-                 channels.wrench, lcmt_force_torque, interface, use_cpp_serializer=False)
+        robot.wrench_publishers[arm_name] = wrench
     robot.diagram = builder.Build()
     robot.diagram.set_name("lcm_station")
     return robot
 
 
 def run_sim_hardware(scenario: Scenario, lcm_url: str, duration_s: float = math.inf,
-                     realtime_rate: float = 1.0, meshcat=None,
-                     lcm: DrakeLcm | None = None) -> LcmStation:
+                     realtime_rate: float = 1.0, meshcat=None, lcm: DrakeLcm | None = None,
+                     lock_step: bool = False,
+                     wrench_stops_after_s: float | None = None) -> LcmStation:
     """Run the station of ``scenario`` behind its LCM interface on ``lcm_url`` (or on ``lcm``)
     for ``duration_s`` of simulated time (until interrupted when infinite), paced at
-    ``realtime_rate`` (0: as fast as it goes). Free objects are put back on a reset message.
+    ``realtime_rate`` against the wall clock (0: as fast as it goes); free objects are put back
+    on a reset message. Free-running by default, in lock-step with a controller with
+    ``lock_step`` (for deterministic tests; see the module docstring).
+
+    ``wrench_stops_after_s`` (fault injection, for tests): the wrist readings stop this many
+    seconds of simulated time after the first command arrives (the statuses go on).
+
+    Returns the station with the run's figures (``sim_time_s``, ``wall_time_s``,
+    ``realtime_factor``, ``resets``); an interrupt (Ctrl-C, ``KeyboardInterrupt``) ends the run
+    the same way, with ``interrupted`` set.
 
     Raises ``ValueError`` naming the argument for a duration or rate that is not a number >= 0
-    (a duration must be > 0), before anything is built."""
+    (a duration must be > 0), a ``lock_step`` that is not a bool or a ``wrench_stops_after_s``
+    that is not None or a number >= 0, before anything is built."""
     if not (isinstance(duration_s, (int, float)) and duration_s > 0.0):
         raise ValueError(f"duration_s must be a number > 0 (s), got {duration_s!r}")
     if not (isinstance(realtime_rate, (int, float)) and math.isfinite(realtime_rate)
             and realtime_rate >= 0.0):
         raise ValueError(f"realtime_rate must be a finite number >= 0, got {realtime_rate!r}")
+    if not isinstance(lock_step, bool):
+        raise ValueError(f"lock_step must be True or False, got {lock_step!r}")
+    if wrench_stops_after_s is not None and not (
+            isinstance(wrench_stops_after_s, (int, float)) and math.isfinite(wrench_stops_after_s)
+            and wrench_stops_after_s >= 0.0):
+        raise ValueError(f"wrench_stops_after_s must be None or a number >= 0 (s), got "
+                         f"{wrench_stops_after_s!r}")
     lcm = DrakeLcm(lcm_url) if lcm is None else lcm
     robot = build_lcm_station(scenario, lcm, meshcat)
+    robot.lock_step = lock_step
     requested = []
     subscriptions = [lcm.Subscribe(RESET_CHANNEL, lambda payload: requested.append(time.time()))]
     commands = _CommandWatch(lcm, list(scenario.arms), subscriptions)
@@ -243,33 +301,56 @@ def run_sim_hardware(scenario: Scenario, lcm_url: str, duration_s: float = math.
     robot.set_initial_state(context)
     simulator.set_target_realtime_rate(realtime_rate)
     simulator.Initialize()
+    start_s, wall_start = context.get_time(), time.monotonic()
+    # The pacing's origin: moved up to now after a period the simulation fell behind in.
+    paced_s, paced_wall = start_s, wall_start
+    first_command_s = None
     step = 0
     try:
         while context.get_time() < duration_s:
             step += 1
             # Each status period ends with the status sent (the publishers fire at its end).
             simulator.AdvanceTo(min(duration_s, step * STATUS_PERIOD_S))
-            commands.wait_for_answer(int(round(context.get_time() * 1e6)))
+            now_s = context.get_time()
+            if lock_step:
+                commands.wait_for_answer(int(round(now_s * 1e6)))
             if requested:
                 requested.clear()
                 robot.reset_objects(context)
+            if first_command_s is None and commands.heard_any:
+                first_command_s = now_s
+            if (wrench_stops_after_s is not None and first_command_s is not None
+                    and now_s - first_command_s >= wrench_stops_after_s):
+                for publisher in robot.wrench_publishers.values():
+                    publisher.silence()
+            if realtime_rate > 0.0:
+                wall = time.monotonic()
+                if (wall - paced_wall) * realtime_rate - (now_s - paced_s) > STATUS_PERIOD_S:
+                    # More than a period behind: go on from here rather than catch up in a
+                    # burst of statuses faster than real time (a robot does not).
+                    simulator.ResetStatistics()
+                    paced_s, paced_wall = now_s, wall
+    except KeyboardInterrupt:
+        robot.interrupted = True
     finally:
         subscriptions.clear()
+        robot.sim_time_s = context.get_time() - start_s
+        robot.wall_time_s = time.monotonic() - wall_start
     return robot
 
 
 class _CommandWatch:
-    """Lock-step with a controller, as the real driver's 200 Hz exchange is: after the status
-    stamped ``t``, wait up to ``ANSWER_TIMEOUT_S`` of wall time until every arm's newest command
-    is stamped ``t`` or later (``coupled-dmp run --lcm-url`` stamps each command with the status
+    """The commands heard, and in lock-step mode the wait for them: after the status stamped
+    ``t``, wait up to ``ANSWER_TIMEOUT_S`` of wall time until every arm's newest command is
+    stamped ``t`` or later (``coupled-dmp run --lcm-url`` stamps each command with the status
     it answers), while commands are coming (one heard within the last ``COMMANDED_WINDOW_S``);
-    without a controller the station runs on, holding the last command. The real-time pacing
-    makes up for the wait."""
+    without a controller the station runs on, holding the last command."""
 
     def __init__(self, lcm: DrakeLcm, arms: list[str], subscriptions: list) -> None:
         self._lcm = lcm
         self._stamps = dict.fromkeys(arms, -1)
         self._heard = -math.inf
+        self.heard_any = False
         for arm in arms:
             subscriptions.append(lcm.Subscribe(arm_channels(arm).command,
                                                lambda payload, arm=arm: self._note(arm, payload)))
@@ -277,6 +358,7 @@ class _CommandWatch:
     def _note(self, arm: str, payload: bytes) -> None:
         self._stamps[arm] = lcmt_iiwa_command.decode(payload).utime
         self._heard = time.monotonic()
+        self.heard_any = True
 
     def wait_for_answer(self, status_utime: int) -> None:
         """Wait for the answers to the status stamped ``status_utime`` (us)."""

@@ -138,7 +138,8 @@ class EpochLoop(Protocol):
     """The clock and the link of a run: what the runner needs from the loop it drives.
 
     ``arms``: each arm's loop (its controller, ILC and log) inside the Diagram whose root
-    context is ``context``.
+    context is ``context``. A loop may add figures to each epoch's record with an optional
+    method ``epoch_extras(epoch) -> dict`` (called after ``run_epoch`` when the loop has it).
     """
 
     arms: dict[str, ArmLoop]
@@ -479,6 +480,9 @@ def _run_locked(scenario: Scenario, options: RunOptions, resolved: dict[str, Any
             arrays = results.epoch_arrays(times, signals, loop.read_object_logs())
             if options.analysis is not None:
                 record.update(options.analysis.epoch_metrics(scenario, arrays))
+            extras = getattr(loop, "epoch_extras", None)
+            if extras is not None:
+                record.update(extras(epoch))
             results.save_npz(results.epoch_path(out, epoch), arrays)
             if memories:
                 results.save_npz(out / results.MEMORY_FILE,

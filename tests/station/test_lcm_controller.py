@@ -32,9 +32,9 @@ def _cli(*arguments: str) -> list[str]:
     return [sys.executable, "-m", "coupled_dmp.experiments.cli", *arguments]
 
 
-def _sim(url: str, duration_s: float = 120.0) -> subprocess.Popen:
+def _sim(url: str, duration_s: float = 120.0, *options: str) -> subprocess.Popen:
     return subprocess.Popen(_cli("sim-hardware", "contact-short", "--lcm-url", url,
-                                 "--duration", str(duration_s)),
+                                 "--duration", str(duration_s), *options),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
@@ -46,7 +46,9 @@ def _stop(process: subprocess.Popen) -> tuple[str, str]:
 
 def test_two_processes_learn_as_the_in_process_run(tmp_path):
     url = "udpm://239.255.76.67:7683?ttl=0"
-    sim = _sim(url)
+    # In lock-step the sim waits for each answer: the run does not depend on the two
+    # processes' timing (free-running, the default, it would: a robot does not wait).
+    sim = _sim(url, 120.0, "--lock-step")
     try:
         controller = subprocess.run(
             _cli("run", "contact-short", "--lcm-url", url, "--epochs", "3", "--out",
