@@ -381,8 +381,11 @@ def _run_over_lcm(arguments: argparse.Namespace) -> int:
             raise ValueError(f"{flag} does not go with --lcm-url or --lcm")
     if arguments.epochs < 1:
         raise ValueError(f"--epochs must be at least 1, got {arguments.epochs}")
+    import warnings
+
     from coupled_dmp.station.lcm.controller import (
         MAX_MISSED_PERIODS,
+        ControllerTimingWarning,
         check_max_missed_periods,
         run_lcm_epochs,
     )
@@ -392,9 +395,21 @@ def _run_over_lcm(arguments: argparse.Namespace) -> int:
         check_max_missed_periods(arguments.max_missed_periods, "--max-missed-periods"))
     scenario = _load_scenario(arguments, arguments.scenario)
     lcm_url = _lcm_url(arguments, scenario)
-    records = run_lcm_epochs(scenario, arguments.epochs, arguments.out, lcm_url,
-                             scenario_name=arguments.scenario, quiet=arguments.quiet,
-                             max_missed_periods=missed)
+    default_show = warnings.showwarning
+
+    def show_warning(message: Any, category: Any, *where: Any, **more: Any) -> None:
+        # The controller's timing warnings as one line each, without the source line.
+        if issubclass(category, ControllerTimingWarning):
+            print(f"{PROGRAM} run: warning: {message}", file=sys.stderr, flush=True)
+        else:
+            default_show(message, category, *where, **more)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", ControllerTimingWarning)
+        warnings.showwarning = show_warning
+        records = run_lcm_epochs(scenario, arguments.epochs, arguments.out, lcm_url,
+                                 scenario_name=arguments.scenario, quiet=arguments.quiet,
+                                 max_missed_periods=missed)
 
     def show(record: dict[str, Any]) -> dict[str, str]:
         return {**headline(record),

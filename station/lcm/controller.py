@@ -353,30 +353,30 @@ class _Link:
         """Return once every arm's newest status (and, on the same clock, wrist reading) is
         stamped ``utime - tolerance_us`` (us) or later (checking the watchdogs)."""
         since = time.monotonic()
-        while any(self.utime(arm) < utime - tolerance_us
-                  or (self.same_clock and self.wrench_stamp[arm] < utime - tolerance_us)
-                  for arm in self.arms):
-            self.check(waiting_since=since)
+        while True:
+            behind = [arm for arm in self.arms if self.utime(arm) < utime - tolerance_us]
+            behind_readings = [arm for arm in self.arms if self.same_clock
+                               and self.wrench_stamp[arm] < utime - tolerance_us]
+            if not behind and not behind_readings:
+                return
+            self.check()
+            channels = ([arm_channels(arm).status for arm in behind]
+                        + [arm_channels(arm).wrench for arm in behind_readings])
+            self.check_stalled(since, f"nothing stamped {utime} us or later on "
+                                      f"{', '.join(channels)}")
             self.pump(0.001)
 
-    def check(self, waiting_since: float | None = None) -> None:
-        """``LinkLostError`` when an arm's status is older than ``LINK_TIMEOUT_S``, or (with
-        ``waiting_since``) when no awaited status came within as long since then;
+    def check(self) -> None:
+        """``LinkLostError`` when an arm's status is older than ``LINK_TIMEOUT_S``;
         :class:`WristReadingLostError` when watching the readings and one stopped."""
         now = time.monotonic()
         for arm in self.arms:
             age = now - self.received_at[arm]
-            channel = arm_channels(arm).status
             if age > LINK_TIMEOUT_S:
                 raise LinkLostError(
-                    f"the link to the robot is lost: no {channel} for {age:.2f} s on "
-                    f"{self.url} (the sim process or the driver stopped); the saved epochs are "
-                    f"kept")
-            if waiting_since is not None and now - waiting_since > LINK_TIMEOUT_S:
-                raise LinkLostError(
-                    f"the link to the robot is lost: {channel} still comes but its stamps have "
-                    f"not advanced for {now - waiting_since:.2f} s (newest utime "
-                    f"{self.utime(arm)}) on {self.url}; the saved epochs are kept")
+                    f"the link to the robot is lost: no {arm_channels(arm).status} for "
+                    f"{age:.2f} s on {self.url} (the sim process or the driver stopped); the "
+                    f"saved epochs are kept")
         if self.watch_wrench:
             for arm in self.arms:
                 age = now - self.wrench_at[arm]
@@ -386,6 +386,17 @@ class _Link:
                         f"{arm_channels(arm).status} still comes, on {self.url} (the sensor's "
                         f"driver stopped?): the arms hold their position; the saved epochs "
                         f"are kept")
+
+    def check_stalled(self, since: float, waiting_for: str) -> None:
+        """``LinkLostError`` when what was awaited since ``since`` (``time.monotonic()``),
+        described by ``waiting_for``, has not come within ``LINK_TIMEOUT_S`` although messages
+        still come (stamps that stopped advancing)."""
+        waited = time.monotonic() - since
+        if waited > LINK_TIMEOUT_S:
+            raise LinkLostError(
+                f"the link to the robot is lost: {waiting_for} for {waited:.2f} s on {self.url} "
+                f"although messages still come (their stamps stopped advancing); the saved "
+                f"epochs are kept")
 
 
 def _stream(link: _Link, targets: dict[str, Any], duration_s: float) -> None:
@@ -614,7 +625,9 @@ class _RemoteLoop:
             # The newest status of a later tick than the last one answered.
             since = time.monotonic()
             while self._tick_of(link.utime()) <= last:
-                link.check(waiting_since=since)
+                link.check()
+                link.check_stalled(since, f"no {arm_channels(link.arms[0]).status} of tick "
+                                          f"{last + 1} or later (newest utime {link.utime()})")
                 link.pump(0.001)
             arrived = link.received_at[link.arms[0]]
             tick = min(ticks, self._tick_of(link.utime()))

@@ -1,0 +1,117 @@
+"""A stand-in for ``drake-iiwa-driver`` and a wrist sensor's driver, for the LCM tests.
+
+Run as a script (its own process, as the real drivers are): ``python driver_emulator.py --url
+URL --q-start Q1,...,Q7 --record FILE [options]``. It imports what it needs, prints ``ready``,
+waits for a line ``go`` on stdin, and then, every ``PERIOD_S`` of the wall clock until it gets
+SIGTERM, as the real driver does:
+
+- handles the commands received (``IIWA_COMMAND_<ARM>``): the arm's measured position becomes the
+  newest command at once (a perfect servo: the tests look at what is commanded, not at the arm);
+  until the first command it stays at ``--q-start``;
+- publishes ``IIWA_STATUS_<ARM>``, stamped ``utime = -1`` for the first ``--unsynced`` statuses
+  (the driver's clock filter not yet synced), then with the host time ``time.time()`` in us,
+  stepped forward by ``--clock-step`` s (an NTP correction) ``--clock-step-after`` s after the
+  first command;
+- publishes ``WRIST_FT_<ARM>`` (a zero wrench), stamped on a clock of its own
+  (``time.monotonic()`` in us, far from the host time), until ``--wrench-stops-after`` s after the
+  first command.
+
+On SIGTERM it writes ``--record`` (JSON): every command received as ``[wall_s, utime, q]``
+(``wall_s``: ``time.monotonic()`` when handled), the wall times of the first status, of the first
+one stamped > 0 and of every reset message, and the number of statuses sent.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import signal
+import sys
+import threading
+import time
+
+#: The real driver's status period (s).
+PERIOD_S = 0.005
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--url", required=True)
+    parser.add_argument("--arm", default="left")
+    parser.add_argument("--q-start", required=True, help="comma-separated joints (rad)")
+    parser.add_argument("--record", required=True)
+    parser.add_argument("--unsynced", type=int, default=200)
+    parser.add_argument("--clock-step", type=float, default=0.0)
+    parser.add_argument("--clock-step-after", type=float, default=None)
+    parser.add_argument("--wrench-stops-after", type=float, default=None)
+    arguments = parser.parse_args()
+
+    from drake import lcmt_force_torque, lcmt_iiwa_command, lcmt_iiwa_status
+    from pydrake.lcm import DrakeLcm
+
+    suffix = arguments.arm.upper()
+    q = [float(v) for v in arguments.q_start.split(",")]
+    lcm = DrakeLcm(arguments.url)
+    commands: list[list] = []
+    resets: list[float] = []
+
+    def on_command(data: bytes) -> None:
+        message = lcmt_iiwa_command.decode(data)
+        commands.append([time.monotonic(), int(message.utime), list(message.joint_position)])
+
+    lcm.Subscribe(f"IIWA_COMMAND_{suffix}", on_command)
+    lcm.Subscribe("COUPLED_DMP_RESET", lambda data: resets.append(time.monotonic()))
+    stop = threading.Event()
+    signal.signal(signal.SIGTERM, lambda signum, frame: stop.set())
+    print("ready", flush=True)
+    if sys.stdin.readline().strip() != "go":
+        return
+
+    status = lcmt_iiwa_status()
+    status.num_joints = 7
+    wrench = lcmt_force_torque()
+    sent, first_status, first_synced = 0, None, None
+    deadline = time.monotonic()
+    while not stop.is_set():
+        lcm.HandleSubscriptions(0)
+        now = time.monotonic()
+        since_command = now - commands[0][0] if commands else None
+        if commands:
+            q = commands[-1][2]
+        if sent < arguments.unsynced:
+            status.utime = -1
+        else:
+            host = time.time()
+            if (arguments.clock_step_after is not None and since_command is not None
+                    and since_command >= arguments.clock_step_after):
+                host += arguments.clock_step
+            status.utime = int(host * 1e6)
+            if first_synced is None:
+                first_synced = now
+        for name in ("joint_position_measured", "joint_position_commanded", "joint_position_ipo"):
+            setattr(status, name, list(q))
+        for name in ("joint_velocity_estimated", "joint_torque_measured",
+                     "joint_torque_commanded", "joint_torque_external"):
+            setattr(status, name, [0.0] * 7)
+        lcm.Publish(f"IIWA_STATUS_{suffix}", status.encode())
+        sent += 1
+        if first_status is None:
+            first_status = now
+        if (arguments.wrench_stops_after is None or since_command is None
+                or since_command < arguments.wrench_stops_after):
+            wrench.timestamp = int(time.monotonic() * 1e6)
+            lcm.Publish(f"WRIST_FT_{suffix}", wrench.encode())
+        deadline += PERIOD_S
+        pause = deadline - time.monotonic()
+        if pause > 0.0:
+            time.sleep(pause)
+        else:
+            deadline = time.monotonic()  # late: go on from now, as a robot's clock does
+    lcm.HandleSubscriptions(0)
+    with open(arguments.record, "w") as file:
+        json.dump({"commands": commands, "resets": resets, "first_status": first_status,
+                   "first_synced": first_synced, "statuses": sent}, file)
+
+
+if __name__ == "__main__":
+    main()

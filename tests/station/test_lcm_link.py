@@ -1,0 +1,314 @@
+"""The LCM link run as the real driver runs it: sim-hardware free-running, the controller's
+start-up, its watchdogs and its timing figures, each against a robot in another process over
+UDP multicast on loopback (``coupled-dmp sim-hardware``, or ``driver_emulator.py`` standing in
+for ``drake-iiwa-driver``)."""
+
+from __future__ import annotations
+
+import json
+import math
+import queue
+import re
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from drake import lcmt_iiwa_command, lcmt_iiwa_status
+from pydrake.lcm import DrakeLcm
+
+from coupled_dmp.station.lcm import controller as lcm_controller
+from coupled_dmp.station.lcm.controller import (
+    RETURN_SPEED_RAD_S,
+    ControllerTimingWarning,
+    ControllerTooSlowError,
+    run_lcm_epochs,
+)
+from coupled_dmp.station.lcm.robot import STATUS_PERIOD_S, arm_channels, command_bytes
+from coupled_dmp.station.scenario import load_scenario
+
+EMULATOR = Path(__file__).with_name("driver_emulator.py")
+TIMING_FIELDS = ("latency_worst_ms", "latency_p99_ms", "compute_mean_ms", "compute_p99_ms",
+                 "compute_worst_ms")
+#: contact-short: 3 s of motion and 0.5 s of settling at 200 Hz, ticks 0..700.
+TICKS = 701
+
+
+def _cli(*arguments: str) -> list[str]:
+    return [sys.executable, "-m", "coupled_dmp.experiments.cli", *arguments]
+
+
+def _sim(url: str, *options: str) -> subprocess.Popen:
+    return subprocess.Popen(_cli("sim-hardware", "contact-short", "--lcm-url", url,
+                                 "--duration", "120", *options),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _stop(process: subprocess.Popen) -> tuple[str, str]:
+    if process.poll() is None:
+        process.terminate()
+    return process.communicate(timeout=30)
+
+
+def _q0() -> np.ndarray:
+    return np.asarray(load_scenario("contact-short").arms["left"].initial_positions_rad)
+
+
+def test_free_running_sim_hardware_keeps_its_pace_and_uses_a_command_without_waiting():
+    url = "udpm://239.255.76.67:7686?ttl=0"
+    lcm = DrakeLcm(url)
+    channel = arm_channels("left")
+    statuses = []
+    lcm.Subscribe(channel.status, lambda data: statuses.append(
+        (time.monotonic(), lcmt_iiwa_status.decode(data))))
+    sim = _sim(url)
+    try:
+        deadline = time.monotonic() + 60.0
+        while not statuses and time.monotonic() < deadline and sim.poll() is None:
+            lcm.HandleSubscriptions(50)
+        assert statuses, f"no status from the sim process: {_stop(sim)}"
+
+        def listen(seconds: float) -> list:
+            start = len(statuses)
+            end = time.monotonic() + seconds
+            while time.monotonic() < end:
+                lcm.HandleSubscriptions(5)
+            return statuses[start:]
+
+        # No controller: the statuses keep coming, at about real time and never faster.
+        alone = listen(1.0)
+        wall = alone[-1][0] - alone[0][0]
+        simulated = (alone[-1][1].utime - alone[0][1].utime) * 1e-6
+        assert len(alone) >= 100, len(alone)
+        assert 0.5 <= simulated / wall <= 1.05, (simulated, wall)
+        # One command, stamped 0 (it answers no status): the sim applies it at once and does
+        # not wait for another (in lock-step it would wait 0.25 s after each status).
+        target = np.asarray(alone[-1][1].joint_position_measured) + [0, 0.05, 0, 0, 0, 0, 0]
+        lcm.Publish(channel.command, command_bytes(target, 0))
+        after = listen(1.0)
+        assert len(after) >= 100, len(after)
+        np.testing.assert_allclose(after[-1][1].joint_position_commanded, target, atol=1e-12)
+    finally:
+        out, _ = _stop(sim)
+    assert "mode: free-running" in out
+    assert "real-time factor" in out, out
+
+
+class _Emulator:
+    """``driver_emulator.py`` in its own process, started at once, publishing from :meth:`go`."""
+
+    def __init__(self, url: str, record: Path, q_start: np.ndarray, *options: str) -> None:
+        self.record = record
+        self.process = subprocess.Popen(
+            [sys.executable, str(EMULATOR), "--url", url, "--record", str(record),
+             "--q-start=" + ",".join(f"{v:.17g}" for v in q_start), *options],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        assert self.process.stdout.readline().strip() == "ready", self.process.communicate()
+
+    def go(self) -> None:
+        self.process.stdin.write("go\n")
+        self.process.stdin.flush()
+
+    def finish(self) -> dict:
+        if self.process.poll() is None:
+            self.process.terminate()
+        _, err = self.process.communicate(timeout=30)
+        assert self.record.exists(), err
+        return json.loads(self.record.read_text())
+
+
+def _controller_waiting(arguments: list[str]) -> tuple[subprocess.Popen, queue.Queue]:
+    """``coupled-dmp run`` with ``arguments``, returned once it says it waits for the robot; its
+    stderr lines go on into the queue."""
+    process = subprocess.Popen(_cli("run", "contact-short", *arguments),
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    lines: queue.Queue = queue.Queue()
+
+    def read() -> None:
+        for line in process.stderr:
+            lines.put(line)
+        lines.put(None)
+
+    threading.Thread(target=read, daemon=True).start()
+    deadline = time.monotonic() + 120.0
+    while time.monotonic() < deadline:
+        line = lines.get(timeout=deadline - time.monotonic())
+        assert line is not None, f"the controller ended early: {process.communicate()}"
+        if line.startswith("waiting for the robot: IIWA_STATUS_LEFT"):
+            return process, lines
+    raise AssertionError("the controller never said it waits for the robot")
+
+
+def _stderr(lines: queue.Queue) -> str:
+    text = []
+    while (line := lines.get(timeout=30)) is not None:
+        text.append(line)
+    return "".join(text)
+
+
+def _largest_step_speed(commands: list) -> float:
+    """The largest joint speed (rad/s) of successive commands: their difference over their
+    wall-clock spacing, or over the status period when they came closer (the driver uses one
+    command per period)."""
+    times = np.array([command[0] for command in commands])
+    q = np.array([command[2] for command in commands])
+    spacing = np.maximum(np.diff(times), STATUS_PERIOD_S)
+    return float((np.abs(np.diff(q, axis=0)).max(axis=1) / spacing).max(initial=0.0))
+
+
+def test_start_up_waits_out_the_drivers_clock_and_moves_by_the_wall_clock(tmp_path):
+    url = "udpm://239.255.76.67:7687?ttl=0"
+    q_start = _q0() + np.array([0.05, -0.05, 0.05, -0.05, 0.05, -0.05, 0.05])
+    # The driver stamps -1 for its first 200 statuses, then host time; its clock steps 1 s
+    # forward 0.3 s into the first move (as an NTP correction would).
+    emulator = _Emulator(url, tmp_path / "record.json", q_start, "--unsynced", "200",
+                         "--clock-step", "1.0", "--clock-step-after", "0.3")
+    out = tmp_path / "run"
+    try:
+        controller, lines = _controller_waiting(
+            ["--lcm-url", url, "--epochs", "1", "--out", str(out), "--max-missed-periods",
+             "1000"])
+        emulator.go()
+        controller.wait(timeout=120)
+        err = _stderr(lines)
+    finally:
+        if controller.poll() is None:
+            controller.kill()
+        record = emulator.finish()
+    assert controller.returncode == 0, err
+    commands, (reset,) = record["commands"], record["resets"]
+    # Nothing commanded before the driver's clock synced, nor within 0.25 s of its first status.
+    assert commands[0][0] > record["first_synced"]
+    assert commands[0][0] - record["first_status"] > 0.25
+    assert all(command[1] > 1e15 for command in commands), "a command answered a -1 stamp"
+    summary = json.loads((out / "summary.json").read_text())
+    (epoch,) = summary["epochs"]
+    assert epoch["ticks"] == TICKS
+    # The epoch's commands (those after the reset message, one per answered tick) carry the
+    # stamps of the statuses they answer: 3.5 s of the robot's clock.
+    first = next(index for index, command in enumerate(commands) if command[0] > reset)
+    answered = epoch["ticks"] - epoch["skipped_ticks"]
+    stamps = np.array([command[1] for command in commands[first:first + answered]])
+    assert np.all(np.diff(stamps) > 0)
+    assert abs((stamps[-1] - stamps[0]) * 1e-6 - (TICKS - 1) * STATUS_PERIOD_S) < 0.02
+    # Every move (the first from 0.05 rad off, the return after the epoch, the holds) stays
+    # within the joint-speed bound whatever the stamps did (1 % for round-off).
+    moves = commands[:first] + commands[first + answered:]
+    moves.insert(0, [record["first_status"], 0, list(q_start)])  # where the arm started
+    assert _largest_step_speed(commands[:first]) <= 1.01 * RETURN_SPEED_RAD_S
+    assert _largest_step_speed(commands[first + answered:]) <= 1.01 * RETURN_SPEED_RAD_S
+    assert _largest_step_speed(moves[:2]) <= 1.01 * RETURN_SPEED_RAD_S
+    # The first move ends at the scenario's start; the run ends there too.
+    np.testing.assert_allclose(commands[first - 1][2], _q0(), atol=1e-12)
+    np.testing.assert_allclose(commands[-1][2], _q0(), atol=1e-12)
+
+
+def test_a_wrist_reading_on_its_own_clock_that_stops_holds_the_arm_and_stops(tmp_path):
+    url = "udpm://239.255.76.67:7688?ttl=0"
+    emulator = _Emulator(url, tmp_path / "record.json", _q0(), "--unsynced", "0",
+                         "--wrench-stops-after", "0.3")
+    out = tmp_path / "run"
+    try:
+        controller, lines = _controller_waiting(["--lcm-url", url, "--epochs", "2", "--out",
+                                                 str(out)])
+        emulator.go()
+        controller.wait(timeout=120)
+        err = _stderr(lines)
+    finally:
+        if controller.poll() is None:
+            controller.kill()
+        record = emulator.finish()
+    assert controller.returncode == 1, err
+    assert re.search("no wrist reading on WRIST_FT_LEFT for [0-9.]+ s", err), err
+    assert "the arms hold their position" in err
+    # The readings stopped during the first move: nothing saved; the last half second of
+    # commands holds one position.
+    assert not (out / "summary.json").exists()
+    held = [command[2] for command in record["commands"]
+            if command[0] > record["commands"][-1][0] - 0.4]
+    assert len(held) > 40 and all(q == held[0] for q in held)
+
+
+def test_a_wrist_reading_that_stops_holds_the_arm_stops_and_keeps_the_saved_epochs(tmp_path):
+    url = "udpm://239.255.76.67:7689?ttl=0"
+    out = tmp_path / "run"
+    # The readings (on the robot's clock) stop 6 s of simulated time after the first command:
+    # after epoch 1 (1.5 s of return and hold, 3.5 s of epoch), in epoch 2's return move.
+    sim = _sim(url, "--wrench-stops-after", "6")
+    try:
+        controller = subprocess.run(
+            _cli("run", "contact-short", "--lcm-url", url, "--epochs", "3", "--out", str(out),
+                 "--quiet", "--max-missed-periods", "1000"),
+            capture_output=True, text=True, timeout=180)
+    finally:
+        _stop(sim)
+    assert controller.returncode == 1, controller.stderr
+    assert re.search("no wrist reading on WRIST_FT_LEFT for [0-9.]+ s", controller.stderr), (
+        controller.stderr)
+    summary = json.loads((out / "summary.json").read_text())
+    assert [record["epoch"] for record in summary["epochs"]] == [1]
+    with np.load(out / "epoch_001.npz") as arrays:
+        assert arrays["time_s"].size == summary["epochs"][0]["samples"] > 600
+        assert np.all(np.isfinite(arrays["left.joint_command_rad"]))
+
+
+def test_timing_figures_in_the_summary_and_a_controller_too_slow_stops(tmp_path, monkeypatch):
+    url = "udpm://239.255.76.67:7692?ttl=0"
+    lcm = DrakeLcm(url)
+    commands = []
+    lcm.Subscribe(arm_channels("left").command,
+                  lambda data: commands.append(lcmt_iiwa_command.decode(data).joint_position))
+    # Epoch 2's ticks each take 0.1 s more (20 periods): the run stops at the third one.
+    remote = lcm_controller._RemoteLoop
+    advance, start = remote._advance, remote.start_epoch
+
+    def slow_advance(self, tick: int) -> None:
+        advance(self, tick)
+        if self.slow:
+            time.sleep(0.1)
+
+    def start_epoch(self, epoch: int, seed: int) -> None:
+        start(self, epoch, seed)
+        self.slow = epoch == 2
+
+    monkeypatch.setattr(remote, "_advance", slow_advance)
+    monkeypatch.setattr(remote, "start_epoch", start_epoch)
+    out = tmp_path / "run"
+    sim = _sim(url)
+    try:
+        with pytest.warns(ControllerTimingWarning, match="epoch 2: a controller tick took"):
+            with pytest.raises(ControllerTooSlowError, match=(
+                    "epoch 2: the controller missed .* periods of 5 ms in a row .* "
+                    "max_missed_periods \\(--max-missed-periods\\) = 50")):
+                run_lcm_epochs(load_scenario("contact-short"), 3, out, url, quiet=True,
+                               lcm=lcm, max_missed_periods=50)
+    finally:
+        _stop(sim)
+    lcm.HandleSubscriptions(0)
+    # The arm held where it was for the last half second (100 statuses).
+    assert len(commands) > 100 and all(q == commands[-1] for q in commands[-90:])
+    # Epoch 1 is saved, with its timing (not judged: the machine is shared).
+    summary = json.loads((out / "summary.json").read_text())
+    (epoch,) = summary["epochs"]
+    assert epoch["ticks"] == TICKS
+    assert 0 <= epoch["skipped_ticks"] < TICKS and 0 <= epoch["late_ticks"] <= TICKS
+    assert all(math.isfinite(epoch[key]) and epoch[key] >= 0.0 for key in TIMING_FIELDS)
+    assert epoch["compute_mean_ms"] > 0.0
+    assert epoch["compute_worst_ms"] >= epoch["compute_p99_ms"] >= 0.0
+    assert epoch["latency_worst_ms"] >= epoch["latency_p99_ms"]
+    # A tick's latency (status arrival -> command out) includes its computation.
+    assert epoch["latency_worst_ms"] >= epoch["compute_worst_ms"]
+    with np.load(out / "epoch_001.npz") as arrays:
+        assert arrays["time_s"].size == epoch["samples"]
+
+
+@pytest.mark.parametrize("value", [0, -3, 2.5, True])
+def test_max_missed_periods_must_be_an_integer_of_at_least_one(tmp_path, value):
+    with pytest.raises(ValueError, match=f"max_missed_periods must be an integer >= 1, got "
+                                         f"{value!r}"):
+        run_lcm_epochs(load_scenario("contact-short"), 1, tmp_path / "out", "memq://",
+                       max_missed_periods=value)
+    assert not (tmp_path / "out").exists()
