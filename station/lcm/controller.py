@@ -629,11 +629,17 @@ class _RemoteLoop:
                 link.check_stalled(since, f"no {arm_channels(link.arms[0]).status} of tick "
                                           f"{last + 1} or later (newest utime {link.utime()})")
                 link.pump(0.001)
-            arrived = link.received_at[link.arms[0]]
+            # The other arms' statuses (and readings on the robot's clock) of that time; when a
+            # newer status came meanwhile, it is the one answered.
             tick = min(ticks, self._tick_of(link.utime()))
-            # The other arms' statuses (and readings on the robot's clock) of that time.
-            link.wait_status(round(self._base_us + tick * period_us),
-                             round(0.5 * min(period, STATUS_PERIOD_S) * 1e6))
+            while True:
+                link.wait_status(round(self._base_us + tick * period_us),
+                                 round(0.5 * min(period, STATUS_PERIOD_S) * 1e6))
+                newest = min(ticks, self._tick_of(link.utime()))
+                if newest == tick:
+                    break
+                tick = newest
+            arrived = link.received_at[link.arms[0]]
             answered = {name: link.utime(name) for name in link.arms}
             started = time.monotonic()
             self._advance(tick)

@@ -5,9 +5,10 @@ URL --q-start Q1,...,Q7 --record FILE [options]``. It imports what it needs, pri
 waits for a line ``go`` on stdin, and then, every ``PERIOD_S`` of the wall clock until it gets
 SIGTERM, as the real driver does:
 
-- handles the commands received (``IIWA_COMMAND_<ARM>``): the arm's measured position becomes the
-  newest command at once (a perfect servo: the tests look at what is commanded, not at the arm);
-  until the first command it stays at ``--q-start``;
+- handles the commands as they come (``IIWA_COMMAND_<ARM>``; it pumps LCM between its periods,
+  so that it records every one): at each period the arm's measured position becomes the newest
+  command (a perfect servo: the tests look at what is commanded, not at the arm); until the
+  first command it stays at ``--q-start``;
 - publishes ``IIWA_STATUS_<ARM>``, stamped ``utime = -1`` for the first ``--unsynced`` statuses
   (the driver's clock filter not yet synced), then with the host time ``time.time()`` in us,
   stepped forward by ``--clock-step`` s (an NTP correction) ``--clock-step-after`` s after the
@@ -102,11 +103,12 @@ def main() -> None:
             wrench.timestamp = int(time.monotonic() * 1e6)
             lcm.Publish(f"WRIST_FT_{suffix}", wrench.encode())
         deadline += PERIOD_S
-        pause = deadline - time.monotonic()
-        if pause > 0.0:
-            time.sleep(pause)
-        else:
+        if deadline < time.monotonic():
             deadline = time.monotonic()  # late: go on from now, as a robot's clock does
+        # Until the next period, every command as it comes (DrakeLcm keeps only the newest of
+        # a channel between two calls: pumping all the time, none is missed).
+        while (pause := deadline - time.monotonic()) > 0.0:
+            lcm.HandleSubscriptions(max(1, int(pause * 1000)))
     lcm.HandleSubscriptions(0)
     with open(arguments.record, "w") as file:
         json.dump({"commands": commands, "resets": resets, "first_status": first_status,
