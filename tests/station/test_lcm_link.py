@@ -71,10 +71,12 @@ def test_free_running_sim_hardware_keeps_its_pace_and_uses_a_command_without_wai
             lcm.HandleSubscriptions(50)
         assert statuses, f"no status from the sim process: {_stop(sim)}"
 
-        def listen(seconds: float) -> list:
+        def listen(seconds: float, command: np.ndarray | None = None) -> list:
             start = len(statuses)
             end = time.monotonic() + seconds
             while time.monotonic() < end:
+                if command is not None:
+                    lcm.Publish(channel.command, command_bytes(command, 0))
                 lcm.HandleSubscriptions(5)
             return statuses[start:]
 
@@ -84,11 +86,11 @@ def test_free_running_sim_hardware_keeps_its_pace_and_uses_a_command_without_wai
         simulated = (alone[-1][1].utime - alone[0][1].utime) * 1e-6
         assert len(alone) >= 100, len(alone)
         assert 0.5 <= simulated / wall <= 1.05, (simulated, wall)
-        # One command, stamped 0 (it answers no status): the sim applies it at once and does
-        # not wait for another (in lock-step it would wait 0.25 s after each status).
+        # Commands stamped 0 (they answer no status), as from a controller that is late: the
+        # sim uses the newest and does not wait for an answer (in lock-step it would wait
+        # 0.25 s after each status).
         target = np.asarray(alone[-1][1].joint_position_measured) + [0, 0.05, 0, 0, 0, 0, 0]
-        lcm.Publish(channel.command, command_bytes(target, 0))
-        after = listen(1.0)
+        after = listen(1.0, target)
         assert len(after) >= 100, len(after)
         np.testing.assert_allclose(after[-1][1].joint_position_commanded, target, atol=1e-12)
     finally:
@@ -149,61 +151,68 @@ def _stderr(lines: queue.Queue) -> str:
     return "".join(text)
 
 
-def _largest_step_speed(commands: list) -> float:
-    """The largest joint speed (rad/s) of successive commands: their difference over their
-    wall-clock spacing, or over the status period when they came closer (the driver uses one
-    command per period)."""
-    times = np.array([command[0] for command in commands])
-    q = np.array([command[2] for command in commands])
-    spacing = np.maximum(np.diff(times), STATUS_PERIOD_S)
-    return float((np.abs(np.diff(q, axis=0)).max(axis=1) / spacing).max(initial=0.0))
-
-
-def test_start_up_waits_out_the_drivers_clock_and_moves_by_the_wall_clock(tmp_path):
+@pytest.mark.filterwarnings("ignore::coupled_dmp.station.lcm.controller.ControllerTimingWarning")
+def test_start_up_waits_out_the_drivers_clock_and_moves_by_the_wall_clock(tmp_path,
+                                                                         monkeypatch):
     url = "udpm://239.255.76.67:7687?ttl=0"
     q_start = _q0() + np.array([0.05, -0.05, 0.05, -0.05, 0.05, -0.05, 0.05])
     # The driver stamps -1 for its first 200 statuses, then host time; its clock steps 1 s
     # forward 0.3 s into the first move (as an NTP correction would).
     emulator = _Emulator(url, tmp_path / "record.json", q_start, "--unsynced", "200",
                          "--clock-step", "1.0", "--clock-step-after", "0.3")
+    # The controller runs here: every command it sends is recorded as it is made (the driver
+    # keeps only the newest of each of its periods), and the driver starts when the controller
+    # begins to wait for it, so that the controller sees its first statuses.
+    sent = []
+
+    def recorded(q: np.ndarray, utime: int) -> bytes:
+        sent.append((time.monotonic(), int(utime), np.array(q, dtype=float)))
+        return command_bytes(q, utime)
+
+    remote = lcm_controller._RemoteLoop
+    connect, run_epoch = remote.connect, remote.run_epoch
+    epoch_commands = []
+
+    def connect_to_the_starting_driver(self) -> None:
+        emulator.go()
+        connect(self)
+
+    def run_epoch_noting_its_commands(self, epoch: int) -> None:
+        epoch_commands.append(len(sent))
+        run_epoch(self, epoch)
+        epoch_commands.append(len(sent))
+
+    monkeypatch.setattr(lcm_controller, "command_bytes", recorded)
+    monkeypatch.setattr(remote, "connect", connect_to_the_starting_driver)
+    monkeypatch.setattr(remote, "run_epoch", run_epoch_noting_its_commands)
     out = tmp_path / "run"
     try:
-        controller, lines = _controller_waiting(
-            ["--lcm-url", url, "--epochs", "1", "--out", str(out), "--max-missed-periods",
-             "1000"])
-        emulator.go()
-        controller.wait(timeout=120)
-        err = _stderr(lines)
+        (epoch,) = run_lcm_epochs(load_scenario("contact-short"), 1, out, url, quiet=True,
+                                  max_missed_periods=1000)
     finally:
-        if controller.poll() is None:
-            controller.kill()
         record = emulator.finish()
-    assert controller.returncode == 0, err
-    commands, (reset,) = record["commands"], record["resets"]
     # Nothing commanded before the driver's clock synced, nor within 0.25 s of its first status.
-    assert commands[0][0] > record["first_synced"]
-    assert commands[0][0] - record["first_status"] > 0.25
-    assert all(command[1] > 1e15 for command in commands), "a command answered a -1 stamp"
-    summary = json.loads((out / "summary.json").read_text())
-    (epoch,) = summary["epochs"]
-    assert epoch["ticks"] == TICKS
-    # The epoch's commands (those after the reset message, one per answered tick) carry the
-    # stamps of the statuses they answer: 3.5 s of the robot's clock.
-    first = next(index for index, command in enumerate(commands) if command[0] > reset)
-    answered = epoch["ticks"] - epoch["skipped_ticks"]
-    stamps = np.array([command[1] for command in commands[first:first + answered]])
+    assert sent[0][0] > record["first_synced"]
+    assert sent[0][0] - record["first_status"] > 0.25
+    assert all(utime > 1e15 for _, utime, _ in sent), "a command answered a -1 stamp"
+    # The epoch's commands, one per answered tick, answer statuses in the order of their
+    # stamps, over 3.5 s of the robot's clock.
+    first, after = epoch_commands
+    assert epoch["ticks"] == TICKS and after - first == TICKS - epoch["skipped_ticks"]
+    stamps = np.array([utime for _, utime, _ in sent[first:after]])
     assert np.all(np.diff(stamps) > 0)
     assert abs((stamps[-1] - stamps[0]) * 1e-6 - (TICKS - 1) * STATUS_PERIOD_S) < 0.02
-    # Every move (the first from 0.05 rad off, the return after the epoch, the holds) stays
-    # within the joint-speed bound whatever the stamps did (1 % for round-off).
-    moves = commands[:first] + commands[first + answered:]
-    moves.insert(0, [record["first_status"], 0, list(q_start)])  # where the arm started
-    assert _largest_step_speed(commands[:first]) <= 1.01 * RETURN_SPEED_RAD_S
-    assert _largest_step_speed(commands[first + answered:]) <= 1.01 * RETURN_SPEED_RAD_S
-    assert _largest_step_speed(moves[:2]) <= 1.01 * RETURN_SPEED_RAD_S
+    # Every move (the first from 0.05 rad off, the return after the epoch, the holds): each
+    # command within the joint-speed bound over one status period of the one before (0.1 % for
+    # round-off), whatever the stamps did.
+    for move in (sent[:first], sent[after:]):
+        q = np.array([command for _, _, command in move])
+        steps = np.abs(np.diff(q, axis=0)).max(axis=1) / STATUS_PERIOD_S
+        assert steps.max() <= 1.001 * RETURN_SPEED_RAD_S, steps.max()
+    np.testing.assert_array_equal(sent[0][2], q_start)
     # The first move ends at the scenario's start; the run ends there too.
-    np.testing.assert_allclose(commands[first - 1][2], _q0(), atol=1e-12)
-    np.testing.assert_allclose(commands[-1][2], _q0(), atol=1e-12)
+    np.testing.assert_allclose(sent[first - 1][2], _q0(), atol=1e-12)
+    np.testing.assert_allclose(sent[-1][2], _q0(), atol=1e-12)
 
 
 def test_a_wrist_reading_on_its_own_clock_that_stops_holds_the_arm_and_stops(tmp_path):
