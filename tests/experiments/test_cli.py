@@ -182,6 +182,8 @@ def test_a_second_run_into_a_used_folder_is_told_to_pass_resume(tmp_path, capsys
     (["--lcm-url", "memq://", "--port", "7001"], "--port needs --meshcat"),
     (["--lcm-url", "memq://", "--scenario-text", "{controller_rate_hz: -1}"],
      "controller_rate_hz"),
+    (["--lcm-url", "memq://", "--wrench-stops-after", "-1"],
+     "--wrench-stops-after must be a number >= 0 \\(s\\), got -1"),
 ])
 def test_sim_hardware_bad_arguments_exit_two_naming_them(capsys, arguments, message):
     assert main(["sim-hardware", "contact-short", *arguments]) == 2
@@ -195,6 +197,16 @@ def test_sim_hardware_runs_for_its_duration(capsys):
     assert code == 0
     assert "left: command IIWA_COMMAND_LEFT, status IIWA_STATUS_LEFT, wrench WRIST_FT_LEFT" in out
     assert "ran 0.05 s simulated; 0 reset(s)" in out
+    assert "mode: free-running: does not wait for commands, uses the newest" in out
+    assert re.search("real-time factor [0-9.]+ \\(0.050 s simulated in [0-9.]+ s of wall time; "
+                     "as fast as it goes\\)", out), out
+
+
+def test_sim_hardware_in_lock_step_says_so(capsys):
+    code = main(["sim-hardware", "contact-short", "--lcm-url", "memq://", "--duration", "0.02",
+                 "--realtime-rate", "0", "--lock-step"])
+    assert code == 0
+    assert "mode: lock-step: waits for the controller's answer" in capsys.readouterr().out
 
 
 def test_sim_hardware_without_a_url_uses_the_scenarios_bus(capsys):
@@ -210,6 +222,9 @@ def test_sim_hardware_without_a_url_uses_the_scenarios_bus(capsys):
     (["--lcm", "--lcm-url", "memq://"], "give --lcm-url or --lcm, not both"),
     (["--lcm-url", "tcp://robot"], "--lcm-url must start with one of"),
     (["--lcm", "--meshcat"], "--meshcat does not go with --lcm-url or --lcm"),
+    (["--lcm-url", "memq://", "--max-missed-periods", "0"],
+     "--max-missed-periods must be an integer >= 1, got 0"),
+    (["--max-missed-periods", "5"], "--max-missed-periods goes with --lcm-url or --lcm"),
 ])
 def test_run_over_lcm_bad_arguments_exit_two_naming_them(capsys, tmp_path, arguments, message):
     code = main(["run", "contact-short", "--epochs", "1", "--out", str(tmp_path / "lcm"),
