@@ -1,11 +1,12 @@
 """Two-process runs over LCM against the in-process run: the peak force per epoch of each.
 
 Run: ``python bench/lcm_runs.py [--scenario contact-short] [--runs 3] [--epochs 3]
-[--port 7700]`` (after ``pip install -e .``; nothing else running, since the simulated robot is
-paced at real time). Each run starts a fresh ``coupled-dmp sim-hardware`` process on its own UDP
-port (``--port``, ``--port`` + 1, ...) on loopback and runs ``run_lcm_epochs`` against it in this
-process; then the in-process harness runs the same epochs. Prints the sensor's peak force per
-epoch of every run and its ratio to the in-process run's.
+[--port 7700]`` (after ``pip install -e .``). Each run starts a fresh ``coupled-dmp sim-hardware
+--lock-step`` process on its own UDP port (``--port``, ``--port`` + 1, ...) on loopback and runs
+``run_lcm_epochs`` against it in this process; then the in-process harness runs the same epochs.
+Prints the sensor's peak force per epoch of every run and its ratio to the in-process run's. In
+lock-step the sim waits for each answer, so the runs do not depend on the processes' timing;
+``bench/lcm_link.py`` measures the free-running link, as a robot runs it.
 """
 
 from __future__ import annotations
@@ -22,11 +23,12 @@ from coupled_dmp.station.scenario import load_scenario
 
 
 def lcm_peaks(scenario_name: str, epochs: int, port: int, out: Path) -> list[float]:
-    """The peak force (N) per epoch of one run against a fresh sim-hardware on ``port``."""
+    """The peak force (N) per epoch of one run against a fresh lock-step sim-hardware on
+    ``port``."""
     url = f"udpm://239.255.76.67:{port}?ttl=0"
     sim = subprocess.Popen(
         [sys.executable, "-m", "coupled_dmp.experiments.cli", "sim-hardware", scenario_name,
-         "--lcm-url", url, "--duration", "600"],
+         "--lcm-url", url, "--duration", "600", "--lock-step"],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         records = run_lcm_epochs(load_scenario(scenario_name), epochs, out, url,

@@ -724,9 +724,10 @@ def run_lcm_epochs(scenario: Scenario, epochs: int, out_dir: str | Path, lcm_url
                          "folder (choose another --out)")
 
     def make_loop() -> _RemoteLoop:
-        # The controller answers each status with the command computed from it (the ticks
-        # follow the robot's status), so the force is no older than in-process: the same gain
-        # check.
+        # The gain check is the in-process one: each tick answers the status it read. A robot
+        # that does not wait (the real driver, free-running sim-hardware) applies the answer
+        # only when it comes, its latency later (the timing figures), which that check does
+        # not model.
         plans = plan_task(scenario, options.label)
         remote = _RemoteLoop(scenario, plans, DrakeLcm(lcm_url) if lcm is None else lcm,
                              lcm_url, max_missed_periods, quiet)
