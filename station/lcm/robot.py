@@ -300,8 +300,9 @@ def run_sim_hardware(scenario: Scenario, lcm_url: str, duration_s: float = math.
     context = simulator.get_mutable_context()
     robot.set_initial_state(context)
     simulator.set_target_realtime_rate(realtime_rate)
-    simulator.Initialize()
+    # The wall clock from before Initialize(), where Drake's pacing starts.
     start_s, wall_start = context.get_time(), time.monotonic()
+    simulator.Initialize()
     # The pacing's origin: moved up to now after a period the simulation fell behind in.
     paced_s, paced_wall = start_s, wall_start
     first_command_s = None
