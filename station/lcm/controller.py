@@ -100,7 +100,7 @@ from coupled_dmp.station.lcm.robot import (
     receive,
     subscribe,
 )
-from coupled_dmp.station.loop.arm_controller import ToolPose, WorldWrench
+from coupled_dmp.station.loop.arm_controller import ToolPose, WorldWrench, WristTare
 from coupled_dmp.station.loop.control_loop import (
     ArmLoop,
     StationSamples,
@@ -131,11 +131,12 @@ FIRST_COMMAND_DELAY_S = 0.5
 #: How long after the first statuses stamped > 0 to wait for the first wrist readings (s).
 SAME_CLOCK_WAIT_S = 0.2
 #: A wrist reading older than this (s of wall time), with at least ``WRENCH_TIMEOUT_STATUSES``
-#: statuses of that arm come since it, stops the run (five status periods: a sensor's driver
-#: that stopped, while the robot's status still comes; a stall of the whole link, after which
-#: the status and the reading of a period come together, is not one).
-WRENCH_TIMEOUT_S = 5 * STATUS_PERIOD_S
-WRENCH_TIMEOUT_STATUSES = 2
+#: statuses of that arm come since it, stops the run (ten status periods, five statuses: a
+#: sensor's driver that stopped, while the robot's status still comes; a stall of the whole
+#: link, after which the status and the reading of a period come together, is not one, nor is
+#: a message or two lost on a loaded machine).
+WRENCH_TIMEOUT_S = 10 * STATUS_PERIOD_S
+WRENCH_TIMEOUT_STATUSES = 5
 #: The controller periods in a row without a timely answer after which the run stops (the
 #: default of ``run_lcm_epochs(max_missed_periods=...)`` and ``run --max-missed-periods``).
 MAX_MISSED_PERIODS = 20
@@ -201,11 +202,15 @@ class RemoteStation(Diagram):
     its arm's controller plant and tool frame). Its ``<arm>.position`` inputs are the joint
     commands (rad); the epoch loop publishes them (:meth:`command`), the Diagram does not."""
 
-    def __init__(self, plans: dict[str, ArmPlan], lcm: DrakeLcm) -> None:
+    def __init__(self, plans: dict[str, ArmPlan], lcm: DrakeLcm,
+                 reads_tool_weight: bool = True) -> None:
         super().__init__()
         builder = DiagramBuilder()
         interface = builder.AddNamedSystem("lcm", LcmInterfaceSystem(lcm))
         self._commands: dict[str, PassThrough] = {}
+        #: Per arm the tare of the reading behind ``<arm>.wrench`` and ``<arm>.true_force``
+        #: (set with the controllers', :meth:`tare`).
+        self.tares: dict[str, WristTare] = {}
         # Each arm's status receiver (measured joints, velocities; the torques are not read)
         # and forward kinematics.
         for arm_name, plan in plans.items():
@@ -228,19 +233,35 @@ class RemoteStation(Diagram):
                                        lcmt_force_torque, interface, use_cpp_serializer=False)
             reading = builder.AddNamedSystem(f"{arm_name}.reading", _ToolFrameReading())
             builder.Connect(wrench_message, reading.get_input_port())
+            # The raw reading, as the simulated station's <arm>.wrench (the controllers tare it).
             wrench = builder.AddNamedSystem(f"{arm_name}.wrench", WorldWrench())
             builder.Connect(reading.get_output_port(), wrench.GetInputPort("wrench_tool"))
             builder.Connect(pose.GetOutputPort("tool_pose"), wrench.GetInputPort("tool_pose"))
             builder.ExportOutput(wrench.GetOutputPort("wrench"), f"{arm_name}.wrench")
-            # The "true" force of an LCM run is the sensor's, in world: force_W of the wrench.
+            # The "true" force of an LCM run is the sensor's, tared as the controllers tare
+            # theirs (offset and tool weight out), in world: force_W of that wrench.
+            tare = builder.AddNamedSystem(f"{arm_name}.tare", WristTare(
+                plan.controller_plant, plan.tool_frame, reads_tool_weight))
+            builder.Connect(reading.get_output_port(), tare.GetInputPort("wrench_tool"))
+            builder.Connect(pose.GetOutputPort("tool_pose"), tare.GetInputPort("tool_pose"))
+            self.tares[arm_name] = tare
+            tared = builder.AddNamedSystem(f"{arm_name}.tared_wrench", WorldWrench())
+            builder.Connect(tare.GetOutputPort("wrench_tool"), tared.GetInputPort("wrench_tool"))
+            builder.Connect(pose.GetOutputPort("tool_pose"), tared.GetInputPort("tool_pose"))
             parts = builder.AddNamedSystem(f"{arm_name}.wrench_parts", Demultiplexer([3, 3, 6]))
-            builder.Connect(wrench.GetOutputPort("wrench"), parts.get_input_port())
+            builder.Connect(tared.GetOutputPort("wrench"), parts.get_input_port())
             builder.ExportOutput(parts.get_output_port(1), f"{arm_name}.true_force")
             command = builder.AddNamedSystem(f"{arm_name}.command", PassThrough(NUM_JOINTS))
             builder.ExportInput(command.get_input_port(), f"{arm_name}.position")
             self._commands[arm_name] = command
         builder.BuildInto(self)
         self.set_name("station")
+
+    def tare(self, arm_name: str, root_context: Context, offset: np.ndarray) -> None:
+        """Take ``offset`` (6; ``[torque_T, force_T]``, the controller's tare) out of arm
+        ``arm_name``'s reading behind ``<arm>.wrench`` and ``<arm>.true_force``."""
+        tare = self.tares[arm_name]
+        tare.set_offset(tare.GetMyMutableContextFromRoot(root_context), offset)
 
     def command(self, arm_name: str, root_context: Context) -> np.ndarray:
         """The joint command (rad) of arm ``arm_name`` in ``root_context`` (the root's)."""
@@ -270,6 +291,8 @@ class _Link:
     wrench_at: dict[str, float] = field(default_factory=dict)
     since_wrench: dict[str, int] = field(default_factory=dict)
     first_status_at: float = math.nan
+    # The wrist readings ``[torque_T, force_T]`` of a tare's window, by arm, while one runs.
+    tare_readings: dict[str, list[list[float]]] | None = None
     same_clock: bool = False
     watch_wrench: bool = False
     subscriptions: list[Any] = field(default_factory=list)
@@ -289,7 +312,11 @@ class _Link:
                     self.first_status_at = now
 
             def on_wrench(data: bytes, arm: str = arm) -> None:
-                self.wrench_stamp[arm] = int(lcmt_force_torque.decode(data).timestamp)
+                message = lcmt_force_torque.decode(data)
+                if self.tare_readings is not None:
+                    self.tare_readings[arm].append([message.tx, message.ty, message.tz,
+                                                    message.fx, message.fy, message.fz])
+                self.wrench_stamp[arm] = int(message.timestamp)
                 self.wrench_at[arm] = time.monotonic()
                 self.since_wrench[arm] = 0
             channels = arm_channels(arm)
@@ -460,6 +487,25 @@ def _return_to_start(link: _Link, plans: dict[str, ArmPlan]) -> None:
         raise
 
 
+def _tare_window(link: _Link, plans: dict[str, ArmPlan], tare_s: float
+                 ) -> dict[str, np.ndarray]:
+    """Hold every arm at its plan's initial joints for ``tare_s`` (s, wall clock) and return
+    every wrist reading ``[torque_T, force_T]`` (n x 6) that came meanwhile, by arm; a
+    ``WristReadingLostError`` when an arm's came not at all."""
+    link.tare_readings = {name: [] for name in plans}
+    try:
+        _stream(link, {name: (lambda s, q=plan.q0: q) for name, plan in plans.items()}, tare_s)
+        readings = link.tare_readings
+    finally:
+        link.tare_readings = None
+    silent = [arm_channels(name).wrench for name, values in readings.items() if not values]
+    if silent:
+        raise WristReadingLostError(
+            f"no wrist reading on {', '.join(silent)} for {tare_s:g} s (the tare's window): "
+            f"is the sensor's driver publishing lcmt_force_torque there?")
+    return {name: np.array(values) for name, values in readings.items()}
+
+
 @dataclass
 class _Loop:
     diagram: Diagram
@@ -470,7 +516,7 @@ class _Loop:
 def _build(scenario: Scenario, plans: dict[str, ArmPlan], lcm: DrakeLcm) -> _Loop:
     period = 1.0 / float(scenario.controller_rate_hz)
     builder = DiagramBuilder()
-    remote = builder.AddSystem(RemoteStation(plans, lcm))
+    remote = builder.AddSystem(RemoteStation(plans, lcm, scenario.sensor.reads_tool_weight))
     samples = StationSamples(builder, remote, period, HOLD_PHASE * period)
     # The same controller Diagrams as in-process; no command filter (the robot smooths).
     arms = {name: add_arm_loop(builder, remote, samples, scenario, plan,
@@ -582,11 +628,16 @@ class _RemoteLoop:
         answered = dict(link.count)
         self.lcm.Publish(RESET_CHANNEL, b"reset")
         link.wait_new(answered)
+        tare_s = float(self.scenario.task.tare_s)
+        readings = _tare_window(link, self.plans, tare_s) if tare_s > 0.0 else None
         context.SetTime(0.0)
         loop.diagram.SetDefaultContext(context)
         measured = {name: link.measured(name) for name in link.arms}
         for name, arm in loop.arms.items():
             arm.controller.start_epoch(context, measured[name], other_arm(measured, name))
+            if readings is not None:
+                offset = arm.controller.tare(context, readings[name], measured[name])
+                loop.remote.tare(name, context, offset)
             arm.log.GetMutableLog(arm.log.GetMyMutableContextFromRoot(context)).Clear()
         # The controller's time follows the robot's: its ticks run on the statuses' stamps.
         self.simulator.set_target_realtime_rate(0.0)

@@ -195,8 +195,14 @@ class WristTare(LeafSystem):
         if readings.ndim != 2 or readings.shape[1] != 6 or readings.shape[0] < 1:
             raise ValueError(f"tare readings must have shape (n >= 1, 6), got {readings.shape}")
         offset = readings.mean(axis=0) - self.weight(R_WT)
-        context.get_mutable_numeric_parameter(self._offset).SetFromVector(offset)
+        self.set_offset(context, offset)
         return offset
+
+    def set_offset(self, context: Context, offset: np.ndarray) -> None:
+        """Take ``offset`` (6; N m, N; tool frame) out of every reading, in this system's
+        ``context``."""
+        context.get_mutable_numeric_parameter(self._offset).SetFromVector(
+            np.asarray(offset, dtype=float))
 
     def offset(self, context: Context) -> np.ndarray:
         """The offset now taken out (6; N m, N; tool frame), in this system's ``context``."""

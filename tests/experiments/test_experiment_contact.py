@@ -328,10 +328,11 @@ def test_with_sensor_noise_the_true_force_shows_the_learning_the_sensor_hides(tm
                              scenario_name="contact-box")
     sensor = [record["contact_rms_force_error_N"] for record in records]
     true = [record["contact_true_rms_force_error_N"] for record in records]
-    # Measured RMS errors over the contact phase: sensor 7.94, 1.28, 0.76, 0.68 N, true 7.93,
-    # 1.26, 0.56, 0.52 N: once the force is small, the sensor's figure is mostly its own 0.5 N
-    # noise, and the true one is below it.
-    assert all(later < earlier for earlier, later in pairwise(true)), true
+    # Measured RMS errors over the contact phase, true 7.82, 1.27, 0.54, 0.57 N: the learning
+    # takes the force down by over an order of magnitude in two epochs; after that it sits at
+    # the noise's floor (the feedback of the noise and each epoch's tare, which no learning can
+    # repeat), where the sensor's figure is mostly its own 0.5 N noise and the true one below.
+    assert true[1] < 0.2 * true[0] and max(true[2:]) < 0.1 * true[0], true
     assert true[-1] < 0.85 * sensor[-1], (true, sensor)
     assert sensor[-1] > 0.5
     summary = read_summary(tmp_path)
@@ -424,3 +425,27 @@ def test_contact_force_learns_better_than_the_papers_plain_update(short_runs, va
         records[epoch]["contact_true_peak_force_N"], plain[epoch]["contact_true_peak_force_N"])
     assert (records[epoch]["contact_true_rms_force_error_N"]
             < plain[epoch]["contact_true_rms_force_error_N"])
+
+
+def test_a_tare_takes_a_sensor_offset_out_and_contact_force_tracks_the_true_force(tmp_path):
+    # A sensor offset of a few newtons and a torque offset (tool frame), as a real F/T sensor
+    # has before it is zeroed: the tare before each epoch finds it, and the run learns as
+    # without it; with the tare off the learning tracks F_d on the offset reading, and the true
+    # force ends off by about the offset along the tool's axis.
+    offset = "{sensor: {force_bias_n: [1.5, -2.0, 3.0], torque_bias_nm: [0.1, -0.2, 0.05]}}"
+    base = load_scenario("contact-force", overrides_text=SHORT["contact-force"])
+    runs = {}
+    for label, overrides in (("clean", "{}"), ("offset", offset),
+                             ("untared", offset.replace("}}", "}, task: {tare_s: 0}}", 1))):
+        scenario = apply_overrides(base, overrides)
+        runs[label] = run_experiment(scenario, 2, tmp_path / label, quiet=True,
+                                     scenario_name="contact-force")
+    key = "contact_true_rms_force_error_N"
+    clean = [record[key] for record in runs["clean"]]
+    tared = [record[key] for record in runs["offset"]]
+    untared = [record[key] for record in runs["untared"]]
+    np.testing.assert_allclose(tared, clean, rtol=1e-3)
+    assert untared[-1] > clean[-1] + 1.0, (untared, clean)
+    found = runs["offset"][-1]["wrist_offset"]["left"]
+    np.testing.assert_allclose(found["force_T_n"], [1.5, -2.0, 3.0], atol=1e-3)
+    np.testing.assert_allclose(found["torque_T_nm"], [0.1, -0.2, 0.05], atol=1e-3)

@@ -28,6 +28,10 @@ from coupled_dmp.station.scenario import load_scenario
 LCM_PEAKS_N = (80.474451876, 56.099046087, 32.420143806)
 
 
+#: The offset of the simulated robot's wrist sensor in the two-process test (tool frame).
+SENSOR_OFFSET = "{sensor: {force_bias_n: [1.0, -1.5, 2.0], torque_bias_nm: [0.05, 0.1, -0.02]}}"
+
+
 def _cli(*arguments: str) -> list[str]:
     return [sys.executable, "-m", "coupled_dmp.experiments.cli", *arguments]
 
@@ -47,8 +51,9 @@ def _stop(process: subprocess.Popen) -> tuple[str, str]:
 def test_two_processes_learn_as_the_in_process_run(tmp_path):
     url = "udpm://239.255.76.67:7683?ttl=0"
     # In lock-step the sim waits for each answer: the run does not depend on the two
-    # processes' timing (free-running, the default, it would: a robot does not wait).
-    sim = _sim(url, 120.0, "--lock-step")
+    # processes' timing (free-running, the default, it would: a robot does not wait). The sim's
+    # sensor has an offset the controller does not know of; its tare finds it.
+    sim = _sim(url, 120.0, "--lock-step", "--scenario-text", SENSOR_OFFSET)
     try:
         controller = subprocess.run(
             _cli("run", "contact-short", "--lcm-url", url, "--epochs", "3", "--out",
@@ -60,6 +65,10 @@ def test_two_processes_learn_as_the_in_process_run(tmp_path):
     over_lcm = json.loads((tmp_path / "lcm" / "summary.json").read_text())["epochs"]
     in_process = run_epochs(load_scenario("contact-short"), 3, tmp_path / "in_process",
                             quiet=True, replays="none")
+    for record in over_lcm:
+        offset = record["wrist_offset"]["left"]
+        np.testing.assert_allclose(offset["force_T_n"], [1.0, -1.5, 2.0], atol=1e-3)
+        np.testing.assert_allclose(offset["torque_T_nm"], [0.05, 0.1, -0.02], atol=1e-3)
     lcm_peaks = [record["peak_force_N"] for record in over_lcm]
     own_peaks = [record["peak_force_N"] for record in in_process]
     # Epoch 1 starts from the same state as in-process (the sim's initial one) and runs the same
