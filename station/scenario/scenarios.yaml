@@ -509,4 +509,4 @@ contact-force:
             breaks: [0.0, 9.814]
             values_n: [[0.0, 0.0, 0.0], [0.0, 0.0, 4.0]]
         ilc: {enabled: true, q: 0.99, l: 1.0, n_kernels: 1000, q_filter_hz: 15, lead_s: 0.03,
-              compensate_tool_inertia: true}
+              compensate_tool_inertia: true, noise_gain: true}

@@ -289,8 +289,10 @@ class ILCConfig:
     # Learn each epoch's correction only as far as it stands above the wrist sensor's noise (the
     # noise measured at the tare, task.tare_s): a Wiener gain per sample, about 1 where the error
     # repeats above the noise, 0 where it is of the noise's size (controllers/ilc.py). No effect
-    # without noise or a tare, nor for the virtual spring (its error is no force).
-    noise_gain: bool = True
+    # without noise or a tare, nor for the virtual spring (its error is no force). Off by
+    # default: it helps a tracked force (contact-force has it), not an impact's peak
+    # (docs/learning.md).
+    noise_gain: bool = False
 
 
 def ilc_lead_samples(ilc: ILCConfig, controller_rate_hz: float) -> int:

@@ -328,7 +328,7 @@ def test_with_sensor_noise_the_true_force_shows_the_learning_the_sensor_hides(tm
                              scenario_name="contact-box")
     sensor = [record["contact_rms_force_error_N"] for record in records]
     true = [record["contact_true_rms_force_error_N"] for record in records]
-    # Measured RMS errors over the contact phase, true 7.82, 1.27, 0.54, 0.57 N: the learning
+    # Measured RMS errors over the contact phase, true 7.82, 1.27, 0.54, 0.54 N: the learning
     # takes the force down by over an order of magnitude in two epochs; after that it sits at
     # the noise's floor (the feedback of the noise and each epoch's tare, which no learning can
     # repeat), where the sensor's figure is mostly its own 0.5 N noise and the true one below.
