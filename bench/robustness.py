@@ -7,7 +7,8 @@ Every experiment of ``coupled_dmp.experiments.targets`` runs its paper epoch cou
 change from the named scenario per point: the environment's stiffness (the box's hydroelastic
 modulus x0.5, x2, x4, and for the contact tasks the stiffness the coupling states, which the
 gain checks use; the held bar is rigid), the controller rate (30 and 1000 Hz against 200 Hz),
-the wrist sensor's force noise (0.5 and 1.0 N std), the box's friction (0.5, 0.7 against 0.9),
+the wrist sensor's force noise (0.5 and 1.0 N std, noise seed 0; for the contact experiments
+over ten seeds with ``bench/noise_seeds.py`` instead), the box's friction (0.5, 0.7 against 0.9),
 the object's mass (0.5 and 2 kg against 1 kg) and the obstacles' positions (+-3 cm). All points
 run in one process pool (``coupled_dmp.experiments.sweep.run_points``), each into
 ``OUT/<scenario>/<condition>``; the script prints one Markdown table (condition, target figure,
@@ -67,9 +68,11 @@ FOAM = [_one("foam x -3 cm", "obstacles.foam.position_m", "[0.72, -0.4, 0.9]"),
 CONTACT_STIFFNESS_N_PER_M = 1000.0
 
 #: Scenario -> its conditions: (label, {dotted key: YAML value}).
+#: The contact experiments' noise rows are measured over ten noise seeds instead, with their
+#: median and worst (``bench/noise_seeds.py``): one seed's figure says little there.
 GRID: dict[str, list[tuple[str, dict]]] = {
-    "contact-box": _stiffness(CONTACT_MODULUS_PA, CONTACT_STIFFNESS_N_PER_M) + RATE + NOISE,
-    "contact-force": _stiffness(CONTACT_MODULUS_PA, CONTACT_STIFFNESS_N_PER_M) + FORCE_RATE + NOISE,
+    "contact-box": _stiffness(CONTACT_MODULUS_PA, CONTACT_STIFFNESS_N_PER_M) + RATE,
+    "contact-force": _stiffness(CONTACT_MODULUS_PA, CONTACT_STIFFNESS_N_PER_M) + FORCE_RATE,
     "bimanual-lift": _stiffness(LIFT_MODULUS_PA) + RATE + NOISE + FRICTION + BOX_MASS,
     "bimanual-carry": RATE + NOISE + BAR_MASS + BALL,
     "bimanual-carry-two-obstacles": RATE + NOISE + BAR_MASS + BALL + FOAM,
