@@ -571,6 +571,8 @@ class _RemoteLoop:
         self.context = self.simulator.get_mutable_context()
         self.arms = self.loop.arms
         self._base_us = 0
+        # The first tare's offset of each arm that holds an object, by arm name.
+        self._held_offsets: dict[str, np.ndarray] = {}
         self._timing: dict[int, _EpochTiming] = {}
 
     def connect(self) -> None:
@@ -636,7 +638,16 @@ class _RemoteLoop:
         for name, arm in loop.arms.items():
             arm.controller.start_epoch(context, measured[name], other_arm(measured, name))
             if readings is not None:
-                offset = arm.controller.tare(context, readings[name], measured[name])
+                if name in self._held_offsets:
+                    # An arm that holds an object keeps the offset of the run's first tare: at
+                    # its later rests the object is in whatever stress the return move left it,
+                    # which a tare would take for the sensor's offset.
+                    offset = self._held_offsets[name]
+                    arm.controller.set_wrist_offset(context, offset, measured[name])
+                else:
+                    offset = arm.controller.tare(context, readings[name], measured[name])
+                    if self.scenario.arms[name].hold is not None:
+                        self._held_offsets[name] = offset
                 loop.remote.tare(name, context, offset)
             arm.log.GetMutableLog(arm.log.GetMyMutableContextFromRoot(context)).Clear()
         # The controller's time follows the robot's: its ticks run on the statuses' stamps.

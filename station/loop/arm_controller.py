@@ -384,6 +384,16 @@ class ArmController(Diagram):
             root_context).get_mutable_discrete_state_vector().SetFromVector(
             self.wrist_tare.offset(tare_context) + self.wrist_tare.weight(R_WT))
 
+    def set_wrist_offset(self, root_context: Context, offset: np.ndarray,
+                         q_measured: np.ndarray) -> None:
+        """Take ``offset`` (6; ``[torque_T, force_T]``, N m, N; e.g. an earlier tare's) out of
+        every reading, the arm at rest at ``q_measured`` (rad); no readings taken."""
+        self.wrist_tare.set_offset(self.wrist_tare.GetMyMutableContextFromRoot(root_context),
+                                   offset)
+        self._hold_reading_at_rest(
+            root_context,
+            self.tool_pose.pose(np.asarray(q_measured, dtype=float)).rotation().matrix())
+
     def tare(self, root_context: Context, readings: np.ndarray, q_measured: np.ndarray
              ) -> np.ndarray:
         """Tare the wrist reading (:class:`WristTare`) from ``readings`` (n x 6, ``[torque_T,
