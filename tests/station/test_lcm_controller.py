@@ -21,11 +21,12 @@ from coupled_dmp.station.lcm.robot import arm_channels
 from coupled_dmp.station.runs.harness import run_epochs
 from coupled_dmp.station.scenario import load_scenario
 
-#: The peak wrist force (N) of each epoch of contact-short over LCM, as measured in three fresh
-#: two-process runs (80.47445187583872, 80.47445187621011, 80.47445187621017; 56.099045535855545,
-#: 56.09904608710632, 56.09904608702636; 32.42014139237406, 32.420143805903514,
-#: 32.42014407699318).
-LCM_PEAKS_N = (80.474451876, 56.099046087, 32.420143806)
+#: The peak wrist force (N) of each epoch of contact-short over LCM, in lock-step, with the tare
+#: before each epoch (its 0.5 s hold at the start) and the sim's sensor offset, as measured in
+#: three fresh two-process runs (80.47445187501334, 80.47445187501346, 80.47445187503483;
+#: 56.09882036152608, 56.09882247467, 56.098820361934976; 32.41985526640592, 32.419856666102234,
+#: 32.41985526694912).
+LCM_PEAKS_N = (80.474451875, 56.098820362, 32.419855267)
 
 
 #: The offset of the simulated robot's wrist sensor in the two-process test (tool frame).
@@ -79,7 +80,7 @@ def test_two_processes_learn_as_the_in_process_run(tmp_path):
     # in-process reset: measured 56.099 and 32.420 N against 55.930 and 34.801 N in-process
     # (+0.3 %, -6.8 %), so within 10 % of in-process. The run over LCM is not the same bit for
     # bit each time, but nearly: three fresh runs spread by 5e-12, 1e-8 and 8e-8 of the peak in
-    # epochs 1, 2 and 3 (the spread starts in epoch 1 and grows with the learning). The peaks
+    # epochs 1, 2 and 3 (2026-12-24, with the tare: 3e-13, 4e-8 and 4e-8). The peaks
     # are held to those runs at 1e-6, ten times that spread: a change in the loop over LCM
     # (its clock, the return move, the commands it answers) shows here.
     for epoch, (lcm_peak, own_peak) in enumerate(zip(lcm_peaks, own_peaks), start=1):
