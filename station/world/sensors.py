@@ -254,11 +254,12 @@ class WristSensors(LeafSystem):
         coeffs = self._reaction_port.Eval(context)[spec.joint_index].get_coeffs().tolist()
         reaction_map, weight_map, weight_W, R_BT = self._float_constants[arm_index]
         if any(coeffs):
-            # The weight in B (R_WB^T f_g), then [torque about T, force] in T (``_wrench_maps``).
-            weight_B = [sum(map(mul, column, weight_W)) for column in zip(*R_WB)]
+            # [torque about T, force] in T (``_wrench_maps``).
             reading = [sum(map(mul, reaction_row, coeffs)) for reaction_row in reaction_map]
             if not with_weight:
-                # The environment's wrench alone: the tool weight's part taken out.
+                # The environment's wrench alone: the tool weight's part, from the weight in B
+                # (R_WB^T f_g), taken out.
+                weight_B = [sum(map(mul, column, weight_W)) for column in zip(*R_WB)]
                 reading = [value + sum(map(mul, weight_row, weight_B))
                            for value, weight_row in zip(reading, weight_map)]
         else:

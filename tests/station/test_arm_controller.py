@@ -69,12 +69,19 @@ def test_the_ik_starts_from_the_measured_joints_not_the_scenarios():
     assert np.linalg.norm(command - plan.q0) < np.linalg.norm(q_measured - plan.q0)
 
 
-def test_the_tool_pose_and_world_wrench_come_from_the_measured_joints():
-    scenario, plan, controller, simulator, context, controller_context = _standalone()
+def _station_at_start(scenario):
+    """The scenario's station alone in its initial state: it, its context and the left arm's
+    measured joints (rad)."""
     station = make_station(scenario)
     station_context = station.CreateDefaultContext()
     set_initial_state(station, station_context, scenario)
-    q = station.GetOutputPort("left.position_measured").Eval(station_context)
+    return station, station_context, station.GetOutputPort("left.position_measured").Eval(
+        station_context)
+
+
+def test_the_tool_pose_and_world_wrench_come_from_the_measured_joints():
+    scenario, plan, controller, simulator, context, controller_context = _standalone()
+    station, station_context, q = _station_at_start(scenario)
     reading = np.array([0.1, -0.2, 0.3, 1.0, 2.0, -3.0])  # [torque_T, force_T]
     controller.GetInputPort("position_measured").FixValue(controller_context, q)
     controller.GetInputPort("wrench").FixValue(controller_context, reading)
@@ -111,10 +118,7 @@ def _station_tool_weight(station, station_context, arm_name: str) -> np.ndarray:
 
 def test_a_tare_takes_the_mean_reading_at_rest_less_the_tools_weight_out():
     scenario, plan, controller, simulator, context, controller_context = _standalone()
-    station = make_station(scenario)
-    station_context = station.CreateDefaultContext()
-    set_initial_state(station, station_context, scenario)
-    q = station.GetOutputPort("left.position_measured").Eval(station_context)
+    station, station_context, q = _station_at_start(scenario)
     weight = _station_tool_weight(station, station_context, "left")
     controller.start_epoch(context, q)
     offset = np.array([0.05, -0.1, 0.02, 1.5, -2.0, 3.0])
