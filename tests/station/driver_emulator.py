@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import signal
 import sys
 import threading
@@ -36,6 +37,12 @@ PERIOD_S = 0.005
 
 
 def main() -> None:
+    # A real driver runs on a real-time core; on a shared test machine the emulator asks for a
+    # higher priority than the test workers (when allowed), so that its clock slips less.
+    try:
+        os.nice(-10)
+    except OSError:
+        pass
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--url", required=True)
     parser.add_argument("--arm", default="left")
