@@ -6,8 +6,11 @@ display and leaves pyplot's global backend alone.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
+import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
@@ -28,3 +31,17 @@ def save_figure(figure: Figure, path: Path | str) -> Path:
     FigureCanvasAgg(figure)
     figure.savefig(path, dpi=FIGURE_DPI)
     return path
+
+
+def draw_epoch_curves(axes: Any, xs: Sequence[np.ndarray], ys: Sequence[np.ndarray],
+                      label: str) -> None:
+    """Plot one curve ``(xs[i], ys[i])`` per epoch on ``axes``: the epochs before the last in
+    ``EPOCH_COLOUR``, fading in with the epoch, the last one in ``FINAL_COLOUR``, dotted; the
+    legend names them with ``label``."""
+    count = len(ys)
+    for index, (x, y) in enumerate(zip(xs[:-1], ys[:-1], strict=True)):
+        alpha = 0.25 + 0.75 * index / max(count - 1, 1)
+        axes.plot(x, y, color=EPOCH_COLOUR, alpha=alpha, lw=1.0,
+                  label=f"{label}, epochs 1-{count - 1}" if index == 0 else None)
+    axes.plot(xs[-1], ys[-1], color=FINAL_COLOUR, ls=":", lw=2.0,
+              label=f"{label}, epoch {count} (final)")

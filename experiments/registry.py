@@ -23,6 +23,7 @@ from typing import Any
 ANALYSES: dict[str, str] = {
     "carry": "coupled_dmp.experiments.carry",
     "contact": "coupled_dmp.experiments.contact",
+    "drawing": "coupled_dmp.experiments.drawing",
     "lift": "coupled_dmp.experiments.lift",
 }
 

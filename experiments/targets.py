@@ -36,6 +36,8 @@ EXTENDED_EXPERIMENTS: tuple[PaperExperiment, ...] = (
                     "beyond Sec. IV-C: the grips' yaw coupled to the measured torque"),
     PaperExperiment("contact-box-stiff", 10,
                     "beyond Sec. IV-A: Fig. 3 on the stiff box, with the arm-aware gain check's c"),
+    PaperExperiment("draw-demonstration", 9,
+                    "beyond Sec. IV-A (issue 24): a stroke drawn on the table with F_d = 3 N"),
 )
 
 #: Scenario name -> epochs of its experiment.
@@ -69,7 +71,8 @@ def long_learning_figure(summary: dict[str, Any], record: dict[str, Any],
     """The figure of one epoch ``record`` of a run's ``summary`` (``summary.json``) that the
     scenario's target is judged on, lower being better: the true peak contact force (F_d = 0)
     or the contact phase's true RMS force error (a desired force) for the contact experiments
-    (N), the larger final hand difference for the lift (m), the true peak bar force for the
+    (N), the true normal force's RMS error over the stroke for the drawing (N), the larger
+    final hand difference for the lift (m), the true peak bar force for the
     carries (N), the spring's largest distance error (m), else the true peak force (N).
     Raises ``ValueError`` naming the scenario when the record has none of them."""
     from coupled_dmp.station.runs.results import saved_scenario  # Drake: not at the CLI's start
@@ -81,6 +84,8 @@ def long_learning_figure(summary: dict[str, Any], record: dict[str, Any],
         if any(abs(float(v)) > 0.0 for row in values for v in row):
             return float(record["contact_true_rms_force_error_N"])
         return float(record["contact_true_peak_force_N"])
+    if "drawing_true_rms_force_error_N" in record:
+        return float(record["drawing_true_rms_force_error_N"])
     if "final_height_difference_m" in record:
         return max(abs(float(record["final_height_difference_m"])),
                    abs(float(record["final_forward_difference_m"])))

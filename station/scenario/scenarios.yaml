@@ -510,3 +510,71 @@ contact-force:
             values_n: [[0.0, 0.0, 0.0], [0.0, 0.0, 4.0]]
         ilc: {enabled: true, q: 0.99, l: 1.0, n_kernels: 1000, q_filter_hz: 15, lead_s: 0.03,
               compensate_tool_inertia: true, noise_gain: true}
+
+# ------------------------------------------------------------------------------------------------
+# Drawing on the table (issue 24; analysis: experiments/drawing.py, `coupled-dmp plot DIR`).
+#
+# The left pad, pointing down, draws a stroke on a drawing board lying on the table with F_d = 3 N
+# along the table's normal (world +z: the board pushing the pad up, as contact-force's values_n
+# [0, 0, 4]), the demonstration taught 1 cm above the board's top, so that the force coupling must
+# find the surface; the DMP is coupled on z only (x and y follow the demonstration) and learned by
+# ILC on z.
+# - The surface: a fixed, compliant drawing board, 0.45 x 0.45 x 0.02 m, on the table's top
+#   (0.88 m), its top face at 0.90 m. The table itself is rigid (pad and table both rigid
+#   hydroelastic: point contact, some 1e5 N/m), which would need c ~ 0.04 m/N as contact-box-stiff,
+#   and the DMP's steady offset c e / beta_z would then leave the whole 1 cm gap for the ILC to
+#   learn. The board is as soft under the pad as the soft box of contact-box (E / H = 2.27e3 Pa /
+#   0.01 m = 2.27e5 N/m^3, the soft box's 2.27e4 Pa / 0.1 m; about 1.0e3 N/m under the 4 cm pad),
+#   so the gains of contact-box carry over. Thin (2 cm), its pressure field is flat over its top
+#   except within 1 cm of its edges; 0.45 m wide, centred under the start, it holds a stroke of up
+#   to 15 cm in any direction with the pad (radius 4 cm) 3 cm inside its edges.
+# - Friction: the board's 0.3, which Drake combines with the pad's rubber (1.0) into
+#   2 mu1 mu2 / (mu1 + mu2) = 0.46 between them: a real board under a rubber pad (the issue asks
+#   0.3-0.5). The tangential force is about 0.46 x 3 N = 1.4 N while the pad slides.
+# - The motion (until file demonstrations land): minimum jerk, taught 1 cm above the board, from
+#   the start (0.6, 0.4, 0.91) m through (0.68, 0.46, 0.91) m at 4 s (at rest there) to
+#   (0.63, 0.32, 0.91) m at 8 s, a two-leg stroke of 10 + 15 cm; 100 kernels (the path through the
+#   via point within a few tenths of a mm of the demonstration).
+# - F_d ramps linearly from 0 at t = 0 to 3 N at 1 s and holds; the stroke, over which the analysis
+#   judges the force, runs from the end of the ramp (1 s) to the end of the motion (8 s).
+# - c = 0.27 m/N: contact-box's c / tau (0.5 m/N / 15 s) at tau = 8 s, so the force loop is the
+#   same (the arm-aware check's damping ratio and limit are printed by plan_task).
+_drawing_board: &drawing_board
+  size_xyz_m: [0.45, 0.45, 0.02]
+  mass_kg: 1.0
+  hydroelastic_modulus_pa: 2.27e+3
+  friction: 0.3
+  pose: {xyz_m: [0.6, 0.4, 0.89], rpy_deg: [0.0, 0.0, 0.0]}
+  fixed: true
+
+draw-demonstration:
+  description: "issue 24: the left pad draws a 2-D stroke on a compliant board on the table, taught 1 cm above it, F_d = 3 N on z, ILC on z"
+  model_drivers: {left: *driver}
+  arms:
+    left:
+      <<: *arm
+      base: *left_base
+      initial_positions_rad: [-0.000002, 1.108470, 0.000001, -1.438447, -0.000001, 0.594687, -0.000001]
+  table: *table
+  boxes: {board: *drawing_board}
+  controller_rate_hz: 200
+  task:
+    analysis: drawing
+    settle_time_s: 0.5
+    arms:
+      left:
+        motion: {via_m: [0.68, 0.46, 0.91], via_time_s: 4.0, goal_m: [0.63, 0.32, 0.91],
+                 duration_s: 8.0, n_kernels: 100}
+        coupling:
+          mode: environment
+          coupled_axes: [false, false, true]
+          c: 0.27
+          level: velocity
+          stiffness_n_per_m: 1000
+          desired_force:
+            variable: time
+            interpolation: linear
+            breaks: [0.0, 1.0]
+            values_n: [[0.0, 0.0, 0.0], [0.0, 0.0, 3.0]]
+        ilc: {enabled: true, q: 0.99, l: 1.0, n_kernels: 400, q_filter_hz: 5, lead_s: 0.03,
+              compensate_tool_inertia: true}

@@ -21,7 +21,7 @@ def test_an_unknown_analysis_is_refused_before_anything_is_built(tmp_path, monke
 
     monkeypatch.setattr("coupled_dmp.station.runs.harness.plan_task", no_build)
     with pytest.raises(ValueError, match=r"task\.analysis must be one of 'carry', 'contact', "
-                       r"'lift'.*'no-such'"):
+                       r"'drawing', 'lift'.*'no-such'"):
         registry.run_experiment(scenario, 1, tmp_path / "out", quiet=True)
     assert not (tmp_path / "out").exists()
 
