@@ -23,6 +23,7 @@ equations by Cholesky, falling back to ``lstsq`` when they are badly conditioned
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -149,17 +150,62 @@ class DMP:
         ydd = np.gradient(yd, t, axis=0, edge_order=2) if ydd is None else self._as_samples(
             "ydd", ydd, t.size
         )
+        return self._fit_samples([(t, y, yd, ydd)])
+
+    def fit_several(self, demonstrations: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                         np.ndarray]]) -> DMP:
+        """Learn weights from several demonstrations at once: one least-squares problem over
+        the samples of all of them.
+
+        Args:
+            demonstrations: ``(t, y, yd, ydd)`` each, as :meth:`fit` takes them (all four
+                given), all of the same duration (the shared ``tau``) and, to mean one motion,
+                the same start and goal.
+
+        Sets ``tau`` to the duration, ``y0`` and ``goal`` to the mean first and last samples.
+        Returns ``self``.
+
+        Raises:
+            ValueError: no demonstrations, a bad array (named with its index), or durations
+                that differ by more than 1e-9 of the first.
+        """
+        if not demonstrations:
+            raise ValueError("fit_several needs at least one demonstration")
+        checked = []
+        for index, (t, y, yd, ydd) in enumerate(demonstrations):
+            t = as_sample_times(f"demonstrations[{index}].t", t)
+            checked.append((t, *(self._as_samples(f"demonstrations[{index}].{name}", value,
+                                                  t.size)
+                                 for name, value in (("y", y), ("yd", yd), ("ydd", ydd)))))
+        duration = float(checked[0][0][-1] - checked[0][0][0])
+        for index, (t, *_rest) in enumerate(checked):
+            if abs(float(t[-1] - t[0]) - duration) > 1e-9 * duration:
+                raise ValueError(f"demonstrations[{index}] lasts {float(t[-1] - t[0])!r} s, "
+                                 f"demonstrations[0] {duration!r} s: fit_several needs one "
+                                 "duration (scale the times first)")
+        return self._fit_samples(checked)
+
+    def _fit_samples(self, demonstrations: list[tuple[np.ndarray, ...]]) -> DMP:
+        """The fit of checked ``(t, y, yd, ydd)`` demonstrations of one duration."""
+        t = demonstrations[0][0]
         tau = float(t[-1] - t[0])
         self.tau = tau
-        self.y0 = y[0].copy()
-        self.goal = y[-1].copy()
-        x = np.exp(-self.alpha_x * (t - t[0]) / tau)
-        f_target = (
-            tau**2 * ydd
-            + self.alpha_z * tau * yd
-            - self.alpha_z * self.beta_z * (self.goal - y)
-        )
-        self.weights_ = _least_squares(self._features(x), f_target)
+        if len(demonstrations) == 1:
+            self.y0 = demonstrations[0][1][0].copy()
+            self.goal = demonstrations[0][1][-1].copy()
+        else:
+            self.y0 = np.mean([y[0] for _, y, _, _ in demonstrations], axis=0)
+            self.goal = np.mean([y[-1] for _, y, _, _ in demonstrations], axis=0)
+        features, targets = [], []
+        for t, y, yd, ydd in demonstrations:
+            x = np.exp(-self.alpha_x * (t - t[0]) / tau)
+            features.append(self._features(x))
+            targets.append(tau**2 * ydd + self.alpha_z * tau * yd
+                           - self.alpha_z * self.beta_z * (self.goal - y))
+        if len(demonstrations) == 1:
+            self.weights_ = _least_squares(features[0], targets[0])
+        else:
+            self.weights_ = _least_squares(np.hstack(features), np.vstack(targets))
         self.reset()
         return self
 

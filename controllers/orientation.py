@@ -19,6 +19,7 @@ quaternion (no renormalised Euler step).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -91,6 +92,13 @@ def rotation_vector_between(q: np.ndarray, g: np.ndarray) -> np.ndarray:
     """``2 log(g * conj(q))``: the rotation vector (rad, world frame) that turns ``q`` into
     ``g``."""
     return 2.0 * quaternion_log(quaternion_multiply(g, quaternion_conjugate(q)))
+
+
+def _mean_quaternion(quaternions: Sequence[np.ndarray]) -> np.ndarray:
+    """The normalised sum of unit quaternions, each signed to the first's hemisphere."""
+    first = np.asarray(quaternions[0], dtype=float)
+    total = sum(q if np.dot(q, first) >= 0.0 else -q for q in quaternions)
+    return total / np.linalg.norm(total)
 
 
 def minimum_jerk_orientation(q0: np.ndarray, goal: np.ndarray, duration: float,
@@ -167,6 +175,50 @@ class OrientationDMP:
         f_target = (self.tau**2 * omega_dot + self.alpha_z * self.tau * omega
                     - self.alpha_z * self.beta_z * rotation_vector_between(q, self.goal))
         self.weights_ = self.basis.fit(x, f_target)
+        self.reset()
+        return self
+
+    def fit_several(self, demonstrations: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                         np.ndarray]]) -> OrientationDMP:
+        """Learn the weights from several demonstrations at once: one least-squares problem
+        over the samples of all of them.
+
+        Args:
+            demonstrations: ``(t, q, omega, omega_dot)`` each, as :meth:`fit` takes them (all
+                four given), all of one duration (the shared ``tau``).
+
+        Sets ``tau`` to the duration, ``q0`` and ``goal`` to the normalised mean of the first
+        and of the last samples (signs aligned with the first demonstration's). Returns
+        ``self``.
+        """
+        if not demonstrations:
+            raise ValueError("fit_several needs at least one demonstration")
+        checked = []
+        for index, (t, q, omega, omega_dot) in enumerate(demonstrations):
+            t = as_sample_times(f"demonstrations[{index}].t", t)
+            q = as_unit_quaternion(f"demonstrations[{index}].q", q)
+            if q.shape != (t.size, 4):
+                raise ValueError(f"demonstrations[{index}].q must have shape ({t.size}, 4), "
+                                 f"got {q.shape}")
+            checked.append((t, q, as_finite_array(f"demonstrations[{index}].omega", omega,
+                                                  (t.size, 3)),
+                            as_finite_array(f"demonstrations[{index}].omega_dot", omega_dot,
+                                            (t.size, 3))))
+        duration = float(checked[0][0][-1] - checked[0][0][0])
+        for index, (t, *_rest) in enumerate(checked):
+            if abs(float(t[-1] - t[0]) - duration) > 1e-9 * duration:
+                raise ValueError(f"demonstrations[{index}] lasts {float(t[-1] - t[0])!r} s, "
+                                 f"demonstrations[0] {duration!r} s: fit_several needs one "
+                                 "duration (scale the times first)")
+        self.tau = duration
+        self.q0 = _mean_quaternion([q[0] for _, q, _, _ in checked])
+        self.goal = _mean_quaternion([q[-1] for _, q, _, _ in checked])
+        phases, targets = [], []
+        for t, q, omega, omega_dot in checked:
+            phases.append(np.exp(-self.alpha_x * (t - t[0]) / self.tau))
+            targets.append(self.tau**2 * omega_dot + self.alpha_z * self.tau * omega
+                           - self.alpha_z * self.beta_z * rotation_vector_between(q, self.goal))
+        self.weights_ = self.basis.fit(np.concatenate(phases), np.vstack(targets))
         self.reset()
         return self
 
