@@ -15,6 +15,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
 from coupled_dmp.controllers.orientation import PoseDMP
+from coupled_dmp.controllers.systems.dmp_system import GoalSchedule
 
 
 class PoseDMPSystem(LeafSystem):
@@ -43,10 +44,14 @@ class PoseDMPSystem(LeafSystem):
     Args:
         pose_dmp: a fitted ``PoseDMP`` (shared, not copied: several contexts may use it).
         rate_hz: controller rate (Hz), > 0.
+        goal_schedule: goals to switch the position DMP's goal to during each epoch (as
+            ``DMPSystem``'s); None: the goal stays.
     """
 
-    def __init__(self, pose_dmp: PoseDMP, rate_hz: float = 1000.0):
+    def __init__(self, pose_dmp: PoseDMP, rate_hz: float = 1000.0,
+                 goal_schedule: GoalSchedule | None = None):
         super().__init__()
+        self._goal_schedule = goal_schedule
         if not isinstance(pose_dmp, PoseDMP):
             raise ValueError(f"pose_dmp must be a PoseDMP, got {type(pose_dmp).__name__}")
         self._pose_dmp = pose_dmp
@@ -98,6 +103,8 @@ class PoseDMPSystem(LeafSystem):
         position.y = state.get_value(self._position_index).copy()
         position.z = state.get_value(self._scaled_velocity_index).copy()
         position.x = float(state.get_value(self._phase_index)[0])
+        if self._goal_schedule is not None:
+            position.goal = self._goal_schedule(context.get_time())
         orientation.q = state.get_value(self._orientation_index)
         orientation.eta = state.get_value(self._eta_index)
         velocity, angular_velocity, acceleration, angular_acceleration = (

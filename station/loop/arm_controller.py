@@ -67,7 +67,7 @@ from coupled_dmp.controllers.force_sources import (
 )
 from coupled_dmp.controllers.ilc import ILCMemory
 from coupled_dmp.controllers.systems.coupling_system import CouplingSystem
-from coupled_dmp.controllers.systems.dmp_system import DMPSystem
+from coupled_dmp.controllers.systems.dmp_system import DMPSystem, GoalSchedule
 from coupled_dmp.controllers.systems.ilc_memory_system import ILCMemorySystem
 from coupled_dmp.controllers.systems.pose_dmp_system import PoseDMPSystem
 from coupled_dmp.models import NUM_ARM_JOINTS
@@ -253,11 +253,16 @@ class ArmController(Diagram):
         builder.Connect(self.tool_pose.GetOutputPort("tool_pose"), world.GetInputPort("tool_pose"))
         self.world_wrench: OutputPort = world.GetOutputPort("wrench")
 
+        schedule = task.motion.goal_schedule
+        goals = None if schedule is None else GoalSchedule(schedule.times_s, schedule.goals_m,
+                                                           plan.dmp.goal)
         if plan.pose_dmp is None:
             self.dmp = builder.AddNamedSystem(
-                "dmp", DMPSystem(plan.dmp, rate_hz, orientation=plan.orientation))
+                "dmp", DMPSystem(plan.dmp, rate_hz, orientation=plan.orientation,
+                                 goal_schedule=goals))
         else:
-            self.dmp = builder.AddNamedSystem("dmp", PoseDMPSystem(plan.pose_dmp, rate_hz))
+            self.dmp = builder.AddNamedSystem("dmp", PoseDMPSystem(plan.pose_dmp, rate_hz,
+                                                                   goal_schedule=goals))
         self.diff_ik: DifferentialInverseKinematicsIntegrator = add_differential_ik(
             builder, plan.controller_plant, plan.tool_frame_name, period, plan.q0, name="diff_ik")
         builder.Connect(self.dmp.GetOutputPort("pose"), self.diff_ik.GetInputPort("X_AE_desired"))
@@ -287,8 +292,12 @@ class ArmController(Diagram):
 
         self.torque_coupling: CouplingSystem | None = None
         self.torque_ilc: ILCMemorySystem | None = None
-        if plan.pose_dmp is not None:
+        if task.orientation_coupling.enabled:
             self._add_torque_coupling(builder, task, rate_hz)
+        elif plan.pose_dmp is not None:
+            # A taught orientation, not coupled: nothing adds to its angular terms.
+            for port_name in ("velocity_coupling", "acceleration_coupling"):
+                builder.Connect(zeros, self.dmp.GetInputPort(f"angular_{port_name}"))
 
         signals = [
             self.dmp.GetOutputPort("phase"),

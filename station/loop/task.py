@@ -10,7 +10,9 @@
   optional via point (``motion.via_m``), and the fixed tool orientation (default: the tool's at
   q0); a given start or orientation must agree with the arm's initial pose (the arm starts
   there), within ``START_TOLERANCE_M`` and ``ORIENTATION_TOLERANCE_DEG``;
-- the 3-DOF ``DMP`` fitted to the minimum-jerk demonstration from start to goal;
+- the 3-DOF ``DMP`` fitted to the minimum-jerk demonstration from start to goal, or to recorded
+  demonstrations moved onto that start, goal and duration (``station.loop.taught``; with their
+  orientations, a ``PoseDMP``);
 - the gain check of the Appendix (``coupled_dmp.controllers.stability.check_gains``) for every
   coupled arm, at the controller period, and for an arm coupled to its environment the check
   with the arm in the loop (``coupled_dmp.station.loop.force_loop.check_arm_gains``, per coupled
@@ -30,6 +32,7 @@ import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
+from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame
@@ -49,8 +52,10 @@ from coupled_dmp.station.loop.force_loop import (
     dent_wall_friction,
     predicted_ripple,
 )
+from coupled_dmp.station.loop.taught import TaughtMotion, demonstrated_goal, taught_motion
 from coupled_dmp.station.scenario import ArmTaskConfig, MotionConfig, Scenario
 from coupled_dmp.station.scenario.drivers import driver_gains
+from coupled_dmp.station.scenario.recorded import is_recorded
 from coupled_dmp.station.world.kinematics import require_reachable, solve_tool_ik
 from coupled_dmp.station.world.station import make_controller_plant, tool_model_name
 
@@ -82,6 +87,9 @@ class ArmPlan:
         gain_check: the passed ``check_gains`` result; None for an uncoupled arm or a leader.
         arm_gain_checks: the passed ``check_arm_gains`` results, one per coupled axis, for an
             arm coupled to its environment (else empty).
+        pose_dmp: the pose DMP (its position DMP is ``dmp``) of a motion that turns the tool
+            as recorded, or that couples its orientation; else None.
+        taught: for recorded demonstrations, them moved onto the task and their fit.
     """
 
     name: str
@@ -100,6 +108,8 @@ class ArmPlan:
     pose_dmp: PoseDMP | None = None
     rotational_gain_check: GainCheck | None = None
     arm_gain_checks: list[ArmGainCheck] = field(default_factory=list)
+    # A motion taught by recorded demonstrations: them, moved onto this task, and their fit.
+    taught: TaughtMotion | None = None
 
     @property
     def tool_frame_name(self) -> str:
@@ -118,27 +128,46 @@ class ArmPlan:
 
 
 def motion_goal(motion: MotionConfig, start_m: np.ndarray) -> np.ndarray:
-    """The DMP's goal (m, world): ``motion.goal_m``, or the start plus ``motion.displacement_m``."""
+    """The DMP's goal (m, world): ``motion.goal_m``, or the start plus ``motion.displacement_m``,
+    or, for recorded demonstrations given neither, theirs (``taught.demonstrated_goal``)."""
     if motion.goal_m is not None:
         return np.asarray(motion.goal_m, dtype=float)
-    return np.asarray(start_m, dtype=float) + np.asarray(motion.displacement_m, dtype=float)
+    if motion.displacement_m is not None:
+        return np.asarray(start_m, dtype=float) + np.asarray(motion.displacement_m, dtype=float)
+    return demonstrated_goal(motion, start_m)
 
 
 def demonstration(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray,
-                  times_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                  times_s: np.ndarray, rate_hz: float = DEMONSTRATION_RATE_HZ
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(y, yd, ydd)`` (m, m/s, m/s^2; world), shape (n, 3), of ``motion``'s demonstration at
     ``times_s``: minimum jerk from ``start_m`` to ``goal_m`` in ``motion.duration_s``, through
-    ``motion.via_m`` (at rest there) at ``motion.via_time_s`` when given."""
+    ``motion.via_m`` (at rest there) at ``motion.via_time_s`` when given; or the mean of the
+    recorded demonstrations moved onto that start, goal and duration (resampled at ``rate_hz``
+    and interpolated linearly, held at the ends)."""
     duration = float(motion.duration_s)
+    if is_recorded(motion):
+        mean = taught_motion(motion, start_m, goal_m, np.array([1.0, 0.0, 0.0, 0.0]),
+                             rate_hz).mean
+        times = np.asarray(times_s, dtype=float)
+        return tuple(np.stack([np.interp(times, mean.t, values[:, axis]) for axis in range(3)],
+                              axis=1)
+                     for values in (mean.position, mean.velocity, mean.acceleration))
     if motion.via_m is None:
         return minimum_jerk(start_m, goal_m, duration, times_s)
     return minimum_jerk_via(start_m, motion.via_m, float(motion.via_time_s), goal_m, duration,
                             times_s)
 
 
-def fit_motion_dmp(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray) -> DMP:
+def fit_motion_dmp(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray,
+                   rate_hz: float = DEMONSTRATION_RATE_HZ) -> DMP:
     """The 3-DOF DMP of ``motion`` fitted to its :func:`demonstration` from ``start_m`` to
-    ``goal_m``, sampled at ``DEMONSTRATION_RATE_HZ``; the fit sets tau to the duration."""
+    ``goal_m``: a minimum-jerk one sampled at ``DEMONSTRATION_RATE_HZ``, recorded ones resampled
+    at ``rate_hz`` (the planner passes the controller rate); the fit sets tau to the
+    duration."""
+    if is_recorded(motion):
+        return taught_motion(motion, start_m, goal_m, np.array([1.0, 0.0, 0.0, 0.0]),
+                             rate_hz).dmp
     duration = float(motion.duration_s)
     n_samples = max(round(duration * DEMONSTRATION_RATE_HZ), 2) + 1
     t = np.linspace(0.0, duration, n_samples)
@@ -245,10 +274,18 @@ def _plan_arm(scenario: Scenario, arm_name: str, arm_task: ArmTaskConfig) -> Arm
                 f"{angle:.1f} deg away")
         orientation = given_rotation
     goal = motion_goal(motion, start)
-    dmp = fit_motion_dmp(motion, start, goal)
+    taught = None
+    if is_recorded(motion):
+        taught = taught_motion(motion, start, goal, orientation.ToQuaternion().wxyz(),
+                               float(scenario.controller_rate_hz))
+        dmp = taught.dmp
+    else:
+        dmp = fit_motion_dmp(motion, start, goal)
     plan = ArmPlan(arm_name, arm_task, q0, plant, tool_frame, start, goal, orientation, dmp,
-                   None, context)
-    if arm_task.orientation_coupling.enabled:
+                   None, context, taught=taught)
+    if taught is not None and taught.pose_dmp is not None:
+        plan.pose_dmp = taught.pose_dmp
+    elif arm_task.orientation_coupling.enabled:
         plan.pose_dmp = _held_orientation_pose_dmp(motion, dmp, orientation)
     return plan
 
@@ -377,9 +414,20 @@ def _require_reachable_path(plan: ArmPlan, label: str) -> None:
     rollout = plan.dmp.rollout(duration / 100.0)
     indices = np.linspace(0, rollout.y.shape[0] - 1, REACHABILITY_POINTS).round().astype(int)
     points = np.vstack([rollout.y[indices], plan.goal_m])
+    taught = plan.taught
     try:
-        require_reachable(plan.name, plan.controller_plant, plan.tool_frame, points,
-                          plan.orientation, plan.q0)
+        if taught is None or taught.pose_dmp is None:
+            require_reachable(plan.name, plan.controller_plant, plan.tool_frame, points,
+                              plan.orientation, plan.q0)
+        else:
+            # The tool turns as taught: each point with the demonstrated orientation then.
+            times = np.append(rollout.t[indices], duration)
+            mean = taught.mean
+            for point, time in zip(points, times):
+                nearest = int(np.argmin(np.abs(mean.t - time)))
+                require_reachable(plan.name, plan.controller_plant, plan.tool_frame, point,
+                                  RotationMatrix(Quaternion(mean.orientation[nearest])),
+                                  plan.q0)
     except ValueError as error:
         raise ValueError(
             f"scenario {label!r}: task.arms.{plan.name}.motion: the DMP path from "

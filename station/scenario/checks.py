@@ -5,6 +5,7 @@ import numpy as np
 from pydrake.systems.analysis import GetIntegrationSchemes
 
 from coupled_dmp.controllers.coupling import FORCE_COUPLING_LEVELS
+from coupled_dmp.controllers.demonstration import SAMPLES_PER_KERNEL, DemonstrationError
 from coupled_dmp.controllers.force_sources import SCHEDULE_INTERPOLATIONS, SCHEDULE_VARIABLES
 from coupled_dmp.controllers.ilc import UPDATES as ILC_UPDATES
 from coupled_dmp.controllers.validation import (
@@ -21,17 +22,22 @@ from coupled_dmp.controllers.validation import (
 )
 from coupled_dmp.models import NUM_ARM_JOINTS
 from coupled_dmp.station.scenario.drivers import check_driver
+from coupled_dmp.station.scenario.recorded import demonstration_files, motion_demonstrations
 from coupled_dmp.station.scenario.schema import (
     ARM_NAMES,
     CONTACT_MODELS,
     COUPLING_MODES,
+    DEMONSTRATION_FRAMES,
     DEMONSTRATIONS,
     DISCRETE_CONTACT_APPROXIMATIONS,
     HOLD_ATTACHMENTS,
     LCM_SCHEMES,
     OBSTACLE_SHAPES,
     TOOL_KINDS,
+    DemonstrationConfig,
     ForceScheduleConfig,
+    GoalScheduleConfig,
+    MotionConfig,
     Pose,
     Scenario,
     ilc_lead_samples,
@@ -171,6 +177,46 @@ def _validate_force_schedule(path: str, schedule: ForceScheduleConfig) -> None:
         as_finite_array(f"{path}.values_n[{index}]", value, (3,))
 
 
+def _validate_demonstration(path: str, motion: MotionConfig) -> None:
+    """The keys of a recorded demonstration, and its files read and checked."""
+    config = motion.demonstration
+    files = demonstration_files(config)
+    require(bool(files) and all(isinstance(name, str) and name.strip() for name in files),
+            f"{path}.file", config.file, "a file path or a list of them")
+    require_one_of(f"{path}.frame", config.frame, DEMONSTRATION_FRAMES)
+    require_non_negative(f"{path}.smoothing_s", config.smoothing_s)
+    require_positive(f"{path}.min_scaling_length_m", config.min_scaling_length_m)
+    try:
+        demonstrations = motion_demonstrations(motion)
+    except DemonstrationError as error:
+        raise ValueError(f"{path}.file: {error}") from None
+    needed = SAMPLES_PER_KERNEL * int(motion.n_kernels)
+    for demonstration in demonstrations:
+        if demonstration.t.size < needed:
+            raise ValueError(
+                f"{path}.file: demonstration {demonstration.source}: too short for the "
+                f"kernels: {demonstration.t.size} samples, and motion.n_kernels = "
+                f"{motion.n_kernels} needs at least {needed} ({SAMPLES_PER_KERNEL} a kernel)")
+    if config.use_orientation:
+        without = [d.source for d in demonstrations if d.orientation is None]
+        require(not without or len(without) == len(demonstrations), f"{path}.file",
+                config.file, "files that all hold orientations or none (none in "
+                f"{', '.join(without)}); or use_orientation: false")
+
+
+def _validate_goal_schedule(path: str, schedule: GoalScheduleConfig, duration_s: float) -> None:
+    times = as_finite_array(f"{path}.times_s", schedule.times_s, (None,))
+    require(times.size >= 1 and bool(np.all(np.diff(times) > 0.0)) and times[0] > 0.0,
+            f"{path}.times_s", schedule.times_s, "a strictly increasing list of times > 0 (s)")
+    require(float(times[-1]) < duration_s, f"{path}.times_s", schedule.times_s,
+            f"times before the motion's end (motion.duration_s = {duration_s:g} s)")
+    require(isinstance(schedule.goals_m, list) and len(schedule.goals_m) == times.size,
+            f"{path}.goals_m", schedule.goals_m, f"a list of {times.size} goals [x, y, z] (m), "
+            "one per time")
+    for index, goal in enumerate(schedule.goals_m):
+        as_finite_array(f"{path}.goals_m[{index}]", goal, (3,))
+
+
 def _validate_task(scenario: Scenario) -> None:
     task = scenario.task
     require_non_negative("task.settle_time_s", task.settle_time_s)
@@ -198,10 +244,15 @@ def _validate_task(scenario: Scenario) -> None:
             value = getattr(motion, name)
             if value is not None:
                 as_finite_array(f"{path}.motion.{name}", value, (3,))
-        require((motion.goal_m is None) != (motion.displacement_m is None),
+        recorded = isinstance(motion.demonstration, DemonstrationConfig)
+        require(recorded or (motion.goal_m is None) != (motion.displacement_m is None),
                 f"{path}.motion.goal_m/displacement_m",
                 {"goal_m": motion.goal_m, "displacement_m": motion.displacement_m},
                 "exactly one of the two given")
+        require(not recorded or motion.goal_m is None or motion.displacement_m is None,
+                f"{path}.motion.goal_m/displacement_m",
+                {"goal_m": motion.goal_m, "displacement_m": motion.displacement_m},
+                "at most one of the two given (neither: the demonstration's own goal)")
         require_positive(f"{path}.motion.duration_s", motion.duration_s)
         if motion.via_m is not None:
             as_finite_array(f"{path}.motion.via_m", motion.via_m, (3,))
@@ -209,8 +260,18 @@ def _validate_task(scenario: Scenario) -> None:
             require(is_number(via_time) and 0.0 < float(via_time) < float(motion.duration_s),
                     f"{path}.motion.via_time_s", via_time,
                     f"a time in (0, motion.duration_s = {motion.duration_s}) s with via_m")
-        require_one_of(f"{path}.motion.demonstration", motion.demonstration, DEMONSTRATIONS)
         require_int_at_least(f"{path}.motion.n_kernels", motion.n_kernels, 2)
+        if recorded:
+            require(motion.via_m is None, f"{path}.motion.via_m", motion.via_m,
+                    "left out with a recorded demonstration (a via point shapes a minimum-jerk "
+                    "one)")
+            _validate_demonstration(f"{path}.motion.demonstration", motion)
+        else:
+            require_one_of(f"{path}.motion.demonstration", motion.demonstration,
+                           DEMONSTRATIONS)
+        if motion.goal_schedule is not None:
+            _validate_goal_schedule(f"{path}.motion.goal_schedule", motion.goal_schedule,
+                                    float(motion.duration_s))
         for name in ("alpha_z", "beta_z", "alpha_x"):
             require_positive(f"{path}.motion.{name}", getattr(motion, name))
 

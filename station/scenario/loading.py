@@ -22,6 +22,7 @@ from coupled_dmp.controllers.validation import (
     require_positive,
 )
 from coupled_dmp.station.scenario.checks import validate_scenario
+from coupled_dmp.station.scenario.recorded import resolve_demonstration_paths, resolve_durations
 from coupled_dmp.station.scenario.schema import SCENARIOS_FILE, Scenario
 
 # ------------------------------------------------------------------------------------------------
@@ -102,6 +103,10 @@ def load_scenario(
         _read_deprecated_keys(scenario, name)
     if overrides_text is not None and overrides_text.strip():
         scenario = _merge_overrides(scenario, overrides_text, name)
+    folders = [Path.cwd()]
+    if overrides_file is not None:
+        folders.append(Path(overrides_file).resolve().parent)
+    _resolve_motions(scenario, name, folders + [filename.resolve().parent])
     validate_scenario(scenario, name)
     return scenario
 
@@ -111,8 +116,19 @@ def apply_overrides(scenario: Scenario, overrides_text: str, label: str = "scena
     over it; ``scenario`` itself is left unchanged. Errors name ``label`` and the offending key.
     """
     merged = _merge_overrides(scenario, overrides_text, label)
+    _resolve_motions(merged, label, [Path.cwd()])
     validate_scenario(merged, label)
     return merged
+
+
+def _resolve_motions(scenario: Scenario, label: str, folders: list[Path]) -> None:
+    """Demonstration paths made absolute (looked up in ``folders`` in turn) and the motions'
+    left-out durations given their defaults (``station.scenario.recorded``), in place."""
+    resolve_demonstration_paths(scenario, folders)
+    try:
+        resolve_durations(scenario)
+    except ValueError as error:
+        raise ValueError(f"scenario {label!r}: {error}") from None
 
 
 def _merge_overrides(scenario: Scenario, overrides_text: str, label: str) -> Scenario:

@@ -46,6 +46,10 @@ CONTACT_MODELS: tuple[str, ...] = ("point", "hydroelastic", "hydroelastic_with_f
 DISCRETE_CONTACT_APPROXIMATIONS: tuple[str, ...] = ("", "tamsi", "sap", "similar", "lagged")
 COUPLING_MODES: tuple[str, ...] = ("none", "environment", "virtual_spring", "measured_force")
 DEMONSTRATIONS: tuple[str, ...] = ("minimum_jerk",)
+#: Frames of the positions in a demonstration file (DemonstrationConfig.frame).
+DEMONSTRATION_FRAMES: tuple[str, ...] = ("relative", "world")
+#: A minimum-jerk motion's duration when ``motion.duration_s`` is left out (s).
+DEFAULT_DURATION_S = 5.0
 #: LCM URL schemes the station's LCM commands accept: UDP multicast (between processes) and memq
 #: (within one).
 LCM_SCHEMES: tuple[str, ...] = ("udpm://", "memq://")
@@ -180,6 +184,42 @@ class SensorConfig:
 
 
 @dataclass
+class DemonstrationConfig:
+    """Recorded demonstrations of the tool pose that a motion's DMP is fitted to (file formats:
+    ``coupled_dmp.controllers.demonstration``). Each is resampled to the controller period,
+    smoothed, its times scaled to ``motion.duration_s`` and its path moved onto the motion's
+    start and goal (turned and scaled uniformly: the similarity map); several are fitted at once
+    and their spread reported."""
+
+    # A CSV or NPZ file, or a list of them (one DMP fitted to all). A relative path is looked up
+    # from the current folder, then from the folder of the scenario file; it is stored absolute.
+    file: list[str] | str = ""
+    # "relative": positions (and orientations) relative to the first sample, which is put at the
+    # motion's start; "world": positions in world, the first within 1 cm of the motion's start
+    # (and orientations within 2 deg of the tool's there).
+    frame: str = "relative"
+    # Savitzky-Golay window (s) over which velocities and accelerations are fitted (0: central
+    # differences of the resampled samples).
+    smoothing_s: float = 0.1
+    # Files with orientations: true, the tool turns as demonstrated (a pose DMP on the
+    # position's phase); false, the orientation is held as for a minimum-jerk motion.
+    use_orientation: bool = True
+    # A start-goal distance below this (m), of the demonstration or of the motion, means a
+    # closed stroke: only translated, not turned or scaled (its goal follows the translation).
+    min_scaling_length_m: float = 0.01
+
+
+@dataclass
+class GoalScheduleConfig:
+    """Goals a DMP switches to during its motion: ``goals_m[i]`` from ``times_s[i]`` on."""
+
+    # Switch times (s from the motion's start), strictly increasing, > 0.
+    times_s: list[float] = field(default_factory=list)
+    # The goals [x, y, z] (m, world), one per time.
+    goals_m: list[list[float]] = field(default_factory=list)
+
+
+@dataclass
 class MotionConfig:
     """One arm's DMP (Eqs. 1-5): the tool_tip position (3 DOF, world), orientation held fixed."""
 
@@ -193,10 +233,16 @@ class MotionConfig:
     # Fixed tool orientation, roll-pitch-yaw (deg); None: the tool's orientation at the initial
     # joint positions (a given one must lie within 2 deg of it).
     orientation_rpy_deg: list[float] | None = None
-    # Duration of the demonstration, the DMP's tau (s).
-    duration_s: float = 5.0
-    # Demonstration the DMP is fitted to: "minimum_jerk" from start to goal in ``duration_s``.
-    demonstration: str = "minimum_jerk"
+    # Duration of the motion, the DMP's tau (s); left out: 5 s for a minimum-jerk motion, the
+    # mean duration of the recorded demonstrations for files.
+    duration_s: float | None = None
+    # Demonstration the DMP is fitted to: "minimum_jerk" from start to goal in ``duration_s``,
+    # or recorded demonstrations: a mapping {file: PATH or [PATH, ...], ...} (
+    # DemonstrationConfig), moved to this motion's start, goal and duration.
+    demonstration: DemonstrationConfig | str = "minimum_jerk"
+    # Goals the DMP switches to during the motion (a goal that moves while it runs); None: the
+    # goal stays.
+    goal_schedule: GoalScheduleConfig | None = None
     # A point [x, y, z] (m) the demonstration stops at on its way, e.g. a grasp before a lift:
     # minimum jerk from start to it in ``via_time_s``, then from it to the goal in the rest of
     # ``duration_s``; None: straight from start to goal.
