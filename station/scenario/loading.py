@@ -103,10 +103,10 @@ def load_scenario(
         _read_deprecated_keys(scenario, name)
     if overrides_text is not None and overrides_text.strip():
         scenario = _merge_overrides(scenario, overrides_text, name)
-    folders = [Path.cwd()]
+    folders = [filename.resolve().parent]
     if overrides_file is not None:
         folders.append(Path(overrides_file).resolve().parent)
-    _resolve_motions(scenario, name, folders + [filename.resolve().parent])
+    _resolve_motions(scenario, name, folders + [Path.cwd()])
     validate_scenario(scenario, name)
     return scenario
 

@@ -192,7 +192,8 @@ class DemonstrationConfig:
     and their spread reported."""
 
     # A CSV or NPZ file, or a list of them (one DMP fitted to all). A relative path is looked up
-    # from the current folder, then from the folder of the scenario file; it is stored absolute.
+    # from the scenario file's folder, then the overrides file's, then the current folder; it is
+    # stored absolute.
     file: list[str] | str = ""
     # "relative": positions (and orientations) relative to the first sample, which is put at the
     # motion's start; "world": positions in world, the first within 1 cm of the motion's start
