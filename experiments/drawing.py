@@ -22,7 +22,8 @@ desired normal force reaches its largest magnitude (the end of its ramp, 1 s for
 The in-plane path error at a sample is the distance in the plane between the measured tool
 position and the demonstration's at the same time (the demonstration the DMP is fitted to, from
 the DMP's start ``<arm>.desired_position_m[0]``; ``coupled_dmp.station.loop.task
-.demonstration``). It is given over the stroke and over the whole motion (from t = 0, the
+.demonstration``: for a recorded stroke, the file's moved onto the task's start, goal and
+duration). It is given over the stroke and over the whole motion (from t = 0, the
 landing included).
 
 ``epoch_metrics`` adds ``drawing_*`` keys to each epoch's record; ``draw_figures`` draws
@@ -126,12 +127,15 @@ def stroke_window(scenario: Scenario) -> tuple[float, float]:
 def demonstrated_path(scenario: Scenario, start_m: np.ndarray, times_s: np.ndarray
                       ) -> np.ndarray:
     """The drawing arm's demonstration (m, world), shape (n, 3), at ``times_s`` (s), from the
-    DMP's start ``start_m`` to its goal (``coupled_dmp.station.loop.task.demonstration``)."""
+    DMP's start ``start_m`` to its goal (``coupled_dmp.station.loop.task.demonstration``): the
+    minimum-jerk one, or the recorded ones moved onto the task (their mean), resampled at the
+    controller rate as the planner fits them."""
     arm, _, _ = drawing_axes(scenario)
     motion = scenario.task.arms[arm].motion
     start = np.asarray(start_m, dtype=float)
     return demonstration(motion, start, motion_goal(motion, start),
-                         np.asarray(times_s, dtype=float))[0]
+                         np.asarray(times_s, dtype=float),
+                         rate_hz=float(scenario.controller_rate_hz))[0]
 
 
 # ---------------------------------------------------------------------- per epoch
@@ -322,8 +326,7 @@ def draw_figures(out_dir: Path, summary: dict[str, Any],
         axes.legend(fontsize=8)
     force_axes.set(xlabel="time t (s)",
                    ylabel=f"F_{normal_name} (N, environment on tool)",
-                   title=f"{name}: true normal force per epoch, {len(epochs)} epochs "
-                         "(positive: pushing the pad up)")
+                   title=f"{name}: true normal force, {len(epochs)} epochs (+: pad pushed up)")
     tangential_axes.set(xlabel="time t (s)",
                         ylabel=f"|F_{''.join(plane_names)}| (N)",
                         title="tangential (friction) force per epoch")

@@ -531,10 +531,11 @@ contact-force:
 # - Friction: the board's 0.3, which Drake combines with the pad's rubber (1.0) into
 #   2 mu1 mu2 / (mu1 + mu2) = 0.46 between them: a real board under a rubber pad (the issue asks
 #   0.3-0.5). The tangential force is about 0.46 x 3 N = 1.4 N while the pad slides.
-# - The motion (until file demonstrations land): minimum jerk, taught 1 cm above the board, from
-#   the start (0.6, 0.4, 0.91) m through (0.68, 0.46, 0.91) m at 4 s (at rest there) to
-#   (0.63, 0.32, 0.91) m at 8 s, a two-leg stroke of 10 + 15 cm; 100 kernels (the path through the
-#   via point within a few tenths of a mm of the demonstration).
+# - The motion: a recorded handwriting stroke, the LASA dataset's Sshape demonstration 0 (tests/
+#   data/README.md; 0.12 m on its larger side, 0.40 m long), relative to its first sample, put at
+#   the pad's start 1 cm above the board, (0.6, 0.4, 0.91) m, its goal its own (0.10 m in -x and
+#   0.12 m in -y), its 4.67 s stretched to 8 s (the pen's speed up to 7.6 cm/s, 5.0 on average);
+#   100 kernels.
 # - F_d ramps linearly from 0 at t = 0 to 3 N at 1 s and holds; the stroke, over which the analysis
 #   judges the force, runs from the end of the ramp (1 s) to the end of the motion (8 s).
 # - c = 0.27 m/N: contact-box's c / tau (0.5 m/N / 15 s) at tau = 8 s, so the force loop is the
@@ -563,8 +564,10 @@ draw-demonstration:
     settle_time_s: 0.5
     arms:
       left:
-        motion: {via_m: [0.68, 0.46, 0.91], via_time_s: 4.0, goal_m: [0.63, 0.32, 0.91],
-                 duration_s: 8.0, n_kernels: 100}
+        motion:
+          demonstration: {file: demonstrations/lasa_sshape_0.csv, frame: relative}
+          duration_s: 8.0
+          n_kernels: 100
         coupling:
           mode: environment
           coupled_axes: [false, false, true]

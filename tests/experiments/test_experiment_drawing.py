@@ -1,11 +1,13 @@
 """Drawing on the table with a force (issue 24): the draw-demonstration scenario and its analysis.
 
-The full run (9 epochs of 8.5 s) is measured by hand (docs/results.md); here the scenario runs
-three epochs of a shortened stroke: the same start, the stroke's two legs scaled by 3/8 into a
-3 s motion (so the pad slides as fast as in the full run), c scaled by the same 3/8 (c / tau
-unchanged: the force loop as stiff as the full one's) and the F_d ramp shortened alike. The
-analysis' figures are checked against the saved arrays and on synthetic ones, the learning over
-the three epochs, and the targets' verdicts on synthetic summaries.
+The full run (9 epochs of 8.5 s, about a minute: ``coupled-dmp run draw-demonstration
+--epochs 9 --out DIR``) is not run here. Here the scenario runs three epochs of a shortened
+stroke: the same recorded stroke from the same start, scaled by 3/8 in size (its goal 3/8 as
+far) and in time (3 s instead of 8), so that the pad slides as fast as in the full run, c scaled
+by the same 3/8 (c / tau unchanged: the force loop as stiff as the full one's) and the F_d ramp
+shortened alike. The analysis' figures are checked against the saved arrays (the stroke read
+from its file here) and on synthetic ones, the learning over the three epochs, and the targets'
+verdicts on synthetic summaries.
 """
 
 from __future__ import annotations
@@ -23,51 +25,48 @@ from coupled_dmp.experiments.registry import run_experiment
 from coupled_dmp.station.loop.force_loop import ContactRippleWarning
 from coupled_dmp.station.loop.task import plan_task
 from coupled_dmp.station.runs import results
-from coupled_dmp.station.scenario import load_scenario
+from coupled_dmp.station.scenario import SCENARIOS_FILE, load_scenario
 
 NAME = "draw-demonstration"
 #: The board's top face (m, world z) and the height the stroke is taught at, 1 cm above it.
 BOARD_TOP_M = 0.90
 TAUGHT_Z_M = 0.91
 DESIRED_FORCE_N = 3.0
-#: The full stroke: start, via point (at VIA_S) and goal in the table plane (m), in 8 s.
+#: The pad's start in the table plane (m, world).
 START_XY_M = np.array([0.6, 0.4])
-VIA_XY_M = np.array([0.68, 0.46])
-GOAL_XY_M = np.array([0.63, 0.32])
-FULL_DURATION_S, FULL_VIA_S, FULL_RAMP_S, FULL_C = 8.0, 4.0, 1.0, 0.27
-#: The shortened stroke's scale (time and length alike).
+#: The recorded stroke: LASA Sshape demonstration 0, relative to its first sample (t, x, y, z).
+STROKE_FILE = SCENARIOS_FILE.parent / "demonstrations" / "lasa_sshape_0.csv"
+FULL_DURATION_S, FULL_RAMP_S, FULL_C = 8.0, 1.0, 0.27
+#: The shortened stroke's scale (time and size alike).
 SCALE = 3.0 / 8.0
 SHORT_DURATION_S = FULL_DURATION_S * SCALE
-SHORT_VIA_S = FULL_VIA_S * SCALE
 SHORT_RAMP_S = FULL_RAMP_S * SCALE
-SHORT_VIA_XY_M = START_XY_M + SCALE * (VIA_XY_M - START_XY_M)
-SHORT_GOAL_XY_M = START_XY_M + SCALE * (GOAL_XY_M - START_XY_M)
 
 
-def _point(xy: np.ndarray) -> str:
-    return f"[{xy[0]:.6f}, {xy[1]:.6f}, {TAUGHT_Z_M}]"
+def _recorded_stroke() -> tuple[np.ndarray, np.ndarray]:
+    """(t (s), in-plane positions (m) relative to the first sample) of the stroke's file."""
+    samples = np.loadtxt(STROKE_FILE, delimiter=",", comments="#", skiprows=2)
+    return samples[:, 0], samples[:, 1:3]
 
 
+def _stroke(times: np.ndarray, duration_s: float, scale: float) -> np.ndarray:
+    """The stroke's in-plane demonstration (m, world) at ``times`` (s), read from the file
+    here: its times stretched to ``duration_s``, its positions scaled by ``scale`` about the
+    start (its goal ``scale`` times as far), linear between samples."""
+    t, xy = _recorded_stroke()
+    stretched = np.asarray(times, dtype=float) * (t[-1] / duration_s)
+    return START_XY_M + scale * np.column_stack(
+        [np.interp(stretched, t, xy[:, axis]) for axis in range(2)])
+
+
+_SHORT_GOAL_XY_M = START_XY_M + SCALE * _recorded_stroke()[1][-1]
 SHORT = (
     f"task: {{settle_time_s: 0.3, arms: {{left: {{"
-    f"motion: {{duration_s: {SHORT_DURATION_S}, via_time_s: {SHORT_VIA_S}, "
-    f"via_m: {_point(SHORT_VIA_XY_M)}, goal_m: {_point(SHORT_GOAL_XY_M)}}}, "
+    f"motion: {{duration_s: {SHORT_DURATION_S}, "
+    f"goal_m: [{_SHORT_GOAL_XY_M[0]:.9f}, {_SHORT_GOAL_XY_M[1]:.9f}, {TAUGHT_Z_M}]}}, "
     f"coupling: {{c: {FULL_C * SCALE:.6f}, desired_force: {{breaks: [0.0, {SHORT_RAMP_S}]}}}}"
     f"}}}}}}")
 SHORT_EPOCHS = 3
-
-
-def _minimum_jerk_stroke(times: np.ndarray, via_s: float, duration_s: float,
-                         via_xy: np.ndarray, goal_xy: np.ndarray) -> np.ndarray:
-    """The stroke's in-plane demonstration (m), written out here: minimum jerk
-    10 s^3 - 15 s^4 + 6 s^5 from the start to the via point, at rest there, then to the goal."""
-    def fraction(s: np.ndarray) -> np.ndarray:
-        s = np.clip(s, 0.0, 1.0)
-        return 10 * s**3 - 15 * s**4 + 6 * s**5
-
-    first = fraction(times / via_s)[:, None]
-    second = fraction((times - via_s) / (duration_s - via_s))[:, None]
-    return START_XY_M + first * (via_xy - START_XY_M) + second * (goal_xy - via_xy)
 
 
 # ---------------------------------------------------------------------- the named scenario
@@ -76,6 +75,9 @@ def test_scenario_draws_on_a_compliant_board_taught_a_centimetre_above_it():
     task = scenario.task.arms["left"]
     assert scenario.task.analysis == "drawing"
     assert task.coupling.mode == "environment" and task.ilc.enabled
+    assert Path(task.motion.demonstration.file) == STROKE_FILE.resolve()
+    assert task.motion.demonstration.frame == "relative"
+    assert task.motion.duration_s == FULL_DURATION_S
     assert task.coupling.coupled_axes == [False, False, True]
     assert task.coupling.desired_force.values_n[-1] == [0.0, 0.0, DESIRED_FORCE_N]
     (board,) = scenario.boxes.values()
@@ -94,9 +96,14 @@ def test_scenario_draws_on_a_compliant_board_taught_a_centimetre_above_it():
     times = np.linspace(0.0, FULL_DURATION_S, 801)
     path = drawing.demonstrated_path(scenario, plan.start_m, times)
     np.testing.assert_allclose(path[:, 2], TAUGHT_Z_M, atol=1e-5)  # the whole stroke taught
-    np.testing.assert_allclose(
-        path[:, :2], _minimum_jerk_stroke(times, FULL_VIA_S, FULL_DURATION_S, VIA_XY_M,
-                                          GOAL_XY_M), atol=1e-5)
+    # The recorded stroke, moved to the start only (its own goal) and stretched to 8 s:
+    # measured 0.013 mm from the file's samples (the resampling and smoothing).
+    np.testing.assert_allclose(path[:, :2], _stroke(times, FULL_DURATION_S, 1.0), atol=5e-5)
+    assert plan.taught.scale == pytest.approx(1.0, abs=1e-5)
+    with pytest.warns(ContactRippleWarning):
+        short = plan_task(load_scenario(NAME, overrides_text=SHORT), NAME,
+                          check_reachability=False)["left"]
+    assert short.taught.scale == pytest.approx(SCALE, abs=5e-4)  # the start 1 um off (0.6, 0.4)
 
 
 def test_the_stroke_starts_where_the_desired_force_is_full():
@@ -114,12 +121,13 @@ def test_the_stroke_starts_where_the_desired_force_is_full():
 # ---------------------------------------------------------------------- metrics, synthetic
 def _synthetic_epoch(rate_hz: float = 200.0) -> dict[str, np.ndarray]:
     """A draw-demonstration-like epoch: the measured path 2 mm off the demonstration in y from
-    2 s on (0 before) and 6 mm off at one sample at 0.5 s (before the stroke); a true normal
-    force of 3 N with 3.4 N from 3 to 4 s and 0.2 N at one sample at 6 s; tangential force 1.2
-    N in x; the sensor 0.1 N above the true force."""
+    2 s on (0 before) and 6 mm off in x at one sample at 0.5 s (before the stroke); a true
+    normal force of 3 N with 3.4 N from 3 to 4 s and 0.2 N at one sample at 6 s; tangential force
+    1.2 N in x; the sensor 0.1 N above the true force."""
     times = np.arange(0.0, 8.5 + 0.5 / rate_hz, 1.0 / rate_hz)
-    xy = _minimum_jerk_stroke(times, FULL_VIA_S, FULL_DURATION_S, VIA_XY_M, GOAL_XY_M)
-    measured = np.column_stack([xy, np.full(times.size, 0.897)])
+    start = np.array([*START_XY_M, TAUGHT_Z_M])
+    measured = drawing.demonstrated_path(load_scenario(NAME), start, times)
+    measured[:, 2] = 0.897
     measured[times >= 2.0, 1] += 0.002
     measured[np.argmin(np.abs(times - 0.5)), 0] += 0.006
     desired_force = np.minimum(times / FULL_RAMP_S, 1.0) * DESIRED_FORCE_N
@@ -131,10 +139,9 @@ def _synthetic_epoch(rate_hz: float = 200.0) -> dict[str, np.ndarray]:
     sensor = true_force + [0.0, 0.0, 0.1]
     error = np.zeros_like(sensor)
     error[:, 2] = sensor[:, 2] - desired_force
-    start = np.tile([*START_XY_M, TAUGHT_Z_M], (times.size, 1))
     return {"time_s": times, "left.wrist_force_n": sensor, "left.force_error_n": error,
             "left.true_force_n": true_force, "left.measured_position_m": measured,
-            "left.desired_position_m": start}
+            "left.desired_position_m": np.tile(start, (times.size, 1))}
 
 
 def test_epoch_metrics_of_synthetic_arrays():
@@ -208,13 +215,13 @@ def short_run(tmp_path_factory):
 def test_short_run_learns_the_normal_force_and_keeps_contact(short_run):
     out, records = short_run
     errors = [record["drawing_true_rms_force_error_N"] for record in records]
-    # Measured 1.337, 0.177, 0.034 N: falling every epoch; the feedback alone (epoch 1) leaves
-    # the pad pressing 1.66 N on average, the offset c e / beta_z of the DMP being short of the
+    # Measured 1.301, 0.175, 0.035 N: falling every epoch; the feedback alone (epoch 1) leaves
+    # the pad pressing 1.70 N on average, the offset c e / beta_z of the DMP being short of the
     # 1 cm gap plus the board's 3 mm dent.
     assert all(later < earlier for earlier, later in pairwise(errors)), errors
     assert errors[0] > 1.0 and errors[-1] < 0.1 * errors[0], errors
     assert records[-1]["drawing_true_mean_force_N"] == pytest.approx(DESIRED_FORCE_N, abs=0.1)
-    # Never a loss of contact over the stroke (lowest true force measured 1.58, 2.49, 2.89 N).
+    # Never a loss of contact over the stroke (lowest true force measured 1.47, 2.44, 2.89 N).
     assert all(record["drawing_contact_kept"] for record in records)
     assert records[-1]["drawing_true_min_force_N"] > 2.5
     # Friction: the tangential force over the normal is the board and pad's combined 0.46.
@@ -238,12 +245,12 @@ def test_short_run_figures_are_those_of_the_saved_arrays(short_run):
             np.sqrt(np.mean((normal[stroke] - DESIRED_FORCE_N) ** 2)), rel=1e-9)
         assert record["drawing_true_min_force_N"] == pytest.approx(normal[stroke].min())
         motion = times <= SHORT_DURATION_S + 1e-9
-        demonstrated = _minimum_jerk_stroke(times[motion], SHORT_VIA_S, SHORT_DURATION_S,
-                                            SHORT_VIA_XY_M, SHORT_GOAL_XY_M)
+        demonstrated = _stroke(times[motion], SHORT_DURATION_S, SCALE)
         distance = np.linalg.norm(measured[motion] - demonstrated, axis=1)
+        # Within the 0.03 mm between the file's samples and the resampled, smoothed stroke.
         assert record["drawing_motion_path_max_error_m"] == pytest.approx(distance.max(),
-                                                                          abs=2e-6)
-        # Measured 0.94, 1.16, 1.19 mm: the pad follows the stroke well within the 5 mm target.
+                                                                          abs=5e-5)
+        # Measured 1.14, 1.41, 1.44 mm: the pad follows the stroke well within the 5 mm target.
         assert record["drawing_motion_path_max_error_m"] < 0.002
         assert record["drawing_demonstration_length_m"] == pytest.approx(
             record["drawing_path_length_m"], rel=0.05)
