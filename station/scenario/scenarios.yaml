@@ -537,7 +537,15 @@ contact-force:
 #   0.12 m in -y), its 4.67 s stretched to 8 s (the pen's speed up to 7.6 cm/s, 5.0 on average);
 #   100 kernels.
 # - F_d ramps linearly from 0 at t = 0 to 3 N at 1 s and holds; the stroke, over which the analysis
-#   judges the force, runs from the end of the ramp (1 s) to the end of the motion (8 s).
+#   judges the force, runs from the end of the ramp (1 s; the pen has drawn 3.0 cm of its 40 cm by
+#   then, which the path error over the whole motion covers) to the end of the motion (8 s).
+# - The ripple warning below (0.16 N at 34 Hz, predicted for a pad at rest in its dent) does not
+#   show while the pad slides: over the stroke of epoch 9 the true force's standard deviation is
+#   2.6 mN (the dent-wall friction then points along the slide, not the press).
+# - Faster strokes chatter: this stroke in its own 4.67 s (up to 13 cm/s; c and the ramp scaled
+#   with the duration) lost contact in epoch 1 at 2.1-2.4 s (not in epochs 2-3), and in 3 s (up to
+#   20 cm/s) every epoch chattered at 12 Hz (force std 1.1 N, contact lost; RMS error 0.92 N in
+#   epoch 3). At 8 s the pen moves at most 7.6 cm/s.
 # - c = 0.27 m/N: contact-box's c / tau (0.5 m/N / 15 s) at tau = 8 s, so the force loop is the
 #   same (the arm-aware check's damping ratio and limit are printed by plan_task).
 _drawing_board: &drawing_board
