@@ -539,7 +539,7 @@ contact-force:
 # - F_d ramps linearly from 0 at t = 0 to 3 N at 1 s and holds; the stroke, over which the analysis
 #   judges the force, runs from the end of the ramp (1 s; the pen has drawn 3.0 cm of its 40 cm by
 #   then, which the path error over the whole motion covers) to the end of the motion (8 s).
-# - The ripple warning below (0.16 N at 34 Hz, predicted for a pad at rest in its dent) does not
+# - plan_task's ripple warning (0.16 N at 34 Hz, predicted for a pad at rest in its dent) does not
 #   show while the pad slides: over the stroke of epoch 9 the true force's standard deviation is
 #   2.6 mN (the dent-wall friction then points along the slide, not the press).
 # - Faster strokes chatter: this stroke in its own 4.67 s (up to 13 cm/s; c and the ramp scaled
