@@ -547,7 +547,14 @@ contact-force:
 #   20 cm/s) every epoch chattered at 12 Hz (force std 1.1 N, contact lost; RMS error 0.92 N in
 #   epoch 3). At 8 s the pen moves at most 7.6 cm/s.
 # - c = 0.27 m/N: contact-box's c / tau (0.5 m/N / 15 s) at tau = 8 s, so the force loop is the
-#   same (the arm-aware check's damping ratio and limit are printed by plan_task).
+#   same; the check with the arm in the loop gives it a damping ratio of 0.25 at 47 Hz (c accepted
+#   up to 0.40 m/N, stable up to 0.53).
+# - ILC: the paper's (Q = 0.99, L = 1, 30 kernels, no Q filter, a one-sample lead). With
+#   contact-force's (400 kernels, a 5 Hz Q filter, a 30 ms lead, the tool's inertia compensated) the
+#   true RMS error over the stroke came to 0.0061 N at epoch 9 instead of 0.0093 N: both far below
+#   the 0.5 N asked, so the simpler is kept. There is no impact to shape: the force is taken up on
+#   the ramp, and the feedback alone (epoch 1) leaves 0.53 N of RMS error, the DMP's offset
+#   c e / beta_z falling short of the 1 cm gap plus the board's 3 mm dent by e = 0.5 N.
 _drawing_board: &drawing_board
   size_xyz_m: [0.45, 0.45, 0.02]
   mass_kg: 1.0
@@ -587,5 +594,4 @@ draw-demonstration:
             interpolation: linear
             breaks: [0.0, 1.0]
             values_n: [[0.0, 0.0, 0.0], [0.0, 0.0, 3.0]]
-        ilc: {enabled: true, q: 0.99, l: 1.0, n_kernels: 400, q_filter_hz: 5, lead_s: 0.03,
-              compensate_tool_inertia: true}
+        ilc: {enabled: true, q: 0.99, l: 1.0}
