@@ -541,7 +541,7 @@ contact-force:
 #   then, which the path error over the whole motion covers) to the end of the motion (8 s).
 # - plan_task's ripple warning (0.16 N at 34 Hz, predicted for a pad at rest in its dent) does not
 #   show while the pad slides: over the stroke of epoch 9 the true force's standard deviation is
-#   2.6 mN (the dent-wall friction then points along the slide, not the press).
+#   7.4 mN, strongest at 2 Hz (the dent-wall friction then points along the slide, not the press).
 # - Faster strokes chatter: this stroke in its own 4.67 s (up to 13 cm/s; c and the ramp scaled
 #   with the duration) lost contact in epoch 1 at 2.1-2.4 s (not in epochs 2-3), and in 3 s (up to
 #   20 cm/s) every epoch chattered at 12 Hz (force std 1.1 N, contact lost; RMS error 0.92 N in
