@@ -107,7 +107,7 @@ from coupled_dmp.station.loop.control_loop import (
     add_arm_loop,
     other_arm,
 )
-from coupled_dmp.station.loop.task import ArmPlan, plan_task
+from coupled_dmp.station.loop.task import ArmPlan, plan_task, with_demonstrations
 from coupled_dmp.station.runs import epochs as runner
 from coupled_dmp.station.runs import results
 from coupled_dmp.station.runs.epochs import BlowUpError, EpochCheck, RunOptions
@@ -609,12 +609,13 @@ class _RemoteLoop:
         link.watch_wrench = True
 
     def task_summary(self) -> dict[str, dict[str, Any]]:
-        return {arm: {"start_m": plan.start_m.tolist(), "goal_m": plan.goal_m.tolist(),
-                      "initial_positions_rad": plan.q0.tolist(),
-                      "controller_rate_hz": float(self.scenario.controller_rate_hz),
-                      "lcm_url": self.lcm_url,
-                      "max_missed_periods": self.max_missed_periods}
-                for arm, plan in self.plans.items()}
+        return with_demonstrations(
+            {arm: {"start_m": plan.start_m.tolist(), "goal_m": plan.goal_m.tolist(),
+                   "initial_positions_rad": plan.q0.tolist(),
+                   "controller_rate_hz": float(self.scenario.controller_rate_hz),
+                   "lcm_url": self.lcm_url,
+                   "max_missed_periods": self.max_missed_periods}
+             for arm, plan in self.plans.items()}, self.plans)
 
     def sensor_seed(self, epoch: int) -> int:
         # The noise is the robot's own (the sim side seeds it); the scenario's seed is recorded.

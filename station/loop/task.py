@@ -127,6 +127,16 @@ class ArmPlan:
         return positions
 
 
+def with_demonstrations(summary: dict[str, dict], plans: dict[str, ArmPlan]
+                        ) -> dict[str, dict]:
+    """``summary`` (the ``task`` block of ``summary.json``, per arm) with a ``demonstration``
+    entry (``TaughtMotion.summary``) for each arm whose motion was taught by recordings."""
+    for arm, plan in plans.items():
+        if plan.taught is not None and arm in summary:
+            summary[arm]["demonstration"] = plan.taught.summary()
+    return summary
+
+
 def motion_goal(motion: MotionConfig, start_m: np.ndarray) -> np.ndarray:
     """The DMP's goal (m, world): ``motion.goal_m``, or the start plus ``motion.displacement_m``,
     or, for recorded demonstrations given neither, theirs (``taught.demonstrated_goal``)."""
@@ -277,7 +287,7 @@ def _plan_arm(scenario: Scenario, arm_name: str, arm_task: ArmTaskConfig) -> Arm
     taught = None
     if is_recorded(motion):
         taught = taught_motion(motion, start, goal, orientation.ToQuaternion().wxyz(),
-                               float(scenario.controller_rate_hz))
+                               float(scenario.controller_rate_hz), f"{path}.demonstration")
         dmp = taught.dmp
     else:
         dmp = fit_motion_dmp(motion, start, goal)

@@ -51,6 +51,9 @@ class TaughtMotion:
         spread_rms_m, spread_worst_m: the RMS and the largest distance (m) of the
             demonstrations' positions from their mean (zeros for one file).
         scale: the uniform scale of the map onto the task (1 for a translation).
+        fit_rms_m: the RMS distance (m) between ``mean`` and the DMP's uncoupled run from rest
+            (the station starts every motion at rest; a recording that starts at speed is
+            followed with a lag at first).
     """
 
     demonstrations: list[PreparedDemonstration]
@@ -60,6 +63,14 @@ class TaughtMotion:
     spread_rms_m: float
     spread_worst_m: float
     scale: float
+    fit_rms_m: float
+
+    def summary(self) -> dict[str, object]:
+        """What ``summary.json`` records of the taught motion (lengths in m)."""
+        return {"files": [d.source for d in self.demonstrations],
+                "duration_s": float(self.mean.t[-1]), "scale": self.scale,
+                "spread_rms_m": self.spread_rms_m, "spread_worst_m": self.spread_worst_m,
+                "fit_rms_m": self.fit_rms_m, "orientation": self.pose_dmp is not None}
 
 
 def demonstrated_goal(motion: MotionConfig, start_m: np.ndarray) -> np.ndarray:
@@ -74,7 +85,8 @@ def demonstrated_goal(motion: MotionConfig, start_m: np.ndarray) -> np.ndarray:
 
 
 def taught_motion(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray,
-                  start_orientation: np.ndarray, rate_hz: float) -> TaughtMotion:
+                  start_orientation: np.ndarray, rate_hz: float,
+                  path: str = "motion.demonstration") -> TaughtMotion:
     """Fit ``motion``'s recorded demonstrations onto the task (module docstring).
 
     Args:
@@ -82,6 +94,7 @@ def taught_motion(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray,
         start_m, goal_m: the task's start and goal (m, world).
         start_orientation: the tool's orientation at the start (w, x, y, z).
         rate_hz: the controller rate the demonstrations are resampled to (Hz).
+        path: the motion's demonstration key, for error messages.
 
     Raises:
         ValueError: naming the key: a world-frame demonstration that starts away from the
@@ -90,7 +103,6 @@ def taught_motion(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray,
     config = motion.demonstration
     duration = float(motion.duration_s)
     start, goal = np.asarray(start_m, dtype=float), np.asarray(goal_m, dtype=float)
-    path = "motion.demonstration"
     moved, scales = [], []
     for recorded in motion_demonstrations(motion):
         orientation = recorded.orientation if config.use_orientation else None
@@ -116,8 +128,12 @@ def taught_motion(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray,
     spread_rms, spread_worst = position_spread(moved)
     pose = fitted if isinstance(fitted, PoseDMP) else None
     dmp = pose.position if pose is not None else fitted
-    return TaughtMotion(moved, _mean(moved), dmp, pose, spread_rms, spread_worst,
-                        float(np.mean(scales)))
+    mean = _mean(moved)
+    rollout = dmp.rollout(float(grid[1] - grid[0]), float(grid[-1]))
+    n = min(len(rollout.y), len(mean.position))
+    fit_rms = float(np.sqrt(np.mean(np.sum((rollout.y[:n] - mean.position[:n]) ** 2, axis=1))))
+    return TaughtMotion(moved, mean, dmp, pose, spread_rms, spread_worst,
+                        float(np.mean(scales)), fit_rms)
 
 
 def _require_world_start(demonstration: PreparedDemonstration, start: np.ndarray,

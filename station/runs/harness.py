@@ -23,7 +23,7 @@ from pydrake.math import RollPitchYaw
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from coupled_dmp.station.loop.control_loop import LoopParts, build_diagram
-from coupled_dmp.station.loop.task import ArmPlan, plan_task
+from coupled_dmp.station.loop.task import ArmPlan, plan_task, with_demonstrations
 from coupled_dmp.station.runs import epochs as runner
 from coupled_dmp.station.runs.epochs import (
     REPLAY_CHOICES,
@@ -71,13 +71,14 @@ class _StationLoop:
         self.arms = parts.arms
 
     def task_summary(self) -> dict[str, dict[str, Any]]:
-        return {arm: {"start_m": plan.start_m.tolist(), "goal_m": plan.goal_m.tolist(),
-                      "orientation_rpy_deg": np.rad2deg(
-                          RollPitchYaw(plan.orientation).vector()).tolist(),
-                      "initial_positions_rad": plan.q0.tolist(),
-                      "controller_rate_hz": self.parts.rate_hz,
-                      "epoch_duration_s": self.parts.epoch_duration_s}
-                for arm, plan in self.plans.items()}
+        summary = {arm: {"start_m": plan.start_m.tolist(), "goal_m": plan.goal_m.tolist(),
+                         "orientation_rpy_deg": np.rad2deg(
+                             RollPitchYaw(plan.orientation).vector()).tolist(),
+                         "initial_positions_rad": plan.q0.tolist(),
+                         "controller_rate_hz": self.parts.rate_hz,
+                         "epoch_duration_s": self.parts.epoch_duration_s}
+                   for arm, plan in self.plans.items()}
+        return with_demonstrations(summary, self.plans)
 
     def sensor_seed(self, epoch: int) -> int:
         return int(self.scenario.sensor.seed) + epoch - 1
