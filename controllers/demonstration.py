@@ -22,7 +22,10 @@ map involves only the vector's length and direction). A demonstration whose star
 closer than ``min_length_m`` (a closed stroke) is only translated. Times are scaled to the task's
 duration (``tau``). :func:`fit_demonstrations` fits one DMP to several demonstrations at once,
 all moved to the same start, goal and duration first: one least-squares problem over every
-sample of every demonstration.
+sample of every demonstration, and over a rest on the goal for a quarter of the duration after
+the end (a recording that stops while still decelerating would otherwise leave the forcing term
+non-zero after ``tau``, and the DMP would run on past its goal and back; measured in
+docs/results.md).
 """
 
 from __future__ import annotations
@@ -54,6 +57,8 @@ QUATERNION_NORM_TOLERANCE = 1e-3
 MIN_FILE_SAMPLES = 4
 #: Fewest resampled samples per kernel of the DMP the demonstration is fitted to.
 SAMPLES_PER_KERNEL = 2
+#: Fraction of the duration after a demonstration's end that the fit holds at rest on the goal.
+REST_FRACTION = 0.25
 #: Digits written per value in a CSV file (0.1 um, 1e-9 of a quaternion's unit).
 CSV_DIGITS = 9
 
@@ -513,10 +518,12 @@ def position_spread(demonstrations: Sequence[PreparedDemonstration]) -> tuple[fl
 
 def fit_demonstrations(demonstrations: Sequence[PreparedDemonstration], n_kernels: int,
                        alpha_z: float = 48.0, beta_z: float | None = None,
-                       alpha_x: float = 2.0) -> DMP | PoseDMP:
+                       alpha_x: float = 2.0,
+                       rest_fraction: float = REST_FRACTION) -> DMP | PoseDMP:
     """One DMP fitted to every sample of ``demonstrations`` (all on one time grid: moved to one
     start, goal and duration by :func:`moved_demonstration`): a 3-DOF position ``DMP``, or a
-    ``PoseDMP`` (position and orientation on one phase) when they hold orientations.
+    ``PoseDMP`` (position and orientation on one phase) when they hold orientations. With
+    ``rest_fraction`` of the duration fitted at rest after the end (``DMP.fit_several``).
 
     Raises:
         ValueError: no demonstrations, demonstrations on different time grids, or some with
@@ -538,9 +545,10 @@ def fit_demonstrations(demonstrations: Sequence[PreparedDemonstration], n_kernel
     positions = [(d.t, d.position, d.velocity, d.acceleration) for d in demonstrations]
     if not all(with_orientation):
         dmp = DMP(3, n_kernels=n_kernels, alpha_z=alpha_z, beta_z=beta_z, alpha_x=alpha_x)
-        return dmp.fit_several(positions)
+        return dmp.fit_several(positions, rest_fraction)
     pose = PoseDMP(n_kernels=n_kernels, alpha_z=alpha_z, beta_z=beta_z, alpha_x=alpha_x)
-    pose.position.fit_several(positions)
+    pose.position.fit_several(positions, rest_fraction)
     pose.orientation.fit_several([(d.t, d.orientation, d.angular_velocity,
-                                   d.angular_acceleration) for d in demonstrations])
+                                   d.angular_acceleration) for d in demonstrations],
+                                 rest_fraction)
     return pose

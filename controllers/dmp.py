@@ -36,6 +36,7 @@ from coupled_dmp.controllers.validation import (
     as_finite_array,
     as_sample_times,
     require_int_at_least,
+    require_non_negative,
     require_positive,
 )
 
@@ -153,7 +154,8 @@ class DMP:
         return self._fit_samples([(t, y, yd, ydd)])
 
     def fit_several(self, demonstrations: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray,
-                                                         np.ndarray]]) -> DMP:
+                                                         np.ndarray]],
+                    rest_fraction: float = 0.0) -> DMP:
         """Learn weights from several demonstrations at once: one least-squares problem over
         the samples of all of them.
 
@@ -161,6 +163,10 @@ class DMP:
             demonstrations: ``(t, y, yd, ydd)`` each, as :meth:`fit` takes them (all four
                 given), all of the same duration (the shared ``tau``) and, to mean one motion,
                 the same start and goal.
+            rest_fraction: also fit, for this fraction of ``tau`` after the end (at the
+                demonstrations' sample period), a DMP at rest on its goal (a forcing term of
+                zero): a recording that stops while still decelerating would otherwise leave
+                ``f`` non-zero after ``tau``, and the DMP would run on past its goal and back.
 
         Sets ``tau`` to the duration, ``y0`` and ``goal`` to the mean first and last samples.
         Returns ``self``.
@@ -183,10 +189,12 @@ class DMP:
                 raise ValueError(f"demonstrations[{index}] lasts {float(t[-1] - t[0])!r} s, "
                                  f"demonstrations[0] {duration!r} s: fit_several needs one "
                                  "duration (scale the times first)")
-        return self._fit_samples(checked)
+        return self._fit_samples(checked, require_non_negative("rest_fraction", rest_fraction))
 
-    def _fit_samples(self, demonstrations: list[tuple[np.ndarray, ...]]) -> DMP:
-        """The fit of checked ``(t, y, yd, ydd)`` demonstrations of one duration."""
+    def _fit_samples(self, demonstrations: list[tuple[np.ndarray, ...]],
+                     rest_fraction: float = 0.0) -> DMP:
+        """The fit of checked ``(t, y, yd, ydd)`` demonstrations of one duration, with a rest
+        of ``rest_fraction`` tau after them."""
         t = demonstrations[0][0]
         tau = float(t[-1] - t[0])
         self.tau = tau
@@ -202,7 +210,11 @@ class DMP:
             features.append(self._features(x))
             targets.append(tau**2 * ydd + self.alpha_z * tau * yd
                            - self.alpha_z * self.beta_z * (self.goal - y))
-        if len(demonstrations) == 1:
+        if rest_fraction > 0.0:
+            x = rest_phases(demonstrations[0][0], rest_fraction, self.alpha_x)
+            features.append(self._features(x))
+            targets.append(np.zeros((x.size, self.n_dofs)))
+        if len(features) == 1:
             self.weights_ = _least_squares(features[0], targets[0])
         else:
             self.weights_ = _least_squares(np.hstack(features), np.vstack(targets))
@@ -442,6 +454,15 @@ class DMP:
                 f"{array.shape}"
             ) from error
         return as_finite_array(name, array, shape)
+
+
+def rest_phases(t: np.ndarray, rest_fraction: float, alpha_x: float) -> np.ndarray:
+    """The phases of the samples after a demonstration at times ``t`` (s), at its mean sample
+    period, for ``rest_fraction`` of its duration: ``exp(-alpha_x t / tau)`` past ``t[-1]``."""
+    duration = float(t[-1] - t[0])
+    period = duration / (t.size - 1)
+    count = max(1, int(round(rest_fraction * duration / period)))
+    return np.exp(-alpha_x * (duration + period * np.arange(1, count + 1)) / duration)
 
 
 def _least_squares(features: np.ndarray, targets: np.ndarray) -> np.ndarray:

@@ -24,11 +24,12 @@ from collections.abc import Sequence
 import numpy as np
 
 from coupled_dmp.controllers.basis import PhaseBasis
-from coupled_dmp.controllers.dmp import DMP, minimum_jerk
+from coupled_dmp.controllers.dmp import DMP, minimum_jerk, rest_phases
 from coupled_dmp.controllers.validation import (
     as_finite_array,
     as_sample_times,
     require_int_at_least,
+    require_non_negative,
     require_positive,
 )
 
@@ -179,13 +180,16 @@ class OrientationDMP:
         return self
 
     def fit_several(self, demonstrations: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray,
-                                                         np.ndarray]]) -> OrientationDMP:
+                                                         np.ndarray]],
+                    rest_fraction: float = 0.0) -> OrientationDMP:
         """Learn the weights from several demonstrations at once: one least-squares problem
         over the samples of all of them.
 
         Args:
             demonstrations: ``(t, q, omega, omega_dot)`` each, as :meth:`fit` takes them (all
                 four given), all of one duration (the shared ``tau``).
+            rest_fraction: also fit a rest on the goal for this fraction of ``tau`` after the
+                end, as ``DMP.fit_several`` does.
 
         Sets ``tau`` to the duration, ``q0`` and ``goal`` to the normalised mean of the first
         and of the last samples (signs aligned with the first demonstration's). Returns
@@ -218,6 +222,9 @@ class OrientationDMP:
             phases.append(np.exp(-self.alpha_x * (t - t[0]) / self.tau))
             targets.append(self.tau**2 * omega_dot + self.alpha_z * self.tau * omega
                            - self.alpha_z * self.beta_z * rotation_vector_between(q, self.goal))
+        if require_non_negative("rest_fraction", rest_fraction) > 0.0:
+            phases.append(rest_phases(checked[0][0], rest_fraction, self.alpha_x))
+            targets.append(np.zeros((phases[-1].size, 3)))
         self.weights_ = self.basis.fit(np.concatenate(phases), np.vstack(targets))
         self.reset()
         return self

@@ -14,6 +14,7 @@ quaternions (w, x, y, z).
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -32,6 +33,8 @@ from coupled_dmp.controllers.orientation import PoseDMP, rotation_vector_between
 from coupled_dmp.station.scenario import MotionConfig
 from coupled_dmp.station.scenario.recorded import motion_demonstrations
 
+#: A recording that starts or ends faster than this fraction of its peak speed is warned about.
+MOVING_END_FRACTION = 0.1
 #: Largest distance between a world-frame demonstration's first position and the motion's
 #: start (m), and angle between its first orientation and the tool's there (deg).
 WORLD_START_TOLERANCE_M = 0.01
@@ -109,6 +112,7 @@ def taught_motion(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray,
         scaled = checked_demonstration(recorded.t * (duration / recorded.duration_s),
                                        recorded.position, orientation, recorded.source)
         prepared = prepare_demonstration(scaled, 1.0 / float(rate_hz), float(config.smoothing_s))
+        _warn_if_moving_at_an_end(prepared, path)
         if config.frame == "world":
             _require_world_start(prepared, start, start_orientation, path)
         try:
@@ -134,6 +138,25 @@ def taught_motion(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray,
     fit_rms = float(np.sqrt(np.mean(np.sum((rollout.y[:n] - mean.position[:n]) ** 2, axis=1))))
     return TaughtMotion(moved, mean, dmp, pose, spread_rms, spread_worst,
                         float(np.mean(scales)), fit_rms)
+
+
+class MovingDemonstrationWarning(UserWarning):
+    """A recorded demonstration that starts or ends while still moving: the DMP starts and ends
+    at rest, so it lags at the start, or runs on past the recording's end towards its goal."""
+
+
+def _warn_if_moving_at_an_end(demonstration: PreparedDemonstration, path: str) -> None:
+    speed = np.linalg.norm(demonstration.velocity, axis=1)
+    peak = float(speed.max())
+    consequences = {"starts": "starts at rest, so it lags the recording at first",
+                    "ends": "ends at rest, so it runs on past the recording towards its goal"}
+    for end, value in (("starts", float(speed[0])), ("ends", float(speed[-1]))):
+        if peak > 0.0 and value > MOVING_END_FRACTION * peak:
+            warnings.warn(MovingDemonstrationWarning(
+                f"{path}: demonstration {demonstration.source} {end} at {1e3 * value:.0f} mm/s "
+                f"({100 * value / peak:.0f} % of its peak speed, at the motion's duration): the "
+                f"DMP {consequences[end]}; record from rest to rest, or trim the file"),
+                stacklevel=3)
 
 
 def _require_world_start(demonstration: PreparedDemonstration, start: np.ndarray,

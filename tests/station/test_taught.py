@@ -8,6 +8,7 @@ import json
 import math
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -18,11 +19,13 @@ from coupled_dmp.controllers.demonstration import load_demonstration, write_demo
 from coupled_dmp.controllers.orientation import quaternion_exp, quaternion_multiply
 from coupled_dmp.station.loop.control_loop import build_diagram
 from coupled_dmp.station.loop.task import plan_task
+from coupled_dmp.station.loop.taught import MovingDemonstrationWarning
 from coupled_dmp.station.runs import harness
 from coupled_dmp.station.scenario import load_scenario
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "lasa"
-SSHAPE = DATA / "lasa_sshape_0.csv"
+SSHAPE = DATA / "lasa_sshape_0.csv"  # ends with the pen still moving
+CSHAPE = DATA / "lasa_cshape_1.csv"  # from rest to rest
 #: free-air's left arm with a short minimum-jerk motion (for its start pose).
 STILL = ("{task: {arms: {left: {motion: {displacement_m: [0.0, -0.05, 0.0]}, coupling: {mode: "
          "none}, ilc: {enabled: false}}}}}")
@@ -50,12 +53,14 @@ def _run_one_epoch(scenario):
 
 
 def test_the_arm_draws_a_recorded_stroke_as_taught():
-    scenario = load_scenario("free-air", overrides_text=_taught(SSHAPE, ", duration_s: 6.0, "
+    scenario = load_scenario("free-air", overrides_text=_taught(CSHAPE, ", duration_s: 6.0, "
                                                                         "n_kernels: 60"))
-    plan = plan_task(scenario)["left"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", MovingDemonstrationWarning)
+        plan = plan_task(scenario)["left"]
     taught = plan.taught
     # The stroke's own displacement from the arm's start, its times scaled to 6 s.
-    recorded = load_demonstration(SSHAPE)
+    recorded = load_demonstration(CSHAPE)
     np.testing.assert_allclose(plan.goal_m - plan.start_m,
                                recorded.position[-1] - recorded.position[0], atol=1e-12)
     assert taught.mean.t[-1] == pytest.approx(6.0) and taught.scale == pytest.approx(1.0, rel=1e-4)
@@ -68,10 +73,19 @@ def test_the_arm_draws_a_recorded_stroke_as_taught():
     # The tool draws the 12 cm stroke within 2 mm (the fit, the IK's and the servo's lag).
     assert error.max() < 0.002, error.max()
     assert np.ptp(signals["left"]["measured_position"][:, :2], axis=0).max() > 0.11
+    # It stops where the stroke does: nothing runs on past the recording's end.
+    np.testing.assert_allclose(signals["left"]["measured_position"][-1], plan.goal_m, atol=0.001)
+
+
+def test_a_recording_that_ends_moving_is_warned_about():
+    scenario = load_scenario("free-air", overrides_text=_taught(SSHAPE))
+    with pytest.warns(MovingDemonstrationWarning, match=r"lasa_sshape_0\.csv ends at \d+ mm/s "
+                                                        r"\(2\d % of its peak speed"):
+        plan_task(scenario)
 
 
 def test_the_tool_turns_as_recorded(tmp_path):
-    stroke = load_demonstration(SSHAPE)
+    stroke = load_demonstration(CSHAPE)
     plan = plan_task(load_scenario("free-air", overrides_text=STILL))["left"]
     start = plan.orientation.ToQuaternion().wxyz()
     progress = stroke.t / stroke.duration_s
@@ -128,7 +142,8 @@ def test_a_left_out_duration_is_the_recordings_and_the_summary_records_the_fit(t
     scenario = load_scenario("free-air", overrides_text=_taught(listed, ", n_kernels: 60"))
     durations = [load_demonstration(file).duration_s for file in files]
     assert scenario.task.arms["left"].motion.duration_s == pytest.approx(np.mean(durations))
-    records = harness.run_epochs(scenario, 1, tmp_path / "run", quiet=True)
+    with pytest.warns(MovingDemonstrationWarning):  # the pen moves at the ends of these
+        records = harness.run_epochs(scenario, 1, tmp_path / "run", quiet=True)
     assert len(records) == 1
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
     taught = summary["task"]["left"]["demonstration"]
@@ -141,7 +156,7 @@ def test_a_left_out_duration_is_the_recordings_and_the_summary_records_the_fit(t
 def test_a_relative_path_is_found_beside_the_scenario_file(tmp_path, monkeypatch):
     folder = tmp_path / "lab"
     folder.mkdir()
-    (folder / "stroke.csv").write_text(SSHAPE.read_text())
+    (folder / "stroke.csv").write_text(CSHAPE.read_text())
     scenario_file = folder / "mine.yaml"
     document = load_scenario_yaml_with_stroke("stroke.csv")
     scenario_file.write_text(document)
@@ -151,7 +166,7 @@ def test_a_relative_path_is_found_beside_the_scenario_file(tmp_path, monkeypatch
     monkeypatch.chdir(tmp_path)
     scenario = load_scenario("mine", filename=scenario_file)
     assert scenario.task.arms["left"].motion.demonstration.file == str(folder / "stroke.csv")
-    (tmp_path / "other.csv").write_text(SSHAPE.read_text())
+    (tmp_path / "other.csv").write_text(CSHAPE.read_text())
     scenario_file.write_text(load_scenario_yaml_with_stroke("other.csv"))
     scenario = load_scenario("mine", filename=scenario_file)
     assert scenario.task.arms["left"].motion.demonstration.file == str(tmp_path / "other.csv")
@@ -196,7 +211,7 @@ def test_a_bad_demonstration_stops_the_cli_before_anything_runs(tmp_path, text, 
 
 
 def test_a_world_frame_demonstration_must_start_where_the_arm_does(tmp_path):
-    recorded = load_demonstration(SSHAPE)
+    recorded = load_demonstration(CSHAPE)
     start = plan_task(load_scenario("free-air", overrides_text=STILL))["left"].start_m
     away = write_demonstration_csv(tmp_path / "away.csv", recorded.t,
                                    recorded.position + start + [0.05, 0.0, 0.0])
@@ -214,4 +229,4 @@ def test_a_via_point_or_two_goals_with_a_recording_are_refused():
                           (", goal_m: [0.6, 0.3, 1.2], displacement_m: [0.0, -0.1, 0.0]",
                            r"at most one of the two given")):
         with pytest.raises(ValueError, match=message):
-            load_scenario("free-air", overrides_text=_taught(SSHAPE, keys))
+            load_scenario("free-air", overrides_text=_taught(CSHAPE, keys))
