@@ -133,9 +133,11 @@ def taught_motion(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray,
     pose = fitted if isinstance(fitted, PoseDMP) else None
     dmp = pose.position if pose is not None else fitted
     mean = _mean(moved)
+    # The rollout's sample k is the state after step k + 1, at grid[k + 1].
     rollout = dmp.rollout(float(grid[1] - grid[0]), float(grid[-1]))
-    n = min(len(rollout.y), len(mean.position))
-    fit_rms = float(np.sqrt(np.mean(np.sum((rollout.y[:n] - mean.position[:n]) ** 2, axis=1))))
+    n = min(len(rollout.y), len(mean.position) - 1)
+    fit_rms = float(np.sqrt(np.mean(np.sum((rollout.y[:n] - mean.position[1:n + 1]) ** 2,
+                                           axis=1))))
     return TaughtMotion(moved, mean, dmp, pose, spread_rms, spread_worst,
                         float(np.mean(scales)), fit_rms)
 

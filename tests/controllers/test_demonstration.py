@@ -75,9 +75,10 @@ def test_several_demonstrations_are_fitted_together_within_their_own_spread():
     spread_rms, spread_worst = position_spread(moved)
     dmp = fit_demonstrations(moved, n_kernels=60)
     mean = np.mean([demonstration.position for demonstration in moved], axis=0)
+    # The rollout's sample k is the state after step k + 1.
     rollout = dmp.rollout(PERIOD_S, moved[0].duration_s)
-    n = min(len(rollout.y), len(mean))
-    fit_error = np.linalg.norm(rollout.y[:n] - mean[:n], axis=1)
+    n = min(len(rollout.y), len(mean) - 1)
+    fit_error = np.linalg.norm(rollout.y[:n] - mean[1:n + 1], axis=1)
     # The three people's strokes differ by millimetres; the fit to all of them lies closer to
     # their mean than they lie to it.
     assert 0.002 < spread_rms < spread_worst
@@ -98,8 +99,8 @@ def test_a_taught_stroke_moved_to_a_goal_10_cm_away_keeps_its_shape():
     rollout = dmp.rollout(PERIOD_S, moved.duration_s)
     # The shape: the run carried back by the inverse of the map, against the demonstration.
     back = (rollout.y - START) @ mapping.rotation / mapping.scale + prepared.start
-    n = min(len(back), len(prepared.position))
-    shape_error = np.linalg.norm(back[:n] - prepared.position[:n], axis=1)
+    n = min(len(back), len(prepared.position) - 1)
+    shape_error = np.linalg.norm(back[:n] - prepared.position[1:n + 1], axis=1)
     assert _rms(shape_error) < 0.002, _rms(shape_error)
     np.testing.assert_allclose(rollout.y[-1], goal, atol=0.002)
     # It stays in the plane it was drawn in, turned about the plane's normal.

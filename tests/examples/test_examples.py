@@ -131,3 +131,19 @@ def test_own_diagram_example_logs_the_wrist_force_of_the_station(tmp_path):
     np.testing.assert_allclose(wrist[touching, 2], contact[touching, 2], rtol=0.05, atol=1.0)
     settled = times > 1.6
     np.testing.assert_allclose(wrist[settled], contact[settled], rtol=0.02, atol=0.05)
+
+
+# ---------------------------------------------------------------------- teach_and_run.py
+def test_teach_and_run_draws_the_packaged_stroke_to_a_moved_goal(tmp_path):
+    document = json.loads(_run("teach_and_run.py", str(tmp_path / "taught"), "--goal-offset",
+                               "0.0", "0.03", "0.0", "--plot", str(tmp_path / "paths.png"),
+                               "--json", cwd=tmp_path))
+    fit = document["demonstration"]
+    assert fit["files"][0].endswith("lasa_cshape_1.csv") and fit["orientation"] is False
+    # The goal moved 3 cm: the stroke is turned and scaled onto it, not stretched per axis.
+    assert fit["scale"] != pytest.approx(1.0, abs=0.01)
+    (epoch,) = document["epochs"]
+    assert epoch["path_max_m"] < 0.002, epoch
+    np.testing.assert_allclose(epoch["final_position_m"], document["goal_m"], atol=0.001)
+    assert (tmp_path / "paths.png").stat().st_size > 10_000
+    assert (tmp_path / "taught" / "summary.json").exists()
