@@ -16,6 +16,7 @@ import pytest
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from coupled_dmp.controllers.demonstration import load_demonstration, write_demonstration_csv
+from coupled_dmp.controllers.dmp import minimum_jerk
 from coupled_dmp.controllers.orientation import quaternion_exp, quaternion_multiply
 from coupled_dmp.station.loop.control_loop import build_diagram
 from coupled_dmp.station.loop.task import plan_task
@@ -230,3 +231,23 @@ def test_a_via_point_or_two_goals_with_a_recording_are_refused():
                            r"at most one of the two given")):
         with pytest.raises(ValueError, match=message):
             load_scenario("free-air", overrides_text=_taught(CSHAPE, keys))
+
+
+def test_coupling_and_learning_act_on_a_taught_motion_as_on_a_minimum_jerk_one(tmp_path):
+    # contact-short's own motion, recorded at 200 Hz and given as a file: the force coupling
+    # and the ILC see the same DMP (to the resampling and smoothing) and learn the same.
+    times = np.linspace(0.0, 3.0, 601)
+    line, _, _ = minimum_jerk(np.zeros(3), np.array([0.0, 0.0, -0.28]), 3.0, times)
+    file = write_demonstration_csv(tmp_path / "line.csv", times, line)
+    taught = load_scenario("contact-short", overrides_text=(
+        "{task: {arms: {left: {motion: {demonstration: {file: " + str(file) + "}}}}}}"))
+    assert taught.task.arms["left"].motion.displacement_m == [0.0, 0.0, -0.28]
+    reference = harness.run_epochs(load_scenario("contact-short"), 2, tmp_path / "line",
+                                   quiet=True)
+    records = harness.run_epochs(taught, 2, tmp_path / "taught", quiet=True)
+    for record, expected in zip(records, reference, strict=True):
+        assert record["peak_force_N"] == pytest.approx(expected["peak_force_N"], rel=0.005)
+        assert record["true_rms_force_error_N"] == pytest.approx(
+            expected["true_rms_force_error_N"], rel=0.005)
+    # And it learns: epoch 2 presses less than epoch 1.
+    assert records[1]["peak_force_N"] < 0.8 * records[0]["peak_force_N"]
