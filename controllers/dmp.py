@@ -38,6 +38,7 @@ from coupled_dmp.controllers.validation import (
     require_int_at_least,
     require_non_negative,
     require_positive,
+    require_same_duration,
 )
 
 # Kernel exponents are floored here: exp(-345) = 1.1e-150 keeps every kernel value, and the
@@ -183,12 +184,7 @@ class DMP:
             checked.append((t, *(self._as_samples(f"demonstrations[{index}].{name}", value,
                                                   t.size)
                                  for name, value in (("y", y), ("yd", yd), ("ydd", ydd)))))
-        duration = float(checked[0][0][-1] - checked[0][0][0])
-        for index, (t, *_rest) in enumerate(checked):
-            if abs(float(t[-1] - t[0]) - duration) > 1e-9 * duration:
-                raise ValueError(f"demonstrations[{index}] lasts {float(t[-1] - t[0])!r} s, "
-                                 f"demonstrations[0] {duration!r} s: fit_several needs one "
-                                 "duration (scale the times first)")
+        require_same_duration("demonstrations", [item[0] for item in checked])
         return self._fit_samples(checked, require_non_negative("rest_fraction", rest_fraction))
 
     def _fit_samples(self, demonstrations: list[tuple[np.ndarray, ...]],

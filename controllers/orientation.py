@@ -31,6 +31,7 @@ from coupled_dmp.controllers.validation import (
     require_int_at_least,
     require_non_negative,
     require_positive,
+    require_same_duration,
 )
 
 #: Below this rotation (rad) the log and exp maps use their series, not a division by ~0.
@@ -208,12 +209,7 @@ class OrientationDMP:
                                                   (t.size, 3)),
                             as_finite_array(f"demonstrations[{index}].omega_dot", omega_dot,
                                             (t.size, 3))))
-        duration = float(checked[0][0][-1] - checked[0][0][0])
-        for index, (t, *_rest) in enumerate(checked):
-            if abs(float(t[-1] - t[0]) - duration) > 1e-9 * duration:
-                raise ValueError(f"demonstrations[{index}] lasts {float(t[-1] - t[0])!r} s, "
-                                 f"demonstrations[0] {duration!r} s: fit_several needs one "
-                                 "duration (scale the times first)")
+        duration = require_same_duration("demonstrations", [item[0] for item in checked])
         self.tau = duration
         self.q0 = _mean_quaternion([q[0] for _, q, _, _ in checked])
         self.goal = _mean_quaternion([q[-1] for _, q, _, _ in checked])

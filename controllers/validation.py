@@ -30,6 +30,7 @@ __all__ = [
     "require_non_negative",
     "require_one_of",
     "require_positive",
+    "require_same_duration",
 ]
 
 #: Longest shown value (characters); longer ones are cut and end in "...".
@@ -180,3 +181,14 @@ def as_sample_times(name: str, times: object, minimum: int = 3) -> np.ndarray:
         raise ValueError(f"{name} must hold at least {minimum} samples, got {array.size}")
     require_increasing(name, array)
     return array
+
+
+def require_same_duration(name: str, times: Sequence[np.ndarray]) -> float:
+    """The duration ``t[-1] - t[0]`` (s) shared by every array of sample times in ``times``
+    (within 1e-9 of the first's); ``ValueError`` naming ``name[index]`` otherwise."""
+    duration = float(times[0][-1] - times[0][0])
+    for index, t in enumerate(times):
+        if abs(float(t[-1] - t[0]) - duration) > 1e-9 * duration:
+            raise ValueError(f"{name}[{index}] lasts {float(t[-1] - t[0])!r} s, {name}[0] "
+                             f"{duration!r} s: they need one duration (scale the times first)")
+    return duration
