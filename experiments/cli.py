@@ -25,6 +25,12 @@ Subcommands (each registered by an ``_add_<name>`` function that sets ``handler`
   free-running at real time as the real driver is (a status every 5 ms, the newest command
   used), or with ``--lock-step`` waiting for the controller's answer to each status (for
   deterministic tests only); it prints its real-time factor on exit.
+- ``record --lcm-url URL --arm ARM --duration S --out demo.csv [--force] [--scenario NAME]
+  [--status-timeout S]``: an arm's measured tool pose (forward kinematics of its status's joints
+  on the controller plant of the scenario, which must match the robot's mounting; default
+  free-air) over LCM as a demonstration CSV (``coupled_dmp.station.lcm.recorder``), e.g. for a
+  teach-in on a real iiwa in hand-guiding mode; Ctrl-C ends it early and writes what was
+  recorded.
 
 ``figures`` and ``stability`` do not import Drake; the numpy core (and, for ``run`` and ``list``,
 Drake) is imported only inside the handlers, so ``--help`` is quick. Errors in the arguments (bad
@@ -700,6 +706,84 @@ def _run_sim_hardware(arguments: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+# ---------------------------------------------------------------------- record
+#: The scenario ``record`` takes the arm's base pose and tool from by default.
+RECORD_SCENARIO = "free-air"
+
+
+def _add_record(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "record",
+        help="record an arm's measured tool pose over LCM as a demonstration CSV (teach-in)",
+        description="Listen to IIWA_STATUS_<ARM> on --lcm-url (a real iiwa behind "
+        "drake-iiwa-driver, e.g. in hand-guiding mode, or coupled-dmp sim-hardware) and write "
+        "the tool_tip pose of every status, the forward kinematics of its measured joints, as "
+        "a demonstration CSV (t,x,y,z,qw,qx,qy,qz; s, m, unit quaternions; world frame) for "
+        "--duration seconds of the robot's clock. Statuses stamped utime <= 0 (the driver's "
+        "clock not yet synced) are waited out. Nothing is commanded. Ctrl-C ends the "
+        "recording early and writes what was recorded.",
+    )
+    parser.add_argument("--lcm-url", required=True,
+                        help="LCM bus of the robot, e.g. 'udpm://239.255.76.67:7667?ttl=0'")
+    parser.add_argument("--arm", required=True,
+                        help="the arm (an arm of --scenario, e.g. left): its channel is "
+                        "IIWA_STATUS_<ARM>")
+    parser.add_argument("--duration", type=float, required=True, metavar="S",
+                        help="seconds to record (of the statuses' clock)")
+    parser.add_argument("--out", required=True,
+                        help="the demonstration CSV to write (.csv; its folder must exist)")
+    parser.add_argument("--force", action="store_true", help="replace an existing --out")
+    parser.add_argument("--scenario", default=RECORD_SCENARIO,
+                        help="the scenario whose arm base pose and tool define the world frame "
+                        "and the tool_tip frame of the poses: it must match the robot's "
+                        f"mounting (default {RECORD_SCENARIO})")
+    _add_scenario_arguments(parser)
+    parser.add_argument("--status-timeout", type=float, default=10.0, metavar="S",
+                        help="how long to wait for the first status (s; default 10)")
+    parser.add_argument("--quiet", action="store_true", help="no lines on stderr")
+    parser.set_defaults(handler=_run_record)
+
+
+def _run_record(arguments: argparse.Namespace) -> int:
+    import math
+    import signal
+    import threading
+
+    for option, value in (("--duration", arguments.duration),
+                          ("--status-timeout", arguments.status_timeout)):
+        if not (math.isfinite(value) and value > 0.0):
+            raise ValueError(f"{option} must be a number > 0 (s), got {value}")
+    _check_lcm_url(arguments.lcm_url)
+    from coupled_dmp.station.lcm.recorder import check_out_path, record_demonstration
+
+    out = check_out_path(arguments.out, arguments.force, "--out")
+    scenario = _load_scenario(arguments, arguments.scenario)
+    if arguments.arm not in scenario.arms:
+        raise ValueError(f"--arm {arguments.arm!r} is not an arm of scenario "
+                         f"{arguments.scenario!r} (its arms: {', '.join(scenario.arms) or 'none'})")
+    stop = threading.Event()
+
+    def interrupt(signum: int, frame: Any) -> None:
+        stop.set()
+
+    # Ctrl-C and a termination request end the recording early; what was recorded is written.
+    previous = {number: signal.signal(number, interrupt)
+                for number in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        summary = record_demonstration(
+            scenario, arguments.arm, arguments.lcm_url, arguments.duration, out,
+            scenario_name=arguments.scenario, overwrite=arguments.force,
+            status_timeout_s=arguments.status_timeout, should_stop=stop.is_set,
+            quiet=arguments.quiet)
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+    print(f"{summary.path}: {summary.samples} samples over {summary.duration_s:.3f} s "
+          f"({summary.missed_periods} status periods missed)"
+          + ("; interrupted" if summary.interrupted else ""), flush=True)
+    return EXIT_OK
+
+
 # ---------------------------------------------------------------------- entry point
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand registered."""
@@ -713,7 +797,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"{PROGRAM} {__version__}")
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="command")
     for add in (_add_figures, _add_stability, _add_run, _add_sweep, _add_list, _add_plot,
-                _add_demo, _add_sim_hardware):
+                _add_demo, _add_sim_hardware, _add_record):
         add(subparsers)
     return parser
 
