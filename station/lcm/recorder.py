@@ -66,8 +66,10 @@ from coupled_dmp.station.world.station import make_controller_plant, tool_model_
 STATUS_TIMEOUT_S = 10.0
 CLOCK_SYNC_TIMEOUT_S = 10.0
 LINK_TIMEOUT_S = 0.5
-#: Longest single wait in the LCM handling (ms): how soon an interrupt is noticed.
-_PUMP_MS = 20
+#: The LCM is polled this often (s). Drake's ``HandleSubscriptions`` keeps Python's GIL while it
+#: waits, so a blocking wait would stall the process's other threads (e.g. a GUI, or a test's
+#: stand-in driver): the recorder handles what has come and sleeps, GIL released, in between.
+POLL_S = 0.001
 
 
 class RecordingError(RuntimeError):
@@ -246,7 +248,10 @@ def record_demonstration(
             if stop():
                 interrupted = True
                 break
-            lcm.HandleSubscriptions(_PUMP_MS)
+            lcm.HandleSubscriptions(0)
+            if not pending:
+                time.sleep(POLL_S)
+                lcm.HandleSubscriptions(0)
             now = time.monotonic()
             messages, pending[:] = list(pending), []
             for message in messages:
@@ -364,6 +369,6 @@ def _write_atomically(path: Path, t: np.ndarray, position: np.ndarray, orientati
         raise
 
 
-__all__ = ["CLOCK_SYNC_TIMEOUT_S", "LINK_TIMEOUT_S", "STATUS_TIMEOUT_S", "RecordingError",
-           "RecordingSummary", "ToolPoseKinematics", "check_out_path", "continuous_quaternion",
-           "record_demonstration"]
+__all__ = ["CLOCK_SYNC_TIMEOUT_S", "LINK_TIMEOUT_S", "POLL_S", "STATUS_TIMEOUT_S",
+           "RecordingError", "RecordingSummary", "ToolPoseKinematics", "check_out_path",
+           "continuous_quaternion", "record_demonstration"]
