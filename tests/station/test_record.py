@@ -340,8 +340,9 @@ def test_a_lost_link_and_a_status_of_the_wrong_joint_count_write_nothing(tmp_pat
     assert list(tmp_path.iterdir()) == []
 
 
-def test_an_interrupt_writes_what_was_recorded(tmp_path):
-    url = "udpm://239.255.76.67:7735?ttl=0"
+@pytest.mark.parametrize("number, port", [(signal.SIGINT, 7735), (signal.SIGTERM, 7737)])
+def test_an_interrupt_writes_what_was_recorded(tmp_path, number, port):
+    url = f"udpm://239.255.76.67:{port}?ttl=0"
     out = tmp_path / "demo.csv"
     driver = _Driver(url, synced=2000)
     recorder = subprocess.Popen(_cli("record", "--lcm-url", url, "--arm", "left", "--duration",
@@ -353,7 +354,7 @@ def test_an_interrupt_writes_what_was_recorded(tmp_path):
         driver.go()
         _wait_for_line(lines, "recording IIWA_STATUS_LEFT for 30 s", 10.0)
         time.sleep(0.5)
-        recorder.send_signal(signal.SIGINT)
+        recorder.send_signal(number)
         out_text, _ = recorder.communicate(timeout=30)
     finally:
         if recorder.poll() is None:
@@ -363,6 +364,8 @@ def test_an_interrupt_writes_what_was_recorded(tmp_path):
     demo = load_demonstration(out)
     assert 0.2 < demo.t[-1] < 5.0
     assert re.search(r"# interrupted at t = [0-9.]+ s of the 30 s asked", out.read_text())
+    if number != signal.SIGINT:
+        return
     # Interrupted before a status: nothing to write.
     with pytest.raises(RecordingError, match="interrupted after 0 statuses"):
         record_demonstration(load_scenario(SCENARIO), "left", url, 1.0, tmp_path / "none.csv",
