@@ -754,7 +754,15 @@ def _run_record(arguments: argparse.Namespace) -> int:
         if not (math.isfinite(value) and value > 0.0):
             raise ValueError(f"{option} must be a number > 0 (s), got {value}")
     _check_lcm_url(arguments.lcm_url)
-    from coupled_dmp.station.lcm.recorder import check_out_path, record_demonstration
+    from coupled_dmp.station.lcm.recorder import (
+        SHORTEST_DURATION_S,
+        check_out_path,
+        record_demonstration,
+    )
+
+    if arguments.duration < SHORTEST_DURATION_S:
+        raise ValueError(f"--duration must be at least {SHORTEST_DURATION_S:g} s (4 statuses), "
+                         f"got {arguments.duration}")
 
     out = check_out_path(arguments.out, arguments.force, "--out")
     scenario = _load_scenario(arguments, arguments.scenario)

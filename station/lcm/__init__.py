@@ -1,2 +1,3 @@
-"""The LCM path: the station as a robot behind LCM (``robot``, ``coupled-dmp sim-hardware``) and
-the same controllers run against a robot over LCM (``controller``)."""
+"""The LCM path: the station as a robot behind LCM (``robot``, ``coupled-dmp sim-hardware``),
+the same controllers run against a robot over LCM (``controller``), and a demonstration recorded
+from a robot's measured joints (``recorder``, ``coupled-dmp record``)."""

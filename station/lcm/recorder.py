@@ -31,13 +31,17 @@ temporary file in the same folder, so that a partial file never lies at ``out_pa
   :class:`RecordingError` naming the channel and the URL;
 - a status with a joint count other than the arm's 7 (e.g. ``drake-iiwa-driver --num_robots 2``
   sends both arms in one 14-joint message) or with a joint value that is not finite:
+  :class:`RecordingError`;
+- fewer than ``MIN_FILE_SAMPLES`` statuses recorded (an interrupt right after the start):
   :class:`RecordingError`.
+
+A recording ends early, short of the duration, when the stamps jump forward by more than what is
+left of it (a clock stepped forward): its last row is the last status before the jump.
 
 An interrupt (Ctrl-C: ``KeyboardInterrupt``, or ``should_stop()`` returning True, which
 ``coupled-dmp record`` sets on SIGINT and SIGTERM) ends the recording early, as an operator ends
 a teach-in: the samples recorded so far are written (the comment says it was interrupted, and
-when), provided there are at least ``MIN_FILE_SAMPLES``; else :class:`RecordingError` and nothing
-is written. Units: s, m; frames: world.
+when). Units: s, m; frames: world.
 """
 
 from __future__ import annotations
@@ -66,6 +70,8 @@ from coupled_dmp.station.world.station import make_controller_plant, tool_model_
 STATUS_TIMEOUT_S = 10.0
 CLOCK_SYNC_TIMEOUT_S = 10.0
 LINK_TIMEOUT_S = 0.5
+#: The shortest recording (s): ``MIN_FILE_SAMPLES`` statuses.
+SHORTEST_DURATION_S = (MIN_FILE_SAMPLES - 1) * STATUS_PERIOD_S
 #: The LCM is polled this often (s). Drake's ``HandleSubscriptions`` keeps Python's GIL while it
 #: waits, so a blocking wait would stall the process's other threads (e.g. a GUI, or a test's
 #: stand-in driver): the recorder handles what has come and sleeps, GIL released, in between.
@@ -89,7 +95,8 @@ class RecordingSummary:
             ``first_utime + round(t_k * 1e6)``.
         missed_periods: status periods without a recorded status between the first and the last
             row (statuses lost, or not sent), counted at the driver's ``STATUS_PERIOD_S``.
-        skipped_statuses: statuses skipped for a stamp no later than the last recorded one.
+        skipped_statuses: statuses skipped during the recording for a stamp no later than the
+            last recorded one (a repeat, a clock stepped back, or stamped <= 0 again).
         waited_for_clock: whether statuses stamped <= 0 came first and were waited out.
         interrupted: whether the recording was ended early by an interrupt.
         channel, lcm_url: where it listened.
@@ -211,6 +218,10 @@ def record_demonstration(
     status_timeout_s = _check_seconds("status_timeout_s", status_timeout_s)
     clock_sync_timeout_s = _check_seconds("clock_sync_timeout_s", clock_sync_timeout_s)
     link_timeout_s = _check_seconds("link_timeout_s", link_timeout_s)
+    if duration_s < SHORTEST_DURATION_S:
+        raise ValueError(f"duration_s must be at least {SHORTEST_DURATION_S:g} s "
+                         f"({MIN_FILE_SAMPLES} statuses of {STATUS_PERIOD_S:g} s), got "
+                         f"{duration_s!r}")
     out_path = check_out_path(out_path, overwrite)
     scenario_name = scenario_name or "(unnamed)"
     kinematics = ToolPoseKinematics(scenario, arm_name)
@@ -227,10 +238,16 @@ def record_demonstration(
             print(text, file=sys.stderr, flush=True)
 
     # Drake's LCM hands over the newest message of the channel at each handling: the callback
-    # only keeps it, the loop below does the work.
+    # only keeps it, the loop below does the work. (A subscription cannot be undone from Python:
+    # after the recording the callback ignores what comes, should ``lcm`` be handled on.)
     pending: list[lcmt_iiwa_status] = []
-    subscription = lcm.Subscribe(channel, lambda data: pending.append(
-        lcmt_iiwa_status.decode(data)))
+    listening = [True]
+
+    def on_status(data: bytes) -> None:
+        if listening[0]:
+            pending.append(lcmt_iiwa_status.decode(data))
+
+    lcm.Subscribe(channel, on_status)
     utimes: list[int] = []
     positions: list[np.ndarray] = []
     orientations: list[np.ndarray] = []
@@ -259,6 +276,9 @@ def record_demonstration(
                     first_status_at = now
                 _check_joints(message, where)
                 if message.utime <= 0:
+                    if utimes:
+                        skipped += 1  # the clock lost once it had synced: not a new status
+                        continue
                     if not waited_for_clock:
                         waited_for_clock = True
                         say(f"{channel} stamped utime = {message.utime} (<= 0): waiting for the "
@@ -289,10 +309,11 @@ def record_demonstration(
     except KeyboardInterrupt:
         interrupted = True
     finally:
-        del subscription
+        listening[0] = False
     recorded_s = (utimes[-1] - utimes[0]) * 1e-6 if utimes else 0.0
-    if interrupted and len(utimes) < MIN_FILE_SAMPLES:
-        raise RecordingError(f"interrupted after {len(utimes)} statuses on {where}, fewer than "
+    if len(utimes) < MIN_FILE_SAMPLES:
+        ended = "interrupted" if interrupted else "ended"
+        raise RecordingError(f"{ended} after {len(utimes)} statuses on {where}, fewer than "
                              f"the {MIN_FILE_SAMPLES} a demonstration needs; nothing written")
     t = (np.array(utimes, dtype=np.int64) - utimes[0]) * 1e-6
     steps = np.diff(np.array(utimes, dtype=np.int64))
@@ -369,6 +390,7 @@ def _write_atomically(path: Path, t: np.ndarray, position: np.ndarray, orientati
         raise
 
 
-__all__ = ["CLOCK_SYNC_TIMEOUT_S", "LINK_TIMEOUT_S", "POLL_S", "STATUS_TIMEOUT_S",
+__all__ = ["CLOCK_SYNC_TIMEOUT_S", "LINK_TIMEOUT_S", "POLL_S", "SHORTEST_DURATION_S",
+           "STATUS_TIMEOUT_S",
            "RecordingError", "RecordingSummary", "ToolPoseKinematics", "check_out_path",
            "continuous_quaternion", "record_demonstration"]

@@ -379,6 +379,7 @@ def test_an_interrupt_writes_what_was_recorded(tmp_path, number, port):
     (["--duration", "0"], "--duration must be a number > 0 (s), got 0.0"),
     (["--duration", "-2"], "--duration must be a number > 0 (s), got -2.0"),
     (["--duration", "nan"], "--duration must be a number > 0 (s), got nan"),
+    (["--duration", "0.01"], "--duration must be at least 0.015 s (4 statuses), got 0.01"),
     (["--status-timeout", "0"], "--status-timeout must be a number > 0 (s), got 0.0"),
     (["--lcm-url", "tcp://robot"], "--lcm-url must start with one of"),
     (["--out", "{tmp}/missing/demo.csv"], "--out '{tmp}/missing/demo.csv': its folder "
