@@ -150,6 +150,8 @@ def test_records_the_measured_tool_pose_from_sim_hardware_and_fits_it_back(tmp_p
             sim.terminate()
             sim.communicate(timeout=30)
     assert recorder.returncode == 0, err_text
+    # sim-hardware's first status is stamped 0 (its time 0): skipped, without a word of a clock.
+    assert "waiting for the robot's clock" not in err_text, err_text
     demo = load_demonstration(out)
     n = demo.t.size
     assert re.search(f"{n} samples over [0-9.]+ s", out_text), out_text
