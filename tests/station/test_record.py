@@ -193,17 +193,17 @@ def test_records_the_measured_tool_pose_from_sim_hardware_and_fits_it_back(tmp_p
     extent = np.ptp(demo.position, axis=0).max()
     assert extent > 0.1 and turned > 20.0, (extent, turned)
     # Fitted back: the DMP's motion reproduces the recording within 1 % of its extent (RMS)
-    # and 0.5 degrees.
+    # and 0.5 degrees (everywhere).
     prepared = prepare_demonstration(demo, STATUS_PERIOD_S, smoothing_s=0.05)
     dmp = fit_demonstrations([prepared], n_kernels=40)
     assert isinstance(dmp, PoseDMP)
     dmp.reset()
-    steps = [(dmp.position.y.copy(), dmp.orientation.q)]
+    rollout = [(dmp.position.y.copy(), dmp.orientation.q)]
     dt = float(prepared.t[1] - prepared.t[0])
     for _ in range(prepared.t.size - 1):
-        steps.append(dmp.step(dt))
-    rolled_p = np.array([p for p, _ in steps])
-    rolled_q = np.array([q for _, q in steps])
+        rollout.append(dmp.step(dt))
+    rolled_p = np.array([p for p, _ in rollout])
+    rolled_q = np.array([q for _, q in rollout])
     # The recording on the same grid, unsmoothed (positions linear, orientations slerped).
     reference = prepare_demonstration(demo, STATUS_PERIOD_S, smoothing_s=0.0)
     rms_m = math.sqrt(np.mean(np.sum((rolled_p - reference.position) ** 2, axis=1)))
@@ -213,7 +213,7 @@ def test_records_the_measured_tool_pose_from_sim_hardware_and_fits_it_back(tmp_p
           f"{math.sqrt(np.mean(angle**2)):.3f} deg, worst {angle.max():.3f} deg; tracking "
           f"worst {tracking_m.max() * 1e3:.2f} mm, {tracking_deg.max():.3f} deg")
     assert rms_m < 0.01 * extent, (rms_m, extent)
-    assert math.sqrt(np.mean(angle**2)) < 0.5, angle
+    assert angle.max() < 0.5, angle.max()
 
 
 # ------------------------------------------------------------------------------------------------
