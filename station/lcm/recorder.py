@@ -9,7 +9,8 @@ What is recorded, per status:
 
 - ``t`` (s): ``(utime - first utime) * 1e-6``, the robot's own clock (the status stamps), from the
   first status stamped > 0. ``drake-iiwa-driver`` stamps -1 until its clock filter has synced
-  (about 200 statuses, 1 s); those statuses are waited out (said once on stderr). A status
+  (about 200 statuses, 1 s); those statuses are waited out (said once on stderr; a status
+  stamped 0, as ``sim-hardware``'s first, at its time 0, is skipped without a word). A status
   stamped no later than the last recorded one (a repeat, or a clock stepped back) is skipped.
 - the pose of the tool's ``tool_tip`` frame T in world, ``X_WT``: the forward kinematics of the
   status's ``joint_position_measured`` on the arm's controller plant (the arm alone, its base
@@ -97,7 +98,7 @@ class RecordingSummary:
             row (statuses lost, or not sent), counted at the driver's ``STATUS_PERIOD_S``.
         skipped_statuses: statuses skipped during the recording for a stamp no later than the
             last recorded one (a repeat, a clock stepped back, or stamped <= 0 again).
-        waited_for_clock: whether statuses stamped <= 0 came first and were waited out.
+        waited_for_clock: whether statuses stamped < 0 came first and were waited out.
         interrupted: whether the recording was ended early by an interrupt.
         channel, lcm_url: where it listened.
     """
@@ -279,7 +280,8 @@ def record_demonstration(
                     if utimes:
                         skipped += 1  # the clock lost once it had synced: not a new status
                         continue
-                    if not waited_for_clock:
+                    # sim-hardware's status of time 0 is stamped 0: skipped without a word.
+                    if message.utime < 0 and not waited_for_clock:
                         waited_for_clock = True
                         say(f"{channel} stamped utime = {message.utime} (<= 0): waiting for the "
                             f"robot's clock to sync (drake-iiwa-driver stamps -1 until it has)")
