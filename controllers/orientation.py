@@ -24,12 +24,14 @@ from collections.abc import Sequence
 import numpy as np
 
 from coupled_dmp.controllers.basis import PhaseBasis
-from coupled_dmp.controllers.dmp import DMP, minimum_jerk
+from coupled_dmp.controllers.dmp import DMP, minimum_jerk, rest_phases
 from coupled_dmp.controllers.validation import (
     as_finite_array,
     as_sample_times,
     require_int_at_least,
+    require_non_negative,
     require_positive,
+    require_same_duration,
 )
 
 #: Below this rotation (rad) the log and exp maps use their series, not a division by ~0.
@@ -179,13 +181,16 @@ class OrientationDMP:
         return self
 
     def fit_several(self, demonstrations: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray,
-                                                         np.ndarray]]) -> OrientationDMP:
+                                                         np.ndarray]],
+                    rest_fraction: float = 0.0) -> OrientationDMP:
         """Learn the weights from several demonstrations at once: one least-squares problem
         over the samples of all of them.
 
         Args:
             demonstrations: ``(t, q, omega, omega_dot)`` each, as :meth:`fit` takes them (all
                 four given), all of one duration (the shared ``tau``).
+            rest_fraction: also fit a rest on the goal for this fraction of ``tau`` after the
+                end, as ``DMP.fit_several`` does.
 
         Sets ``tau`` to the duration, ``q0`` and ``goal`` to the normalised mean of the first
         and of the last samples (signs aligned with the first demonstration's). Returns
@@ -204,12 +209,7 @@ class OrientationDMP:
                                                   (t.size, 3)),
                             as_finite_array(f"demonstrations[{index}].omega_dot", omega_dot,
                                             (t.size, 3))))
-        duration = float(checked[0][0][-1] - checked[0][0][0])
-        for index, (t, *_rest) in enumerate(checked):
-            if abs(float(t[-1] - t[0]) - duration) > 1e-9 * duration:
-                raise ValueError(f"demonstrations[{index}] lasts {float(t[-1] - t[0])!r} s, "
-                                 f"demonstrations[0] {duration!r} s: fit_several needs one "
-                                 "duration (scale the times first)")
+        duration = require_same_duration("demonstrations", [item[0] for item in checked])
         self.tau = duration
         self.q0 = _mean_quaternion([q[0] for _, q, _, _ in checked])
         self.goal = _mean_quaternion([q[-1] for _, q, _, _ in checked])
@@ -218,6 +218,9 @@ class OrientationDMP:
             phases.append(np.exp(-self.alpha_x * (t - t[0]) / self.tau))
             targets.append(self.tau**2 * omega_dot + self.alpha_z * self.tau * omega
                            - self.alpha_z * self.beta_z * rotation_vector_between(q, self.goal))
+        if require_non_negative("rest_fraction", rest_fraction) > 0.0:
+            phases.append(rest_phases(checked[0][0], rest_fraction, self.alpha_x))
+            targets.append(np.zeros((phases[-1].size, 3)))
         self.weights_ = self.basis.fit(np.concatenate(phases), np.vstack(targets))
         self.reset()
         return self

@@ -14,6 +14,7 @@ quaternions (w, x, y, z).
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -32,6 +33,8 @@ from coupled_dmp.controllers.orientation import PoseDMP, rotation_vector_between
 from coupled_dmp.station.scenario import MotionConfig
 from coupled_dmp.station.scenario.recorded import motion_demonstrations
 
+#: A recording that starts or ends faster than this fraction of its peak speed is warned about.
+MOVING_END_FRACTION = 0.1
 #: Largest distance between a world-frame demonstration's first position and the motion's
 #: start (m), and angle between its first orientation and the tool's there (deg).
 WORLD_START_TOLERANCE_M = 0.01
@@ -51,6 +54,9 @@ class TaughtMotion:
         spread_rms_m, spread_worst_m: the RMS and the largest distance (m) of the
             demonstrations' positions from their mean (zeros for one file).
         scale: the uniform scale of the map onto the task (1 for a translation).
+        fit_rms_m: the RMS distance (m) between ``mean`` and the DMP's uncoupled run from rest
+            (the station starts every motion at rest; a recording that starts at speed is
+            followed with a lag at first).
     """
 
     demonstrations: list[PreparedDemonstration]
@@ -60,6 +66,14 @@ class TaughtMotion:
     spread_rms_m: float
     spread_worst_m: float
     scale: float
+    fit_rms_m: float
+
+    def summary(self) -> dict[str, object]:
+        """What ``summary.json`` records of the taught motion (lengths in m)."""
+        return {"files": [d.source for d in self.demonstrations],
+                "duration_s": float(self.mean.t[-1]), "scale": self.scale,
+                "spread_rms_m": self.spread_rms_m, "spread_worst_m": self.spread_worst_m,
+                "fit_rms_m": self.fit_rms_m, "orientation": self.pose_dmp is not None}
 
 
 def demonstrated_goal(motion: MotionConfig, start_m: np.ndarray) -> np.ndarray:
@@ -74,7 +88,8 @@ def demonstrated_goal(motion: MotionConfig, start_m: np.ndarray) -> np.ndarray:
 
 
 def taught_motion(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray,
-                  start_orientation: np.ndarray, rate_hz: float) -> TaughtMotion:
+                  start_orientation: np.ndarray, rate_hz: float,
+                  path: str = "motion.demonstration") -> TaughtMotion:
     """Fit ``motion``'s recorded demonstrations onto the task (module docstring).
 
     Args:
@@ -82,6 +97,7 @@ def taught_motion(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray,
         start_m, goal_m: the task's start and goal (m, world).
         start_orientation: the tool's orientation at the start (w, x, y, z).
         rate_hz: the controller rate the demonstrations are resampled to (Hz).
+        path: the motion's demonstration key, for error messages.
 
     Raises:
         ValueError: naming the key: a world-frame demonstration that starts away from the
@@ -90,13 +106,13 @@ def taught_motion(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray,
     config = motion.demonstration
     duration = float(motion.duration_s)
     start, goal = np.asarray(start_m, dtype=float), np.asarray(goal_m, dtype=float)
-    path = "motion.demonstration"
     moved, scales = [], []
     for recorded in motion_demonstrations(motion):
         orientation = recorded.orientation if config.use_orientation else None
         scaled = checked_demonstration(recorded.t * (duration / recorded.duration_s),
                                        recorded.position, orientation, recorded.source)
         prepared = prepare_demonstration(scaled, 1.0 / float(rate_hz), float(config.smoothing_s))
+        _warn_if_moving_at_an_end(prepared, path)
         if config.frame == "world":
             _require_world_start(prepared, start, start_orientation, path)
         try:
@@ -116,8 +132,33 @@ def taught_motion(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray,
     spread_rms, spread_worst = position_spread(moved)
     pose = fitted if isinstance(fitted, PoseDMP) else None
     dmp = pose.position if pose is not None else fitted
-    return TaughtMotion(moved, _mean(moved), dmp, pose, spread_rms, spread_worst,
-                        float(np.mean(scales)))
+    mean = _mean(moved)
+    # The rollout's sample k is the state after step k + 1, at grid[k + 1].
+    rollout = dmp.rollout(float(grid[1] - grid[0]), float(grid[-1]))
+    n = min(len(rollout.y), len(mean.position) - 1)
+    fit_rms = float(np.sqrt(np.mean(np.sum((rollout.y[:n] - mean.position[1:n + 1]) ** 2,
+                                           axis=1))))
+    return TaughtMotion(moved, mean, dmp, pose, spread_rms, spread_worst,
+                        float(np.mean(scales)), fit_rms)
+
+
+class MovingDemonstrationWarning(UserWarning):
+    """A recorded demonstration that starts or ends while still moving: the DMP starts and ends
+    at rest, so it lags at the start, or runs on past the recording's end towards its goal."""
+
+
+def _warn_if_moving_at_an_end(demonstration: PreparedDemonstration, path: str) -> None:
+    speed = np.linalg.norm(demonstration.velocity, axis=1)
+    peak = float(speed.max())
+    consequences = {"starts": "starts at rest, so it lags the recording at first",
+                    "ends": "ends at rest, so it runs on past the recording towards its goal"}
+    for end, value in (("starts", float(speed[0])), ("ends", float(speed[-1]))):
+        if peak > 0.0 and value > MOVING_END_FRACTION * peak:
+            warnings.warn(MovingDemonstrationWarning(
+                f"{path}: demonstration {demonstration.source} {end} at {1e3 * value:.0f} mm/s "
+                f"({100 * value / peak:.0f} % of its peak speed, at the motion's duration): the "
+                f"DMP {consequences[end]}; record from rest to rest, or trim the file"),
+                stacklevel=3)
 
 
 def _require_world_start(demonstration: PreparedDemonstration, start: np.ndarray,
