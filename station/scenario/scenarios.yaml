@@ -531,17 +531,18 @@ contact-force:
 # - Friction: the board's 0.3, which Drake combines with the pad's rubber (1.0) into
 #   2 mu1 mu2 / (mu1 + mu2) = 0.46 between them: a real board under a rubber pad (the issue asks
 #   0.3-0.5). The tangential force is about 0.46 x 3 N = 1.4 N while the pad slides.
-# - The motion: a recorded handwriting stroke, the LASA dataset's Sshape demonstration 0 (tests/
-#   data/README.md; 0.12 m on its larger side, 0.40 m long), relative to its first sample, put at
-#   the pad's start 1 cm above the board, (0.6, 0.4, 0.91) m, its goal its own (0.10 m in -x and
-#   0.12 m in -y), its 4.67 s stretched to 8 s (the pen's speed up to 7.6 cm/s, 5.0 on average);
-#   100 kernels.
+# - The motion: a recorded handwriting stroke, the LASA dataset's CShape demonstration 1 (tests/
+#   data/README.md; 0.12 m on its larger side, 0.30 m long, starting and ending nearly at rest),
+#   relative to its first sample, put at the pad's start 1 cm above the board, (0.6, 0.4, 0.91) m,
+#   its goal its own (3.8 mm in -x, 9.4 cm in -y), its 3.87 s stretched to 8 s (the pen's speed up
+#   to 6.0 cm/s, 3.8 on average); 100 kernels.
 # - F_d ramps linearly from 0 at t = 0 to 3 N at 1 s and holds; the stroke, over which the analysis
-#   judges the force, runs from the end of the ramp (1 s; the pen has drawn 3.0 cm of its 40 cm by
+#   judges the force, runs from the end of the ramp (1 s; the pen has drawn 1.6 cm of its 30 cm by
 #   then, which the path error over the whole motion covers) to the end of the motion (8 s).
-# - plan_task's ripple warning (0.16 N at 34 Hz, predicted for a pad at rest in its dent) does not
-#   show while the pad slides: over the stroke of epoch 9 the true force's standard deviation is
-#   7.4 mN, strongest at 2 Hz (the dent-wall friction then points along the slide, not the press).
+# - plan_task's ripple warning (0.16 N at 34 Hz, predicted for a pad at rest in its dent) holds
+#   once the pad stops: in the settle time after the stroke of epoch 9 the true force rings at
+#   33.7 Hz, 0.067 N standard deviation. While the pad slides it does not: 5.4 mN over the stroke
+#   (the dent-wall friction then points along the slide, not the press).
 # - Faster strokes chatter: this stroke in its own 4.67 s (up to 13 cm/s; c and the ramp scaled
 #   with the duration) lost contact in epoch 1 at 2.1-2.4 s (not in epochs 2-3), and in 3 s (up to
 #   20 cm/s) every epoch chattered at 12 Hz (force std 1.1 N, contact lost; RMS error 0.92 N in
@@ -580,7 +581,7 @@ draw-demonstration:
     arms:
       left:
         motion:
-          demonstration: {file: demonstrations/lasa_sshape_0.csv, frame: relative}
+          demonstration: {file: demonstrations/lasa_cshape_1.csv, frame: relative}
           duration_s: 8.0
           n_kernels: 100
         coupling:

@@ -34,8 +34,8 @@ TAUGHT_Z_M = 0.91
 DESIRED_FORCE_N = 3.0
 #: The pad's start in the table plane (m, world).
 START_XY_M = np.array([0.6, 0.4])
-#: The recorded stroke: LASA Sshape demonstration 0, relative to its first sample (t, x, y, z).
-STROKE_FILE = SCENARIOS_FILE.parent / "demonstrations" / "lasa_sshape_0.csv"
+#: The recorded stroke: LASA CShape demonstration 1, relative to its first sample (t, x, y, z).
+STROKE_FILE = SCENARIOS_FILE.parent / "demonstrations" / "lasa_cshape_1.csv"
 FULL_DURATION_S, FULL_RAMP_S, FULL_C = 8.0, 1.0, 0.27
 #: The shortened stroke's scale (time and size alike).
 SCALE = 3.0 / 8.0
@@ -97,7 +97,7 @@ def test_scenario_draws_on_a_compliant_board_taught_a_centimetre_above_it():
     path = drawing.demonstrated_path(scenario, plan.start_m, times)
     np.testing.assert_allclose(path[:, 2], TAUGHT_Z_M, atol=1e-5)  # the whole stroke taught
     # The recorded stroke, moved to the start only (its own goal) and stretched to 8 s:
-    # measured 0.013 mm from the file's samples (the resampling and smoothing).
+    # measured 0.005 mm from the file's samples (the resampling and smoothing).
     np.testing.assert_allclose(path[:, :2], _stroke(times, FULL_DURATION_S, 1.0), atol=5e-5)
     assert plan.taught.scale == pytest.approx(1.0, abs=1e-5)
     with pytest.warns(ContactRippleWarning):
@@ -215,13 +215,13 @@ def short_run(tmp_path_factory):
 def test_short_run_learns_the_normal_force_and_keeps_contact(short_run):
     out, records = short_run
     errors = [record["drawing_true_rms_force_error_N"] for record in records]
-    # Measured 1.301, 0.177, 0.060 N: falling every epoch; the feedback alone (epoch 1) leaves
-    # the pad pressing 1.70 N on average, the offset c e / beta_z of the DMP being short of the
+    # Measured 1.320, 0.173, 0.052 N: falling every epoch; the feedback alone (epoch 1) leaves
+    # the pad pressing 1.68 N on average, the offset c e / beta_z of the DMP being short of the
     # 1 cm gap plus the board's 3 mm dent.
     assert all(later < earlier for earlier, later in pairwise(errors)), errors
     assert errors[0] > 1.0 and errors[-1] < 0.1 * errors[0], errors
     assert records[-1]["drawing_true_mean_force_N"] == pytest.approx(DESIRED_FORCE_N, abs=0.1)
-    # Never a loss of contact over the stroke (lowest true force measured 1.47, 2.67, 2.53 N).
+    # Never a loss of contact over the stroke (lowest true force measured 1.57, 2.69, 2.58 N).
     assert all(record["drawing_contact_kept"] for record in records)
     assert records[-1]["drawing_true_min_force_N"] > 2.0
     # Friction: the tangential force over the normal is the board and pad's combined 0.46.
@@ -247,10 +247,10 @@ def test_short_run_figures_are_those_of_the_saved_arrays(short_run):
         motion = times <= SHORT_DURATION_S + 1e-9
         demonstrated = _stroke(times[motion], SHORT_DURATION_S, SCALE)
         distance = np.linalg.norm(measured[motion] - demonstrated, axis=1)
-        # Within the 0.03 mm between the file's samples and the resampled, smoothed stroke.
+        # Within the 0.02 mm between the file's samples and the resampled, smoothed stroke.
         assert record["drawing_motion_path_max_error_m"] == pytest.approx(distance.max(),
                                                                           abs=5e-5)
-        # Measured 1.14, 1.41, 1.44 mm: the pad follows the stroke well within the 5 mm target.
+        # Measured 0.91, 1.17, 1.20 mm: the pad follows the stroke well within the 5 mm target.
         assert record["drawing_motion_path_max_error_m"] < 0.002
         assert record["drawing_demonstration_length_m"] == pytest.approx(
             record["drawing_path_length_m"], rel=0.05)
