@@ -546,9 +546,9 @@ contact-force:
 # - Faster strokes chatter, the more so the lighter the press: this stroke in its own 3.87 s (up to
 #   12.6 cm/s; c and the ramp scaled with the duration) chattered at 10-20 Hz in epoch 1 (the true
 #   force near 2 N, contact lost between 1.2 and 3.0 s), not in epochs 2-3 (3 N); in 3 s (up to
-#   16 cm/s) epoch 1 lost contact too and epoch 3 kept it (RMS error 0.081 N). LASA's Sshape 0 in 3 s
-#   (up to 20 cm/s) chattered at 12 Hz in every epoch (force std 1.1 N, contact lost; 0.92 N RMS
-#   in epoch 3). At 8 s this stroke moves at most 6.0 cm/s.
+#   16 cm/s) epoch 1 lost contact too and epoch 3 kept it (RMS error 0.081 N). LASA's Sshape 0 in
+#   3 s (up to 20 cm/s) chattered at 12 Hz in every epoch (force std 1.1 N, contact lost; 0.92 N
+#   RMS in epoch 3). At 8 s this stroke moves at most 6.0 cm/s.
 # - c = 0.27 m/N: contact-box's c / tau (0.5 m/N / 15 s) at tau = 8 s, so the force loop is the
 #   same; the check with the arm in the loop gives it a damping ratio of 0.25 at 47 Hz (c accepted
 #   up to 0.40 m/N, stable up to 0.53).
