@@ -405,28 +405,7 @@ class DMP:
         x_mid = decay ** (k + 0.5)
         f = self.forcing(x_mid)
         u_z = self.alpha_z * self.beta_z * self.goal + f + c_a
-        a_d, b_d = self._discretisation(dt)
-        trace = a_d[0, 0] + a_d[1, 1]
-        determinant = a_d[0, 0] * a_d[1, 1] - a_d[0, 1] * a_d[1, 0]
-        denominator = np.array([1.0, -trace, determinant])
-        # Input-to-state drive of step k, and the state after one step.
-        v_y = b_d[0, 0] * c_v + b_d[0, 1] * u_z
-        v_z = b_d[1, 0] * c_v + b_d[1, 1] * u_z
-        y_first = a_d[0, 0] * self.y0 + v_y[0]
-        z_first = a_d[1, 0] * self.y0 + v_z[0]
-
-        def second_order(first: np.ndarray, zeroth: np.ndarray, drive: np.ndarray) -> np.ndarray:
-            # s_{k+2} - tr s_{k+1} + det s_k = drive_k, run as an IIR filter from (s_0, s_1).
-            initial = np.stack([-denominator[1] * first - denominator[2] * zeroth,
-                                -denominator[2] * first])
-            rest, _ = lfilter([1.0], denominator, drive, axis=0, zi=initial)
-            return np.vstack([zeroth[None], first[None], rest])
-
-        # (zI - Ad) eliminates the other state: numerators from adj(zI - Ad).
-        drive_y = v_y[1:] - a_d[1, 1] * v_y[:-1] + a_d[0, 1] * v_z[:-1]
-        drive_z = v_z[1:] - a_d[0, 0] * v_z[:-1] + a_d[1, 0] * v_y[:-1]
-        y = second_order(y_first, self.y0, drive_y)[1:]
-        z = second_order(z_first, np.zeros(n), drive_z)[1:]
+        y, z = zoh_response(*self._discretisation(dt), self.y0, np.zeros(n), c_v, u_z)
         t = dt * (k + 1)
         x = decay ** (k + 1)
         yd = (z + c_v) / tau
@@ -478,6 +457,39 @@ def _least_squares(features: np.ndarray, targets: np.ndarray) -> np.ndarray:
                 return weights.T
     weights, *_ = np.linalg.lstsq(features.T, targets, rcond=None)
     return weights.T
+
+
+def zoh_response(a_d: np.ndarray, b_d: np.ndarray, y0: np.ndarray, z0: np.ndarray,
+                 c_v: np.ndarray, u_z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The states ``(y, z)`` (n_steps, n_dofs) after each step of the exact ZOH system
+    ``s_{k+1} = Ad s_k + Bd [C_v,k, u_z,k]`` from ``(y0, z0)``, for the matrices of
+    :func:`zoh_matrices` and inputs ``c_v``, ``u_z`` of shape (n_steps, n_dofs) held over step k.
+
+    Vectorised: each state obeys ``s_{k+2} - tr(Ad) s_{k+1} + det(Ad) s_k = drive_k`` and is run
+    as an IIR filter, so the samples are those of ``n_steps`` single steps to round-off.
+    """
+    trace = a_d[0, 0] + a_d[1, 1]
+    determinant = a_d[0, 0] * a_d[1, 1] - a_d[0, 1] * a_d[1, 0]
+    denominator = np.array([1.0, -trace, determinant])
+    # Input-to-state drive of step k, and the state after one step.
+    v_y = b_d[0, 0] * c_v + b_d[0, 1] * u_z
+    v_z = b_d[1, 0] * c_v + b_d[1, 1] * u_z
+    y_first = a_d[0, 0] * y0 + a_d[0, 1] * z0 + v_y[0]
+    z_first = a_d[1, 0] * y0 + a_d[1, 1] * z0 + v_z[0]
+
+    def second_order(first: np.ndarray, zeroth: np.ndarray, drive: np.ndarray) -> np.ndarray:
+        # s_{k+2} - tr s_{k+1} + det s_k = drive_k, run as an IIR filter from (s_0, s_1).
+        initial = np.stack([-denominator[1] * first - denominator[2] * zeroth,
+                            -denominator[2] * first])
+        rest, _ = lfilter([1.0], denominator, drive, axis=0, zi=initial)
+        return np.vstack([zeroth[None], first[None], rest])
+
+    # (zI - Ad) eliminates the other state: numerators from adj(zI - Ad).
+    drive_y = v_y[1:] - a_d[1, 1] * v_y[:-1] + a_d[0, 1] * v_z[:-1]
+    drive_z = v_z[1:] - a_d[0, 0] * v_z[:-1] + a_d[1, 0] * v_y[:-1]
+    y = second_order(y_first, y0, drive_y)[1:]
+    z = second_order(z_first, z0, drive_z)[1:]
+    return y, z
 
 
 def zoh_matrices(alpha_z: float, beta_z: float, tau: float, dt: float
