@@ -293,17 +293,7 @@ class DMP:
         """
         dt = require_positive("dt", dt)
         tau = self._tau
-        a_d, b_d = self._discretisation(dt)
-        (a00, a01), (a10, a11) = a_d
-        (b00, b01), (b10, b11) = b_d
-        y_row = np.array([a00, a01, b01, b00])
-        z_row = np.array([a10, a11, b11, b10])
-        yd_row = (z_row + [0.0, 0.0, 0.0, 1.0]) / tau
-        ydd_row = (
-            np.array([0.0, 0.0, 1.0, 0.0]) - self.alpha_z * self.beta_z * y_row
-            - self.alpha_z * z_row
-        ) / tau**2
-        step_map = np.array([y_row, z_row, yd_row, ydd_row])
+        step_map = zoh_step_map(*self._discretisation(dt), self.alpha_z, self.beta_z, tau)
         decay = math.exp(-self.alpha_x * dt / tau)
         self._step_constants = (decay, math.sqrt(decay), step_map)
         self._step_key = (dt, tau, self.alpha_z, self.beta_z, self.alpha_x)
@@ -457,6 +447,21 @@ def _least_squares(features: np.ndarray, targets: np.ndarray) -> np.ndarray:
                 return weights.T
     weights, *_ = np.linalg.lstsq(features.T, targets, rcond=None)
     return weights.T
+
+
+def zoh_step_map(a_d: np.ndarray, b_d: np.ndarray, alpha_z: float, beta_z: float, tau: float
+                 ) -> np.ndarray:
+    """The 4x4 map of one exact ZOH step (matrices of :func:`zoh_matrices`) from the columns
+    ``[y, z, u_z, C_v]`` (u_z = alpha_z beta_z g + f + C_a, all held over the step) to the rows
+    ``[y, z, yd, ydd]`` after the step: one small matrix product does the whole update."""
+    (a00, a01), (a10, a11) = a_d
+    (b00, b01), (b10, b11) = b_d
+    y_row = np.array([a00, a01, b01, b00])
+    z_row = np.array([a10, a11, b11, b10])
+    yd_row = (z_row + [0.0, 0.0, 0.0, 1.0]) / tau
+    ydd_row = (np.array([0.0, 0.0, 1.0, 0.0]) - alpha_z * beta_z * y_row - alpha_z * z_row
+               ) / tau**2
+    return np.array([y_row, z_row, yd_row, ydd_row])
 
 
 def zoh_response(a_d: np.ndarray, b_d: np.ndarray, y0: np.ndarray, z0: np.ndarray,
