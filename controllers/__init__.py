@@ -4,8 +4,10 @@ Modules: ``basis`` (phase kernels), ``dmp`` (the DMP and its demonstrations), ``
 (Eqs. 6-13 and obstacle avoidance), ``force_sources`` (what a coupling reads as its force, and
 the desired-force schedule), ``cooperative`` (two coupled DMPs, Eqs. 14-21), ``ilc`` (Eqs.
 22-24), ``stability`` (the Appendix and the sampled loop), ``orientation`` (unit-quaternion
-DMPs and the pose DMP on one phase), ``wrench`` (the wrist wrench layout), ``validation`` (the
-argument checks the whole package shares: ``ValueError`` naming the argument and the value).
+DMPs and the pose DMP on one phase), ``periodic`` (rhythmic DMPs, position, orientation and pose,
+their frequency estimate and the ILC per period), ``wrench`` (the wrist wrench layout),
+``validation`` (the argument checks the whole package shares: ``ValueError`` naming the argument
+and the value).
 The Drake LeafSystems that wrap them are in ``coupled_dmp.controllers.systems``.
 
 Notation (Gams et al., IROS 2013; equation numbers are the paper's):
@@ -31,7 +33,19 @@ from coupled_dmp.controllers.coupling import (
 from coupled_dmp.controllers.dmp import DMP, Rollout, minimum_jerk
 from coupled_dmp.controllers.ilc import ILCMemory
 from coupled_dmp.controllers.orientation import OrientationDMP, PoseDMP
-from coupled_dmp.controllers.stability import check_gains, eigenvalues, root_locus
+from coupled_dmp.controllers.periodic import (
+    PeriodicDMP,
+    PeriodicILCMemory,
+    PeriodicOrientationDMP,
+    PeriodicPoseDMP,
+    estimate_frequency,
+)
+from coupled_dmp.controllers.stability import (
+    check_gains,
+    check_periodic_gains,
+    eigenvalues,
+    root_locus,
+)
 
 __all__ = [
     "CooperativeDMPs",
@@ -41,11 +55,17 @@ __all__ = [
     "ILCMemory",
     "ObstacleAvoidance",
     "OrientationDMP",
+    "PeriodicDMP",
+    "PeriodicILCMemory",
+    "PeriodicOrientationDMP",
+    "PeriodicPoseDMP",
     "PhaseBasis",
     "PoseDMP",
     "Rollout",
     "check_gains",
+    "check_periodic_gains",
     "eigenvalues",
+    "estimate_frequency",
     "minimum_jerk",
     "root_locus",
     "virtual_environment_force",

@@ -93,6 +93,9 @@ _EXPONENT_FLOOR = -345.0
 MIN_PERIODS = 1.5
 #: ... and a signal whose harmonic series explains less than this fraction of its variance.
 MIN_EXPLAINED = 0.5
+#: ... and one that, shifted by its period, differs from itself by more than this fraction of
+#: twice its variance (0 for a periodic signal, 1 for an uncorrelated one).
+MAX_MISMATCH = 0.5
 #: A sub-harmonic replaces the spectral peak when its series explains this much more of the
 #: (normalised) variance, and clearly more than its extra parameters would from noise.
 SUBHARMONIC_GAIN = 0.03
@@ -199,7 +202,8 @@ def estimate_frequency(t: np.ndarray, y: np.ndarray, max_harmonics: int = 6) -> 
         ValueError: for bad arrays; a constant (or only linearly drifting) ``y``; a signal that
             holds fewer than ``MIN_PERIODS`` periods of its fundamental (too short, or no
             oscillation at all); one whose harmonic series explains less than
-            ``MIN_EXPLAINED`` of its variance (not periodic).
+            ``MIN_EXPLAINED`` of its variance, or that does not repeat itself a period later
+            (more than ``MAX_MISMATCH``) (not periodic).
     """
     t = as_sample_times("t", t, minimum=8)
     samples = np.asarray(y, dtype=float)
@@ -308,6 +312,20 @@ def estimate_frequency(t: np.ndarray, y: np.ndarray, max_harmonics: int = 6) -> 
             f"y is not periodic: a harmonic series at its best frequency ({frequency:.4g} Hz) "
             f"explains {100 * explained:.3g} % of its variance, at least "
             f"{100 * MIN_EXPLAINED:g} % needed")
+    # The harmonic series can also fit one step or one bump (detrended, a step is a sawtooth);
+    # a periodic signal repeats itself a period later. Without detrending, per DOF.
+    period = 1.0 / frequency
+    overlap = t[t <= t[-1] - period]
+    centred = samples[:, keep] - samples[:, keep].mean(axis=0)
+    centred /= np.sqrt(np.mean(centred**2, axis=0))
+    shifted = np.column_stack([np.interp(overlap + period, t, column) - column[:overlap.size]
+                               for column in centred.T])
+    mismatch = float(np.mean(shifted**2)) / 2.0
+    if mismatch > MAX_MISMATCH:
+        raise ValueError(
+            f"y is not periodic: shifted by its period ({period:.4g} s at {frequency:.4g} Hz) "
+            f"it differs from itself by {100 * mismatch:.3g} % of twice its variance, at most "
+            f"{100 * MAX_MISMATCH:g} % allowed")
     return frequency
 
 

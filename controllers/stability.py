@@ -438,3 +438,34 @@ def check_rotational_gains(
     except ValueError as error:
         raise ValueError(f"rotational loop, c_rot = {c_rot!r} rad/(N m) with k_rot = {k_rot!r} "
                          f"N m/rad (c, k below): {error}") from None
+
+
+def check_periodic_gains(
+    alpha_z: float,
+    beta_z: float,
+    frequency: float,
+    c: float,
+    k: float,
+    c2: float,
+    dt: float | None = None,
+    scheme: str = "velocity_acceleration",
+    coupled_pair: bool = True,
+) -> GainCheck:
+    """``check_gains`` for a periodic DMP (``controllers.periodic``) running at ``frequency``
+    Omega (rad/s).
+
+    The periodic DMP has the discrete DMP's transformation system with ``tau = 1 / Omega``
+    (s/rad), and its forcing term ``f(phi)`` is, like the discrete one's, an input that does not
+    depend on the state: the coupled loop's error dynamics, continuous and sampled, are those
+    that ``check_gains`` checks, at that tau. So: the same poles and the same bounds, e.g. the
+    velocity loop gain ``m c k dt Omega < 2`` (m = 2 for the pair, 1 on a surface): a faster
+    rhythm tolerates proportionally less gain. Raises ``ValueError`` naming the gain (and the
+    frequency) as ``check_gains`` does.
+    """
+    omega = require_positive("frequency", frequency)
+    try:
+        return check_gains(alpha_z, beta_z, 1.0 / omega, c, k, c2, dt=dt, scheme=scheme,
+                           coupled_pair=coupled_pair)
+    except ValueError as error:
+        raise ValueError(f"periodic DMP at frequency = {frequency!r} rad/s (tau = 1/frequency "
+                         f"= {1.0 / omega:.4g} s): {error}") from None
