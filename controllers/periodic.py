@@ -352,11 +352,15 @@ def _demonstration_phases(t: np.ndarray, frequency_hz: float, phase: float = 0.0
     return np.mod(phase + TWO_PI * frequency_hz * (t - t[0]), TWO_PI)
 
 
-def _fundamental(t: np.ndarray, values: np.ndarray, frequency_hz: float) -> np.ndarray:
-    """Complex amplitudes (d,) of the fundamental of ``values`` (n, d), time from ``t[0]``."""
+def _fundamental(t: np.ndarray, values: np.ndarray, frequency_hz: float,
+                 harmonics: int = 6) -> np.ndarray:
+    """Complex amplitudes (d,) of the fundamental of ``values`` (n, d), time from ``t[0]``,
+    fitted with the next harmonics too (so that a part period does not bias it)."""
     angles = TWO_PI * frequency_hz * (t - t[0])
-    design = np.column_stack([np.ones(t.size), np.cos(angles), np.sin(angles)])
-    coefficients = np.linalg.lstsq(design, values, rcond=None)[0]
+    columns = [np.ones(t.size)]
+    for k in range(1, harmonics + 1):
+        columns += [np.cos(k * angles), np.sin(k * angles)]
+    coefficients = np.linalg.lstsq(np.column_stack(columns), values, rcond=None)[0]
     return coefficients[1] - 1j * coefficients[2]
 
 
