@@ -31,6 +31,16 @@ A second table runs the pose task: the same positions with an orientation turnin
 one axis (minimum jerk, 15 s), ``PoseDMP.fit`` / ``step(dt)`` against movement_primitives'
 ``CartesianDMP.imitate`` / ``step`` (its default RK4 and quaternion step functions). Targets:
 learning at least 5x faster, the step no slower.
+
+A third table runs a periodic task: a 3-DOF wiping rhythm at 0.5 Hz (a figure eight in x-y
+with a pressing z that has a second harmonic), one period (2 s) sampled at 1 ms learned on 50
+von Mises kernels, then 15 000 closed-loop steps (7.5 periods). ``PeriodicDMP.fit`` (frequency
+given, derivatives by finite differences; also with the frequency estimated from 5 periods) and
+``PeriodicDMP.step(dt)`` against pydmps' ``DMPs_rhythmic.imitate_path`` / ``step`` (run with
+its period of 2 pi in its own time and dt = 2 pi / 2000, so that one period is 2000 steps, as
+ours). pydmps (``pip install pydmps``) is not a dependency either: without it its rows are
+skipped. Targets: learning at least 5x faster, the step no slower. ``--periodic-only`` runs just
+this table.
 """
 
 from __future__ import annotations
@@ -57,6 +67,7 @@ from coupled_dmp.controllers.orientation import (
     quaternion_multiply,
     rotation_vector_between,
 )
+from coupled_dmp.controllers.periodic import PeriodicDMP
 
 DT = 0.001
 DURATION = 15.0
@@ -197,7 +208,13 @@ def movement_primitives_runs(t, y):
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=9, help="runs per measurement (best of)")
-    repeats = parser.parse_args(argv).repeats
+    parser.add_argument("--periodic-only", action="store_true",
+                        help="only the periodic table (PeriodicDMP against pydmps)")
+    arguments = parser.parse_args(argv)
+    repeats = arguments.repeats
+    if arguments.periodic_only:
+        periodic(repeats)
+        return 0
 
     t, y = demonstration()
     ours = DMP(3, n_kernels=N_KERNELS).fit(t, y)
@@ -249,6 +266,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"plain numpy Euler loop / our step: {best['euler'] / best['step']:.2f}")
     if not peer_rows:
         pose(repeats)
+        periodic(repeats)
         return 0
     ratios = [
         ("learning", best["mp learning"] / best["fit"], 10.0),
@@ -262,6 +280,7 @@ def main(argv: list[str] | None = None) -> int:
         verdict = "meets" if ratio >= target else "MISSES"
         print(f"  {name:34s} {ratio:7.2f}x   target >= {target:g}x: {verdict}")
     pose(repeats)
+    periodic(repeats)
     return 0
 
 
@@ -313,6 +332,83 @@ def pose(repeats: int) -> None:
     learning = timings["their fit"].best / timings["our fit"].best
     step = timings["their step"].best / timings["our step"].best
     print(f"ratios, CartesianDMP / ours: learning {learning:.2f}x (target >= 5x: "
+          f"{'meets' if learning >= 5.0 else 'MISSES'}), step {step:.2f}x (target >= 1x: "
+          f"{'meets' if step >= 1.0 else 'MISSES'})")
+
+
+PERIODIC_HZ = 0.5
+PERIODIC_SAMPLES = 2000  # one period at DT
+
+
+def wiping(t: np.ndarray) -> np.ndarray:
+    """The periodic task's positions (m), (n, 3): a figure eight in x-y about (0.6, 0.0) m and a
+    pressing z about 0.3 m with a second harmonic."""
+    w = 2 * np.pi * PERIODIC_HZ * t
+    return np.stack([0.6 + 0.1 * np.sin(w), 0.05 * np.sin(2 * w),
+                     0.3 + 0.01 * np.cos(w) + 0.005 * np.sin(2 * w + 0.4)], axis=1)
+
+
+def periodic(repeats: int) -> None:
+    """The periodic task against pydmps' DMPs_rhythmic."""
+    t = np.arange(PERIODIC_SAMPLES + 1) * DT  # one period, both ends
+    y = wiping(t)
+    t_five = np.arange(5 * PERIODIC_SAMPLES + 1) * DT
+    y_five = wiping(t_five)
+    ours = PeriodicDMP(3, n_kernels=N_KERNELS).fit(t, y, frequency_hz=PERIODIC_HZ)
+    estimated = PeriodicDMP(3, n_kernels=N_KERNELS)
+    reference = wiping(np.arange(1, N_STEPS + 1) * DT)
+
+    def our_steps() -> np.ndarray:
+        ours.reset()
+        path = np.empty((N_STEPS, 3))
+        for k in range(N_STEPS):
+            path[k] = ours.step(DT)[0]
+        return path
+
+    runs = {"our fit": lambda: ours.fit(t, y, frequency_hz=PERIODIC_HZ),
+            "our fit estimated": lambda: estimated.fit(t_five, y_five),
+            "our step": our_steps}
+    try:
+        import pydmps
+        from pydmps.dmp_rhythmic import DMPs_rhythmic
+    except ImportError as error:
+        theirs, note = None, f"pydmps not importable ({error}); its rows are skipped"
+    else:
+        note = f"pydmps {getattr(pydmps, '__version__', '?')}"
+        theirs = DMPs_rhythmic(n_dmps=3, n_bfs=N_KERNELS, dt=2 * np.pi / PERIODIC_SAMPLES,
+                               ay=np.full(3, 48.0), by=np.full(3, 12.0))
+        demonstrated = y[:-1].T.copy()  # one period, without the repeated end
+
+        def their_steps() -> np.ndarray:
+            theirs.reset_state()
+            path = np.empty((N_STEPS, 3))
+            for k in range(N_STEPS):
+                path[k] = theirs.step()[0]
+            return path
+
+        theirs.imitate_path(demonstrated)
+        runs["their fit"] = lambda: theirs.imitate_path(demonstrated)
+        runs["their step"] = their_steps
+    timings = measure(runs, repeats)
+    estimated.fit(t_five, y_five)
+    print(f"\nperiodic DMP (3-DOF wiping rhythm at {PERIODIC_HZ:g} Hz, one period of "
+          f"{PERIODIC_SAMPLES} samples learned, {N_KERNELS} kernels, {N_STEPS} steps of "
+          f"{DT * 1e3:g} ms); best (median) of {repeats}; {note}")
+    print(f"{'':40s} {'learning ms':>18s} {'step us/step':>18s} {'RMS mm step':>14s}")
+    print(f"{'coupled-dmp PeriodicDMP':40s} {timings['our fit'].per(1, 1e3):>18s} "
+          f"{timings['our step'].per(N_STEPS, 1e6):>18s} "
+          f"{rms_mm(our_steps(), reference):14.4f}")
+    print(f"{'  same, 5 periods, frequency estimated':40s} "
+          f"{timings['our fit estimated'].per(1, 1e3):>18s} {'-':>18s} {'-':>14s}"
+          f"   ({estimated.frequency_hz:.6f} Hz)")
+    if theirs is None:
+        return
+    print(f"{'pydmps DMPs_rhythmic':40s} {timings['their fit'].per(1, 1e3):>18s} "
+          f"{timings['their step'].per(N_STEPS, 1e6):>18s} "
+          f"{rms_mm(their_steps(), reference):14.4f}")
+    learning = timings["their fit"].best / timings["our fit"].best
+    step = timings["their step"].best / timings["our step"].best
+    print(f"ratios, DMPs_rhythmic / ours: learning {learning:.2f}x (target >= 5x: "
           f"{'meets' if learning >= 5.0 else 'MISSES'}), step {step:.2f}x (target >= 1x: "
           f"{'meets' if step >= 1.0 else 'MISSES'})")
 

@@ -246,14 +246,16 @@ def estimate_frequency(t: np.ndarray, y: np.ndarray, max_harmonics: int = 6) -> 
         return max(1, min(max_harmonics, int(0.5 / (frequency * median_step))))
 
     elapsed = t - t[0]
-    energy = float(np.sum(normalised**2))
+    # The grid searches run on every stride-th sample (at most ~2000), the final polish on all.
+    stride = max(1, t.size // 2000)
 
-    def residual_of(frequency: float, count: int) -> float:
+    def residual_of(frequency: float, count: int, every: int = 1) -> float:
         # The harmonics by powers of one complex exponential; the residual of the least-squares
         # fit through its normal equations (columns nearly orthogonal: well conditioned).
-        rotation = np.exp(1j * TWO_PI * frequency * elapsed)
-        design = np.empty((t.size, 2 * count + 2))
-        design[:, :2] = trend
+        times, values = elapsed[::every], normalised[::every]
+        rotation = np.exp(1j * TWO_PI * frequency * times)
+        design = np.empty((times.size, 2 * count + 2))
+        design[:, :2] = trend[::every]
         power = rotation.copy()
         for k in range(count):
             design[:, 2 * k + 2] = power.real
@@ -261,26 +263,29 @@ def estimate_frequency(t: np.ndarray, y: np.ndarray, max_harmonics: int = 6) -> 
             if k + 1 < count:
                 power *= rotation
         gram = design.T @ design
-        projection = design.T @ normalised
+        projection = design.T @ values
+        energy = float(np.sum(values**2))
         try:
             solved = np.linalg.solve(gram, projection)
         except np.linalg.LinAlgError:
-            return energy
-        return max(energy - float(np.sum(projection * solved)), 0.0)
+            return energy * every
+        # Scaled to the full sample count, so that strided and full residuals compare.
+        return max(energy - float(np.sum(projection * solved)), 0.0) * every
 
     def refine(centre: float, half_width: float, count: int) -> tuple[float, float]:
         low = max(centre - half_width, 0.25 / duration)
         candidates = np.linspace(low, centre + half_width, 41)
-        costs = [residual_of(f, count) for f in candidates]
+        costs = [residual_of(f, count, stride) for f in candidates]
         best = int(np.argmin(costs))
         step = candidates[1] - candidates[0]
         result = minimize_scalar(
             lambda f: residual_of(f, count), method="bounded",
             bounds=(max(candidates[best] - step, 0.25 / duration), candidates[best] + step),
             options={"xatol": 1e-9 * candidates[best]})
-        if result.fun < costs[best]:
+        at_grid = residual_of(float(candidates[best]), count)
+        if result.fun < at_grid:
             return float(result.x), float(result.fun)
-        return float(candidates[best]), float(costs[best])
+        return float(candidates[best]), at_grid
 
     total = float(normalised.size)
     frequency, cost = refine(coarse, 0.5 / duration, harmonics(coarse))

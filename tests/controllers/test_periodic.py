@@ -276,13 +276,14 @@ def test_force_coupling_drives_a_periodic_dmp_on_a_surface_as_a_discrete_one(
     coupling = ForceCoupling(c, c2=c2, level=level)
     steps = int(round(wiper.period / DT))
     wiper.reset()
-    errors = []
+    errors, positions = [], []
     for _ in range(12 * steps):
         error = virtual_environment_force(wiper.y[0], surface, k) - desired
         wiper.step(DT, *coupling(error, DT))
         errors.append(error)
+        positions.append(wiper.y[0])
     errors = np.array(errors).reshape(12, steps)
-    assert np.min(surface - np.array(errors) * 0.0) > 0  # (the surface is not moved)
+    assert max(positions) < surface  # in contact throughout: the spring is linear here
     assert np.max(np.abs(errors[-1] - errors[-2])) < 1e-6  # periodic: converged
     uncoupled = k * (surface - wiper.anchor[0]) - desired  # 15 N
     assert np.mean(errors[-1]) == pytest.approx(uncoupled / factor(c * k, wiper), rel=0.01)
