@@ -115,7 +115,8 @@ def test_frequency_of_a_clean_signal_is_exact_to_a_millionth():
         (lambda t: np.sin(2 * np.pi * 0.3 * t), "at least 1.5 are needed"),  # 1.2 periods
         (lambda t: np.full(t.size, 3.0), "y must oscillate, got a constant"),
         (lambda t: 1.0 + 2.0 * t, "y must oscillate"),
-        (lambda t: np.random.default_rng(0).normal(size=t.size), "y is not periodic"),
+        (lambda t: np.random.default_rng(0).normal(size=t.size),
+         "y is not periodic: a harmonic series at its best frequency"),
         (lambda t: (t > 2.0).astype(float), "y is not periodic: shifted by its period"),
         (lambda t: np.exp(-t), "at least 1.5 are needed"),
     ],
@@ -183,6 +184,8 @@ def test_amplitude_anchor_and_frequency_scale_shift_and_speed_the_cycle_exactly(
         fitted.reset(anchor + 2.0 * (y0 - anchor), 2.0 * yd0)
         doubled = fitted.rollout(0.002, duration=4.0)
         np.testing.assert_allclose(doubled.y - anchor, 2.0 * (base.y - anchor), atol=1e-12)
+        stepped = [fitted.step(0.002)[0] for _ in range(200)]  # step scales as rollout does
+        np.testing.assert_allclose(stepped, doubled.y[:200], atol=1e-12)
         fitted.amplitude = 1.0
         fitted.set_anchor(anchor + [0.1, -0.3])
         fitted.reset(y0 + [0.1, -0.3], yd0)
