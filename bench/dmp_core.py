@@ -369,12 +369,16 @@ def periodic(repeats: int) -> None:
             "our fit estimated": lambda: estimated.fit(t_five, y_five),
             "our step": our_steps}
     try:
-        import pydmps
         from pydmps.dmp_rhythmic import DMPs_rhythmic
     except ImportError as error:
         theirs, note = None, f"pydmps not importable ({error}); its rows are skipped"
     else:
-        note = f"pydmps {getattr(pydmps, '__version__', '?')}"
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            note = f"pydmps {version('pydmps')}"
+        except PackageNotFoundError:
+            note = "pydmps (version unknown)"
         theirs = DMPs_rhythmic(n_dmps=3, n_bfs=N_KERNELS, dt=2 * np.pi / PERIODIC_SAMPLES,
                                ay=np.full(3, 48.0), by=np.full(3, 12.0))
         demonstrated = y[:-1].T.copy()  # one period, without the repeated end
