@@ -1081,6 +1081,47 @@ class PeriodicILCMemory:
         self.start_period()
         return self.weights_.copy()
 
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        """Everything needed to rebuild the memory, as numpy arrays (for ``np.savez``)."""
+        return {
+            "n_dofs": np.array(self.n_dofs),
+            "n_kernels": np.array(self.n_kernels),
+            "kernel_width": np.array(self.basis.width),
+            "q": np.array(self.q),
+            "l": np.array(self.l),
+            "c": np.array(self.c),
+            "ridge": np.array(self.ridge),
+            "q_filter_hz": np.array(self.q_filter_hz),
+            "lead_samples": np.array(self.lead_samples),
+            "weights": self.weights_.copy(),
+            "history": np.stack(self.history_),
+        }
+
+    @classmethod
+    def from_arrays(cls, arrays: dict[str, np.ndarray]) -> PeriodicILCMemory:
+        """Rebuild a memory from ``to_arrays()`` output (or an opened ``.npz``)."""
+        required = ("n_dofs", "n_kernels", "kernel_width", "q", "l", "c", "ridge",
+                    "q_filter_hz", "lead_samples", "weights", "history")
+        missing = [key for key in required if key not in arrays]
+        if missing:
+            raise ValueError(f"arrays is missing {missing}, got keys {sorted(arrays)}")
+        memory = cls(
+            n_dofs=int(np.asarray(arrays["n_dofs"])),
+            n_kernels=int(np.asarray(arrays["n_kernels"])),
+            kernel_width=float(np.asarray(arrays["kernel_width"])),
+            q=float(np.asarray(arrays["q"])),
+            l=float(np.asarray(arrays["l"])),
+            c=float(np.asarray(arrays["c"])),
+            ridge=float(np.asarray(arrays["ridge"])),
+            q_filter_hz=float(np.asarray(arrays["q_filter_hz"])),
+            lead_samples=int(np.asarray(arrays["lead_samples"])),
+        )
+        shape = (memory.n_dofs, memory.n_kernels)
+        memory.weights_ = as_finite_array("weights", arrays["weights"], shape).copy()
+        history = as_finite_array("history", arrays["history"], (None,) + shape)
+        memory.history_ = [entry.copy() for entry in history]
+        return memory
+
     def _q_filtered(self, targets: np.ndarray, times: np.ndarray | None) -> np.ndarray:
         """The zero-phase Butterworth Q filter, circular over the samples (whole periods)."""
         if times is None:

@@ -519,6 +519,28 @@ def test_an_epoch_of_whole_periods_updates_as_one_period():
     np.testing.assert_allclose(per_epoch.weights_, per_period.weights_, atol=1e-10)
 
 
+def test_the_memory_survives_a_round_trip_through_npz(tmp_path):
+    memory = PeriodicILCMemory(2, n_kernels=12, kernel_width=20.0, q=0.95, l=0.8, c=0.3,
+                               ridge=1e-5, q_filter_hz=1.5, lead_samples=3)
+    phases = 2 * math.pi * np.arange(100) / 100
+    memory.update(phases, np.stack([np.sin(phases), np.cos(phases)], axis=1),
+                  np.arange(100) * 0.01)
+    path = tmp_path / "memory.npz"
+    np.savez(path, **memory.to_arrays())
+    with np.load(path) as stored:
+        restored = PeriodicILCMemory.from_arrays(dict(stored))
+    # Exact: saved and loaded values.
+    assert (restored.q, restored.l, restored.c, restored.ridge, restored.q_filter_hz,
+            restored.lead_samples, restored.basis.width) == (0.95, 0.8, 0.3, 1e-5, 1.5, 3, 20.0)
+    np.testing.assert_array_equal(restored.weights_, memory.weights_)
+    np.testing.assert_array_equal(restored.learned(phases), memory.learned(phases))
+    assert restored.n_updates == 1
+    arrays = memory.to_arrays()
+    del arrays["weights"]
+    with pytest.raises(ValueError, match=r"arrays is missing \['weights'\]"):
+        PeriodicILCMemory.from_arrays(arrays)
+
+
 def test_ilc_bad_input_names_the_argument():
     for arguments, message in (
         (dict(q=0.0), r"q must lie in \(0, 1\], got 0.0"),
