@@ -183,7 +183,9 @@ def estimate_frequency(t: np.ndarray, y: np.ndarray, max_harmonics: int = 6) -> 
     squares of a harmonic series (trend + up to ``max_harmonics`` harmonics, fewer where they
     would pass half the median sampling rate) on the original samples, every DOF normalised
     to unit variance and fitted at one frequency. A sub-harmonic (1/2, 1/3 of the peak) whose
-    series explains ``SUBHARMONIC_GAIN`` more of the variance is taken instead.
+    series explains ``SUBHARMONIC_GAIN`` more of the variance is taken instead. DOFs that the
+    series explains less than ``MIN_EXPLAINED`` of (at rest, noise only) are then left out and
+    the estimate repeated on the others, when there are others.
 
     Measured accuracy, ``python bench/periodic_frequency.py`` (400 seeded cases: 2 to 5
     periods of 0.2-3 Hz; 1-3 DOFs of 1-4 harmonics of random amplitudes and phases, the first
@@ -224,87 +226,103 @@ def estimate_frequency(t: np.ndarray, y: np.ndarray, max_harmonics: int = 6) -> 
     normalised = residual[:, keep] / spread[keep]
     median_step = float(np.median(np.diff(t)))
 
-    # Coarse: the spectral peak, on a uniform grid.
-    n_grid = max(t.size, 64)
-    grid = np.linspace(t[0], t[-1], n_grid)
-    uniform = np.column_stack([np.interp(grid, t, column) for column in normalised.T])
-    n_fft = 16 * 2 ** math.ceil(math.log2(n_grid))
-    spectrum = np.fft.rfft(uniform * hann(n_grid, sym=False)[:, None], n_fft, axis=0)
-    power = np.sum(np.abs(spectrum) ** 2, axis=1)
-    frequencies = np.fft.rfftfreq(n_fft, d=duration / (n_grid - 1))
-    first = int(np.searchsorted(frequencies, 0.5 / duration))
-    peak = first + int(np.argmax(power[first:]))
-    coarse = float(frequencies[peak])
-    if first < peak < power.size - 1:
-        left, middle, right = np.log(np.maximum(power[peak - 1:peak + 2], 1e-300))
-        curvature = left - 2.0 * middle + right
-        if curvature < 0.0:
-            offset = 0.5 * (left - right) / curvature
-            coarse += float(np.clip(offset, -0.5, 0.5)) * (frequencies[1] - frequencies[0])
+    def search(normalised: np.ndarray) -> tuple[float, float]:
+        """The frequency (Hz) of the columns ``normalised`` and its series' residual."""
+        # Coarse: the spectral peak, on a uniform grid.
+        n_grid = max(t.size, 64)
+        grid = np.linspace(t[0], t[-1], n_grid)
+        uniform = np.column_stack([np.interp(grid, t, column) for column in normalised.T])
+        n_fft = 16 * 2 ** math.ceil(math.log2(n_grid))
+        spectrum = np.fft.rfft(uniform * hann(n_grid, sym=False)[:, None], n_fft, axis=0)
+        power = np.sum(np.abs(spectrum) ** 2, axis=1)
+        frequencies = np.fft.rfftfreq(n_fft, d=duration / (n_grid - 1))
+        first = int(np.searchsorted(frequencies, 0.5 / duration))
+        peak = first + int(np.argmax(power[first:]))
+        coarse = float(frequencies[peak])
+        if first < peak < power.size - 1:
+            left, middle, right = np.log(np.maximum(power[peak - 1:peak + 2], 1e-300))
+            curvature = left - 2.0 * middle + right
+            if curvature < 0.0:
+                offset = 0.5 * (left - right) / curvature
+                coarse += float(np.clip(offset, -0.5, 0.5)) * (frequencies[1] - frequencies[0])
 
-    def harmonics(frequency: float) -> int:
-        return max(1, min(max_harmonics, int(0.5 / (frequency * median_step))))
+        def harmonics(frequency: float) -> int:
+            return max(1, min(max_harmonics, int(0.5 / (frequency * median_step))))
 
-    elapsed = t - t[0]
-    # The grid searches run on every stride-th sample (at most ~2000), the final polish on all.
-    stride = max(1, t.size // 2000)
+        elapsed = t - t[0]
+        # The grid searches run on every stride-th sample (at most ~2000), the final polish on all.
+        stride = max(1, t.size // 2000)
 
-    def residual_of(frequency: float, count: int, every: int = 1) -> float:
-        # The harmonics by powers of one complex exponential; the residual of the least-squares
-        # fit through its normal equations (columns nearly orthogonal: well conditioned).
-        times, values = elapsed[::every], normalised[::every]
-        rotation = np.exp(1j * TWO_PI * frequency * times)
-        design = np.empty((times.size, 2 * count + 2))
-        design[:, :2] = trend[::every]
-        power = rotation.copy()
-        for k in range(count):
-            design[:, 2 * k + 2] = power.real
-            design[:, 2 * k + 3] = power.imag
-            if k + 1 < count:
-                power *= rotation
-        gram = design.T @ design
-        projection = design.T @ values
-        energy = float(np.sum(values**2))
-        try:
-            solved = np.linalg.solve(gram, projection)
-        except np.linalg.LinAlgError:
-            return energy * every
-        # Scaled to the full sample count, so that strided and full residuals compare.
-        return max(energy - float(np.sum(projection * solved)), 0.0) * every
+        def residual_of(frequency: float, count: int, every: int = 1) -> float:
+            # The harmonics by powers of one complex exponential; the residual of the least-squares
+            # fit through its normal equations (columns nearly orthogonal: well conditioned).
+            times, values = elapsed[::every], normalised[::every]
+            rotation = np.exp(1j * TWO_PI * frequency * times)
+            design = np.empty((times.size, 2 * count + 2))
+            design[:, :2] = trend[::every]
+            power = rotation.copy()
+            for k in range(count):
+                design[:, 2 * k + 2] = power.real
+                design[:, 2 * k + 3] = power.imag
+                if k + 1 < count:
+                    power *= rotation
+            gram = design.T @ design
+            projection = design.T @ values
+            energy = float(np.sum(values**2))
+            try:
+                solved = np.linalg.solve(gram, projection)
+            except np.linalg.LinAlgError:
+                return energy * every
+            # Scaled to the full sample count, so that strided and full residuals compare.
+            return max(energy - float(np.sum(projection * solved)), 0.0) * every
 
-    def refine(centre: float, half_width: float, count: int) -> tuple[float, float]:
-        low = max(centre - half_width, 0.25 / duration)
-        candidates = np.linspace(low, centre + half_width, 41)
-        costs = [residual_of(f, count, stride) for f in candidates]
-        best = int(np.argmin(costs))
-        step = candidates[1] - candidates[0]
-        result = minimize_scalar(
-            lambda f: residual_of(f, count), method="bounded",
-            bounds=(max(candidates[best] - step, 0.25 / duration), candidates[best] + step),
-            options={"xatol": 1e-9 * candidates[best]})
-        at_grid = residual_of(float(candidates[best]), count)
-        if result.fun < at_grid:
-            return float(result.x), float(result.fun)
-        return float(candidates[best]), at_grid
+        def refine(centre: float, half_width: float, count: int) -> tuple[float, float]:
+            low = max(centre - half_width, 0.25 / duration)
+            candidates = np.linspace(low, centre + half_width, 41)
+            costs = [residual_of(f, count, stride) for f in candidates]
+            best = int(np.argmin(costs))
+            step = candidates[1] - candidates[0]
+            result = minimize_scalar(
+                lambda f: residual_of(f, count), method="bounded",
+                bounds=(max(candidates[best] - step, 0.25 / duration), candidates[best] + step),
+                options={"xatol": 1e-9 * candidates[best]})
+            at_grid = residual_of(float(candidates[best]), count)
+            if result.fun < at_grid:
+                return float(result.x), float(result.fun)
+            return float(candidates[best]), at_grid
 
+        total = float(normalised.size)
+        frequency, cost = refine(coarse, 0.5 / duration, harmonics(coarse))
+        for _ in range(3):  # a weak fundamental under a strong harmonic (at most 3 halvings)
+            best_gain, best_candidate = 0.0, None
+            for divisor in (2, 3):
+                candidate = frequency / divisor
+                if candidate * duration < MIN_PERIODS:
+                    continue
+                count = min(harmonics(candidate), divisor * harmonics(frequency))
+                sub_frequency, sub_cost = refine(candidate, 0.02 * candidate, count)
+                extra = 2 * normalised.shape[1] * max(count - harmonics(frequency), 1)
+                gain = (cost - sub_cost) / total
+                if (gain > SUBHARMONIC_GAIN and cost - sub_cost > 10.0 * extra * cost / t.size
+                        and gain > best_gain):
+                    best_gain, best_candidate = gain, (sub_frequency, sub_cost)
+            if best_candidate is None:
+                break
+            frequency, cost = best_candidate
+        return frequency, cost
+
+    frequency, cost = search(normalised)
+    # DOFs that the series does not explain (not moving, noise only) are left out, if others
+    # are periodic: they would only dilute the checks below.
+    explained_per_dof = 1.0 - _series_residuals(t, trend, normalised, frequency,
+                                                max(1, min(max_harmonics, int(
+                                                    0.5 / (frequency * median_step))))) / t.size
+    periodic = explained_per_dof >= MIN_EXPLAINED
+    if np.any(periodic) and not np.all(periodic):
+        keep[np.flatnonzero(keep)[~periodic]] = False
+        normalised = normalised[:, periodic]
+        frequency, cost = search(normalised)
     total = float(normalised.size)
-    frequency, cost = refine(coarse, 0.5 / duration, harmonics(coarse))
-    for _ in range(3):  # a weak fundamental under a strong harmonic (at most 3 halvings)
-        best_gain, best_candidate = 0.0, None
-        for divisor in (2, 3):
-            candidate = frequency / divisor
-            if candidate * duration < MIN_PERIODS:
-                continue
-            count = min(harmonics(candidate), divisor * harmonics(frequency))
-            sub_frequency, sub_cost = refine(candidate, 0.02 * candidate, count)
-            extra = 2 * normalised.shape[1] * max(count - harmonics(frequency), 1)
-            gain = (cost - sub_cost) / total
-            if (gain > SUBHARMONIC_GAIN and cost - sub_cost > 10.0 * extra * cost / t.size
-                    and gain > best_gain):
-                best_gain, best_candidate = gain, (sub_frequency, sub_cost)
-        if best_candidate is None:
-            break
-        frequency, cost = best_candidate
     periods = frequency * duration
     if periods < MIN_PERIODS:
         raise ValueError(
@@ -332,6 +350,19 @@ def estimate_frequency(t: np.ndarray, y: np.ndarray, max_harmonics: int = 6) -> 
             f"it differs from itself by {100 * mismatch:.3g} % of twice its variance, at most "
             f"{100 * MAX_MISMATCH:g} % allowed")
     return frequency
+
+
+def _series_residuals(t: np.ndarray, trend: np.ndarray, values: np.ndarray, frequency: float,
+                      count: int) -> np.ndarray:
+    """Per column of ``values`` (n, d), the residual sum of squares of its least-squares fit by
+    ``trend`` plus ``count`` harmonics of ``frequency`` (Hz)."""
+    angles = TWO_PI * frequency * (t - t[0])
+    columns = [trend]
+    for k in range(1, count + 1):
+        columns.append(np.column_stack([np.cos(k * angles), np.sin(k * angles)]))
+    design = np.hstack(columns)
+    fitted = design @ np.linalg.lstsq(design, values, rcond=None)[0]
+    return np.sum((values - fitted) ** 2, axis=0)
 
 
 def _whole_periods(name: str, t: np.ndarray, frequency_hz: float) -> tuple[int, float]:

@@ -103,6 +103,16 @@ def test_frequency_within_one_percent_on_noisy_uneven_multi_harmonic_demos(
     assert abs(estimate - frequency) / frequency < 0.01, estimate
 
 
+def test_a_dof_that_only_carries_noise_is_left_out_of_the_estimate():
+    # A pose demonstration whose orientation stays put: one DOF moves, three carry noise.
+    t, y = synthetic(7, 0.9, 2.2, 3, noise=0.05, n_dofs=1)
+    still = np.random.default_rng(8).normal(0.0, 1e-4, (t.size, 3))
+    estimate = estimate_frequency(t, np.hstack([y, still]))
+    assert abs(estimate - 0.9) / 0.9 < 0.01, estimate
+    with pytest.raises(ValueError, match="y is not periodic"):
+        estimate_frequency(t, still)
+
+
 def test_frequency_of_a_clean_signal_is_exact_to_a_millionth():
     t = np.linspace(0.0, 5.3, 800)
     y = np.sin(2 * np.pi * 0.7 * t) + 0.3 * np.cos(2 * np.pi * 2.1 * t)
