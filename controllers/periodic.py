@@ -830,7 +830,11 @@ class PeriodicOrientationDMP:
         omega = as_finite_array("omega", omega, (t.size, 3))
         omega_dot = as_finite_array("omega_dot", omega_dot, (t.size, 3))
         if frequency_hz is None:
-            frequency_hz = estimate_frequency(t, rotation_vector_between(q[0], q))
+            try:
+                frequency_hz = estimate_frequency(t, rotation_vector_between(q[0], q))
+            except ValueError as error:
+                raise ValueError(f"the frequency of q (its rotation vectors from q[0] as y): "
+                                 f"{error}") from None
         frequency_hz = require_positive("frequency_hz", frequency_hz)
         _whole_periods("t", t, frequency_hz)
         self.frequency = TWO_PI * frequency_hz
@@ -939,8 +943,12 @@ class PeriodicPoseDMP:
         if q.shape != (t.size, 4):
             raise ValueError(f"q must have shape ({t.size}, 4), got {q.shape}")
         if frequency_hz is None:
-            frequency_hz = estimate_frequency(
-                t, np.hstack([p, rotation_vector_between(q[0], q)]))
+            try:
+                frequency_hz = estimate_frequency(
+                    t, np.hstack([p, rotation_vector_between(q[0], q)]))
+            except ValueError as error:
+                raise ValueError(f"the frequency of p and q (p and the rotation vectors of q "
+                                 f"from q[0] as y): {error}") from None
         self.position.fit(t, p, frequency_hz=frequency_hz)
         self.orientation.fit(t, q, frequency_hz=frequency_hz)
         self.velocity = self.position.yd0.copy()

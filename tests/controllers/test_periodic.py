@@ -417,6 +417,8 @@ def test_periodic_orientation_dmp_reproduces_a_rhythmic_rotation_about_its_ancho
     assert dmp.periods == 3
     with pytest.raises(ValueError, match=r"q must have shape \(\d+, 4\)"):
         dmp.fit(t, q[:-1])
+    with pytest.raises(ValueError, match=r"the frequency of q .*: y must oscillate"):
+        dmp.fit(t, np.tile(ANCHOR_Q, (t.size, 1)))
     with pytest.raises(ValueError, match=r"velocity_coupling must be a scalar or have shape"):
         dmp.step(0.01, np.zeros(2))
 
@@ -438,6 +440,11 @@ def test_periodic_pose_dmp_steps_position_and_orientation_on_one_phase():
     np.testing.assert_allclose(orientation, alone[-1], atol=1e-12)
     with pytest.raises(ValueError, match=r"velocity_coupling must have shape \(6,\)"):
         pose.step(0.002, np.zeros(3))
+    # An orientation at rest: the frequency comes from the positions.
+    still = PeriodicPoseDMP().fit(t, p, np.tile(ANCHOR_Q, (t.size, 1)))
+    assert still.frequency == pytest.approx(OMEGA, rel=1e-4)
+    with pytest.raises(ValueError, match=r"the frequency of p and q .*: y must oscillate"):
+        PeriodicPoseDMP().fit(t, np.ones((t.size, 3)), np.tile(ANCHOR_Q, (t.size, 1)))
 
 
 # ---------------------------------------------------------------------- ILC per period
