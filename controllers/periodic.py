@@ -193,7 +193,7 @@ def estimate_frequency(t: np.ndarray, y: np.ndarray, max_harmonics: int = 6) -> 
     linear drift; white noise of 5 % of the signal's RMS; 100-400 samples per period, each
     sample time jittered by up to 40 % of the mean sample period): relative error median
     0.0126 %, 95th percentile 0.0517 %, worst 0.1144 %; with 20 % noise (``--noise 0.2``)
-    median 0.0507 %, worst 0.4426 %. About 13 ms per estimate there.
+    median 0.0507 %, worst 0.4426 %. 13-18 ms per estimate there (on a shared machine).
 
     Args:
         t: sample times (s), shape (n,), strictly increasing, n >= 8; may be uneven.
