@@ -436,7 +436,8 @@ class TaskConfig:
     # Blow-up limits.
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     # Experiment analysis adding metrics to each epoch's record and drawing the paper's figures:
-    # a name in ``coupled_dmp.experiments.registry.ANALYSES`` ("contact", "lift", "carry", "drawing"); "" none.
+    # a name in ``coupled_dmp.experiments.registry.ANALYSES`` ("contact", "lift", "carry",
+    # "drawing"); "" none.
     analysis: str = ""
 
 
