@@ -25,6 +25,7 @@ ANALYSES: dict[str, str] = {
     "contact": "coupled_dmp.experiments.contact",
     "drawing": "coupled_dmp.experiments.drawing",
     "lift": "coupled_dmp.experiments.lift",
+    "wiping": "coupled_dmp.experiments.wiping",
 }
 
 

@@ -40,12 +40,14 @@ from pydrake.systems.framework import (
     Context,
     Diagram,
     DiagramBuilder,
+    DiscreteValues,
     LeafSystem,
     NumericParameterIndex,
 )
 from pydrake.systems.primitives import Multiplexer, VectorLogSink
 
 from coupled_dmp.controllers.ilc import ILCMemory
+from coupled_dmp.controllers.periodic import PeriodicILCMemory
 from coupled_dmp.controllers.validation import require_non_negative
 
 
@@ -57,7 +59,7 @@ class _LearnedCoupling(LeafSystem):
     output computed with the old weights is never reused.
     """
 
-    def __init__(self, memory: ILCMemory):
+    def __init__(self, memory: ILCMemory | PeriodicILCMemory):
         super().__init__()
         self._memory = memory
         self._phase_port = self.DeclareVectorInputPort("phase", 1)
@@ -75,10 +77,53 @@ class _LearnedCoupling(LeafSystem):
     def mark_memory_changed(self, context: Context) -> None:
         """Invalidate the cached output in ``context`` (this leaf's) after a memory update."""
         revision = context.get_mutable_numeric_parameter(self._revision_index)
-        revision.SetAtIndex(0, float(self._memory.n_epochs))
+        memory = self._memory
+        revision.SetAtIndex(0, float(memory.n_updates if isinstance(memory, PeriodicILCMemory)
+                                     else memory.n_epochs))
 
     def _calc_learned_coupling(self, context: Context, output: BasicVector) -> None:
         output.SetFromVector(self._memory.learned(float(self._phase_port.Eval(context)[0])))
+
+
+class _PeriodLearner(LeafSystem):
+    """The per-period update of a ``PeriodicILCMemory`` inside an epoch (issue 26).
+
+    A periodic discrete update at ``rate_hz`` records each sample ``(phi_k, e_k, t_k)`` (the
+    phase at which the learned term was applied and the error then) into the memory
+    (``PeriodicILCMemory.record``); at the first sample of a new period (the phase has wrapped)
+    it first ends the period just recorded (``PeriodicILCMemory.update``: the learned term of the
+    next period). The memory's recorded samples are Python state, not the context's: one
+    simulation at a time per memory (as the harness runs it). The discrete state counts the
+    updates (and invalidates what depends on it).
+    """
+
+    def __init__(self, memory: PeriodicILCMemory, rate_hz: float):
+        super().__init__()
+        self._memory = memory
+        self._phase_port = self.DeclareVectorInputPort("phase", 1)
+        self._error_port = self.DeclareVectorInputPort("error", memory.n_dofs)
+        # [updates in this epoch, phase of the last sample (rad; -1: none yet)]
+        self._state_index = self.DeclareDiscreteState(BasicVector([0.0, -1.0]))
+        self.DeclarePeriodicDiscreteUpdateEvent(period_sec=1.0 / rate_hz, offset_sec=0.0,
+                                                update=self._record)
+
+    def start_epoch(self, context: Context) -> None:
+        """Forget a partly recorded period; no update yet in ``context`` (this leaf's)."""
+        self._memory.start_period()
+        context.get_mutable_discrete_state(self._state_index).SetFromVector([0.0, -1.0])
+
+    def updates(self, context: Context) -> int:
+        """Periods learned from so far in this epoch."""
+        return int(context.get_discrete_state(self._state_index).GetAtIndex(0))
+
+    def _record(self, context: Context, discrete_state: DiscreteValues) -> None:
+        updates, last_phase = context.get_discrete_state(self._state_index).value()
+        phase = float(self._phase_port.Eval(context)[0])
+        if 0.0 <= phase < last_phase and len(self._memory._phases) >= 2:
+            self._memory.update()
+            updates += 1.0
+        self._memory.record(phase, self._error_port.Eval(context), context.get_time())
+        discrete_state.set_value(self._state_index, [updates, phase])
 
 
 class ILCMemorySystem(Diagram):
@@ -86,7 +131,8 @@ class ILCMemorySystem(Diagram):
 
     Input ports:
 
-    - ``phase`` (1): the DMP phase x (``DMPSystem`` output ``phase``).
+    - ``phase`` (1): the DMP phase x (``DMPSystem`` output ``phase``); with a
+      ``PeriodicILCMemory``, the phase within the period phi (rad, ``PeriodicDMPSystem``).
     - ``error`` (n_dofs): the force error e = F - F_d (N, world) (``CouplingSystem`` output
       ``error``).
     - ``tool_position`` (3), with ``tool_mass_kg > 0`` only: the tool's position (m, world) at
@@ -102,7 +148,12 @@ class ILCMemorySystem(Diagram):
     for something else), call ``start_epoch(context)``.
 
     Args:
-        memory: the core's ``ILCMemory`` (shared, not copied; ``update`` changes it in place).
+        memory: the core's ``ILCMemory`` (shared, not copied; ``update`` changes it in place),
+            or a ``PeriodicILCMemory`` (issue 26): learned over the phase within a period,
+            either per period (``per_period``) or per epoch, ``end_epoch`` then refitting the
+            one learned term of every period from all the epoch's periods.
+        per_period: with a ``PeriodicILCMemory``: update it at the end of every period inside
+            the epoch (``_PeriodLearner``), ``end_epoch`` only dropping the partial period.
         rate_hz: recording rate (Hz), > 0; normally the DMP's rate.
         tool_mass_kg: mass (kg, >= 0) beyond the wrist sensor whose inertia is added back to the
             error between epochs; 0: none. Needs a memory of 3 DOFs (the world axes).
@@ -110,11 +161,13 @@ class ILCMemorySystem(Diagram):
             others stay zero.
     """
 
-    def __init__(self, memory: ILCMemory, rate_hz: float, tool_mass_kg: float = 0.0,
-                 coupled_axes: np.ndarray | None = None):
+    def __init__(self, memory: ILCMemory | PeriodicILCMemory, rate_hz: float,
+                 tool_mass_kg: float = 0.0, coupled_axes: np.ndarray | None = None,
+                 per_period: bool = False):
         super().__init__()
-        if not isinstance(memory, ILCMemory):
-            raise ValueError(f"memory must be an ILCMemory, got {type(memory).__name__}")
+        if not isinstance(memory, (ILCMemory, PeriodicILCMemory)):
+            raise ValueError(f"memory must be an ILCMemory or a PeriodicILCMemory, got "
+                             f"{type(memory).__name__}")
         self._memory = memory
         self._rate_hz = float(rate_hz)
         n_dofs = memory.n_dofs
@@ -141,6 +194,15 @@ class ILCMemorySystem(Diagram):
             builder.ExportInput(samples.get_input_port(2), "tool_position")
         builder.Connect(samples.get_output_port(0), self._log_sink.get_input_port())
         builder.ExportOutput(self._learned.get_output_port(0), "learned_coupling")
+        self._period_learner: _PeriodLearner | None = None
+        if per_period:
+            if not isinstance(memory, PeriodicILCMemory) or self._tool_mass > 0.0:
+                raise ValueError(f"per_period needs a PeriodicILCMemory and no tool mass, got a "
+                                 f"{type(memory).__name__} and tool_mass_kg={self._tool_mass!r}")
+            self._period_learner = builder.AddNamedSystem("period_learner",
+                                                          _PeriodLearner(memory, self._rate_hz))
+            builder.ConnectInput("phase", self._period_learner.GetInputPort("phase"))
+            builder.ConnectInput("error", self._period_learner.GetInputPort("error"))
         builder.BuildInto(self)
 
     # ------------------------------------------------------------------ properties
@@ -174,11 +236,19 @@ class ILCMemorySystem(Diagram):
             errors[:, self._axes] += inertia[:, self._axes]
         return times, data[0].copy(), errors
 
+    @property
+    def per_period(self) -> bool:
+        """Whether the memory learns at the end of every period, inside the epoch."""
+        return self._period_learner is not None
+
     def start_epoch(self, context: Context) -> None:
         """Forget the samples recorded in ``context`` (this system's) and refresh F_c."""
         self._log_sink.GetMutableLog(
             self.GetMutableSubsystemContext(self._log_sink, context)
         ).Clear()
+        if self._period_learner is not None:
+            self._period_learner.start_epoch(
+                self.GetMutableSubsystemContext(self._period_learner, context))
         self._learned.mark_memory_changed(self.GetMutableSubsystemContext(self._learned, context))
 
     def end_epoch(self, context: Context) -> np.ndarray:
@@ -188,6 +258,10 @@ class ILCMemorySystem(Diagram):
         ``update="derivative"``, a Q filter and the noise gain), clears the samples and returns
         the new weights (n_dofs, N).
         """
+        if self._period_learner is not None:
+            # Learned at every period's end already; the last, partial period is dropped.
+            self.start_epoch(context)
+            return self._memory.weights_.copy()
         times, phases, errors = self.samples(context)
         if times.size < 2:
             raise ValueError(
@@ -195,8 +269,11 @@ class ILCMemorySystem(Diagram):
                 f"simulation for at least one period (1/{self._rate_hz:g} s) first"
             )
         memory = self._memory
-        uses_times = (memory.update_rule == "derivative" or memory.q_filter_hz > 0.0
-                      or memory.noise_gain)
+        if isinstance(memory, PeriodicILCMemory):
+            uses_times = memory.q_filter_hz > 0.0
+        else:
+            uses_times = (memory.update_rule == "derivative" or memory.q_filter_hz > 0.0
+                          or memory.noise_gain)
         weights = memory.update(phases, errors, times if uses_times else None)
         self.start_epoch(context)
         return weights

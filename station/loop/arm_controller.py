@@ -66,9 +66,11 @@ from coupled_dmp.controllers.force_sources import (
     VirtualSpring,
 )
 from coupled_dmp.controllers.ilc import ILCMemory
+from coupled_dmp.controllers.periodic import PeriodicILCMemory
 from coupled_dmp.controllers.systems.coupling_system import CouplingSystem
 from coupled_dmp.controllers.systems.dmp_system import DMPSystem, GoalSchedule
 from coupled_dmp.controllers.systems.ilc_memory_system import ILCMemorySystem
+from coupled_dmp.controllers.systems.periodic_dmp_system import PeriodicDMPSystem
 from coupled_dmp.controllers.systems.pose_dmp_system import PoseDMPSystem
 from coupled_dmp.models import NUM_ARM_JOINTS
 from coupled_dmp.station.loop.task import ArmPlan
@@ -256,7 +258,10 @@ class ArmController(Diagram):
         schedule = task.motion.goal_schedule
         goals = None if schedule is None else GoalSchedule(schedule.times_s, schedule.goals_m,
                                                            plan.dmp.goal)
-        if plan.pose_dmp is None:
+        if plan.periodic:
+            self.dmp = builder.AddNamedSystem(
+                "dmp", PeriodicDMPSystem(plan.dmp, rate_hz, orientation=plan.orientation))
+        elif plan.pose_dmp is None:
             self.dmp = builder.AddNamedSystem(
                 "dmp", DMPSystem(plan.dmp, rate_hz, orientation=plan.orientation,
                                  goal_schedule=goals))
@@ -415,7 +420,8 @@ class ArmController(Diagram):
         # The readings' spread at rest is the sensor's noise: the noise gain of the ILCs that
         # learn a force or a torque (per world axis, as their errors are).
         noise = noise_std_world(readings, R_WT)
-        if self.ilc is not None and self.plan.task.coupling.mode in FORCE_MODES:
+        if (self.ilc is not None and self.plan.task.coupling.mode in FORCE_MODES
+                and isinstance(self.ilc.memory, ILCMemory)):
             self.ilc.memory.set_noise_std(noise[3:])
         if self.torque_ilc is not None:
             self.torque_ilc.memory.set_noise_std(noise[:3])
@@ -473,19 +479,29 @@ def hold_offset(period: float, plant_step: float) -> float:
 
 
 def _add_ilc(builder: DiagramBuilder, system_name: str, task: ArmTaskConfig, rate_hz: float,
-             dmp: DMPSystem | PoseDMPSystem, coupling: CouplingSystem,
+             dmp: DMPSystem | PoseDMPSystem | PeriodicDMPSystem, coupling: CouplingSystem,
              tool_inertia: tuple[float, np.ndarray, OutputPort] | None = None) -> ILCMemorySystem:
     """An ILCMemorySystem (the arm's ``ilc`` settings, its lead ``ilc.lead_s`` in samples of
     ``rate_hz``, the gain c of ``coupling``'s ``ForceCoupling``) learning ``coupling``'s error
     over ``dmp``'s phase and feeding the learned term back to it; with ``tool_inertia`` (mass,
     coupled axes, tool position port) it adds the tool's inertia back to that error."""
-    memory = ILCMemory(3, n_kernels=task.ilc.n_kernels, alpha_x=task.motion.alpha_x,
-                       q=task.ilc.q, l=task.ilc.l, c=coupling.force_coupling.c,
-                       update=task.ilc.update, q_filter_hz=task.ilc.q_filter_hz,
-                       lead_samples=ilc_lead_samples(task.ilc, rate_hz),
-                       noise_gain=bool(task.ilc.noise_gain))
+    if isinstance(dmp, PeriodicDMPSystem):
+        # Over the phase within a period, learned per epoch from all its periods.
+        memory = PeriodicILCMemory(3, n_kernels=task.ilc.n_kernels, q=task.ilc.q, l=task.ilc.l,
+                                   c=coupling.force_coupling.c,
+                                   q_filter_hz=task.ilc.q_filter_hz,
+                                   lead_samples=ilc_lead_samples(task.ilc, rate_hz))
+    else:
+        memory = ILCMemory(3, n_kernels=task.ilc.n_kernels, alpha_x=task.motion.alpha_x,
+                           q=task.ilc.q, l=task.ilc.l, c=coupling.force_coupling.c,
+                           update=task.ilc.update, q_filter_hz=task.ilc.q_filter_hz,
+                           lead_samples=ilc_lead_samples(task.ilc, rate_hz),
+                           noise_gain=bool(task.ilc.noise_gain))
     mass, axes, position = tool_inertia if tool_inertia is not None else (0.0, None, None)
-    ilc = builder.AddNamedSystem(system_name, ILCMemorySystem(memory, rate_hz, mass, axes))
+    per_period = (isinstance(memory, PeriodicILCMemory)
+                  and bool(task.motion.periodic.learn_per_period))
+    ilc = builder.AddNamedSystem(system_name, ILCMemorySystem(memory, rate_hz, mass, axes,
+                                                              per_period=per_period))
     if position is not None:
         builder.Connect(position, ilc.GetInputPort("tool_position"))
     builder.Connect(dmp.GetOutputPort("phase"), ilc.GetInputPort("phase"))

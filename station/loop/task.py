@@ -39,8 +39,10 @@ from pydrake.multibody.tree import Frame
 from pydrake.systems.framework import Context
 
 from coupled_dmp.controllers.coupling import level_c2
+from coupled_dmp.controllers.demonstration import prepare_demonstration
 from coupled_dmp.controllers.dmp import DMP, minimum_jerk, minimum_jerk_via
 from coupled_dmp.controllers.orientation import PoseDMP
+from coupled_dmp.controllers.periodic import PeriodicDMP
 from coupled_dmp.controllers.stability import GainCheck, check_gains, check_rotational_gains
 from coupled_dmp.station.loop.force_loop import (
     RIPPLE_WARNING_N,
@@ -55,7 +57,11 @@ from coupled_dmp.station.loop.force_loop import (
 from coupled_dmp.station.loop.taught import TaughtMotion, demonstrated_goal, taught_motion
 from coupled_dmp.station.scenario import ArmTaskConfig, MotionConfig, Scenario
 from coupled_dmp.station.scenario.drivers import driver_gains
-from coupled_dmp.station.scenario.recorded import is_recorded
+from coupled_dmp.station.scenario.recorded import (
+    is_recorded,
+    motion_demonstrations,
+    periodic_frequency_hz,
+)
 from coupled_dmp.station.world.kinematics import require_reachable, solve_tool_ik
 from coupled_dmp.station.world.station import make_controller_plant, tool_model_name
 
@@ -83,7 +89,9 @@ class ArmPlan:
         tool_frame: the tool's ``tool_tip`` frame in ``controller_plant``.
         start_m, goal_m: the DMP's start and goal (3,).
         orientation: the fixed tool orientation R_WT.
-        dmp: the fitted 3-DOF DMP (``DMPSystem`` steps this object).
+        dmp: the fitted 3-DOF DMP (``DMPSystem`` steps this object); for a periodic motion
+            (``motion.periodic``) the fitted ``PeriodicDMP`` (``PeriodicDMPSystem`` steps it),
+            and ``goal_m`` is its anchor, the centre of oscillation.
         gain_check: the passed ``check_gains`` result; None for an uncoupled arm or a leader.
         arm_gain_checks: the passed ``check_arm_gains`` results, one per coupled axis, for an
             arm coupled to its environment (else empty).
@@ -100,7 +108,7 @@ class ArmPlan:
     start_m: np.ndarray
     goal_m: np.ndarray
     orientation: RotationMatrix
-    dmp: DMP
+    dmp: DMP | PeriodicDMP
     gain_check: GainCheck | None
     _plant_context: Context
     # With ``orientation_coupling.enabled``: the pose DMP (its position DMP is ``dmp``; its
@@ -110,6 +118,16 @@ class ArmPlan:
     arm_gain_checks: list[ArmGainCheck] = field(default_factory=list)
     # A motion taught by recorded demonstrations: them, moved onto this task, and their fit.
     taught: TaughtMotion | None = None
+
+    @property
+    def periodic(self) -> bool:
+        """Whether the motion is rhythmic (``dmp`` is a ``PeriodicDMP``)."""
+        return isinstance(self.dmp, PeriodicDMP)
+
+    @property
+    def tau(self) -> float:
+        """The DMP's tau (s): ``motion.duration_s``, or 1 / Omega (s/rad) when periodic."""
+        return self.dmp.tau if self.periodic else float(self.task.motion.duration_s)
 
     @property
     def tool_frame_name(self) -> str:
@@ -187,6 +205,32 @@ def fit_motion_dmp(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray
     return dmp.fit(t, y, yd, ydd)
 
 
+def fit_periodic_dmp(motion: MotionConfig, start_m: np.ndarray, rate_hz: float,
+                     path: str = "motion") -> PeriodicDMP:
+    """The 3-DOF ``PeriodicDMP`` of the periodic ``motion`` (``motion.periodic``): its one
+    recorded demonstration resampled at ``rate_hz`` (Hz) and smoothed
+    (``prepare_demonstration``, ``demonstration.smoothing_s``), moved so that its first sample
+    lies at ``start_m`` (m, world; frame "relative") or kept (frame "world"), and fitted at
+    ``periodic_frequency_hz`` (given or estimated). Its anchor is then the demonstration's
+    whole-period mean, moved likewise; it starts at ``start_m`` at rest."""
+    config = motion.demonstration
+    (recording,) = motion_demonstrations(motion)
+    prepared = prepare_demonstration(recording, 1.0 / rate_hz, float(config.smoothing_s))
+    position = prepared.position
+    if config.frame == "relative":
+        position = position - position[0] + np.asarray(start_m, dtype=float)
+    frequency_hz = periodic_frequency_hz(path, motion)
+    dmp = PeriodicDMP(3, n_kernels=motion.n_kernels, alpha_z=motion.alpha_z,
+                      beta_z=motion.beta_z)
+    try:
+        dmp.fit(prepared.t, position, prepared.velocity, prepared.acceleration,
+                frequency_hz=frequency_hz)
+    except ValueError as error:
+        raise ValueError(f"{path}.demonstration: {recording.source}: {error}") from None
+    dmp.reset(np.asarray(start_m, dtype=float), np.zeros(3))
+    return dmp
+
+
 def plan_task(scenario: Scenario, label: str = "scenario",
               check_reachability: bool = True,
               check_with_arm: bool = True) -> dict[str, ArmPlan]:
@@ -230,7 +274,8 @@ def plan_task(scenario: Scenario, label: str = "scenario",
             raise ValueError(
                 f"scenario {label!r}: task.arms.{arm_name}.coupling: {error} (Appendix gain "
                 f"check at the controller period 1/{scenario.controller_rate_hz:g} s, tau = "
-                f"motion.duration_s, k = coupling.stiffness_n_per_m)") from error
+                f"{'1/Omega of motion.periodic' if plan.periodic else 'motion.duration_s'}, k = "
+                "coupling.stiffness_n_per_m)") from error
         rotation = plan.task.orientation_coupling
         if rotation.enabled:
             motion = plan.task.motion
@@ -283,6 +328,10 @@ def _plan_arm(scenario: Scenario, arm_name: str, arm_task: ArmTaskConfig) -> Arm
                 f"{np.round(initial, 2).tolist()} deg, got {motion.orientation_rpy_deg!r}, "
                 f"{angle:.1f} deg away")
         orientation = given_rotation
+    if motion.periodic is not None:
+        dmp = fit_periodic_dmp(motion, start, float(scenario.controller_rate_hz), path)
+        return ArmPlan(arm_name, arm_task, q0, plant, tool_frame, start, dmp.anchor.copy(),
+                       orientation, dmp, None, context)
     goal = motion_goal(motion, start)
     taught = None
     if is_recorded(motion):
@@ -329,7 +378,7 @@ def _check_gains(scenario: Scenario, arm_name: str, plan: ArmPlan) -> GainCheck 
     motion = plan.task.motion
     c2 = level_c2(coupling.level, coupling.c2)
     return check_gains(
-        motion.alpha_z, motion.beta_z, motion.duration_s, leader_follower * float(coupling.c),
+        motion.alpha_z, motion.beta_z, plan.tau, leader_follower * float(coupling.c),
         float(coupling.stiffness_n_per_m), c2, dt=1.0 / scenario.controller_rate_hz,
         scheme=coupling.level, coupled_pair=coupled_pair)
 
@@ -359,7 +408,7 @@ def force_loop(scenario: Scenario, plan: ArmPlan, axis_index: int,
         arm_axis(plan.controller_plant, plan.tool_frame,
                  contact_posture(plan) if posture is None else posture, np.eye(3)[axis_index],
                  *driver_gains(scenario.model_drivers[plan.name])),
-        float(coupling.stiffness_n_per_m), motion.alpha_z, motion.beta_z, motion.duration_s,
+        float(coupling.stiffness_n_per_m), motion.alpha_z, motion.beta_z, plan.tau,
         1.0 / rate, scenario.plant_config.time_step, coupling.level,
         level_c2(coupling.level, coupling.c2), reading_delay=reading_delay)
 
@@ -421,7 +470,10 @@ def _warn_about_ripple(scenario: Scenario, arm_name: str, plan: ArmPlan, loop: F
 
 def _require_reachable_path(plan: ArmPlan, label: str) -> None:
     duration = float(plan.task.motion.duration_s)
-    rollout = plan.dmp.rollout(duration / 100.0)
+    if plan.periodic:  # two uncoupled periods from the start at rest
+        rollout = plan.dmp.rollout(plan.dmp.period / 100.0, 2.0 * plan.dmp.period)
+    else:
+        rollout = plan.dmp.rollout(duration / 100.0)
     indices = np.linspace(0, rollout.y.shape[0] - 1, REACHABILITY_POINTS).round().astype(int)
     points = np.vstack([rollout.y[indices], plan.goal_m])
     taught = plan.taught

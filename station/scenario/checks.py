@@ -22,7 +22,11 @@ from coupled_dmp.controllers.validation import (
 )
 from coupled_dmp.models import NUM_ARM_JOINTS
 from coupled_dmp.station.scenario.drivers import check_driver
-from coupled_dmp.station.scenario.recorded import demonstration_files, motion_demonstrations
+from coupled_dmp.station.scenario.recorded import (
+    demonstration_files,
+    motion_demonstrations,
+    periods_duration_s,
+)
 from coupled_dmp.station.scenario.schema import (
     ARM_NAMES,
     CONTACT_MODELS,
@@ -34,6 +38,7 @@ from coupled_dmp.station.scenario.schema import (
     LCM_SCHEMES,
     OBSTACLE_SHAPES,
     TOOL_KINDS,
+    ArmTaskConfig,
     DemonstrationConfig,
     ForceScheduleConfig,
     GoalScheduleConfig,
@@ -204,6 +209,39 @@ def _validate_demonstration(path: str, motion: MotionConfig) -> None:
                 f"{', '.join(without)}); or use_orientation: false")
 
 
+def _validate_periodic(arm_path: str, arm_task: ArmTaskConfig) -> None:
+    """A periodic motion: one recorded demonstration, none of the discrete motion's goal keys,
+    ``duration_s`` agreeing with ``periodic.periods / frequency``, F_d over time (its phase
+    wraps), the ILC's P-type update without the noise gain, no orientation coupling."""
+    path = f"{arm_path}.motion"
+    motion = arm_task.motion
+    require(arm_task.coupling.desired_force.variable == "time",
+            f"{arm_path}.coupling.desired_force.variable", arm_task.coupling.desired_force.variable,
+            "'time' for a periodic motion (its phase wraps every period)")
+    require(arm_task.ilc.update == "error", f"{arm_path}.ilc.update", arm_task.ilc.update,
+            "'error' for a periodic motion (PeriodicILCMemory is P-type)")
+    require(not arm_task.ilc.noise_gain, f"{arm_path}.ilc.noise_gain", arm_task.ilc.noise_gain,
+            "false for a periodic motion (PeriodicILCMemory has no noise gain)")
+    require(not arm_task.ilc.compensate_tool_inertia, f"{arm_path}.ilc.compensate_tool_inertia",
+            arm_task.ilc.compensate_tool_inertia, "false for a periodic motion")
+    require(not arm_task.orientation_coupling.enabled,
+            f"{arm_path}.orientation_coupling.enabled", arm_task.orientation_coupling.enabled,
+            "false for a periodic motion (no periodic pose DMP on the station yet)")
+    require(isinstance(motion.demonstration, DemonstrationConfig)
+            and len(demonstration_files(motion.demonstration)) == 1,
+            f"{path}.demonstration", motion.demonstration,
+            "one recorded file ({file: PATH}) for a periodic motion (motion.periodic)")
+    for name in ("goal_m", "displacement_m", "via_m", "goal_schedule"):
+        require(getattr(motion, name) is None, f"{path}.{name}", getattr(motion, name),
+                "left out for a periodic motion (it has an anchor, the demonstration's centre "
+                "moved onto the arm's start, not a goal)")
+    duration = periods_duration_s(path, motion)
+    require(is_number(motion.duration_s)
+            and abs(float(motion.duration_s) - duration) <= 1e-9 * duration,
+            f"{path}.duration_s", motion.duration_s,
+            f"left out or periodic.periods / frequency = {duration:.9g} s for a periodic motion")
+
+
 def _validate_goal_schedule(path: str, schedule: GoalScheduleConfig, duration_s: float) -> None:
     times = as_finite_array(f"{path}.times_s", schedule.times_s, (None,))
     require(times.size >= 1 and bool(np.all(np.diff(times) > 0.0)) and times[0] > 0.0,
@@ -245,7 +283,10 @@ def _validate_task(scenario: Scenario) -> None:
             if value is not None:
                 as_finite_array(f"{path}.motion.{name}", value, (3,))
         recorded = isinstance(motion.demonstration, DemonstrationConfig)
-        require(recorded or (motion.goal_m is None) != (motion.displacement_m is None),
+        if motion.periodic is not None:
+            _validate_periodic(path, arm_task)
+        require(recorded or motion.periodic is not None
+                or (motion.goal_m is None) != (motion.displacement_m is None),
                 f"{path}.motion.goal_m/displacement_m",
                 {"goal_m": motion.goal_m, "displacement_m": motion.displacement_m},
                 "exactly one of the two given")

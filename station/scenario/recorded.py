@@ -8,6 +8,7 @@ module ties them to the scenario's keys (``task.arms.<arm>.motion.demonstration`
 from __future__ import annotations
 
 import functools
+import math
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +18,8 @@ from coupled_dmp.controllers.demonstration import (
     DemonstrationError,
     load_demonstration,
 )
+from coupled_dmp.controllers.periodic import estimate_frequency
+from coupled_dmp.controllers.validation import is_number
 from coupled_dmp.station.scenario.schema import (
     DEFAULT_DURATION_S,
     DemonstrationConfig,
@@ -76,6 +79,11 @@ def resolve_durations(scenario: Scenario) -> None:
     bad file is reported here)."""
     for arm_name, arm_task in scenario.task.arms.items():
         motion = arm_task.motion
+        if motion.periodic is not None:
+            duration = periods_duration_s(f"task.arms.{arm_name}.motion", motion)
+            if motion.duration_s is None:
+                motion.duration_s = duration
+            continue
         if motion.duration_s is not None:
             continue
         if is_recorded(motion):
@@ -88,3 +96,38 @@ def resolve_durations(scenario: Scenario) -> None:
             motion.duration_s = float(np.mean(durations))
         else:
             motion.duration_s = DEFAULT_DURATION_S
+
+
+def periodic_frequency_hz(path: str, motion: MotionConfig) -> float:
+    """The frequency (Hz) of the periodic ``motion`` (``motion.periodic``): the given
+    ``frequency_hz`` or the estimate from its demonstration's positions (one file); ``path`` is
+    the motion's dotted key, for errors (``ValueError`` naming the key and the value)."""
+    config = motion.periodic
+    given = config.frequency_hz
+    if given is not None:
+        if not is_number(given) or not math.isfinite(float(given)) or float(given) <= 0.0:
+            raise ValueError(f"{path}.periodic.frequency_hz must be a number > 0 (Hz) or left "
+                             f"out (estimated from the demonstration), got {given!r}")
+        return float(given)
+    if not is_recorded(motion) or len(demonstration_files(motion.demonstration)) != 1:
+        raise ValueError(f"{path}.demonstration must be one recorded file ({{file: PATH}}) for "
+                         f"a periodic motion, got {motion.demonstration!r}")
+    try:
+        (recording,) = motion_demonstrations(motion)
+    except DemonstrationError as error:
+        raise ValueError(f"{path}.demonstration.file: {error}") from None
+    try:
+        return estimate_frequency(recording.t, recording.position)
+    except ValueError as error:
+        raise ValueError(f"{path}.periodic.frequency_hz: left out, so estimated from "
+                         f"{recording.source}, which fails: {error}; give frequency_hz or a "
+                         f"demonstration of more periods") from None
+
+
+def periods_duration_s(path: str, motion: MotionConfig) -> float:
+    """``periods / frequency_hz`` (s) of the periodic ``motion``, its keys checked (errors name
+    ``path.periodic.<key>``)."""
+    periods = motion.periodic.periods
+    if isinstance(periods, bool) or not isinstance(periods, int) or periods < 1:
+        raise ValueError(f"{path}.periodic.periods must be an integer >= 1, got {periods!r}")
+    return periods / periodic_frequency_hz(path, motion)

@@ -598,3 +598,63 @@ draw-demonstration:
             breaks: [0.0, 1.0]
             values_n: [[0.0, 0.0, 0.0], [0.0, 0.0, 3.0]]
         ilc: {enabled: true, q: 0.99, l: 1.0}
+
+# ------------------------------------------------------------------------------------------------
+# Wiping the table (issue 26; analysis: experiments/wiping.py, `coupled-dmp plot DIR`).
+#
+# The left pad, pointing down, wipes a circle on the drawing board of draw-demonstration (the
+# same compliant board on the table, its top at 0.90 m, friction 0.3, 0.46 with the pad's rubber)
+# with F_d = 5 N along the table's normal (world +z), a rhythmic DMP (motion.periodic) coupled on
+# z only and learned per period by the ILC over the phase within the period.
+# - The motion: a hand-drawn circle, 0.13 m across at 0.5 Hz (station/scenario/demonstrations/
+#   wipe_circle.csv, made by tools/make_wipe_demonstration.py: 3 periods with a hand's variation),
+#   its frequency estimated from the file, relative to its first sample, put at the pad's start
+#   1 cm above the board, (0.6, 0.4, 0.91) m; the circle's centre is then (0.535, 0.4) m, its
+#   pad (radius 4 cm) at least 3 cm inside the board's edges. The pad moves at up to 20 cm/s.
+# - F_d = 5 N from t = 0 (no ramp: in free air the error -F_d drives the descent; a ramp only
+#   slowed it, the landing then came in period 3 instead of 2).
+# - c = 0.0107 m/N: draw-demonstration's c / tau (0.27 m/N / 8 s, itself contact-box's) at tau =
+#   1/Omega = 0.318 s, so the force loop is as stiff as theirs. The check with the arm in the loop
+#   (plan_task, at the anchor's posture) accepts c up to 0.0153 m/N (damping ratio 0.1), stable
+#   up to 0.0200; check_periodic_gains alone (the DMP on a 1000 N/m surface) would allow 0.126.
+#   Feedback alone sinks the DMP by c F_d / beta_z = 4.5 mm, less than the 1 cm gap: the ILC
+#   takes the pad down.
+# - ILC: Q = 0.99, L = 2, 50 kernels over the phase within the period, updated at the end of
+#   every period (PeriodicILCMemory, motion.periodic.learn_per_period); the learned term carries
+#   from period to period. In contact the error shrinks by about 1 - L c k / (beta_z + c k) =
+#   0.06 per period (k = 1000 N/m); in free air the pad sinks by L c F_d / beta_z = 8.9 mm per
+#   period. With L = 1 (the paper's) the landing came a period later (period 3).
+# - plan_task's ripple warning (0.57 N at 40 Hz, predicted for a pad at rest in its dent) does
+#   not apply while the pad slides (draw-demonstration's finding).
+wipe-table:
+  description: "issue 26: the left pad wipes a 0.13 m circle at 0.5 Hz on a compliant board on the table, taught 1 cm above it, F_d = 5 N on z, periodic DMP, ILC per period on z"
+  model_drivers: {left: *driver}
+  arms:
+    left:
+      <<: *arm
+      base: *left_base
+      initial_positions_rad: [-0.000002, 1.108470, 0.000001, -1.438447, -0.000001, 0.594687, -0.000001]
+  table: *table
+  boxes: {board: *drawing_board}
+  controller_rate_hz: 200
+  task:
+    analysis: wiping
+    settle_time_s: 0.0
+    arms:
+      left:
+        motion:
+          demonstration: {file: demonstrations/wipe_circle.csv, frame: relative, smoothing_s: 0.1}
+          periodic: {periods: 30}
+          n_kernels: 50
+        coupling:
+          mode: environment
+          coupled_axes: [false, false, true]
+          c: 0.0107
+          level: velocity
+          stiffness_n_per_m: 1000
+          desired_force:
+            variable: time
+            interpolation: previous
+            breaks: [0.0]
+            values_n: [[0.0, 0.0, 5.0]]
+        ilc: {enabled: true, q: 0.99, l: 2.0, n_kernels: 50}

@@ -211,6 +211,29 @@ class DemonstrationConfig:
 
 
 @dataclass
+class PeriodicConfig:
+    """A rhythmic motion (issue 26): a periodic DMP (``controllers.periodic.PeriodicDMP``, phase
+    phi' = Omega, tau = 1/Omega) fitted to a recorded demonstration of one or more periods
+    (``motion.demonstration``, a file with header t,x,y,z), run for ``periods`` periods. Its
+    anchor (the centre of oscillation) is the arm's start plus the demonstration's anchor
+    relative to its first sample (frame "relative"), or the demonstration's own (frame
+    "world"); the motion starts at the arm's start. ``motion.duration_s`` is set to
+    ``periods / frequency_hz``; a given one must agree. Goal, displacement, via point and goal
+    schedule do not apply. The ILC, when enabled, learns over the phase within a period
+    (``controllers.periodic.PeriodicILCMemory``: one learned term for every period, updated at
+    the end of each period or of each epoch, ``learn_per_period``)."""
+
+    # Frequency (Hz), > 0; None: estimated from the demonstration (which must then hold at least
+    # 1.5 periods, ``controllers.periodic.estimate_frequency``).
+    frequency_hz: float | None = None
+    # Periods to run per epoch (integer >= 1).
+    periods: int = 10
+    # The ILC (task.arms.<arm>.ilc.enabled) learns at the end of every period, inside the epoch
+    # (true), or after each epoch from all its periods (false).
+    learn_per_period: bool = True
+
+
+@dataclass
 class GoalScheduleConfig:
     """Goals a DMP switches to during its motion: ``goals_m[i]`` from ``times_s[i]`` on."""
 
@@ -258,6 +281,8 @@ class MotionConfig:
     beta_z: float = 12.0
     # Phase decay alpha_x of Eq. (5).
     alpha_x: float = 2.0
+    # A rhythmic motion (PeriodicConfig) fitted to the recorded demonstration; None: discrete.
+    periodic: PeriodicConfig | None = None
 
 
 @dataclass
