@@ -57,7 +57,7 @@ def test_scenario_wipes_a_circle_on_the_board_taught_a_centimetre_above_it():
                                              TAUGHT_Z_M], atol=2.5e-3)
     (check,) = plan.arm_gain_checks  # at tau = 1/Omega: c = 0.0107 passes, damping > 0.2
     assert check.c == pytest.approx(0.0107) and check.damping_ratio > 0.2
-    # Measured: c accepted up to 0.0153 m/N at tau = 1/Omega (3.0 m/N were tau motion.duration_s, 60 s).
+    # Measured: c accepted up to 0.0153 m/N at tau = 1/Omega (3.0 m/N at tau = duration_s, 60 s).
     assert check.c_limit == pytest.approx(0.0153, abs=5e-4)
     # The uncoupled DMP's second period follows the demonstrated cycle within 1.5 mm.
     rollout = plan.dmp.rollout(0.005, 2.0 * plan.dmp.period)
