@@ -38,6 +38,9 @@ EXTENDED_EXPERIMENTS: tuple[PaperExperiment, ...] = (
                     "beyond Sec. IV-A: Fig. 3 on the stiff box, with the arm-aware gain check's c"),
     PaperExperiment("draw-demonstration", 9,
                     "beyond Sec. IV-A (issue 24): a stroke drawn on the table with F_d = 3 N"),
+    PaperExperiment("wipe-table", 1,
+                    "beyond Sec. IV-A (issue 26): a circle wiped on the table with F_d = 5 N, "
+                    "30 periods of a rhythmic DMP learned period by period in one epoch"),
 )
 
 #: Scenario name -> epochs of its experiment.
@@ -71,7 +74,8 @@ def long_learning_figure(summary: dict[str, Any], record: dict[str, Any],
     """The figure of one epoch ``record`` of a run's ``summary`` (``summary.json``) that the
     scenario's target is judged on, lower being better: the true peak contact force (F_d = 0)
     or the contact phase's true RMS force error (a desired force) for the contact experiments
-    (N), the true normal force's RMS error over the stroke for the drawing (N), the larger
+    (N), the true normal force's RMS error over the stroke for the drawing (N), the largest
+    period's true normal-force RMS error from the fifth period for the wiping (N), the larger
     final hand difference for the lift (m), the true peak bar force for the
     carries (N), the spring's largest distance error (m), else the true peak force (N).
     Raises ``ValueError`` naming the scenario when the record has none of them."""
@@ -86,6 +90,8 @@ def long_learning_figure(summary: dict[str, Any], record: dict[str, Any],
         return float(record["contact_true_peak_force_N"])
     if "drawing_true_rms_force_error_N" in record:
         return float(record["drawing_true_rms_force_error_N"])
+    if record.get("wiping_max_rms_force_error_from_N") is not None:
+        return float(record["wiping_max_rms_force_error_from_N"])
     if "final_height_difference_m" in record:
         return max(abs(float(record["final_height_difference_m"])),
                    abs(float(record["final_forward_difference_m"])))
