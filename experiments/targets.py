@@ -41,6 +41,9 @@ EXTENDED_EXPERIMENTS: tuple[PaperExperiment, ...] = (
     PaperExperiment("wipe-table", 1,
                     "beyond Sec. IV-A (issue 26): a circle wiped on the table with F_d = 5 N, "
                     "30 periods of a rhythmic DMP learned period by period in one epoch"),
+    PaperExperiment("wipe-slope", 1,
+                    "beyond Sec. IV-A (issue 26): wipe-table on the board tilted 5 deg, which "
+                    "the demonstration does not know"),
 )
 
 #: Scenario name -> epochs of its experiment.

@@ -8,7 +8,13 @@ world axis) and learned by the ILC over the phase within a period. Name it in a 
 Conventions: times in s since the epoch's start; positions of the tool's ``tool_tip`` in world
 (m); forces are the environment's on the tool (N, world), along the normal positive when the
 surface below pushes the pad up, tangential the norm of the in-plane components (friction). The
-force figures are of the plant's true force (``<arm>.true_force_n``).
+force figures are of the plant's true force (``<arm>.true_force_n``). The normal is the wiped
+surface's (:func:`surface_normal`: the pressed box's top, turned as the box is; world z for
+``wipe-table``, 5 deg off it for ``wipe-slope``), the normal force the true force along it, its
+error against F_d along the coupled axis (the magnitude asked, 5 N), the tangential force the
+norm of the rest. The in-plane path is compared in the plane of the world axes other than the
+coupled one (x, y): the demonstration projected along z onto the surface; on a 5 deg slope that
+differs from the distance within the surface by at most 1 - cos 5 deg = 0.4 %.
 
 Periods: the DMP's phase is ``Omega t`` (it starts at 0 with the epoch and is never coupled), so
 period ``i`` (from 1) is ``[(i - 1) T, i T)`` of the epoch's time, ``T = 1 / frequency_hz``
@@ -35,6 +41,7 @@ from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
+from pydrake.math import RollPitchYaw, RotationMatrix
 
 from coupled_dmp.controllers.demonstration import prepare_demonstration
 from coupled_dmp.experiments.contact import contact_arm
@@ -48,7 +55,7 @@ from coupled_dmp.station.runs.results import saved_scenario
 from coupled_dmp.station.scenario import Scenario
 from coupled_dmp.station.scenario.recorded import motion_demonstrations, periodic_frequency_hz
 
-SCENARIO_NAMES = ("wipe-table",)
+SCENARIO_NAMES = ("wipe-table", "wipe-slope")
 #: Largest true normal-force RMS error of a period from ``RMS_FROM_PERIOD`` on (N).
 RMS_TARGET_N = 0.5
 RMS_FROM_PERIOD = 5
@@ -83,6 +90,22 @@ def wiping_axes(scenario: Scenario) -> tuple[str, int, tuple[int, int]]:
     return arm, normal, tuple(index for index in range(3) if index != normal)
 
 
+def surface_normal(scenario: Scenario) -> np.ndarray:
+    """The unit normal (world) of the wiped surface: the +z axis of the box whose footprint
+    (its x-y extent about its centre) holds the wiping arm's start, turned by that box's
+    ``pose.rpy_deg``; world +z when no box holds it (the table)."""
+    arm, _, _ = wiping_axes(scenario)
+    start = scenario.task.arms[arm].motion.start_m
+    for box in scenario.boxes.values():
+        centre = np.asarray(box.pose.xyz_m, dtype=float)
+        half = 0.5 * np.asarray(box.size_xyz_m, dtype=float)
+        point = centre if start is None else np.asarray(start, dtype=float)
+        if np.all(np.abs(point[:2] - centre[:2]) <= half[:2]):
+            rotation = RotationMatrix(RollPitchYaw(np.deg2rad(box.pose.rpy_deg)))
+            return rotation.matrix()[:, 2].copy()
+    return np.array([0.0, 0.0, 1.0])
+
+
 def wiping_frequency_hz(scenario: Scenario) -> float:
     """The wiping motion's frequency (Hz), as the planner takes it."""
     arm, _, _ = wiping_axes(scenario)
@@ -109,6 +132,13 @@ def demonstrated_cycle(scenario: Scenario, start_m: np.ndarray, phases: np.ndarr
     cycles = [np.column_stack([np.interp(query + k * period, prepared.t, position[:, axis])
                                for axis in range(3)]) for k in range(count)]
     return np.mean(cycles, axis=0)
+
+
+def _normal_and_tangential(force: np.ndarray, unit_normal: np.ndarray
+                           ) -> tuple[np.ndarray, np.ndarray]:
+    """The force (n, 3; N, world) along ``unit_normal`` and the norm of the rest (N)."""
+    along = force @ unit_normal
+    return along, np.linalg.norm(force - along[:, None] * unit_normal, axis=1)
 
 
 def _rms(values: np.ndarray) -> float:
@@ -167,8 +197,7 @@ def epoch_metrics(scenario: Scenario, arrays: dict[str, np.ndarray]) -> dict[str
     error = np.asarray(arrays[f"{arm}.force_error_n"], dtype=float)[:, normal]
     desired = sensor - error
     true_force = np.asarray(arrays[f"{arm}.true_force_n"], dtype=float)
-    true_normal = true_force[:, normal]
-    tangential = np.linalg.norm(true_force[:, list(plane)], axis=1)
+    true_normal, tangential = _normal_and_tangential(true_force, surface_normal(scenario))
     measured = np.asarray(arrays[f"{arm}.measured_position_m"], dtype=float)[:, list(plane)]
     start = np.asarray(arrays[f"{arm}.desired_position_m"], dtype=float)[0]
     phases = 2.0 * np.pi * frequency * times
@@ -283,6 +312,7 @@ def draw_figures(out_dir: Path, summary: dict[str, Any],
     last = epochs[-1]
     times = np.asarray(last["time_s"], dtype=float)
     true_force = np.asarray(last[f"{arm}.true_force_n"], dtype=float)
+    true_normal, tangential = _normal_and_tangential(true_force, surface_normal(scenario))
     desired = (np.asarray(last[f"{arm}.wrist_force_n"], dtype=float)[:, normal]
                - np.asarray(last[f"{arm}.force_error_n"], dtype=float)[:, normal])
     measured = np.asarray(last[f"{arm}.measured_position_m"], dtype=float)
@@ -299,10 +329,10 @@ def draw_figures(out_dir: Path, summary: dict[str, Any],
         phase = (times[inside] - index * period) / period * 360.0
         alpha = 0.15 + 0.85 * (index + 1) / count
         label = f"period {index + 1}" if index in (0, count - 1) else None
-        force_axes.plot(phase, true_force[inside, normal], color=colours[index], alpha=alpha,
+        force_axes.plot(phase, true_normal[inside], color=colours[index], alpha=alpha,
                         lw=1.0, label=label)
-        tangential_axes.plot(phase, np.linalg.norm(true_force[inside][:, list(plane)], axis=1),
-                             color=colours[index], alpha=alpha, lw=1.0, label=label)
+        tangential_axes.plot(phase, tangential[inside], color=colours[index], alpha=alpha,
+                             lw=1.0, label=label)
         path_axes.plot(measured[inside, plane[0]], measured[inside, plane[1]],
                        color=colours[index], alpha=alpha, lw=1.0, label=label)
     force_axes.axhline(float(np.max(desired)), color="k", ls=":", lw=1.5,
@@ -310,7 +340,7 @@ def draw_figures(out_dir: Path, summary: dict[str, Any],
     force_axes.axhline(CONTACT_FORCE_N, color="0.4", ls="-.", lw=1.0,
                        label=f"loss of contact ({CONTACT_FORCE_N:g} N)")
     force_axes.set(xlabel="phase within the period (deg)",
-                   ylabel=f"F_{_AXIS_NAMES[normal]} (N, environment on tool)",
+                   ylabel="F along the surface's normal (N, environment on tool)",
                    title=f"{name}: true normal force per period, epoch {len(epochs)}")
     tangential_axes.set(xlabel="phase within the period (deg)", ylabel="tangential force (N)",
                         title="true tangential (friction) force per period")
@@ -362,6 +392,7 @@ __all__ = [
     "epoch_metrics",
     "evaluate",
     "headline",
+    "surface_normal",
     "wiping_axes",
     "wiping_frequency_hz",
 ]

@@ -658,3 +658,46 @@ wipe-table:
             breaks: [0.0]
             values_n: [[0.0, 0.0, 5.0]]
         ilc: {enabled: true, q: 0.99, l: 2.0, n_kernels: 50}
+
+# Wiping a slope (issue 26): wipe-table on the same board tilted 5 deg about world x through its
+# centre, which the demonstration does not know (taught flat, 1 cm above the untilted top). Its top
+# rises along +y by tan 5 deg: under the circle (y 0.335-0.465 m) it lies 4.3 to 15.7 mm below
+# the taught height; the ILC learns that over the phase. Everything else is wipe-table's; the
+# analysis takes the normal of the tilted top (experiments/wiping.py). The tilted board's lower
+# edge dips 1 cm into the table: both are welded to the world, so the plant ignores that contact.
+_sloped_board: &sloped_board
+  <<: *drawing_board
+  pose: {xyz_m: [0.6, 0.4, 0.89], rpy_deg: [5.0, 0.0, 0.0]}
+
+wipe-slope:
+  description: "issue 26: wipe-table on the board tilted 5 deg about x, which the demonstration does not know"
+  model_drivers: {left: *driver}
+  arms:
+    left:
+      <<: *arm
+      base: *left_base
+      initial_positions_rad: [-0.000002, 1.108470, 0.000001, -1.438447, -0.000001, 0.594687, -0.000001]
+  table: *table
+  boxes: {board: *sloped_board}
+  controller_rate_hz: 200
+  task:
+    analysis: wiping
+    settle_time_s: 0.0
+    arms:
+      left:
+        motion:
+          demonstration: {file: demonstrations/wipe_circle.csv, frame: relative, smoothing_s: 0.1}
+          periodic: {periods: 30}
+          n_kernels: 50
+        coupling:
+          mode: environment
+          coupled_axes: [false, false, true]
+          c: 0.0107
+          level: velocity
+          stiffness_n_per_m: 1000
+          desired_force:
+            variable: time
+            interpolation: previous
+            breaks: [0.0]
+            values_n: [[0.0, 0.0, 5.0]]
+        ilc: {enabled: true, q: 0.99, l: 2.0, n_kernels: 50}

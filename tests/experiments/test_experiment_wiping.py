@@ -1,10 +1,10 @@
 """Wiping the table with a rhythmic DMP (issue 26): the wipe-table scenario and its analysis.
 
-The full run (one epoch of 30 periods, 60 s simulated, about 1.5 min: ``coupled-dmp run
-wipe-table --epochs 1 --out DIR``) is not run here. Here the scenario runs one epoch of 6
-periods (12 s simulated, about 15 s), which shows the learning period by period (the ILC
-updates at the end of each period inside the epoch); the analysis is checked on synthetic
-arrays and its targets on synthetic summaries.
+The full runs (one epoch of 30 periods, 60 s simulated, about a minute each: ``coupled-dmp run
+wipe-table --epochs 1 --out DIR``, the same with ``wipe-slope``) are not run here. Here each
+scenario runs one epoch of 6 periods (12 s simulated, about 15 s), which shows the learning
+period by period (the ILC updates at the end of each period inside the epoch); the analysis is
+checked on synthetic arrays and its targets on synthetic summaries.
 """
 
 from __future__ import annotations
@@ -190,3 +190,23 @@ def test_best_window_mean_is_the_smallest_mean_of_consecutive_periods():
     values = [5.0, 1.0, 0.2, 0.1, 0.1, 0.3]
     assert wiping.best_window_mean(values, 3) == pytest.approx(0.4 / 3)
     assert wiping.best_window_mean(values[:2], 3) == pytest.approx(3.0)
+
+
+# ---------------------------------------------------------------------- the slope
+def test_slope_short_run_learns_a_tilt_the_demonstration_does_not_know(tmp_path):
+    scenario = load_scenario("wipe-slope", overrides_text=SHORT)
+    normal = wiping.surface_normal(scenario)
+    assert np.degrees(np.arccos(normal[2])) == pytest.approx(5.0)
+    np.testing.assert_allclose(normal, [0.0, -np.sin(np.radians(5.0)), np.cos(np.radians(5.0))])
+    assert wiping.surface_normal(load_scenario(NAME)).tolist() == [0.0, 0.0, 1.0]
+    # The same demonstration and DMP as wipe-table's: only the board is turned.
+    flat = load_scenario(NAME).task.arms["left"].motion
+    assert scenario.task.arms["left"].motion.demonstration == flat.demonstration
+    with pytest.warns(ContactRippleWarning):
+        (record,) = run_experiment(scenario, 1, tmp_path, quiet=True, scenario_name="wipe-slope")
+    rms = record["wiping_period_true_rms_force_error_N"]
+    # Measured (2026-12-24): RMS 4.75, 3.01, 0.43, 0.24, 0.23, 0.18 N; lowest force from
+    # period 3 2.68 N; path within 3.6 mm at the same phase.
+    assert rms[4] < 0.1 * rms[1] and max(rms[4:]) < wiping.RMS_TARGET_N
+    assert record["wiping_min_force_from_N"] > 2.0
+    assert record["wiping_path_phase_max_error_from_m"] < wiping.PATH_TARGET_M
