@@ -210,3 +210,12 @@ def test_slope_short_run_learns_a_tilt_the_demonstration_does_not_know(tmp_path)
     assert rms[4] < 0.1 * rms[1] and max(rms[4:]) < wiping.RMS_TARGET_N
     assert record["wiping_min_force_from_N"] > 2.0
     assert record["wiping_path_phase_max_error_from_m"] < wiping.PATH_TARGET_M
+
+
+def test_resume_refuses_a_periodic_memory(tmp_path):
+    scenario = load_scenario(NAME, overrides_text=(
+        "task: {arms: {left: {motion: {periodic: {periods: 1}}}}}"))
+    with pytest.warns(ContactRippleWarning):
+        run_experiment(scenario, 1, tmp_path, quiet=True, scenario_name=NAME)
+        with pytest.raises(ValueError, match="periodic.*--resume does not restore"):
+            run_experiment(scenario, 2, tmp_path, quiet=True, scenario_name=NAME, resume=True)
