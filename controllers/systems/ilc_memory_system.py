@@ -94,7 +94,11 @@ class _PeriodLearner(LeafSystem):
     it first ends the period just recorded (``PeriodicILCMemory.update``: the learned term of the
     next period). The memory's recorded samples are Python state, not the context's: one
     simulation at a time per memory (as the harness runs it). The discrete state counts the
-    updates (and invalidates what depends on it).
+    updates. The memory changes inside a discrete update: at the tick of the wrap the learned
+    coupling the DMP's own update reads at that same tick may be the old period's or the new
+    one's (Drake's order of the leaves' updates, and whether ``learned_coupling`` was cached
+    earlier at that time, decide; deterministic, one sample per period); from the next tick on
+    the phase has changed, so the output is recomputed with the new weights.
     """
 
     def __init__(self, memory: PeriodicILCMemory, rate_hz: float):
