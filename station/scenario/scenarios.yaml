@@ -626,6 +626,10 @@ draw-demonstration:
 #   period. With L = 1 (the paper's) the landing came a period later (period 3).
 # - plan_task's ripple warning (0.57 N at 40 Hz, predicted for a pad at rest in its dent) does
 #   not apply while the pad slides (draw-demonstration's finding).
+# - Measured (`coupled-dmp run wipe-table --epochs 1 --out DIR`, 2026-12-24; docs/results.md
+#   "Wiping"): period RMS error 5.0, 2.97, 0.50, 0.17, 0.12 N, 0.068 N from period 12 on; the
+#   pad lands in period 2 and chatters there near 15 Hz, then keeps contact (3.29 N at the least
+#   from period 3); in-plane path within 3.5 mm of the demonstration at the same phase.
 wipe-table:
   description: "issue 26: the left pad wipes a 0.13 m circle at 0.5 Hz on a compliant board on the table, taught 1 cm above it, F_d = 5 N on z, periodic DMP, ILC per period on z"
   model_drivers: {left: *driver}
