@@ -1,4 +1,4 @@
-"""Accuracy of ``periodic.estimate_frequency`` on seeded synthetic demonstrations.
+"""Accuracy of ``frequency.estimate_frequency`` on seeded synthetic demonstrations.
 
 Run: ``python bench/periodic_frequency.py [--cases 400] [--seed 26]``. Not part of the tests
 (``tests/controllers/test_periodic.py`` checks a few of these cases against the 1 % target).
@@ -18,7 +18,7 @@ import time
 
 import numpy as np
 
-from coupled_dmp.controllers.periodic import estimate_frequency
+from coupled_dmp.controllers.frequency import estimate_frequency
 
 
 def case(rng: np.random.Generator, noise: float) -> tuple[np.ndarray, np.ndarray, float]:

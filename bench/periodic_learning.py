@@ -21,7 +21,8 @@ import math
 import numpy as np
 
 from coupled_dmp.controllers.coupling import virtual_environment_force
-from coupled_dmp.controllers.periodic import PeriodicDMP, PeriodicILCMemory
+from coupled_dmp.controllers.periodic import PeriodicDMP
+from coupled_dmp.controllers.periodic_ilc import PeriodicILCMemory
 
 FREQUENCY_HZ, DT = 0.5, 0.005
 

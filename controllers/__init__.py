@@ -31,15 +31,12 @@ from coupled_dmp.controllers.coupling import (
     virtual_environment_force,
 )
 from coupled_dmp.controllers.dmp import DMP, Rollout, minimum_jerk
+from coupled_dmp.controllers.frequency import estimate_frequency
 from coupled_dmp.controllers.ilc import ILCMemory
 from coupled_dmp.controllers.orientation import OrientationDMP, PoseDMP
-from coupled_dmp.controllers.periodic import (
-    PeriodicDMP,
-    PeriodicILCMemory,
-    PeriodicOrientationDMP,
-    PeriodicPoseDMP,
-    estimate_frequency,
-)
+from coupled_dmp.controllers.periodic import PeriodicDMP
+from coupled_dmp.controllers.periodic_ilc import PeriodicILCMemory
+from coupled_dmp.controllers.periodic_pose import PeriodicOrientationDMP, PeriodicPoseDMP
 from coupled_dmp.controllers.stability import (
     check_gains,
     check_periodic_gains,

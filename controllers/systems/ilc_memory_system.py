@@ -47,7 +47,7 @@ from pydrake.systems.framework import (
 from pydrake.systems.primitives import Multiplexer, VectorLogSink
 
 from coupled_dmp.controllers.ilc import ILCMemory
-from coupled_dmp.controllers.periodic import PeriodicILCMemory
+from coupled_dmp.controllers.periodic_ilc import PeriodicILCMemory
 from coupled_dmp.controllers.validation import require_non_negative
 
 

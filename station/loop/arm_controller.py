@@ -66,7 +66,7 @@ from coupled_dmp.controllers.force_sources import (
     VirtualSpring,
 )
 from coupled_dmp.controllers.ilc import ILCMemory
-from coupled_dmp.controllers.periodic import PeriodicILCMemory
+from coupled_dmp.controllers.periodic_ilc import PeriodicILCMemory
 from coupled_dmp.controllers.systems.coupling_system import CouplingSystem
 from coupled_dmp.controllers.systems.dmp_system import DMPSystem, GoalSchedule
 from coupled_dmp.controllers.systems.ilc_memory_system import ILCMemorySystem

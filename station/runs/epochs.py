@@ -32,7 +32,7 @@ from pydrake.systems.framework import Context
 from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
-from coupled_dmp.controllers.periodic import PeriodicILCMemory
+from coupled_dmp.controllers.periodic_ilc import PeriodicILCMemory
 from coupled_dmp.controllers.wrench import FORCE_W
 from coupled_dmp.models import NUM_ARM_JOINTS
 from coupled_dmp.station.loop.control_loop import LOG_SLICES, ArmLoop, read_arm_logs

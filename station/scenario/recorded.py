@@ -18,7 +18,7 @@ from coupled_dmp.controllers.demonstration import (
     DemonstrationError,
     load_demonstration,
 )
-from coupled_dmp.controllers.periodic import estimate_frequency
+from coupled_dmp.controllers.frequency import estimate_frequency
 from coupled_dmp.controllers.validation import is_number
 from coupled_dmp.station.scenario.schema import (
     DEFAULT_DURATION_S,

@@ -220,11 +220,11 @@ class PeriodicConfig:
     "world"); the motion starts at the arm's start. ``motion.duration_s`` is set to
     ``periods / frequency_hz``; a given one must agree. Goal, displacement, via point and goal
     schedule do not apply. The ILC, when enabled, learns over the phase within a period
-    (``controllers.periodic.PeriodicILCMemory``: one learned term for every period, updated at
+    (``controllers.periodic_ilc.PeriodicILCMemory``: one learned term for every period, updated at
     the end of each period or of each epoch, ``learn_per_period``)."""
 
     # Frequency (Hz), > 0; None: estimated from the demonstration (which must then hold at least
-    # 1.5 periods, ``controllers.periodic.estimate_frequency``).
+    # 1.5 periods, ``controllers.frequency.estimate_frequency``).
     frequency_hz: float | None = None
     # Periods to run per epoch (integer >= 1).
     periods: int = 10

@@ -9,19 +9,15 @@ import pytest
 from scipy.signal import butter, filtfilt
 
 from coupled_dmp.controllers.coupling import ForceCoupling, virtual_environment_force
+from coupled_dmp.controllers.frequency import estimate_frequency
 from coupled_dmp.controllers.orientation import (
     quaternion_exp,
     quaternion_multiply,
     rotation_vector_between,
 )
-from coupled_dmp.controllers.periodic import (
-    PeriodicDMP,
-    PeriodicILCMemory,
-    PeriodicOrientationDMP,
-    PeriodicPoseDMP,
-    VonMisesBasis,
-    estimate_frequency,
-)
+from coupled_dmp.controllers.periodic import PeriodicDMP, VonMisesBasis
+from coupled_dmp.controllers.periodic_ilc import PeriodicILCMemory
+from coupled_dmp.controllers.periodic_pose import PeriodicOrientationDMP, PeriodicPoseDMP
 from coupled_dmp.controllers.stability import check_periodic_gains, sampled_gain_limit
 
 FREQUENCY_HZ = 0.5

@@ -11,7 +11,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource
 
-from coupled_dmp.controllers.periodic import PeriodicDMP, PeriodicILCMemory
+from coupled_dmp.controllers.periodic import PeriodicDMP
+from coupled_dmp.controllers.periodic_ilc import PeriodicILCMemory
 from coupled_dmp.controllers.systems.ilc_memory_system import ILCMemorySystem
 from coupled_dmp.controllers.systems.periodic_dmp_system import PeriodicDMPSystem
 
