@@ -260,26 +260,12 @@ class OrientationDMP:
         dt = require_positive("dt", dt)
         c_v = _coupling("velocity_coupling", velocity_coupling)
         c_a = _coupling("acceleration_coupling", acceleration_coupling)
-        tau, alpha_z = self.tau, self.alpha_z
+        tau = self.tau
         start_phase = self.x if x is None else float(x)
         middle_phase = start_phase * math.exp(-0.5 * self.alpha_x * dt / tau)
         forcing = self.basis.evaluate(self.weights_, middle_phase).tolist()
-        # On plain floats: a controller calls this once per sample, on 3- and 4-vectors.
-        qw, qx, qy, qz = self._q
-        to_goal = _rotation_between(qw, qx, qy, qz, *self._goal)
-        gain = alpha_z * self.beta_z
-        rate = alpha_z * dt / tau
-        decay = math.exp(-rate)
-        mean_factor = (1.0 - decay) / rate
-        step = 0.5 * dt / tau
-        eta, turn = [], []
-        for axis in range(3):
-            settled = (gain * to_goal[axis] + forcing[axis] + c_a[axis]) / alpha_z
-            offset = self._eta[axis] - settled
-            eta.append(settled + offset * decay)
-            turn.append(step * (settled + offset * mean_factor + c_v[axis]))
-        self._eta = eta
-        self._q = _normalised(_multiply(*_exp(*turn), qw, qx, qy, qz))
+        self._eta, self._q = orientation_step(self._q, self._eta, self._goal, forcing, c_v, c_a,
+                                              dt, tau, self.alpha_z, self.beta_z)
         self.x = start_phase * math.exp(-self.alpha_x * dt / tau)
         self.t += dt
         return np.array(self._q)
@@ -338,6 +324,31 @@ def _coupling(name: str, value: np.ndarray | float | None) -> list[float]:
     if not all(map(math.isfinite, values)):
         raise ValueError(f"{name} must be finite, got {values!r}")
     return values
+
+
+def orientation_step(q: list[float], eta: list[float], target: list[float],
+                     forcing: list[float], c_v: list[float], c_a: list[float], dt: float,
+                     tau: float, alpha_z: float, beta_z: float
+                     ) -> tuple[list[float], list[float]]:
+    """One step of ``dt`` (s) of the orientation transformation system towards ``target`` (a
+    discrete DMP's goal, a periodic one's anchor; w, x, y, z), the forcing term and the
+    couplings (rad, per world axis) held over it: ``eta`` exactly by its zero-order hold, the
+    rotation by its mean over the step. On plain floats (a controller calls it once per sample,
+    on 3- and 4-vectors). Returns the new ``eta`` and the new ``q`` (normalised)."""
+    qw, qx, qy, qz = q
+    to_target = _rotation_between(qw, qx, qy, qz, *target)
+    gain = alpha_z * beta_z
+    rate = alpha_z * dt / tau
+    decay = math.exp(-rate)
+    mean_factor = (1.0 - decay) / rate
+    step = 0.5 * dt / tau
+    new_eta, turn = [], []
+    for axis in range(3):
+        settled = (gain * to_target[axis] + forcing[axis] + c_a[axis]) / alpha_z
+        offset = eta[axis] - settled
+        new_eta.append(settled + offset * decay)
+        turn.append(step * (settled + offset * mean_factor + c_v[axis]))
+    return new_eta, _normalised(_multiply(*_exp(*turn), qw, qx, qy, qz))
 
 
 def _multiply(aw: float, ax: float, ay: float, az: float, bw: float, bx: float, by: float,

@@ -5,8 +5,6 @@ holds the discrete ones."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from coupled_dmp.controllers.frequency import (
@@ -14,12 +12,9 @@ from coupled_dmp.controllers.frequency import (
 )
 from coupled_dmp.controllers.orientation import (
     _coupling,
-    _exp,
-    _multiply,
-    _normalised,
     _pose_coupling,
-    _rotation_between,
     as_unit_quaternion,
+    orientation_step,
     quaternion_exp,
     quaternion_multiply,
     rotation_vector_between,
@@ -202,26 +197,12 @@ class PeriodicOrientationDMP:
         dt = require_positive("dt", dt)
         c_v = _coupling("velocity_coupling", velocity_coupling)
         c_a = _coupling("acceleration_coupling", acceleration_coupling)
-        tau, alpha_z = self.tau, self.alpha_z
         start = self.phase if phase is None else float(phase)
         turn = self._frequency * dt
         forcing = (self._amplitude * self.basis._evaluate_at(self.weights_, start + 0.5 * turn)
                    ).tolist()
-        qw, qx, qy, qz = self._q
-        to_anchor = _rotation_between(qw, qx, qy, qz, *self._anchor)
-        gain = alpha_z * self.beta_z
-        rate = alpha_z * dt / tau
-        decay = math.exp(-rate)
-        mean_factor = (1.0 - decay) / rate
-        half = 0.5 * dt / tau
-        eta, rotation = [], []
-        for axis in range(3):
-            settled = (gain * to_anchor[axis] + forcing[axis] + c_a[axis]) / alpha_z
-            offset = self._eta[axis] - settled
-            eta.append(settled + offset * decay)
-            rotation.append(half * (settled + offset * mean_factor + c_v[axis]))
-        self._eta = eta
-        self._q = _normalised(_multiply(*_exp(*rotation), qw, qx, qy, qz))
+        self._eta, self._q = orientation_step(self._q, self._eta, self._anchor, forcing, c_v,
+                                              c_a, dt, self.tau, self.alpha_z, self.beta_z)
         advanced = start + turn
         wraps = int(advanced // TWO_PI)
         self.periods += wraps
