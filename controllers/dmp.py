@@ -194,12 +194,8 @@ class DMP:
         t = demonstrations[0][0]
         tau = float(t[-1] - t[0])
         self.tau = tau
-        if len(demonstrations) == 1:
-            self.y0 = demonstrations[0][1][0].copy()
-            self.goal = demonstrations[0][1][-1].copy()
-        else:
-            self.y0 = np.mean([y[0] for _, y, _, _ in demonstrations], axis=0)
-            self.goal = np.mean([y[-1] for _, y, _, _ in demonstrations], axis=0)
+        self.y0 = np.mean([y[0] for _, y, _, _ in demonstrations], axis=0)
+        self.goal = np.mean([y[-1] for _, y, _, _ in demonstrations], axis=0)
         features, targets = [], []
         for t, y, yd, ydd in demonstrations:
             x = np.exp(-self.alpha_x * (t - t[0]) / tau)
@@ -210,10 +206,7 @@ class DMP:
             x = rest_phases(demonstrations[0][0], rest_fraction, self.alpha_x)
             features.append(self._features(x))
             targets.append(np.zeros((x.size, self.n_dofs)))
-        if len(features) == 1:
-            self.weights_ = _least_squares(features[0], targets[0])
-        else:
-            self.weights_ = _least_squares(np.hstack(features), np.vstack(targets))
+        self.weights_ = _least_squares(np.hstack(features), np.vstack(targets))
         self.reset()
         return self
 
