@@ -96,11 +96,15 @@ def rotation_vector_between(q: np.ndarray, g: np.ndarray) -> np.ndarray:
     return 2.0 * quaternion_log(quaternion_multiply(g, quaternion_conjugate(q)))
 
 
-def _mean_quaternion(quaternions: Sequence[np.ndarray]) -> np.ndarray:
-    """The normalised sum of unit quaternions, each signed to the first's hemisphere."""
+def mean_quaternion(quaternions: Sequence[np.ndarray]) -> np.ndarray:
+    """The normalised sum of unit quaternions (w, x, y, z; each of shape (..., 4), averaged
+    element by element over the sequence), each signed to the first's hemisphere."""
     first = np.asarray(quaternions[0], dtype=float)
-    total = sum(q if np.dot(q, first) >= 0.0 else -q for q in quaternions)
-    return total / np.linalg.norm(total)
+    total = np.zeros_like(first)
+    for q in quaternions:
+        q = np.asarray(q, dtype=float)
+        total = total + np.where(np.sum(q * first, axis=-1, keepdims=True) < 0.0, -q, q)
+    return total / np.linalg.norm(total, axis=-1, keepdims=True)
 
 
 def minimum_jerk_orientation(q0: np.ndarray, goal: np.ndarray, duration: float,
@@ -211,8 +215,8 @@ class OrientationDMP:
                                             (t.size, 3))))
         duration = require_same_duration("demonstrations", [item[0] for item in checked])
         self.tau = duration
-        self.q0 = _mean_quaternion([q[0] for _, q, _, _ in checked])
-        self.goal = _mean_quaternion([q[-1] for _, q, _, _ in checked])
+        self.q0 = mean_quaternion([q[0] for _, q, _, _ in checked])
+        self.goal = mean_quaternion([q[-1] for _, q, _, _ in checked])
         phases, targets = [], []
         for t, q, omega, omega_dot in checked:
             phases.append(np.exp(-self.alpha_x * (t - t[0]) / self.tau))

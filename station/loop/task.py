@@ -54,7 +54,13 @@ from coupled_dmp.station.loop.force_loop import (
     dent_wall_friction,
     predicted_ripple,
 )
-from coupled_dmp.station.loop.taught import TaughtMotion, demonstrated_goal, taught_motion
+from coupled_dmp.station.loop.taught import (
+    TaughtMotion,
+    demonstrated_goal,
+    mean_demonstration,
+    moved_recordings,
+    taught_motion,
+)
 from coupled_dmp.station.scenario import ArmTaskConfig, MotionConfig, Scenario
 from coupled_dmp.station.scenario.drivers import driver_gains
 from coupled_dmp.station.scenario.recorded import (
@@ -175,8 +181,8 @@ def demonstration(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray,
     and interpolated linearly, held at the ends)."""
     duration = float(motion.duration_s)
     if is_recorded(motion):
-        mean = taught_motion(motion, start_m, goal_m, np.array([1.0, 0.0, 0.0, 0.0]),
-                             rate_hz).mean
+        mean = mean_demonstration(moved_recordings(
+            motion, start_m, goal_m, np.array([1.0, 0.0, 0.0, 0.0]), rate_hz)[0])
         times = np.asarray(times_s, dtype=float)
         return tuple(np.stack([np.interp(times, mean.t, values[:, axis]) for axis in range(3)],
                               axis=1)

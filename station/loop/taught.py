@@ -29,7 +29,11 @@ from coupled_dmp.controllers.demonstration import (
     similarity_map,
 )
 from coupled_dmp.controllers.dmp import DMP
-from coupled_dmp.controllers.orientation import PoseDMP, rotation_vector_between
+from coupled_dmp.controllers.orientation import (
+    PoseDMP,
+    mean_quaternion,
+    rotation_vector_between,
+)
 from coupled_dmp.station.scenario import MotionConfig
 from coupled_dmp.station.scenario.recorded import motion_demonstrations
 
@@ -87,22 +91,14 @@ def demonstrated_goal(motion: MotionConfig, start_m: np.ndarray) -> np.ndarray:
     return np.asarray(start_m, dtype=float) + displacement
 
 
-def taught_motion(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray,
-                  start_orientation: np.ndarray, rate_hz: float,
-                  path: str = "motion.demonstration") -> TaughtMotion:
-    """Fit ``motion``'s recorded demonstrations onto the task (module docstring).
-
-    Args:
-        motion: a checked motion whose ``demonstration`` is a ``DemonstrationConfig``.
-        start_m, goal_m: the task's start and goal (m, world).
-        start_orientation: the tool's orientation at the start (w, x, y, z).
-        rate_hz: the controller rate the demonstrations are resampled to (Hz).
-        path: the motion's demonstration key, for error messages.
-
-    Raises:
-        ValueError: naming the key: a world-frame demonstration that starts away from the
-            arm's start, or a closed stroke given a goal of its own.
-    """
+def moved_recordings(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray,
+                     start_orientation: np.ndarray, rate_hz: float,
+                     path: str = "motion.demonstration"
+                     ) -> tuple[list[PreparedDemonstration], float]:
+    """``motion``'s recorded demonstrations, each time-scaled to its duration, resampled at
+    ``rate_hz`` (Hz), smoothed and moved onto the task's start and goal (m, world; orientations
+    relative to ``start_orientation``, w x y z, for ``frame: relative``), all on one time grid;
+    and the mean scale of their maps. The arguments and errors are :func:`taught_motion`'s."""
     config = motion.demonstration
     duration = float(motion.duration_s)
     start, goal = np.asarray(start_m, dtype=float), np.asarray(goal_m, dtype=float)
@@ -126,20 +122,39 @@ def taught_motion(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray,
         scales.append(mapping.scale)
     # Numerically the same grid for every file: the duration and period are the same.
     grid = moved[0].t
-    moved = [replace(demonstration, t=grid) for demonstration in moved]
+    return [replace(demonstration, t=grid) for demonstration in moved], float(np.mean(scales))
+
+
+def taught_motion(motion: MotionConfig, start_m: np.ndarray, goal_m: np.ndarray,
+                  start_orientation: np.ndarray, rate_hz: float,
+                  path: str = "motion.demonstration") -> TaughtMotion:
+    """Fit ``motion``'s recorded demonstrations onto the task (module docstring).
+
+    Args:
+        motion: a checked motion whose ``demonstration`` is a ``DemonstrationConfig``.
+        start_m, goal_m: the task's start and goal (m, world).
+        start_orientation: the tool's orientation at the start (w, x, y, z).
+        rate_hz: the controller rate the demonstrations are resampled to (Hz).
+        path: the motion's demonstration key, for error messages.
+
+    Raises:
+        ValueError: naming the key: a world-frame demonstration that starts away from the
+            arm's start, or a closed stroke given a goal of its own.
+    """
+    moved, scale = moved_recordings(motion, start_m, goal_m, start_orientation, rate_hz, path)
     fitted = fit_demonstrations(moved, int(motion.n_kernels), motion.alpha_z, motion.beta_z,
                                 motion.alpha_x)
     spread_rms, spread_worst = position_spread(moved)
     pose = fitted if isinstance(fitted, PoseDMP) else None
     dmp = pose.position if pose is not None else fitted
-    mean = _mean(moved)
+    mean = mean_demonstration(moved)
     # The rollout's sample k is the state after step k + 1, at grid[k + 1].
+    grid = mean.t
     rollout = dmp.rollout(float(grid[1] - grid[0]), float(grid[-1]))
     n = min(len(rollout.y), len(mean.position) - 1)
     fit_rms = float(np.sqrt(np.mean(np.sum((rollout.y[:n] - mean.position[1:n + 1]) ** 2,
                                            axis=1))))
-    return TaughtMotion(moved, mean, dmp, pose, spread_rms, spread_worst,
-                        float(np.mean(scales)), fit_rms)
+    return TaughtMotion(moved, mean, dmp, pose, spread_rms, spread_worst, scale, fit_rms)
 
 
 class MovingDemonstrationWarning(UserWarning):
@@ -182,9 +197,9 @@ def _require_world_start(demonstration: PreparedDemonstration, start: np.ndarray
                 "use_orientation: false")
 
 
-def _mean(demonstrations: list[PreparedDemonstration]) -> PreparedDemonstration:
-    """The sample-by-sample mean of demonstrations on one grid (orientations: the normalised
-    sum, each signed to the first's hemisphere)."""
+def mean_demonstration(demonstrations: list[PreparedDemonstration]) -> PreparedDemonstration:
+    """The sample-by-sample mean of demonstrations on one grid (orientations:
+    ``orientation.mean_quaternion`` at each sample); one demonstration is its own mean."""
     first = demonstrations[0]
     if len(demonstrations) == 1:
         return first
@@ -193,14 +208,8 @@ def _mean(demonstrations: list[PreparedDemonstration]) -> PreparedDemonstration:
         values = [getattr(d, name) for d in demonstrations]
         return None if values[0] is None else np.mean(values, axis=0)
 
-    orientation = None
-    if first.orientation is not None:
-        total = np.zeros_like(first.orientation)
-        for demonstration in demonstrations:
-            signs = np.where(np.sum(demonstration.orientation * first.orientation, axis=1)
-                             < 0.0, -1.0, 1.0)
-            total += signs[:, None] * demonstration.orientation
-        orientation = total / np.linalg.norm(total, axis=1, keepdims=True)
+    orientation = (None if first.orientation is None else
+                   mean_quaternion([d.orientation for d in demonstrations]))
     return PreparedDemonstration(first.t, mean("position"), mean("velocity"),
                                  mean("acceleration"), orientation, mean("angular_velocity"),
                                  mean("angular_acceleration"), "mean of " + ", ".join(
