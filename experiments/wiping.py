@@ -51,6 +51,7 @@ from coupled_dmp.experiments.plotting import (
     FINAL_COLOUR,
     save_figure,
 )
+from coupled_dmp.station.loop.task import pressed_box
 from coupled_dmp.station.runs.results import saved_scenario
 from coupled_dmp.station.scenario import Scenario
 from coupled_dmp.station.scenario.recorded import motion_demonstrations, periodic_frequency_hz
@@ -92,18 +93,18 @@ def wiping_axes(scenario: Scenario) -> tuple[str, int, tuple[int, int]]:
 
 def surface_normal(scenario: Scenario) -> np.ndarray:
     """The unit normal (world) of the wiped surface: the +z axis of the box whose footprint
-    (its x-y extent about its centre) holds the wiping arm's start, turned by that box's
-    ``pose.rpy_deg``; world +z when no box holds it (the table)."""
+    holds the wiping arm's ``motion.start_m`` (``station.loop.task.pressed_box``; with no
+    ``start_m`` given, the scenario's first box), turned by that box's ``pose.rpy_deg``; world
+    +z when there is no such box (the table)."""
     arm, _, _ = wiping_axes(scenario)
     start = scenario.task.arms[arm].motion.start_m
-    for box in scenario.boxes.values():
-        centre = np.asarray(box.pose.xyz_m, dtype=float)
-        half = 0.5 * np.asarray(box.size_xyz_m, dtype=float)
-        point = centre if start is None else np.asarray(start, dtype=float)
-        if np.all(np.abs(point[:2] - centre[:2]) <= half[:2]):
-            rotation = RotationMatrix(RollPitchYaw(np.deg2rad(box.pose.rpy_deg)))
-            return rotation.matrix()[:, 2].copy()
-    return np.array([0.0, 0.0, 1.0])
+    if start is None:
+        box = next(iter(scenario.boxes.values()), None)
+    else:
+        box = pressed_box(scenario, np.asarray(start, dtype=float))
+    if box is None:
+        return np.array([0.0, 0.0, 1.0])
+    return RotationMatrix(RollPitchYaw(np.deg2rad(box.pose.rpy_deg))).matrix()[:, 2].copy()
 
 
 def wiping_frequency_hz(scenario: Scenario) -> float:

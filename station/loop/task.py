@@ -68,6 +68,7 @@ from coupled_dmp.station.scenario.recorded import (
     motion_demonstrations,
     periodic_frequency_hz,
 )
+from coupled_dmp.station.scenario.schema import BoxConfig
 from coupled_dmp.station.world.kinematics import require_reachable, solve_tool_ik
 from coupled_dmp.station.world.station import make_controller_plant, tool_model_name
 
@@ -438,8 +439,9 @@ def _check_arm_gains(scenario: Scenario, arm_name: str, plan: ArmPlan,
     return checks
 
 
-def _pressed_box(scenario: Scenario, point: np.ndarray):
-    """The box whose footprint (x, y) holds ``point``, or None."""
+def pressed_box(scenario: Scenario, point: np.ndarray) -> BoxConfig | None:
+    """The first of ``scenario``'s boxes whose footprint (its x-y extent about its centre)
+    holds ``point`` (m, world), or None."""
     for box in scenario.boxes.values():
         centre = np.asarray(box.pose.xyz_m, dtype=float)
         half = 0.5 * np.asarray(box.size_xyz_m, dtype=float)
@@ -454,7 +456,7 @@ def _warn_about_ripple(scenario: Scenario, arm_name: str, plan: ArmPlan, loop: F
     the force ring (``docs/contact_oscillation.md``)."""
     if scenario.arms[arm_name].tool != "pad":
         return
-    box = _pressed_box(scenario, plan.goal_m)
+    box = pressed_box(scenario, plan.goal_m)
     schedule = plan.task.coupling.desired_force
     force = max(abs(float(values[index])) for values in schedule.values_n)
     if box is None or force <= 0.0:
