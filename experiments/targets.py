@@ -37,12 +37,12 @@ EXTENDED_EXPERIMENTS: tuple[PaperExperiment, ...] = (
     PaperExperiment("contact-box-stiff", 10,
                     "beyond Sec. IV-A: Fig. 3 on the stiff box, with the arm-aware gain check's c"),
     PaperExperiment("draw-demonstration", 9,
-                    "beyond Sec. IV-A (issue 24): a stroke drawn on the table with F_d = 3 N"),
+                    "beyond Sec. IV-A: a stroke drawn on the table with F_d = 3 N"),
     PaperExperiment("wipe-table", 1,
-                    "beyond Sec. IV-A (issue 26): a circle wiped on the table with F_d = 5 N, "
+                    "beyond Sec. IV-A: a circle wiped on the table with F_d = 5 N, "
                     "30 periods of a rhythmic DMP learned period by period in one epoch"),
     PaperExperiment("wipe-slope", 1,
-                    "beyond Sec. IV-A (issue 26): wipe-table on the board tilted 5 deg, which "
+                    "beyond Sec. IV-A: wipe-table on the board tilted 5 deg, which "
                     "the demonstration does not know"),
 )
 

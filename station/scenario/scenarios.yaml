@@ -567,7 +567,7 @@ _drawing_board: &drawing_board
   fixed: true
 
 draw-demonstration:
-  description: "issue 24: the left pad draws a 2-D stroke on a compliant board on the table, taught 1 cm above it, F_d = 3 N on z, ILC on z"
+  description: "beyond the paper: the left pad draws a 2-D stroke on a compliant board on the table, taught 1 cm above it, F_d = 3 N on z, ILC on z"
   model_drivers: {left: *driver}
   arms:
     left:
@@ -631,7 +631,7 @@ draw-demonstration:
 #   pad lands in period 2 and chatters there near 15 Hz, then keeps contact (3.29 N at the least
 #   from period 3); in-plane path within 3.5 mm of the demonstration at the same phase.
 wipe-table:
-  description: "issue 26: the left pad wipes a 0.13 m circle at 0.5 Hz on a compliant board on the table, taught 1 cm above it, F_d = 5 N on z, periodic DMP, ILC per period on z"
+  description: "beyond the paper: the left pad wipes a 0.13 m circle at 0.5 Hz on a compliant board on the table, taught 1 cm above it, F_d = 5 N on z, periodic DMP, ILC per period on z"
   model_drivers: {left: *driver}
   arms:
     left:
@@ -674,7 +674,7 @@ _sloped_board: &sloped_board
   pose: {xyz_m: [0.6, 0.4, 0.89], rpy_deg: [5.0, 0.0, 0.0]}
 
 wipe-slope:
-  description: "issue 26: wipe-table on the board tilted 5 deg about x, which the demonstration does not know"
+  description: "beyond the paper: wipe-table on the board tilted 5 deg about x, which the demonstration does not know"
   model_drivers: {left: *driver}
   arms:
     left:
