@@ -26,6 +26,7 @@ ANALYSES: dict[str, str] = {
     "drawing": "coupled_dmp.experiments.drawing",
     "lift": "coupled_dmp.experiments.lift",
     "wiping": "coupled_dmp.experiments.wiping",
+    "wiping-bimanual": "coupled_dmp.experiments.wiping_bimanual",
 }
 
 

@@ -44,6 +44,9 @@ EXTENDED_EXPERIMENTS: tuple[PaperExperiment, ...] = (
     PaperExperiment("wipe-slope", 1,
                     "beyond Sec. IV-A: wipe-table on the board tilted 5 deg, which "
                     "the demonstration does not know"),
+    PaperExperiment("wipe-bimanual", 1,
+                    "beyond Secs. IV-A and IV-B: both pads wipe one board with F_d = 5 N, the "
+                    "right following the left in the board's plane through a virtual spring"),
 )
 
 #: Scenario name -> epochs of its experiment.

@@ -82,21 +82,31 @@ TARGETS: dict[str, str] = {
 _AXIS_NAMES = "xyz"
 
 
-def wiping_axes(scenario: Scenario) -> tuple[str, int, tuple[int, int]]:
-    """(arm, normal world axis, the two in-plane axes) of the scenario's wiping arm."""
-    arm, normal = contact_arm(scenario)
+def wiping_axes(scenario: Scenario, arm: str | None = None) -> tuple[str, int, tuple[int, int]]:
+    """(arm, normal world axis, the two in-plane axes) of the scenario's wiping arm: ``arm``, or
+    the first arm coupled to its environment."""
+    if arm is None:
+        arm, normal = contact_arm(scenario)
+    else:
+        coupling = scenario.task.arms[arm].coupling
+        axes = np.flatnonzero(np.asarray(coupling.coupled_axes, dtype=bool))
+        if coupling.mode != "environment" or axes.size != 1:
+            raise ValueError(f"the wiping analysis needs task.arms.{arm}.coupling of mode "
+                             f"'environment' on one axis, got mode {coupling.mode!r} on "
+                             f"{coupling.coupled_axes}")
+        normal = int(axes[0])
     if scenario.task.arms[arm].motion.periodic is None:
         raise ValueError(f"task.arms.{arm}.motion.periodic must be given for the wiping "
                          "analysis, got None (a discrete motion)")
     return arm, normal, tuple(index for index in range(3) if index != normal)
 
 
-def surface_normal(scenario: Scenario) -> np.ndarray:
+def surface_normal(scenario: Scenario, arm: str | None = None) -> np.ndarray:
     """The unit normal (world) of the wiped surface: the +z axis of the box whose footprint
     holds the wiping arm's ``motion.start_m`` (``station.loop.task.pressed_box``; with no
     ``start_m`` given, the scenario's first box), turned by that box's ``pose.rpy_deg``; world
-    +z when there is no such box (the table)."""
-    arm, _, _ = wiping_axes(scenario)
+    +z when there is no such box (the table). ``arm``: as for :func:`wiping_axes`."""
+    arm, _, _ = wiping_axes(scenario, arm)
     start = scenario.task.arms[arm].motion.start_m
     if start is None:
         box = next(iter(scenario.boxes.values()), None)
@@ -107,19 +117,20 @@ def surface_normal(scenario: Scenario) -> np.ndarray:
     return RotationMatrix(RollPitchYaw(np.deg2rad(box.pose.rpy_deg))).matrix()[:, 2].copy()
 
 
-def wiping_frequency_hz(scenario: Scenario) -> float:
-    """The wiping motion's frequency (Hz), as the planner takes it."""
-    arm, _, _ = wiping_axes(scenario)
+def wiping_frequency_hz(scenario: Scenario, arm: str | None = None) -> float:
+    """The wiping motion's frequency (Hz), as the planner takes it (``arm``: as for
+    :func:`wiping_axes`)."""
+    arm, _, _ = wiping_axes(scenario, arm)
     return periodic_frequency_hz(f"task.arms.{arm}.motion", scenario.task.arms[arm].motion)
 
 
-def demonstrated_cycle(scenario: Scenario, start_m: np.ndarray, phases: np.ndarray
-                       ) -> np.ndarray:
+def demonstrated_cycle(scenario: Scenario, start_m: np.ndarray, phases: np.ndarray,
+                       arm: str | None = None) -> np.ndarray:
     """The demonstrated position (m, world), shape (n, 3), at ``phases`` (rad): the file's
     samples prepared as the planner fits them, relative to their first sample put at
     ``start_m`` (frame "relative"), averaged over the demonstration's whole periods at each
-    phase (linear between samples)."""
-    arm, _, _ = wiping_axes(scenario)
+    phase (linear between samples). ``arm``: as for :func:`wiping_axes`."""
+    arm, _, _ = wiping_axes(scenario, arm)
     motion = scenario.task.arms[arm].motion
     (recording,) = motion_demonstrations(motion)
     prepared = prepare_demonstration(recording, 1.0 / float(scenario.controller_rate_hz),
@@ -127,7 +138,7 @@ def demonstrated_cycle(scenario: Scenario, start_m: np.ndarray, phases: np.ndarr
     position = prepared.position
     if motion.demonstration.frame == "relative":
         position = position - position[0] + np.asarray(start_m, dtype=float)
-    period = 1.0 / wiping_frequency_hz(scenario)
+    period = 1.0 / wiping_frequency_hz(scenario, arm)
     count = max(int(np.floor(prepared.t[-1] / period + 1e-9)), 1)
     query = np.mod(np.asarray(phases, dtype=float), 2.0 * np.pi) / (2.0 * np.pi) * period
     cycles = [np.column_stack([np.interp(query + k * period, prepared.t, position[:, axis])
@@ -190,29 +201,37 @@ def epoch_metrics(scenario: Scenario, arrays: dict[str, np.ndarray]) -> dict[str
     (None where the epoch has too few periods); ``wiping_final_rms_force_error_N`` (the last
     period's).
     """
-    arm, normal, plane = wiping_axes(scenario)
-    frequency = wiping_frequency_hz(scenario)
+    per_period, count = period_figures(scenario, arrays)
+    return {"wiping_frequency_hz": wiping_frequency_hz(scenario), "wiping_periods": count,
+            **judged_figures(per_period)}
+
+
+def period_figures(scenario: Scenario, arrays: dict[str, np.ndarray], arm: str | None = None
+                   ) -> tuple[dict[str, list[float]], int]:
+    """The per-period figures of :func:`epoch_metrics` for ``arm`` (as for
+    :func:`wiping_axes`), keys without the ``wiping_period_`` prefix, and the whole periods."""
+    arm, normal, plane = wiping_axes(scenario, arm)
+    frequency = wiping_frequency_hz(scenario, arm)
     period = 1.0 / frequency
     times = np.asarray(arrays["time_s"], dtype=float)
     sensor = np.asarray(arrays[f"{arm}.wrist_force_n"], dtype=float)[:, normal]
     error = np.asarray(arrays[f"{arm}.force_error_n"], dtype=float)[:, normal]
     desired = sensor - error
     true_force = np.asarray(arrays[f"{arm}.true_force_n"], dtype=float)
-    true_normal, tangential = _normal_and_tangential(true_force, surface_normal(scenario))
+    true_normal, tangential = _normal_and_tangential(true_force, surface_normal(scenario, arm))
     measured = np.asarray(arrays[f"{arm}.measured_position_m"], dtype=float)[:, list(plane)]
     start = np.asarray(arrays[f"{arm}.desired_position_m"], dtype=float)[0]
     phases = 2.0 * np.pi * frequency * times
-    demonstrated = demonstrated_cycle(scenario, start, phases)[:, list(plane)]
-    curve = demonstrated_cycle(scenario, start,
-                               np.linspace(0.0, 2.0 * np.pi, 720, endpoint=False))[:, list(plane)]
+    demonstrated = demonstrated_cycle(scenario, start, phases, arm)[:, list(plane)]
+    curve = demonstrated_cycle(scenario, start, np.linspace(0.0, 2.0 * np.pi, 720, endpoint=False),
+                               arm)[:, list(plane)]
     phase_distance = np.linalg.norm(measured - demonstrated, axis=1)
-    count = whole_periods(times, period)
+    windows = period_windows(times, period)
     keys = ("true_rms_force_error_N", "true_min_force_N", "true_mean_force_N",
             "path_phase_max_error_m", "path_phase_rms_error_m", "path_curve_max_error_m",
             "true_tangential_rms_force_N")
     per_period: dict[str, list[float]] = {key: [] for key in keys}
-    for index in range(count):
-        inside = (times >= index * period - 1e-9) & (times < (index + 1) * period - 1e-9)
+    for inside in windows:
         per_period["true_rms_force_error_N"].append(
             _rms(true_normal[inside] - desired[inside]))
         per_period["true_min_force_N"].append(float(true_normal[inside].min()))
@@ -222,6 +241,18 @@ def epoch_metrics(scenario: Scenario, arrays: dict[str, np.ndarray]) -> dict[str
         per_period["path_curve_max_error_m"].append(
             float(_curve_distance(measured[inside], curve).max()))
         per_period["true_tangential_rms_force_N"].append(_rms(tangential[inside]))
+    return per_period, len(windows)
+
+
+def period_windows(times: np.ndarray, period: float) -> list[np.ndarray]:
+    """The samples (boolean masks over ``times``, s) of each whole period of ``period`` s."""
+    return [(times >= index * period - 1e-9) & (times < (index + 1) * period - 1e-9)
+            for index in range(whole_periods(times, period))]
+
+
+def judged_figures(per_period: dict[str, list[float]]) -> dict[str, Any]:
+    """The per-period figures (of :func:`period_figures`) with the ``wiping_period_`` prefix
+    and the judged figures of :func:`epoch_metrics` from them."""
 
     def from_period(key: str, first: int, reduce: Any) -> float | None:
         values = per_period[key][first - 1:]
@@ -232,8 +263,6 @@ def epoch_metrics(scenario: Scenario, arrays: dict[str, np.ndarray]) -> dict[str
     last_ten = float(np.mean(rms[-DRIFT_WINDOW:])) if enough else None
     best_ten = best_window_mean(rms) if enough else None
     record: dict[str, Any] = {
-        "wiping_frequency_hz": frequency,
-        "wiping_periods": count,
         **{f"wiping_period_{key}": values for key, values in per_period.items()},
         "wiping_max_rms_force_error_from_N": from_period("true_rms_force_error_N",
                                                          RMS_FROM_PERIOD, max),

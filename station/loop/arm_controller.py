@@ -31,7 +31,10 @@ joint driver's ``position`` input, through the command path's smoothing in simul
 ``desired_position`` (3; m, world: the DMP's y), ``wrench`` (12;
 ``[torque_W, force_W, torque_T, force_T]`` as the coupling read it), ``velocity_coupling``,
 ``acceleration_coupling`` (3; m), ``force_error`` (3; N, world, e = F - F_d) and
-``learned_coupling`` (3; m).
+``learned_coupling`` (3; m). An arm with a second coupling (``task.second_coupling``, on other
+axes: pressing a surface on z while a virtual spring to the other arm holds x and y) has a second
+``CouplingSystem`` and ILC; their terms add to the first's before the DMP, and the logged
+couplings, errors and learned terms are the sums (each axis has one coupling's).
 
 :meth:`ArmController.start_epoch` puts it at the start of an epoch from the measured joints: the
 IK integrator and the held joints at them, the DMP at its start, the couplings' memories cleared,
@@ -56,7 +59,7 @@ from pydrake.systems.framework import (
     LeafSystem,
     OutputPort,
 )
-from pydrake.systems.primitives import ConstantVectorSource, ZeroOrderHold
+from pydrake.systems.primitives import Adder, ConstantVectorSource, ZeroOrderHold
 
 from coupled_dmp.controllers.coupling import ForceCoupling, ObstacleAvoidance, level_c2
 from coupled_dmp.controllers.force_sources import (
@@ -75,7 +78,12 @@ from coupled_dmp.controllers.systems.pose_dmp_system import PoseDMPSystem
 from coupled_dmp.models import NUM_ARM_JOINTS
 from coupled_dmp.station.loop.task import ArmPlan
 from coupled_dmp.station.scenario import ArmTaskConfig, Scenario
-from coupled_dmp.station.scenario.schema import ilc_lead_samples
+from coupled_dmp.station.scenario.schema import (
+    CouplingConfig,
+    ILCConfig,
+    ilc_lead_samples,
+    second_ilc_config,
+)
 from coupled_dmp.station.world.kinematics import add_differential_ik
 from coupled_dmp.station.world.sensors import tool_weight_wrench
 
@@ -276,24 +284,45 @@ class ArmController(Diagram):
         self.other_position_hold: ZeroOrderHold | None = None
         self.other_tool_pose: ToolPose | None = None
 
-        self.coupling = _coupling_system(scenario, task, rate_hz)
+        self.coupling = _coupling_system(scenario, task, task.coupling, rate_hz,
+                                         with_avoidance=True, learned=task.ilc.enabled)
         self.ilc: ILCMemorySystem | None = None
+        # A second coupling (``task.second_coupling``) on other axes: its terms add to the
+        # first's, and so do its error and learned term in the logs (the axes are disjoint).
+        self.second_coupling: CouplingSystem | None = None
+        self.second_ilc: ILCMemorySystem | None = None
+        second_ilc = second_ilc_config(task)
+        if task.second_coupling is not None and self.coupling is not None:
+            self.second_coupling = _coupling_system(scenario, task, task.second_coupling,
+                                                    rate_hz, with_avoidance=False,
+                                                    learned=second_ilc.enabled)
+        learned: list[OutputPort] = []
         if self.coupling is None:
             for port_name in ("velocity_coupling", "acceleration_coupling"):
                 builder.Connect(zeros, self.dmp.GetInputPort(port_name))
             coupling_outputs = [zeros, zeros, zeros]
         else:
-            builder.AddNamedSystem("coupling", self.coupling)
-            self._connect_coupling_inputs(builder, self.coupling, other_plan, period,
-                                          hold_offset_s)
-            for port_name in ("velocity_coupling", "acceleration_coupling"):
-                builder.Connect(self.coupling.GetOutputPort(port_name),
-                                self.dmp.GetInputPort(port_name))
-            coupling_outputs = [self.coupling.GetOutputPort(port_name) for port_name in (
-                "velocity_coupling", "acceleration_coupling", "error")]
+            couplings = [("coupling", self.coupling), ("second_coupling", self.second_coupling)]
+            couplings = [(key, system) for key, system in couplings if system is not None]
+            for key, system in couplings:
+                builder.AddNamedSystem(key, system)
+                self._connect_coupling_inputs(builder, system, other_plan, period,
+                                              hold_offset_s)
+            coupling_outputs = []
+            for port_name in ("velocity_coupling", "acceleration_coupling", "error"):
+                coupling_outputs.append(_sum_of(builder, f"{port_name}.sum", [
+                    system.GetOutputPort(port_name) for _, system in couplings]))
+            for port_name, port in zip(("velocity_coupling", "acceleration_coupling"),
+                                       coupling_outputs):
+                builder.Connect(port, self.dmp.GetInputPort(port_name))
             if task.ilc.enabled:
-                self.ilc = _add_ilc(builder, "ilc", task, rate_hz, self.dmp, self.coupling,
-                                    self._tool_inertia(task))
+                self.ilc = _add_ilc(builder, "ilc", task, task.ilc, rate_hz, self.dmp,
+                                    self.coupling, self._tool_inertia(task))
+                learned.append(self.ilc.GetOutputPort("learned_coupling"))
+            if self.second_coupling is not None and second_ilc.enabled:
+                self.second_ilc = _add_ilc(builder, "second_ilc", task, second_ilc, rate_hz,
+                                           self.dmp, self.second_coupling)
+                learned.append(self.second_ilc.GetOutputPort("learned_coupling"))
 
         self.torque_coupling: CouplingSystem | None = None
         self.torque_ilc: ILCMemorySystem | None = None
@@ -309,7 +338,7 @@ class ArmController(Diagram):
             self.dmp.GetOutputPort("position"),
             self.world_wrench,
             *coupling_outputs,
-            zeros if self.ilc is None else self.ilc.GetOutputPort("learned_coupling"),
+            _sum_of(builder, "learned_coupling.sum", learned) if learned else zeros,
         ]
         for (signal_name, _), port in zip(CONTROLLER_SIGNALS, signals):
             builder.ExportOutput(port, signal_name)
@@ -327,7 +356,7 @@ class ArmController(Diagram):
         if coupling.HasInputPort("tool_pose"):
             builder.Connect(self.tool_pose.GetOutputPort("tool_pose"),
                             coupling.GetInputPort("tool_pose"))
-        if coupling.HasInputPort("other_tool_pose"):
+        if coupling.HasInputPort("other_tool_pose"):  # one spring an arm (validate_scenario)
             if other_plan is None:
                 raise ValueError(f"task.arms.{self.plan.name}.coupling: the virtual spring needs "
                                  "the other arm's task (its controller plant)")
@@ -377,7 +406,7 @@ class ArmController(Diagram):
             builder.Connect(self.torque_coupling.GetOutputPort(port_name),
                             self.dmp.GetInputPort(f"angular_{port_name}"))
         if rotation.learn:
-            self.torque_ilc = _add_ilc(builder, "torque_ilc", task, rate_hz, self.dmp,
+            self.torque_ilc = _add_ilc(builder, "torque_ilc", task, task.ilc, rate_hz, self.dmp,
                                        self.torque_coupling)
 
     # ------------------------------------------------------------------ running
@@ -388,7 +417,8 @@ class ArmController(Diagram):
 
     def learning_systems(self) -> list[ILCMemorySystem]:
         """The controller's ILC systems."""
-        return [system for system in (self.ilc, self.torque_ilc) if system is not None]
+        return [system for system in (self.ilc, self.second_ilc, self.torque_ilc)
+                if system is not None]
 
     def _hold_reading_at_rest(self, root_context: Context, R_WT: np.ndarray) -> None:
         """The held wrist reading, until the first sample, as one that tares to zero: the
@@ -420,9 +450,11 @@ class ArmController(Diagram):
         # The readings' spread at rest is the sensor's noise: the noise gain of the ILCs that
         # learn a force or a torque (per world axis, as their errors are).
         noise = noise_std_world(readings, R_WT)
-        if (self.ilc is not None and self.plan.task.coupling.mode in FORCE_MODES
-                and isinstance(self.ilc.memory, ILCMemory)):
-            self.ilc.memory.set_noise_std(noise[3:])
+        for ilc, coupling in ((self.ilc, self.plan.task.coupling),
+                              (self.second_ilc, self.plan.task.second_coupling)):
+            if (ilc is not None and coupling.mode in FORCE_MODES
+                    and isinstance(ilc.memory, ILCMemory)):
+                ilc.memory.set_noise_std(noise[3:])
         if self.torque_ilc is not None:
             self.torque_ilc.memory.set_noise_std(noise[:3])
         return offset
@@ -447,7 +479,7 @@ class ArmController(Diagram):
             root_context, self.tool_pose.pose(q).rotation().matrix())
         self.dmp.start_epoch(self.dmp.GetMyMutableContextFromRoot(root_context),
                              self.plan.start_m)
-        for coupling in (self.coupling, self.torque_coupling):
+        for coupling in (self.coupling, self.second_coupling, self.torque_coupling):
             if coupling is not None:
                 coupling.start_epoch(coupling.GetMyMutableContextFromRoot(root_context))
         for ilc in self.learning_systems():
@@ -478,25 +510,26 @@ def hold_offset(period: float, plant_step: float) -> float:
     return period - HOLD_LEAD * plant_step
 
 
-def _add_ilc(builder: DiagramBuilder, system_name: str, task: ArmTaskConfig, rate_hz: float,
-             dmp: DMPSystem | PoseDMPSystem | PeriodicDMPSystem, coupling: CouplingSystem,
+def _add_ilc(builder: DiagramBuilder, system_name: str, task: ArmTaskConfig, ilc: ILCConfig,
+             rate_hz: float, dmp: DMPSystem | PoseDMPSystem | PeriodicDMPSystem,
+             coupling: CouplingSystem,
              tool_inertia: tuple[float, np.ndarray, OutputPort] | None = None) -> ILCMemorySystem:
-    """An ILCMemorySystem (the arm's ``ilc`` settings, its lead ``ilc.lead_s`` in samples of
-    ``rate_hz``, the gain c of ``coupling``'s ``ForceCoupling``) learning ``coupling``'s error
-    over ``dmp``'s phase and feeding the learned term back to it; with ``tool_inertia`` (mass,
-    coupled axes, tool position port) it adds the tool's inertia back to that error."""
+    """An ILCMemorySystem (the settings ``ilc``, one of the arm's, its lead ``ilc.lead_s`` in
+    samples of ``rate_hz``, the gain c of ``coupling``'s ``ForceCoupling``) learning
+    ``coupling``'s error over ``dmp``'s phase and feeding the learned term back to it; with
+    ``tool_inertia`` (mass, coupled axes, tool position port) it adds the tool's inertia back to
+    that error."""
     if isinstance(dmp, PeriodicDMPSystem):
         # Over the phase within a period, learned per epoch from all its periods.
-        memory = PeriodicILCMemory(3, n_kernels=task.ilc.n_kernels, q=task.ilc.q, l=task.ilc.l,
-                                   c=coupling.force_coupling.c,
-                                   q_filter_hz=task.ilc.q_filter_hz,
-                                   lead_samples=ilc_lead_samples(task.ilc, rate_hz))
+        memory = PeriodicILCMemory(3, n_kernels=ilc.n_kernels, q=ilc.q, l=ilc.l,
+                                   c=coupling.force_coupling.c, q_filter_hz=ilc.q_filter_hz,
+                                   lead_samples=ilc_lead_samples(ilc, rate_hz))
     else:
-        memory = ILCMemory(3, n_kernels=task.ilc.n_kernels, alpha_x=task.motion.alpha_x,
-                           q=task.ilc.q, l=task.ilc.l, c=coupling.force_coupling.c,
-                           update=task.ilc.update, q_filter_hz=task.ilc.q_filter_hz,
-                           lead_samples=ilc_lead_samples(task.ilc, rate_hz),
-                           noise_gain=bool(task.ilc.noise_gain))
+        memory = ILCMemory(3, n_kernels=ilc.n_kernels, alpha_x=task.motion.alpha_x,
+                           q=ilc.q, l=ilc.l, c=coupling.force_coupling.c,
+                           update=ilc.update, q_filter_hz=ilc.q_filter_hz,
+                           lead_samples=ilc_lead_samples(ilc, rate_hz),
+                           noise_gain=bool(ilc.noise_gain))
     mass, axes, position = tool_inertia if tool_inertia is not None else (0.0, None, None)
     per_period = (isinstance(memory, PeriodicILCMemory)
                   and bool(task.motion.periodic.learn_per_period))
@@ -511,12 +544,24 @@ def _add_ilc(builder: DiagramBuilder, system_name: str, task: ArmTaskConfig, rat
     return ilc
 
 
-def _coupling_system(scenario: Scenario, task: ArmTaskConfig,
-                     rate_hz: float) -> CouplingSystem | None:
-    """The arm's CouplingSystem, or None when it is neither coupled nor avoiding obstacles."""
-    coupling = task.coupling
+def _sum_of(builder: DiagramBuilder, system_name: str, ports: list[OutputPort]) -> OutputPort:
+    """``ports`` (3 each) summed by an ``Adder`` named ``system_name``; a lone port itself."""
+    if len(ports) == 1:
+        return ports[0]
+    adder = builder.AddNamedSystem(system_name, Adder(len(ports), 3))
+    for index, port in enumerate(ports):
+        builder.Connect(port, adder.get_input_port(index))
+    return adder.get_output_port()
+
+
+def _coupling_system(scenario: Scenario, task: ArmTaskConfig, coupling: CouplingConfig,
+                     rate_hz: float, with_avoidance: bool,
+                     learned: bool) -> CouplingSystem | None:
+    """The CouplingSystem of ``coupling`` (one of the arm's) with, when ``with_avoidance``, the
+    arm's obstacle avoidance, adding a learned term when ``learned``; None when it is neither
+    coupled nor avoiding obstacles."""
     avoidance = None
-    if task.obstacle_avoidance.enabled:
+    if with_avoidance and task.obstacle_avoidance.enabled:
         config = task.obstacle_avoidance
         names = config.obstacles or list(scenario.obstacles)
         centres = np.array([scenario.obstacles[obstacle].position_m for obstacle in names],
@@ -548,6 +593,6 @@ def _coupling_system(scenario: Scenario, task: ArmTaskConfig,
         desired_force=desired_force,
         coupled_axes=np.asarray(coupling.coupled_axes, dtype=bool),
         leader_follower=float(coupling.leader_follower),
-        learned_coupling=task.ilc.enabled,
+        learned_coupling=bool(learned),
         obstacle_avoidance=avoidance,
     )

@@ -164,8 +164,10 @@ class ArmLoop:
 
     def memories(self) -> dict[str, ILCMemory]:
         """Every memory of this arm by the name it is saved under: ``<arm>`` for the force
-        coupling's, ``<arm>_torque`` for the torque coupling's."""
-        named = {self.plan.name: self.ilc, f"{self.plan.name}_torque": self.controller.torque_ilc}
+        coupling's, ``<arm>_second`` for the second coupling's (``task.second_coupling``),
+        ``<arm>_torque`` for the torque coupling's."""
+        named = {self.plan.name: self.ilc, f"{self.plan.name}_second": self.controller.second_ilc,
+                 f"{self.plan.name}_torque": self.controller.torque_ilc}
         return {key: system.memory for key, system in named.items() if system is not None}
 
     def learning_systems(self) -> list[ILCMemorySystem]:

@@ -68,7 +68,7 @@ from coupled_dmp.station.scenario.recorded import (
     motion_demonstrations,
     periodic_frequency_hz,
 )
-from coupled_dmp.station.scenario.schema import BoxConfig
+from coupled_dmp.station.scenario.schema import BoxConfig, CouplingConfig, arm_couplings
 from coupled_dmp.station.world.kinematics import require_reachable, solve_tool_ik
 from coupled_dmp.station.world.station import make_controller_plant, tool_model_name
 
@@ -122,6 +122,8 @@ class ArmPlan:
     # orientation DMP holds ``orientation`` unless coupled) and the rotational gain check.
     pose_dmp: PoseDMP | None = None
     rotational_gain_check: GainCheck | None = None
+    # The passed ``check_gains`` result of ``task.second_coupling``, if it couples this arm.
+    second_gain_check: GainCheck | None = None
     arm_gain_checks: list[ArmGainCheck] = field(default_factory=list)
     # A motion taught by recorded demonstrations: them, moved onto this task, and their fit.
     taught: TaughtMotion | None = None
@@ -264,25 +266,31 @@ def plan_task(scenario: Scenario, label: str = "scenario",
         except ValueError as error:
             raise ValueError(f"scenario {label!r}: {error}") from error
     for arm_name, plan in plans.items():
-        coupling = plan.task.coupling
-        # With the arm in the loop first: where both refuse, its message names the real limit.
-        if (check_with_arm and coupling.mode == "environment"
-                and float(coupling.leader_follower) > 0.0):
+        for key, coupling in arm_couplings(plan.task):
+            # With the arm in the loop first: where both refuse, its message names the real
+            # limit.
+            if (check_with_arm and coupling.mode == "environment"
+                    and float(coupling.leader_follower) > 0.0):
+                try:
+                    plan.arm_gain_checks += _check_arm_gains(scenario, arm_name, plan, label,
+                                                             coupling)
+                except ValueError as error:
+                    raise ValueError(
+                        f"scenario {label!r}: task.arms.{arm_name}.{key}: {error} (check with "
+                        f"the arm in the loop at the DMP goal's posture, k = "
+                        f"{key}.stiffness_n_per_m)") from error
             try:
-                plan.arm_gain_checks = _check_arm_gains(scenario, arm_name, plan, label)
+                check = _check_gains(scenario, arm_name, plan, coupling)
             except ValueError as error:
                 raise ValueError(
-                    f"scenario {label!r}: task.arms.{arm_name}.coupling: {error} (check with the "
-                    "arm in the loop at the DMP goal's posture, k = "
-                    "coupling.stiffness_n_per_m)") from error
-        try:
-            plan.gain_check = _check_gains(scenario, arm_name, plan)
-        except ValueError as error:
-            raise ValueError(
-                f"scenario {label!r}: task.arms.{arm_name}.coupling: {error} (Appendix gain "
-                f"check at the controller period 1/{scenario.controller_rate_hz:g} s, tau = "
-                f"{'1/Omega of motion.periodic' if plan.periodic else 'motion.duration_s'}, k = "
-                "coupling.stiffness_n_per_m)") from error
+                    f"scenario {label!r}: task.arms.{arm_name}.{key}: {error} (Appendix gain "
+                    f"check at the controller period 1/{scenario.controller_rate_hz:g} s, tau = "
+                    f"{'1/Omega of motion.periodic' if plan.periodic else 'motion.duration_s'}, "
+                    f"k = {key}.stiffness_n_per_m)") from error
+            if key == "coupling":
+                plan.gain_check = check
+            else:
+                plan.second_gain_check = check
         rotation = plan.task.orientation_coupling
         if rotation.enabled:
             motion = plan.task.motion
@@ -370,18 +378,21 @@ def _held_orientation_pose_dmp(motion: MotionConfig, dmp: DMP,
     return pose
 
 
-def _check_gains(scenario: Scenario, arm_name: str, plan: ArmPlan) -> GainCheck | None:
-    """``check_gains`` of a coupled arm's loop; None when this arm's DMP is never coupled."""
-    coupling = plan.task.coupling
+def _check_gains(scenario: Scenario, arm_name: str, plan: ArmPlan,
+                 coupling: CouplingConfig) -> GainCheck | None:
+    """``check_gains`` of a coupled arm's loop through ``coupling`` (one of the arm's); None
+    when this arm's DMP is never coupled by it."""
     leader_follower = float(coupling.leader_follower)
     if coupling.mode == "none" or leader_follower == 0.0:
         return None
     coupled_pair = False
     if coupling.mode in PAIR_MODES:
         for other_name, other_task in scenario.task.arms.items():
-            if (other_name != arm_name and other_task.coupling.mode == coupling.mode
-                    and float(other_task.coupling.leader_follower) > 0.0):
-                coupled_pair = True
+            if other_name == arm_name:
+                continue
+            for _, other in arm_couplings(other_task):
+                if other.mode == coupling.mode and float(other.leader_follower) > 0.0:
+                    coupled_pair = True
     motion = plan.task.motion
     c2 = level_c2(coupling.level, coupling.c2)
     return check_gains(
@@ -403,12 +414,14 @@ def contact_posture(plan: ArmPlan) -> np.ndarray:
 
 def force_loop(scenario: Scenario, plan: ArmPlan, axis_index: int,
                posture: np.ndarray | None = None,
-               rate_hz: float | None = None, reading_delay: int = 0) -> ForceLoop:
+               rate_hz: float | None = None, reading_delay: int = 0,
+               coupling: CouplingConfig | None = None) -> ForceLoop:
     """The :class:`ForceLoop` of ``plan``'s arm along world axis ``axis_index`` (0, 1, 2) at
-    ``posture`` (default :func:`contact_posture`), with the arm's servo gains, the coupling's
-    stiffness, level and DMP, at ``rate_hz`` (default the scenario's controller rate), the force
-    reaching the coupling ``reading_delay`` samples late."""
-    coupling = plan.task.coupling
+    ``posture`` (default :func:`contact_posture`), with the arm's servo gains, the stiffness and
+    level of ``coupling`` (default the arm's first, ``task.coupling``) and the DMP, at
+    ``rate_hz`` (default the scenario's controller rate), the force reaching the coupling
+    ``reading_delay`` samples late."""
+    coupling = plan.task.coupling if coupling is None else coupling
     motion = plan.task.motion
     rate = float(scenario.controller_rate_hz if rate_hz is None else rate_hz)
     return ForceLoop(
@@ -421,10 +434,9 @@ def force_loop(scenario: Scenario, plan: ArmPlan, axis_index: int,
 
 
 def _check_arm_gains(scenario: Scenario, arm_name: str, plan: ArmPlan,
-                     label: str) -> list[ArmGainCheck]:
-    """``check_arm_gains`` on every coupled axis of an arm coupled to its environment, and the
-    ripple warning; empty without a stiffness to check against."""
-    coupling = plan.task.coupling
+                     label: str, coupling: CouplingConfig) -> list[ArmGainCheck]:
+    """``check_arm_gains`` on every axis of ``coupling`` (one of the arm's, coupling it to its
+    environment), and the ripple warning; empty without a stiffness to check against."""
     if float(coupling.stiffness_n_per_m) <= 0.0:
         return []
     posture = contact_posture(plan)
@@ -433,9 +445,9 @@ def _check_arm_gains(scenario: Scenario, arm_name: str, plan: ArmPlan,
     for index, coupled in enumerate(coupling.coupled_axes):
         if not coupled:
             continue
-        loop = force_loop(scenario, plan, index, posture)
+        loop = force_loop(scenario, plan, index, posture, coupling=coupling)
         checks.append(check_arm_gains(loop, c, _AXIS_NAMES[index]))
-        _warn_about_ripple(scenario, arm_name, plan, loop, c, index, label)
+        _warn_about_ripple(scenario, arm_name, plan, loop, c, index, label, coupling)
     return checks
 
 
@@ -451,13 +463,13 @@ def pressed_box(scenario: Scenario, point: np.ndarray) -> BoxConfig | None:
 
 
 def _warn_about_ripple(scenario: Scenario, arm_name: str, plan: ArmPlan, loop: ForceLoop,
-                       c: float, index: int, label: str) -> None:
+                       c: float, index: int, label: str, coupling: CouplingConfig) -> None:
     """Warn when friction on the walls of the pad's dent in the pressed box is predicted to make
     the force ring (``docs/contact_oscillation.md``)."""
     if scenario.arms[arm_name].tool != "pad":
         return
     box = pressed_box(scenario, plan.goal_m)
-    schedule = plan.task.coupling.desired_force
+    schedule = coupling.desired_force
     force = max(abs(float(values[index])) for values in schedule.values_n)
     if box is None or force <= 0.0:
         return

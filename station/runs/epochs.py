@@ -39,7 +39,7 @@ from coupled_dmp.station.loop.control_loop import LOG_SLICES, ArmLoop, read_arm_
 from coupled_dmp.station.runs import results
 from coupled_dmp.station.scenario import Scenario
 from coupled_dmp.station.scenario.loading import upgrade_saved_scenario
-from coupled_dmp.station.scenario.schema import SafetyConfig
+from coupled_dmp.station.scenario.schema import SafetyConfig, arm_couplings, spring_coupling
 from coupled_dmp.station.world.visualization import export_html, start_recording
 
 #: Scenario keys that may differ between a saved run and its resumption.
@@ -254,10 +254,11 @@ class EpochCheck:
 def _spring_pair(scenario: Scenario) -> tuple[str, str, np.ndarray, np.ndarray] | None:
     """(arm, other, d_d of arm, coupled axes) of the first virtual spring, if any."""
     for arm, task in scenario.task.arms.items():
-        if task.coupling.mode == "virtual_spring":
+        spring = spring_coupling(task)
+        if spring is not None:
             (other,) = [name for name in scenario.arms if name != arm]
-            return (arm, other, np.asarray(task.coupling.desired_distance_m, dtype=float),
-                    np.asarray(task.coupling.coupled_axes, dtype=bool))
+            return (arm, other, np.asarray(spring.desired_distance_m, dtype=float),
+                    np.asarray(spring.coupled_axes, dtype=bool))
     return None
 
 
@@ -292,12 +293,12 @@ def epoch_record(scenario: Scenario, epoch: int, sim_time_s: float, wall_time_s:
         error = arm_signals["force_error"]
         true_force = arm_signals["true_force"]
         task = scenario.task.arms.get(arm)
-        if task is not None and task.coupling.mode in ("environment", "measured_force"):
-            # e = F - F_d on the coupled axes (zero elsewhere): F_d = F - e there.
-            axes = np.asarray(task.coupling.coupled_axes, dtype=bool)
-            true_error = np.where(axes, true_force - (measured - error), 0.0)
-        else:
-            true_error = error
+        true_error = error
+        for _, coupling in [] if task is None else arm_couplings(task):
+            if coupling.mode in ("environment", "measured_force"):
+                # e = F - F_d on the coupled axes (zero elsewhere): F_d = F - e there.
+                axes = np.asarray(coupling.coupled_axes, dtype=bool)
+                true_error = np.where(axes, true_force - (measured - error), true_error)
         tracking = np.abs(arm_signals["state"][:, :NUM_ARM_JOINTS] - arm_signals["joint_command"])
         arms[arm] = {
             "peak_force_N": _peak_norm(measured),
@@ -307,7 +308,7 @@ def epoch_record(scenario: Scenario, epoch: int, sim_time_s: float, wall_time_s:
             "final_position_m": arm_signals["measured_position"][-1].tolist(),
             "max_tracking_error_rad": float(tracking.max(initial=0.0)),
         }
-    coupled = [arm for arm, task in scenario.task.arms.items() if task.coupling.mode != "none"]
+    coupled = [arm for arm, task in scenario.task.arms.items() if arm_couplings(task)]
     record: dict[str, Any] = {
         "epoch": epoch,
         "sim_time_s": float(sim_time_s),

@@ -39,13 +39,16 @@ from coupled_dmp.station.scenario.schema import (
     OBSTACLE_SHAPES,
     TOOL_KINDS,
     ArmTaskConfig,
+    CouplingConfig,
     DemonstrationConfig,
     ForceScheduleConfig,
     GoalScheduleConfig,
+    ILCConfig,
     MotionConfig,
     Pose,
     Scenario,
     ilc_lead_samples,
+    spring_coupling,
 )
 
 
@@ -215,13 +218,19 @@ def _validate_periodic(arm_path: str, arm_task: ArmTaskConfig) -> None:
     wraps), the ILC's P-type update without the noise gain, no orientation coupling."""
     path = f"{arm_path}.motion"
     motion = arm_task.motion
-    require(arm_task.coupling.desired_force.variable == "time",
-            f"{arm_path}.coupling.desired_force.variable", arm_task.coupling.desired_force.variable,
-            "'time' for a periodic motion (its phase wraps every period)")
-    require(arm_task.ilc.update == "error", f"{arm_path}.ilc.update", arm_task.ilc.update,
-            "'error' for a periodic motion (PeriodicILCMemory is P-type)")
-    require(not arm_task.ilc.noise_gain, f"{arm_path}.ilc.noise_gain", arm_task.ilc.noise_gain,
-            "false for a periodic motion (PeriodicILCMemory has no noise gain)")
+    for key, coupling in (("coupling", arm_task.coupling),
+                          ("second_coupling", arm_task.second_coupling)):
+        if coupling is not None:
+            require(coupling.desired_force.variable == "time",
+                    f"{arm_path}.{key}.desired_force.variable", coupling.desired_force.variable,
+                    "'time' for a periodic motion (its phase wraps every period)")
+    for key, ilc in (("ilc", arm_task.ilc), ("second_ilc", arm_task.second_ilc)):
+        if ilc is None:
+            continue
+        require(ilc.update == "error", f"{arm_path}.{key}.update", ilc.update,
+                "'error' for a periodic motion (PeriodicILCMemory is P-type)")
+        require(not ilc.noise_gain, f"{arm_path}.{key}.noise_gain", ilc.noise_gain,
+                "false for a periodic motion (PeriodicILCMemory has no noise gain)")
     require(not arm_task.ilc.compensate_tool_inertia, f"{arm_path}.ilc.compensate_tool_inertia",
             arm_task.ilc.compensate_tool_inertia, "false for a periodic motion")
     require(not arm_task.orientation_coupling.enabled,
@@ -253,6 +262,91 @@ def _validate_goal_schedule(path: str, schedule: GoalScheduleConfig, duration_s:
             "one per time")
     for index, goal in enumerate(schedule.goals_m):
         as_finite_array(f"{path}.goals_m[{index}]", goal, (3,))
+
+
+def _validate_coupling(scenario: Scenario, arm_name: str, cpath: str,
+                       coupling: CouplingConfig) -> str:
+    """Check one coupling of the arm ``arm_name`` (at the key path ``cpath``); returns its
+    mode."""
+    mode = require_one_of(f"{cpath}.mode", coupling.mode, COUPLING_MODES)
+    axes = coupling.coupled_axes
+    require(isinstance(axes, list) and len(axes) == 3
+            and all(isinstance(v, bool) for v in axes),
+            f"{cpath}.coupled_axes", axes, "a list of 3 booleans [x, y, z]")
+    require_one_of(f"{cpath}.level", coupling.level, FORCE_COUPLING_LEVELS)
+    if mode == "none":
+        require_non_negative(f"{cpath}.c", coupling.c)
+    else:
+        require_positive(f"{cpath}.c", coupling.c)
+        require(any(axes), f"{cpath}.coupled_axes", axes,
+                f"at least one true axis for mode {mode!r}")
+    require_non_negative(f"{cpath}.c2", coupling.c2)
+    require_in_unit_interval(f"{cpath}.leader_follower", coupling.leader_follower)
+    as_finite_array(f"{cpath}.desired_distance_m", coupling.desired_distance_m, (3,))
+    _validate_force_schedule(f"{cpath}.desired_force", coupling.desired_force)
+    if mode == "virtual_spring":
+        require_positive(f"{cpath}.stiffness_n_per_m", coupling.stiffness_n_per_m)
+        others = [name for name in scenario.arms if name != arm_name]
+        require(bool(others), f"{cpath}.mode", mode,
+                "used with two arms (the spring joins this tool to the other arm's)")
+        other_task = scenario.task.arms.get(others[0])
+        other = None if other_task is None else spring_coupling(other_task)
+        if other is not None:
+            key = "coupling" if other is other_task.coupling else "second_coupling"
+            opath = f"task.arms.{others[0]}.{key}"
+            require(np.allclose(other.desired_distance_m,
+                                -np.asarray(coupling.desired_distance_m, float)),
+                    f"{opath}.desired_distance_m", other.desired_distance_m,
+                    f"minus {cpath}.desired_distance_m = "
+                    f"{[0.0 - float(v) for v in coupling.desired_distance_m]} (Eq. 15: one "
+                    "spring seen from both sides)")
+            require(float(other.stiffness_n_per_m) == float(coupling.stiffness_n_per_m),
+                    f"{opath}.stiffness_n_per_m", other.stiffness_n_per_m,
+                    f"equal to {cpath}.stiffness_n_per_m = {coupling.stiffness_n_per_m}")
+            require(list(other.coupled_axes) == list(axes), f"{opath}.coupled_axes",
+                    other.coupled_axes, f"equal to {cpath}.coupled_axes = {axes}")
+    else:
+        require_non_negative(f"{cpath}.stiffness_n_per_m", coupling.stiffness_n_per_m)
+    if mode == "measured_force":
+        require(scenario.arms[arm_name].hold is not None, f"{cpath}.mode", mode,
+                f"used by an arm that holds an object (arms.{arm_name}.hold)")
+    return mode
+
+
+def _validate_ilc(scenario: Scenario, ipath: str, ilc: ILCConfig, cpath: str, mode: str) -> None:
+    """Check the ILC settings at the key path ``ipath`` of the coupling at ``cpath`` (of mode
+    ``mode``)."""
+    if ilc.enabled:
+        require(mode != "none", f"{ipath}.enabled", ilc.enabled,
+                f"false while {cpath}.mode is 'none' (there is no coupling to learn)")
+    require_in_half_open_unit(f"{ipath}.q", ilc.q)
+    require_positive(f"{ipath}.l", ilc.l)
+    require_int_at_least(f"{ipath}.n_kernels", ilc.n_kernels, 2)
+    require_one_of(f"{ipath}.update", ilc.update, ILC_UPDATES)
+    require(is_number(ilc.q_filter_hz)
+            and 0.0 <= float(ilc.q_filter_hz) < 0.5 * float(scenario.controller_rate_hz),
+            f"{ipath}.q_filter_hz", ilc.q_filter_hz,
+            f"a number in [0, {0.5 * float(scenario.controller_rate_hz):g}) Hz (0: no Q "
+            f"filter; below half the controller rate)")
+    require(ilc.lead_samples is None, f"{ipath}.lead_samples", ilc.lead_samples,
+            f"unset (deprecated: {ipath}.lead_s holds the lead, in s; load_scenario "
+            "reads an old lead_samples as lead_s)")
+    lead_s = require_non_negative(f"{ipath}.lead_s", ilc.lead_s)
+    samples = ilc_lead_samples(ilc, scenario.controller_rate_hz)
+    require(samples == 1 or ilc.update == "error", f"{ipath}.lead_s", lead_s,
+            f"at most one sample (below {1.5 / scenario.controller_rate_hz:g} s) with "
+            f"{ipath}.update {ilc.update!r} (a lead shifts the error of update 'error'; this "
+            f"one is {samples} samples at controller_rate_hz "
+            f"{scenario.controller_rate_hz:g})")
+    require(isinstance(ilc.noise_gain, bool), f"{ipath}.noise_gain", ilc.noise_gain,
+            "true or false")
+    require(isinstance(ilc.compensate_tool_inertia, bool),
+            f"{ipath}.compensate_tool_inertia", ilc.compensate_tool_inertia, "true or false")
+    require(not ilc.compensate_tool_inertia or mode == "environment",
+            f"{ipath}.compensate_tool_inertia", ilc.compensate_tool_inertia,
+            f"false unless {cpath}.mode is 'environment' (the wrist reading's force; got "
+            f"{mode!r})")
+
 
 
 def _validate_task(scenario: Scenario) -> None:
@@ -316,82 +410,37 @@ def _validate_task(scenario: Scenario) -> None:
         for name in ("alpha_z", "beta_z", "alpha_x"):
             require_positive(f"{path}.motion.{name}", getattr(motion, name))
 
-        coupling = arm_task.coupling
+        mode = _validate_coupling(scenario, arm_name, f"{path}.coupling", arm_task.coupling)
         cpath = f"{path}.coupling"
-        mode = require_one_of(f"{cpath}.mode", coupling.mode, COUPLING_MODES)
-        axes = coupling.coupled_axes
-        require(isinstance(axes, list) and len(axes) == 3
-                and all(isinstance(v, bool) for v in axes),
-                f"{cpath}.coupled_axes", axes, "a list of 3 booleans [x, y, z]")
-        require_one_of(f"{cpath}.level", coupling.level, FORCE_COUPLING_LEVELS)
-        if mode == "none":
-            require_non_negative(f"{cpath}.c", coupling.c)
-        else:
-            require_positive(f"{cpath}.c", coupling.c)
-            require(any(axes), f"{cpath}.coupled_axes", axes,
-                    f"at least one true axis for mode {mode!r}")
-        require_non_negative(f"{cpath}.c2", coupling.c2)
-        require_in_unit_interval(f"{cpath}.leader_follower", coupling.leader_follower)
-        as_finite_array(f"{cpath}.desired_distance_m", coupling.desired_distance_m, (3,))
-        _validate_force_schedule(f"{cpath}.desired_force", coupling.desired_force)
-        if mode == "virtual_spring":
-            require_positive(f"{cpath}.stiffness_n_per_m", coupling.stiffness_n_per_m)
-            others = [name for name in scenario.arms if name != arm_name]
-            require(bool(others), f"{cpath}.mode", mode,
-                    "used with two arms (the spring joins this tool to the other arm's)")
-            other_task = task.arms.get(others[0])
-            if other_task is not None and other_task.coupling.mode == "virtual_spring":
-                other = other_task.coupling
-                opath = f"task.arms.{others[0]}.coupling"
-                require(np.allclose(other.desired_distance_m,
-                                    -np.asarray(coupling.desired_distance_m, float)),
-                        f"{opath}.desired_distance_m", other.desired_distance_m,
-                        f"minus {cpath}.desired_distance_m = "
-                        f"{[0.0 - float(v) for v in coupling.desired_distance_m]} (Eq. 15: one "
-                        "spring seen from both sides)")
-                require(float(other.stiffness_n_per_m) == float(coupling.stiffness_n_per_m),
-                        f"{opath}.stiffness_n_per_m", other.stiffness_n_per_m,
-                        f"equal to {cpath}.stiffness_n_per_m = {coupling.stiffness_n_per_m}")
-                require(list(other.coupled_axes) == list(axes), f"{opath}.coupled_axes",
-                        other.coupled_axes, f"equal to {cpath}.coupled_axes = {axes}")
-        else:
-            require_non_negative(f"{cpath}.stiffness_n_per_m", coupling.stiffness_n_per_m)
-        if mode == "measured_force":
-            require(scenario.arms[arm_name].hold is not None, f"{cpath}.mode", mode,
-                    f"used by an arm that holds an object (arms.{arm_name}.hold)")
+        second = arm_task.second_coupling
+        if second is not None:
+            spath = f"{path}.second_coupling"
+            second_mode = _validate_coupling(scenario, arm_name, spath, second)
+            require(second_mode != "none", f"{spath}.mode", second_mode,
+                    f"a coupling mode other than 'none' (or leave {spath} out)")
+            require(mode != "none", f"{cpath}.mode", mode,
+                    f"a coupling mode other than 'none' while {spath} is given (the first "
+                    "coupling is the arm's main one)")
+            shared = [axis for axis, first_axis, second_axis in
+                      zip("xyz", arm_task.coupling.coupled_axes, second.coupled_axes)
+                      if first_axis and second_axis]
+            require(not shared, f"{spath}.coupled_axes", second.coupled_axes,
+                    f"no axis shared with {cpath}.coupled_axes = "
+                    f"{arm_task.coupling.coupled_axes} (both couple {', '.join(shared)})")
+            require(not (mode == "virtual_spring" and second_mode == "virtual_spring"),
+                    f"{spath}.mode", second_mode,
+                    f"not a second 'virtual_spring' ({cpath} is the spring to the other arm)")
 
-        ilc = arm_task.ilc
-        ipath = f"{path}.ilc"
-        if ilc.enabled:
-            require(mode != "none", f"{ipath}.enabled", ilc.enabled,
-                    f"false while {cpath}.mode is 'none' (there is no coupling to learn)")
-        require_in_half_open_unit(f"{ipath}.q", ilc.q)
-        require_positive(f"{ipath}.l", ilc.l)
-        require_int_at_least(f"{ipath}.n_kernels", ilc.n_kernels, 2)
-        require_one_of(f"{ipath}.update", ilc.update, ILC_UPDATES)
-        require(is_number(ilc.q_filter_hz)
-                and 0.0 <= float(ilc.q_filter_hz) < 0.5 * float(scenario.controller_rate_hz),
-                f"{ipath}.q_filter_hz", ilc.q_filter_hz,
-                f"a number in [0, {0.5 * float(scenario.controller_rate_hz):g}) Hz (0: no Q "
-                f"filter; below half the controller rate)")
-        require(ilc.lead_samples is None, f"{ipath}.lead_samples", ilc.lead_samples,
-                f"unset (deprecated: {ipath}.lead_s holds the lead, in s; load_scenario "
-                "reads an old lead_samples as lead_s)")
-        lead_s = require_non_negative(f"{ipath}.lead_s", ilc.lead_s)
-        samples = ilc_lead_samples(ilc, scenario.controller_rate_hz)
-        require(samples == 1 or ilc.update == "error", f"{ipath}.lead_s", lead_s,
-                f"at most one sample (below {1.5 / scenario.controller_rate_hz:g} s) with "
-                f"{ipath}.update {ilc.update!r} (a lead shifts the error of update 'error'; this "
-                f"one is {samples} samples at controller_rate_hz "
-                f"{scenario.controller_rate_hz:g})")
-        require(isinstance(ilc.noise_gain, bool), f"{ipath}.noise_gain", ilc.noise_gain,
-                "true or false")
-        require(isinstance(ilc.compensate_tool_inertia, bool),
-                f"{ipath}.compensate_tool_inertia", ilc.compensate_tool_inertia, "true or false")
-        require(not ilc.compensate_tool_inertia or mode == "environment",
-                f"{ipath}.compensate_tool_inertia", ilc.compensate_tool_inertia,
-                f"false unless {cpath}.mode is 'environment' (the wrist reading's force; got "
-                f"{mode!r})")
+        _validate_ilc(scenario, f"{path}.ilc", arm_task.ilc, cpath, mode)
+        if arm_task.second_ilc is not None:
+            spath = f"{path}.second_ilc"
+            require(arm_task.second_coupling is not None, spath, "given",
+                    f"left out unless {path}.second_coupling is given (it learns that coupling)")
+            _validate_ilc(scenario, spath, arm_task.second_ilc, f"{path}.second_coupling",
+                          arm_task.second_coupling.mode)
+            require(not arm_task.second_ilc.compensate_tool_inertia,
+                    f"{spath}.compensate_tool_inertia", arm_task.second_ilc.compensate_tool_inertia,
+                    "false (the tool's inertia is added back to the first coupling's error only)")
 
         rotation = arm_task.orientation_coupling
         rpath = f"{path}.orientation_coupling"

@@ -705,3 +705,77 @@ wipe-slope:
             breaks: [0.0]
             values_n: [[0.0, 0.0, 5.0]]
         ilc: {enabled: true, q: 0.99, l: 2.0, n_kernels: 50}
+
+# Wiping with both arms (issue 26's bimanual task): both pads wipe one board, each pressing
+# F_d = 5 N along z (its environment coupling, as wipe-table's), each taught alone: the left by
+# wipe-table's circle (0.13 m across), the right by another hand's (0.11 m across, another
+# hand's variation: tools/make_wipe_demonstration.py --seed 27 --radius-m 0.055). The right
+# follows the left in the board's plane through a virtual spring (second_coupling, x and y,
+# d_d = p_right - p_left = (0, -0.8, 0) m, lf 1; the left leads), learned per period by its own
+# ILC memory (second_ilc): the two pads end up wiping as one wiper. Both oscillators run at the
+# one frequency given (0.5 Hz): a bimanual skill has one clock. Gains, each from a measured
+# failure (6-30 periods of this scenario, 2026-12-24): the spring's loop gain is high (c k = 10
+# at tau = 1/Omega), so its ILC has L = 1 (L = 2 alternated from period to period: the relative
+# error rose 1.5 -> 3.5 mm over periods 3-6) and a 2 Hz Q filter (without it the learned term
+# grew from period 8 on until the IK left its reach at 53.9 s); the pressing ILCs have L = 2.5
+# (with wipe-table's 2.0 the right pad, taught on a circle 1 mm higher on average, still
+# bounced off the board for 20 ms at the start of period 3).
+_wide_board: &wide_board
+  <<: *drawing_board
+  size_xyz_m: [0.45, 1.1, 0.02]
+  pose: {xyz_m: [0.6, 0.0, 0.89], rpy_deg: [0.0, 0.0, 0.0]}
+
+_wipe_pressing: &wipe_pressing
+  mode: environment
+  coupled_axes: [false, false, true]
+  c: 0.0107
+  level: velocity
+  stiffness_n_per_m: 1000
+  desired_force:
+    variable: time
+    interpolation: previous
+    breaks: [0.0]
+    values_n: [[0.0, 0.0, 5.0]]
+
+wipe-bimanual:
+  description: "beyond the paper: both pads wipe one board, each circle taught alone (0.13 / 0.11 m), F_d = 5 N on z each; the right follows the left in x, y by a virtual spring (d_d = (0, -0.8, 0) m), ILC per period"
+  model_drivers: *both_drivers
+  arms:
+    left:
+      <<: *arm
+      base: *left_base
+      initial_positions_rad: [-0.000002, 1.108470, 0.000001, -1.438447, -0.000001, 0.594687, -0.000001]
+    right:
+      <<: *arm
+      base: *right_base
+      initial_positions_rad: [-0.000002, 1.108470, 0.000001, -1.438447, -0.000001, 0.594687, -0.000001]
+  table: *table
+  boxes: {board: *wide_board}
+  controller_rate_hz: 200
+  task:
+    analysis: wiping-bimanual
+    settle_time_s: 0.0
+    arms:
+      left:
+        motion:
+          demonstration: {file: demonstrations/wipe_circle.csv, frame: relative, smoothing_s: 0.1}
+          periodic: {frequency_hz: 0.5, periods: 30}
+          n_kernels: 50
+        coupling: *wipe_pressing
+        ilc: {enabled: true, q: 0.99, l: 2.5, n_kernels: 50}
+      right:
+        motion:
+          demonstration: {file: demonstrations/wipe_circle_right.csv, frame: relative, smoothing_s: 0.1}
+          periodic: {frequency_hz: 0.5, periods: 30}
+          n_kernels: 50
+        coupling: *wipe_pressing
+        second_coupling:
+          mode: virtual_spring
+          coupled_axes: [true, true, false]
+          c: 0.05
+          level: velocity
+          leader_follower: 1.0
+          stiffness_n_per_m: 200
+          desired_distance_m: [0.0, -0.8, 0.0]
+        ilc: {enabled: true, q: 0.99, l: 2.5, n_kernels: 50}
+        second_ilc: {enabled: true, q: 0.99, l: 1.0, n_kernels: 50, q_filter_hz: 2.0}

@@ -421,13 +421,44 @@ class ArmTaskConfig:
     motion: MotionConfig = field(default_factory=MotionConfig)
     # Its coupling.
     coupling: CouplingConfig = field(default_factory=CouplingConfig)
+    # A second coupling of the same DMP on other world axes (e.g. pressing a surface on z while
+    # a virtual spring to the other arm holds x and y): its terms add to the first's; its
+    # coupled_axes must not share an axis with coupling.coupled_axes. Learned by its own ILC
+    # memory (saved as ``<arm>_second``) with the same ``ilc`` settings.
+    second_coupling: CouplingConfig | None = None
     # Learning of the coupling term.
     ilc: ILCConfig = field(default_factory=ILCConfig)
+    # Learning of second_coupling's term; left out, with the same settings as ilc. Its own
+    # settings suit a loop of another gain (e.g. L = 1 for a stiff virtual spring, whose high
+    # loop gain makes L = 2 alternate from period to period).
+    second_ilc: ILCConfig | None = None
     # Obstacle avoidance.
     obstacle_avoidance: ObstacleAvoidanceConfig = field(default_factory=ObstacleAvoidanceConfig)
     # The orientation coupled to the measured torque.
     orientation_coupling: OrientationCouplingConfig = field(
         default_factory=OrientationCouplingConfig)
+
+
+def arm_couplings(task: ArmTaskConfig) -> list[tuple[str, CouplingConfig]]:
+    """The couplings of one arm's task, each with its key (``coupling``, ``second_coupling``),
+    those with a mode other than ``none``."""
+    named = [("coupling", task.coupling), ("second_coupling", task.second_coupling)]
+    return [(key, coupling) for key, coupling in named
+            if coupling is not None and coupling.mode != "none"]
+
+
+def second_ilc_config(task: ArmTaskConfig) -> ILCConfig:
+    """The learning of ``task.second_coupling``: ``task.second_ilc``, or ``task.ilc`` when
+    that is left out."""
+    return task.ilc if task.second_ilc is None else task.second_ilc
+
+
+def spring_coupling(task: ArmTaskConfig) -> CouplingConfig | None:
+    """The arm's ``virtual_spring`` coupling (first or second), or None."""
+    for _, coupling in arm_couplings(task):
+        if coupling.mode == "virtual_spring":
+            return coupling
+    return None
 
 
 @dataclass
