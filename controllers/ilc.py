@@ -62,6 +62,7 @@ cooperative pair, where one memory learns ``C_i``, passed to DMP 1 as ``l_f1 C_i
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from scipy.ndimage import uniform_filter1d
@@ -212,6 +213,12 @@ class ILCMemory:
     def start_epoch(self) -> None:
         """Start an epoch: forget the samples recorded so far."""
         self._x, self._errors, self._times = [], [], []
+
+    def start_from(self, weights: np.ndarray) -> None:
+        """Start learning from ``weights`` (n_dofs x n_kernels, m; e.g. a skill's prediction)
+        instead of zeros: they are the weights of the first epoch, ``history_[0]``. Only before
+        any update; ``ValueError`` naming the shape or the updates otherwise."""
+        start_from(self, weights)
 
     # ------------------------------------------------------------------ between epochs
     def update(
@@ -382,3 +389,15 @@ class ILCMemory:
         history = as_finite_array("history", arrays["history"], (None,) + shape)
         memory.history_ = [entry.copy() for entry in history]
         return memory
+
+
+def start_from(memory: ILCMemory | Any, weights: np.ndarray) -> None:
+    """``memory.start_from``: ``weights`` as the first epoch's (``history_[0]``) of a memory
+    (``ILCMemory`` or ``PeriodicILCMemory``) that has not been updated yet."""
+    shape = (memory.n_dofs, memory.n_kernels)
+    weights = as_finite_array("weights", weights, shape)
+    if len(memory.history_) != 1:
+        raise ValueError(f"start_from needs a memory with no update yet, this one has "
+                         f"{len(memory.history_) - 1}")
+    memory.weights_ = np.array(weights, dtype=float)
+    memory.history_ = [memory.weights_.copy()]

@@ -8,6 +8,7 @@ import math
 import numpy as np
 from scipy.signal import butter, freqz
 
+from coupled_dmp.controllers.ilc import start_from
 from coupled_dmp.controllers.periodic import (
     TWO_PI,
     VonMisesBasis,
@@ -108,6 +109,11 @@ class PeriodicILCMemory:
             self._times.append(require_finite("t", t))
         self._phases.append(phi)
         self._errors.append(error)
+
+    def start_from(self, weights: np.ndarray) -> None:
+        """Start learning from ``weights`` (n_dofs x n_kernels, m; e.g. a skill's prediction)
+        instead of zeros (``history_[0]``); only before any update."""
+        start_from(self, weights)
 
     def start_period(self) -> None:
         """Forget the samples recorded so far."""

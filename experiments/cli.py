@@ -297,6 +297,9 @@ def _add_run(subparsers: argparse._SubParsersAction) -> None:
                         help="with --lcm-url or --lcm: hold the arms and stop (exit 1) after N "
                         "controller periods in a row whose command was skipped or late "
                         "(default 20)")
+    parser.add_argument("--skill", default=None, metavar="FILE",
+                        help="start epoch 1 from the coupling a skill (coupled-dmp generalise) "
+                        "predicts for this scenario's values of its swept keys")
     _add_run_arguments(parser, epochs_default=None, out_default=None)
     parser.set_defaults(handler=_run_epochs)
 
@@ -330,10 +333,12 @@ def _run_task(arguments: argparse.Namespace, name: str, scenario: Any, meshcat: 
     if Path(arguments.out).exists() and not Path(arguments.out).is_dir():
         raise ValueError(f"--out must be a folder, got the file {arguments.out!r}")
     analysis = analysis_for(scenario)
+    start_weights, start_record = _skill_start(arguments, name, scenario)
     try:
         records = run_epochs(scenario, arguments.epochs, arguments.out, meshcat=meshcat,
                              resume=arguments.resume, quiet=arguments.quiet,
-                             scenario_name=name, analysis=analysis, replays=arguments.replays)
+                             scenario_name=name, analysis=analysis, replays=arguments.replays,
+                             start_weights=start_weights, start_record=start_record)
     except FolderInUseError as error:
         raise ValueError(f"--out: {error}") from None
     except ExistingResultsError as error:
@@ -344,6 +349,29 @@ def _run_task(arguments: argparse.Namespace, name: str, scenario: Any, meshcat: 
     if not arguments.quiet:
         _print_epochs(records, analysis.headline if analysis is not None else headline)
     return records
+
+
+def _skill_start(arguments: argparse.Namespace, name: str, scenario: Any
+                 ) -> tuple[dict[str, Any] | None, dict[str, Any] | None]:
+    """``--skill``'s weights for epoch 1 and its summary record (None, None without it); its
+    extrapolation warnings printed as one line each."""
+    path = getattr(arguments, "skill", None)
+    if path is None:
+        return None, None
+    import warnings
+    from pathlib import Path
+
+    from coupled_dmp.experiments.skills import ExtrapolationWarning, load_skill, skill_start
+    from coupled_dmp.station.runs.epochs import resolved_scenario
+
+    skill = load_skill(path)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ExtrapolationWarning)
+        weights, record = skill_start(skill, resolved_scenario(scenario), name,
+                                      source=f"--skill {path}")
+    for warning in caught:
+        print(f"{PROGRAM} run: warning: {warning.message}", file=sys.stderr, flush=True)
+    return weights, record | {"file": str(Path(path).resolve())}
 
 
 def _print_epochs(records: list[dict[str, Any]], show: Any, simulated: bool = True) -> None:
@@ -382,7 +410,8 @@ def _run_over_lcm(arguments: argparse.Namespace) -> int:
         raise ValueError("give --lcm-url or --lcm, not both")
     if arguments.lcm_url is not None:
         _check_lcm_url(arguments.lcm_url)
-    for flag, given in (("--meshcat", arguments.meshcat), ("--resume", arguments.resume)):
+    for flag, given in (("--meshcat", arguments.meshcat), ("--resume", arguments.resume),
+                        ("--skill", arguments.skill is not None)):
         if given:
             raise ValueError(f"{flag} does not go with --lcm-url or --lcm")
     if arguments.epochs < 1:
@@ -496,6 +525,38 @@ def _run_sweep(arguments: argparse.Namespace) -> int:
     met = sum(1 for row in rows if row["target_met"])
     print(f"sweep: {arguments.out} ({len(rows)} points, target met at {met}; "
           f"{sweep.SWEEP_CSV}, {sweep.SWEEP_JSON}, {sweep.SWEEP_PLOT})")
+    return EXIT_OK
+
+
+# ---------------------------------------------------------------------- generalise
+def _add_generalise(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "generalise",
+        help="build a skill from a sweep: the learned coupling as a function of the swept keys",
+        description="Fit the final ILC weights of a sweep's complete points as a function of "
+        "the swept keys' values (thin-plate-spline RBF with a linear trend), print its "
+        "leave-one-out error at every point, and write the skill file that run --skill uses.",
+    )
+    parser.add_argument("sweep", help="the sweep's folder (holds sweep.json)")
+    parser.add_argument("--out", required=True, help="the skill file to write (JSON)")
+    parser.add_argument("--smoothing", type=float, default=0.0,
+                        help="smoothing of the RBF fit (>= 0; 0: through every point)")
+    parser.set_defaults(handler=_run_generalise)
+
+
+def _run_generalise(arguments: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from coupled_dmp.experiments.skills import build_skill, describe, save_skill
+
+    out = Path(arguments.out)
+    if out.exists() and out.is_dir():
+        raise ValueError(f"--out must be a file, got the folder {arguments.out!r}")
+    skill = build_skill(arguments.sweep, smoothing=arguments.smoothing)
+    for line in describe(skill):
+        print(line)
+    save_skill(skill, out)
+    print(f"skill: {out}")
     return EXIT_OK
 
 
@@ -804,8 +865,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"{PROGRAM} {__version__}")
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="command")
-    for add in (_add_figures, _add_stability, _add_run, _add_sweep, _add_list, _add_plot,
-                _add_demo, _add_sim_hardware, _add_record):
+    for add in (_add_figures, _add_stability, _add_run, _add_sweep, _add_generalise, _add_list,
+                _add_plot, _add_demo, _add_sim_hardware, _add_record):
         add(subparsers)
     return parser
 

@@ -94,6 +94,10 @@ class RunOptions:
     bar; ``scenario_name``: saved in the summary and used in messages; ``analysis``: the
     experiment's metrics and headline (None: the generic force figures); ``replays``: which
     epochs get an offline Meshcat replay (one of ``REPLAY_CHOICES``), with ``meshcat`` only.
+    ``start_weights``: the weights (per memory name, as ``ilc_memory.npz`` names them; m) the
+    ILC memories start epoch 1 from instead of zeros (a skill's prediction,
+    ``coupled_dmp.experiments.skills``), for a run with no epoch yet; ``start_record``: what the
+    summary saves about them under ``skill``.
     """
 
     epochs: int
@@ -104,6 +108,8 @@ class RunOptions:
     analysis: EpochAnalysis | None = None
     replays: str = "ends"
     meshcat: Meshcat | None = None
+    start_weights: dict[str, np.ndarray] | None = None
+    start_record: dict[str, Any] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "out_dir", Path(self.out_dir))
@@ -442,6 +448,26 @@ def run(scenario: Scenario, options: RunOptions,
         return _run_locked(scenario, options, resolved, loop)
 
 
+def _start_from(options: RunOptions, memories: dict[str, Any],
+                records: list[dict[str, Any]]) -> None:
+    """Start each memory from ``options.start_weights``; ``ValueError`` (nothing run) for a
+    run that already has epochs or memories that do not match."""
+    out = options.out_dir
+    if records:
+        raise ValueError(f"cannot start the run in {str(out)!r} from a skill: it already has "
+                         f"{len(records)} epochs and a skill starts epoch 1; resume without "
+                         "--skill, or use another folder")
+    given, present = set(options.start_weights), set(memories)
+    if given != present:
+        raise ValueError(f"the skill's memories {sorted(given)} are not this run's "
+                         f"{sorted(present)} (ilc_memory.npz's names)")
+    for name, weights in options.start_weights.items():
+        try:
+            memories[name].start_from(weights)
+        except ValueError as error:
+            raise ValueError(f"the skill's memory {name!r}: {error}") from None
+
+
 def _run_locked(scenario: Scenario, options: RunOptions, resolved: dict[str, Any],
                 loop: EpochLoop) -> list[dict[str, Any]]:
     """The epochs of :func:`run`, run while this process holds the folder's lock."""
@@ -466,6 +492,9 @@ def _run_locked(scenario: Scenario, options: RunOptions, resolved: dict[str, Any
                 memories[name].load_state(saved)
     summary: dict[str, Any] = {"scenario_name": options.scenario_name, "scenario": resolved,
                                "task": loop.task_summary(), "epochs": records}
+    if options.start_weights is not None:
+        _start_from(options, memories, records)
+        summary["skill"] = options.start_record
     show = options.analysis.headline if options.analysis is not None else headline
     first = len(records) + 1
     replayed = options.replayed(first)

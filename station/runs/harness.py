@@ -107,6 +107,8 @@ def run_epochs(
     scenario_name: str | None = None,
     analysis: EpochAnalysis | None = None,
     replays: str = "ends",
+    start_weights: dict[str, np.ndarray] | None = None,
+    start_record: dict[str, Any] | None = None,
 ) -> list[dict[str, Any]]:
     """Run ``scenario``'s task until ``epochs`` epochs are complete; save after each one.
 
@@ -123,6 +125,9 @@ def run_epochs(
         analysis: the experiment's per-epoch metrics (merged into each record) and headline
             (shown on the progress bar); None: the generic force figures only.
         replays: ``"all"``, ``"ends"`` (the first and the last epoch) or ``"none"``.
+        start_weights, start_record: the ILC memories' weights for epoch 1 (a skill's, per
+            memory name; a run with no epoch yet) and what the summary saves of them
+            (``RunOptions``).
 
     Returns:
         The records of all completed epochs (those of the saved run first), as in
@@ -138,7 +143,8 @@ def run_epochs(
     """
     options = RunOptions(epochs=epochs, out_dir=out_dir, resume=resume, quiet=quiet,
                          scenario_name=scenario_name, analysis=analysis, replays=replays,
-                         meshcat=meshcat)
+                         meshcat=meshcat, start_weights=start_weights,
+                         start_record=start_record)
 
     def make_loop() -> _StationLoop:
         plans = plan_task(scenario, options.label)
