@@ -52,8 +52,16 @@ class PeriodicILCMemory:
         q_filter_hz: cut-off (Hz) of the zero-phase circular Q filter, >= 0; 0: none.
         lead_samples: d (integer >= 1).
 
-    Attributes: ``weights_`` (n_dofs, N) (m); ``history_`` (the weights used in each period,
-    ``history_[0]`` the initial zeros); ``basis``.
+    Epochs: a run may update the memory several times per epoch (per period, the station's
+    ``learn_per_period``) or once (per epoch). :meth:`end_epoch` marks where each epoch ended,
+    appending the update count :attr:`n_updates` then to ``epoch_ends_``, so that
+    :meth:`load_state` can roll a saved memory back to its state at the end of any epoch
+    (``history_[epoch_ends_[k - 1]]`` for epoch ``k``), however many updates each epoch made.
+
+    Attributes: ``weights_`` (n_dofs, N) (m); ``history_`` (the weights after each update,
+    ``history_[0]`` the initial zeros, ``history_[i]`` those used from update ``i`` on);
+    ``epoch_ends_`` (the updates done by the end of each epoch, non-decreasing, at most
+    ``n_updates``); ``basis``.
     """
 
     def __init__(self, n_dofs: int, n_kernels: int = 50, kernel_width: float | None = None,
@@ -71,12 +79,25 @@ class PeriodicILCMemory:
         self.lead_samples = require_int_at_least("lead_samples", lead_samples, 1)
         self.weights_ = np.zeros((self.n_dofs, self.n_kernels))
         self.history_: list[np.ndarray] = [self.weights_.copy()]
+        self.epoch_ends_: list[int] = []
         self.start_period()
 
     @property
     def n_updates(self) -> int:
         """Updates done so far (periods or epochs learned from)."""
         return len(self.history_) - 1
+
+    @property
+    def n_epochs(self) -> int:
+        """Epochs ended so far (:meth:`end_epoch` calls)."""
+        return len(self.epoch_ends_)
+
+    def end_epoch(self) -> None:
+        """End an epoch: forget a partly recorded period and note the updates done by now
+        (``epoch_ends_``), the state :meth:`load_state` rolls back to. Call it after the
+        epoch's last :meth:`update` (``ILCMemorySystem.end_epoch`` does)."""
+        self.start_period()
+        self.epoch_ends_.append(self.n_updates)
 
     def learned(self, phi: np.ndarray | float) -> np.ndarray:
         """``F_c`` (m) at phase ``phi`` (rad): (n_dofs,) for a float, else
@@ -167,11 +188,38 @@ class PeriodicILCMemory:
             "lead_samples": np.array(self.lead_samples),
             "weights": self.weights_.copy(),
             "history": np.stack(self.history_),
+            "epoch_ends": np.array(self.epoch_ends_, dtype=np.int64),
         }
+
+    def load_state(self, saved: PeriodicILCMemory, n_epochs: int | None = None) -> None:
+        """Take over the learned weights, history and epoch ends of ``saved`` (a memory of the
+        same shape), keeping its first ``n_epochs`` epochs (all when None, with any updates
+        after the last epoch's end): the memory is then as it was at the end of epoch
+        ``n_epochs`` (``history_`` cut after update ``epoch_ends_[n_epochs - 1]``, or to the
+        initial zeros for 0). Raises ``ValueError`` naming the shape or count that does not fit.
+        """
+        if (saved.n_dofs, saved.n_kernels) != (self.n_dofs, self.n_kernels):
+            raise ValueError(f"saved memory has shape {(saved.n_dofs, saved.n_kernels)}, this "
+                             f"one {(self.n_dofs, self.n_kernels)} (n_dofs, n_kernels)")
+        if n_epochs is None:
+            ends, updates = list(saved.epoch_ends_), saved.n_updates
+        else:
+            if (isinstance(n_epochs, bool) or not isinstance(n_epochs, int)
+                    or not 0 <= n_epochs <= saved.n_epochs):
+                raise ValueError(f"n_epochs must be an integer in [0, {saved.n_epochs}] (the "
+                                 f"saved memory's epochs), got {n_epochs!r}")
+            ends = list(saved.epoch_ends_[:n_epochs])
+            updates = ends[-1] if ends else 0
+        self.history_ = [entry.copy() for entry in saved.history_[:updates + 1]]
+        self.weights_ = self.history_[-1].copy()
+        self.epoch_ends_ = ends
+        self.start_period()
 
     @classmethod
     def from_arrays(cls, arrays: dict[str, np.ndarray]) -> PeriodicILCMemory:
-        """Rebuild a memory from ``to_arrays()`` output (or an opened ``.npz``)."""
+        """Rebuild a memory from ``to_arrays()`` output (or an opened ``.npz``); arrays saved
+        before ``epoch_ends`` existed give a memory of no ended epoch. Raises ``ValueError``
+        naming the key that is missing or does not fit."""
         required = ("n_dofs", "n_kernels", "kernel_width", "q", "l", "c", "ridge",
                     "q_filter_hz", "lead_samples", "weights", "history")
         missing = [key for key in required if key not in arrays]
@@ -191,7 +239,17 @@ class PeriodicILCMemory:
         shape = (memory.n_dofs, memory.n_kernels)
         memory.weights_ = as_finite_array("weights", arrays["weights"], shape).copy()
         history = as_finite_array("history", arrays["history"], (None,) + shape)
+        if history.shape[0] < 1:
+            raise ValueError("history must hold at least the initial weights, got 0 entries")
         memory.history_ = [entry.copy() for entry in history]
+        ends = np.asarray(arrays["epoch_ends"]) if "epoch_ends" in arrays else np.zeros(0, int)
+        if (ends.ndim != 1 or (ends.size and not np.issubdtype(ends.dtype, np.integer))
+                or np.any(ends < 0) or np.any(np.diff(ends) < 0)
+                or np.any(ends > memory.n_updates)):
+            raise ValueError(f"epoch_ends must be non-decreasing update counts in [0, "
+                             f"{memory.n_updates}] (the history's updates), got "
+                             f"{ends.tolist()!r}")
+        memory.epoch_ends_ = [int(end) for end in ends]
         return memory
 
     def _q_filtered(self, targets: np.ndarray, times: np.ndarray | None) -> np.ndarray:

@@ -260,10 +260,14 @@ class ILCMemorySystem(Diagram):
 
         Calls ``memory.update(x, e, times)`` with the recorded samples (times only for
         ``update="derivative"``, a Q filter and the noise gain), clears the samples and returns
-        the new weights (n_dofs, N).
+        the new weights (n_dofs, N). With ``per_period`` the memory learned at every period's
+        end already and only the partial last period is dropped. A ``PeriodicILCMemory`` is
+        told the epoch ended (``PeriodicILCMemory.end_epoch``: where ``load_state`` can roll
+        it back to).
         """
         if self._period_learner is not None:
             # Learned at every period's end already; the last, partial period is dropped.
+            self._memory.end_epoch()
             self.start_epoch(context)
             return self._memory.weights_.copy()
         times, phases, errors = self.samples(context)
@@ -279,6 +283,8 @@ class ILCMemorySystem(Diagram):
             uses_times = (memory.update_rule == "derivative" or memory.q_filter_hz > 0.0
                           or memory.noise_gain)
         weights = memory.update(phases, errors, times if uses_times else None)
+        if isinstance(memory, PeriodicILCMemory):
+            memory.end_epoch()
         self.start_epoch(context)
         return weights
 

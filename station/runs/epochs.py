@@ -32,7 +32,6 @@ from pydrake.systems.framework import Context
 from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
-from coupled_dmp.controllers.periodic_ilc import PeriodicILCMemory
 from coupled_dmp.controllers.wrench import FORCE_W
 from coupled_dmp.models import NUM_ARM_JOINTS
 from coupled_dmp.station.loop.control_loop import LOG_SLICES, ArmLoop, read_arm_logs
@@ -450,17 +449,17 @@ def _run_locked(scenario: Scenario, options: RunOptions, resolved: dict[str, Any
     memories = {name: memory for arm in loop.arms.values()
                 for name, memory in arm.memories().items()}
     if records and memories:
-        periodic = sorted(name for name, memory in memories.items()
-                          if isinstance(memory, PeriodicILCMemory))
-        if periodic:
-            raise ValueError(f"cannot resume the run in {str(out)!r}: the ILC memories of "
-                             f"{periodic} are periodic (motion.periodic), which --resume does "
-                             "not restore yet; start a new run in an empty folder")
         memory_path = out / results.MEMORY_FILE
         if not memory_path.exists():
             raise ValueError(f"cannot resume the run in {str(out)!r}: {results.SUMMARY_FILE} "
                              f"lists {len(records)} epochs but {results.MEMORY_FILE} is missing")
-        for name, saved in results.load_memories(memory_path, len(records)).items():
+        saved_memories = results.load_memories(memory_path, len(records))
+        for name, saved in saved_memories.items():
+            if name in memories and type(saved) is not type(memories[name]):
+                raise results.CorruptResultError(
+                    f"{memory_path}: the {name} memory is a {type(saved).__name__}, but this "
+                    f"scenario's is a {type(memories[name]).__name__}; nothing was changed")
+        for name, saved in saved_memories.items():
             if name in memories:
                 memories[name].load_state(saved)
     summary: dict[str, Any] = {"scenario_name": options.scenario_name, "scenario": resolved,

@@ -25,6 +25,7 @@ import numpy as np
 from pydrake.common.yaml import yaml_dump, yaml_load_typed
 
 from coupled_dmp.controllers.ilc import ILCMemory
+from coupled_dmp.controllers.periodic_ilc import PeriodicILCMemory
 from coupled_dmp.controllers.wrench import FORCE_W, TORQUE_W
 from coupled_dmp.models import NUM_ARM_JOINTS
 from coupled_dmp.station.scenario import Scenario
@@ -144,43 +145,72 @@ def save_json(path: Path, document: dict[str, Any]) -> None:
                   mode="w")
 
 
-def memory_arrays(memories: dict[str, ILCMemory], epochs_completed: int) -> dict[str, np.ndarray]:
-    """Every arm's ``ILCMemory.to_arrays()`` under ``<arm>.<key>``, with the arm names and
-    ``epochs_completed``."""
+#: The kinds of ILC memory a memory file holds, by the name saved under ``<name>.kind``.
+MEMORY_KINDS: dict[str, type[ILCMemory] | type[PeriodicILCMemory]] = {
+    "ILCMemory": ILCMemory,
+    "PeriodicILCMemory": PeriodicILCMemory,
+}
+
+
+def memory_arrays(memories: dict[str, ILCMemory | PeriodicILCMemory],
+                  epochs_completed: int) -> dict[str, np.ndarray]:
+    """Every memory's ``to_arrays()`` under ``<name>.<key>``, its kind (the class name, a key of
+    :data:`MEMORY_KINDS`) under ``<name>.kind``, the names under ``arms`` and
+    ``epochs_completed``.
+
+    What each kind stores: an ``ILCMemory`` its settings, ``weights`` and ``history`` (the
+    weights after each update, one update per epoch); a ``PeriodicILCMemory`` its settings,
+    ``weights``, ``history`` (the weights after each update: one per period with
+    ``learn_per_period``, else one per epoch) and ``epoch_ends`` (the updates done by the end
+    of each epoch), so that either is rebuilt as it was at the end of any saved epoch."""
     arrays: dict[str, np.ndarray] = {
         "arms": np.array(list(memories), dtype=str),
         "epochs_completed": np.array(epochs_completed),
     }
+    kinds = {kind: name for name, kind in MEMORY_KINDS.items()}
     for arm, memory in memories.items():
+        if type(memory) not in kinds:
+            raise ValueError(f"memories[{arm!r}] must be one of {sorted(MEMORY_KINDS)}, got "
+                             f"{type(memory).__name__}")
+        arrays[f"{arm}.kind"] = np.array(kinds[type(memory)])
         for key, value in memory.to_arrays().items():
             arrays[f"{arm}.{key}"] = value
     return arrays
 
 
-def load_memories(path: Path, epochs_completed: int) -> dict[str, ILCMemory]:
-    """The memories saved by :func:`memory_arrays`, each cut back to ``epochs_completed``
-    updates (a memory saved after an epoch the summary does not list yet is rolled back).
+def load_memories(path: Path,
+                  epochs_completed: int) -> dict[str, ILCMemory | PeriodicILCMemory]:
+    """The memories saved by :func:`memory_arrays`, each rebuilt as the kind its
+    ``<name>.kind`` says (a file saved before kinds were written holds ``ILCMemory`` only)
+    and rolled back to its state at the end of epoch ``epochs_completed`` (a memory saved after
+    an epoch the summary does not list yet is rolled back; ``load_state``).
 
-    Raises :class:`CorruptResultError` naming ``path`` when it cannot be read or does not hold
-    every arm's memory with at least ``epochs_completed`` updates.
+    Raises :class:`CorruptResultError` naming ``path`` (and the memory) when it cannot be read,
+    names an unknown kind, or does not hold every memory with at least ``epochs_completed``
+    epochs.
     """
     arrays = _read_npz(path)
     if "arms" not in arrays:
         raise CorruptResultError(f"{path} holds no 'arms': not a coupled-dmp memory file; "
                                  "nothing was changed")
-    memories = {}
+    memories: dict[str, ILCMemory | PeriodicILCMemory] = {}
     for arm in [str(name) for name in arrays["arms"]]:
         prefix = f"{arm}."
+        saved = {key[len(prefix):]: value for key, value in arrays.items()
+                 if key.startswith(prefix)}
+        kind_name = str(saved.pop("kind")) if "kind" in saved else "ILCMemory"
+        kind = MEMORY_KINDS.get(kind_name)
+        if kind is None:
+            raise CorruptResultError(f"{path}: the {arm} memory's kind {kind_name!r} is not one "
+                                     f"of {sorted(MEMORY_KINDS)}; nothing was changed")
         try:
-            memory = ILCMemory.from_arrays({key[len(prefix):]: value
-                                            for key, value in arrays.items()
-                                            if key.startswith(prefix)})
+            memory = kind.from_arrays(saved)
         except ValueError as error:
-            raise CorruptResultError(f"{path}: the {arm} arm's memory cannot be rebuilt "
-                                     f"({error}); nothing was changed") from None
+            raise CorruptResultError(f"{path}: the {arm} memory ({kind_name}) cannot be "
+                                     f"rebuilt ({error}); nothing was changed") from None
         if memory.n_epochs < epochs_completed:
             raise CorruptResultError(
-                f"{path} holds {memory.n_epochs} updates of the {arm} arm's memory, but "
+                f"{path} holds {memory.n_epochs} epochs of the {arm} memory ({kind_name}), but "
                 f"{SUMMARY_FILE} lists {epochs_completed} completed epochs; nothing was changed")
         memory.load_state(memory, epochs_completed)
         memories[arm] = memory

@@ -10,12 +10,14 @@ checked on synthetic arrays and its targets on synthetic summaries.
 from __future__ import annotations
 
 import json
+import shutil
 
 import numpy as np
 import pytest
 
 from coupled_dmp.controllers.periodic import PeriodicDMP
 from coupled_dmp.experiments import wiping
+from coupled_dmp.experiments.cli import main
 from coupled_dmp.experiments.registry import run_experiment
 from coupled_dmp.station.loop.force_loop import ContactRippleWarning
 from coupled_dmp.station.loop.task import plan_task
@@ -212,10 +214,59 @@ def test_slope_short_run_learns_a_tilt_the_demonstration_does_not_know(tmp_path)
     assert record["wiping_path_phase_max_error_from_m"] < wiping.PATH_TARGET_M
 
 
-def test_resume_refuses_a_periodic_memory(tmp_path):
-    scenario = load_scenario(NAME, overrides_text=(
-        "task: {arms: {left: {motion: {periodic: {periods: 1}}}}}"))
+# ---------------------------------------------------------------------- resuming
+#: The shortest run that still learns inside the epoch and between epochs: 3 periods an epoch
+#: (6 s simulated), so that each epoch makes 2 per-period updates (at the wraps to periods 2
+#: and 3; the last, partial period is dropped).
+RESUME_TEXT = "{task: {arms: {left: {motion: {periodic: {periods: 3}}}}}}"
+
+
+def _comparable(record: dict) -> dict:
+    return {key: value for key, value in record.items() if key != "wall_time_s"}
+
+
+def _assert_same_folders(mine, theirs) -> None:
+    """The same records (bar wall times), epoch files and memory file, exactly: the resumed
+    epoch does the same arithmetic in the same order as the uninterrupted one."""
+    assert ([_comparable(record) for record in json.loads((mine / "summary.json").read_text())[
+        "epochs"]] == [_comparable(record) for record in json.loads(
+            (theirs / "summary.json").read_text())["epochs"]])
+    for name in ("ilc_memory.npz", "epoch_001.npz", "epoch_002.npz"):
+        with np.load(mine / name) as ours, np.load(theirs / name) as reference:
+            assert sorted(ours.files) == sorted(reference.files), name
+            for key in reference.files:
+                np.testing.assert_array_equal(ours[key], reference[key], err_msg=f"{name} {key}")
+
+
+def test_a_periodic_run_resumed_after_epoch_1_equals_an_uninterrupted_one(tmp_path):
+    scenario = load_scenario(NAME, overrides_text=RESUME_TEXT)
+    reference = tmp_path / "uninterrupted"
     with pytest.warns(ContactRippleWarning):
-        run_experiment(scenario, 1, tmp_path, quiet=True, scenario_name=NAME)
-        with pytest.raises(ValueError, match="periodic.*--resume does not restore"):
-            run_experiment(scenario, 2, tmp_path, quiet=True, scenario_name=NAME, resume=True)
+        records = run_experiment(scenario, 2, reference, quiet=True, scenario_name=NAME)
+    # Learned: the second epoch starts from what the first learned, in the air and on the board.
+    assert records[1]["wiping_period_true_rms_force_error_N"][0] < 0.7 * DESIRED_FORCE_N
+    with np.load(reference / "ilc_memory.npz") as stored:
+        assert str(stored["left.kind"]) == "PeriodicILCMemory"
+        assert stored["left.epoch_ends"].tolist() == [2, 4]
+        assert np.abs(stored["left.history"][2]).max() > 1e-3
+
+    # One epoch, then --resume for the second, on the command line.
+    resumed = tmp_path / "resumed"
+    command = ["run", NAME, "--scenario-text", RESUME_TEXT, "--out", str(resumed), "--quiet"]
+    with pytest.warns(ContactRippleWarning):
+        assert main([*command, "--epochs", "1"]) == 0
+    with pytest.warns(ContactRippleWarning):
+        assert main([*command, "--epochs", "2", "--resume"]) == 0
+    _assert_same_folders(resumed, reference)
+
+    # Killed after epoch 2 saved its memory but before its summary: the memory (2 updates
+    # ahead) is rolled back to the end of epoch 1 and epoch 2 is run again, the same.
+    killed = tmp_path / "killed"
+    shutil.copytree(reference, killed)
+    summary = json.loads((killed / "summary.json").read_text())
+    summary["epochs"] = summary["epochs"][:1]
+    (killed / "summary.json").write_text(json.dumps(summary))
+    (killed / "epoch_002.npz").unlink()
+    with pytest.warns(ContactRippleWarning):
+        run_experiment(scenario, 2, killed, quiet=True, scenario_name=NAME, resume=True)
+    _assert_same_folders(killed, reference)
