@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import json
 import shutil
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -238,11 +240,20 @@ def _assert_same_folders(mine, theirs) -> None:
                 np.testing.assert_array_equal(ours[key], reference[key], err_msg=f"{name} {key}")
 
 
-def test_a_periodic_run_resumed_after_epoch_1_equals_an_uninterrupted_one(tmp_path):
-    scenario = load_scenario(NAME, overrides_text=RESUME_TEXT)
-    reference = tmp_path / "uninterrupted"
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory):
+    """Two epochs of RESUME_TEXT in-process, uninterrupted: the folder and the records."""
+    out = tmp_path_factory.mktemp("uninterrupted")
     with pytest.warns(ContactRippleWarning):
-        records = run_experiment(scenario, 2, reference, quiet=True, scenario_name=NAME)
+        records = run_experiment(load_scenario(NAME, overrides_text=RESUME_TEXT), 2, out,
+                                 quiet=True, scenario_name=NAME)
+    return out, records
+
+
+def test_a_periodic_run_resumed_after_epoch_1_equals_an_uninterrupted_one(uninterrupted,
+                                                                         tmp_path):
+    reference, records = uninterrupted
+    scenario = load_scenario(NAME, overrides_text=RESUME_TEXT)
     # Learned: the second epoch starts from what the first learned, in the air and on the board.
     assert records[1]["wiping_period_true_rms_force_error_N"][0] < 0.7 * DESIRED_FORCE_N
     with np.load(reference / "ilc_memory.npz") as stored:
@@ -270,3 +281,55 @@ def test_a_periodic_run_resumed_after_epoch_1_equals_an_uninterrupted_one(tmp_pa
     with pytest.warns(ContactRippleWarning):
         run_experiment(scenario, 2, killed, quiet=True, scenario_name=NAME, resume=True)
     _assert_same_folders(killed, reference)
+
+
+# ---------------------------------------------------------------------- over LCM
+def test_a_periodic_run_over_lcm_learns_as_the_in_process_run(uninterrupted, tmp_path):
+    """``coupled-dmp sim-hardware`` in one process, ``coupled-dmp run --lcm-url`` in another:
+    the same controller Diagram (periodic DMP, per-period ILC) on the robot's clock."""
+    reference, in_process = uninterrupted
+    url = "udpm://239.255.76.67:7764?ttl=0"
+    cli = [sys.executable, "-m", "coupled_dmp.experiments.cli"]
+    # In lock-step (the sim waits for each answer) the run does not depend on the two
+    # processes' timing. At the wall clock's pace (the default), as the contact test's: the
+    # tare's window and the holds are timed by the wall clock, so a sim running faster than
+    # that (--realtime-rate 0) gives the epoch another start than the in-process run's.
+    sim = subprocess.Popen([*cli, "sim-hardware", NAME, "--lcm-url", url, "--duration", "200",
+                            "--lock-step", "--scenario-text", RESUME_TEXT],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        controller = subprocess.run(
+            [*cli, "run", NAME, "--lcm-url", url, "--scenario-text", RESUME_TEXT, "--epochs",
+             "2", "--out", str(tmp_path / "lcm"), "--quiet"],
+            capture_output=True, text=True, timeout=180)
+    finally:
+        if sim.poll() is None:
+            sim.terminate()
+        sim_out = sim.communicate(timeout=30)
+    assert controller.returncode == 0, (controller.stderr, sim_out)
+    over_lcm = json.loads((tmp_path / "lcm" / "summary.json").read_text())["epochs"]
+    assert [record["ticks"] for record in over_lcm] == [1201, 1201]  # 6 s at 200 Hz
+    lcm_rms = [record["rms_force_error_N"] for record in over_lcm]
+    own_rms = [record["rms_force_error_N"] for record in in_process]
+    # The sensor's RMS force error (over LCM the "true" force is the sensor's; in-process both
+    # are recorded). Epoch 1 starts from the sim's initial state, the in-process one, and runs
+    # the same loop in lock-step: equal at round-off (measured 3.30484670294 N both, 1e-12
+    # apart relatively; the force errors sample by sample within 2e-9 N, 2026-12-24), and so
+    # is what the per-period ILC learned in it.
+    assert lcm_rms[0] == pytest.approx(own_rms[0], rel=1e-9), (lcm_rms, own_rms)
+    with np.load(tmp_path / "lcm" / "epoch_001.npz") as lcm, \
+            np.load(reference / "epoch_001.npz") as own:
+        np.testing.assert_allclose(lcm["left.force_error_n"], own["left.force_error_n"],
+                                   rtol=0, atol=1e-6)
+    with np.load(tmp_path / "lcm" / "ilc_memory.npz") as lcm, \
+            np.load(reference / "ilc_memory.npz") as own:
+        assert lcm["left.epoch_ends"].tolist() == own["left.epoch_ends"].tolist() == [2, 4]
+        np.testing.assert_allclose(lcm["left.history"][:3], own["left.history"][:3],
+                                   rtol=0, atol=1e-9)
+    # Epoch 2 starts after the return move, from a state a little different from the
+    # in-process reset (a physical difference, not round-off): measured 0.84221 N over LCM
+    # against 0.84156 N in-process (+0.08 %; the force errors sample by sample within 0.015 N).
+    # Held within 2 %, 25 times that: a periodic memory that did not carry over, or learned
+    # otherwise over LCM, is off by far more (epoch 1's 3.30 N is 4 times epoch 2's).
+    assert lcm_rms[1] == pytest.approx(own_rms[1], rel=0.02), (lcm_rms, own_rms)
+    assert lcm_rms[1] < 0.5 * lcm_rms[0], lcm_rms
