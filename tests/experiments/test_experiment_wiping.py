@@ -284,30 +284,48 @@ def test_a_periodic_run_resumed_after_epoch_1_equals_an_uninterrupted_one(uninte
 
 
 # ---------------------------------------------------------------------- over LCM
-def test_a_periodic_run_over_lcm_learns_as_the_in_process_run(uninterrupted, tmp_path):
-    """``coupled-dmp sim-hardware`` in one process, ``coupled-dmp run --lcm-url`` in another:
-    the same controller Diagram (periodic DMP, per-period ILC) on the robot's clock."""
-    reference, in_process = uninterrupted
-    url = "udpm://239.255.76.67:7764?ttl=0"
+LCM_URL = "udpm://239.255.76.67:7764?ttl=0"
+
+
+def _two_process_run(out) -> list[dict]:
+    """``coupled-dmp sim-hardware`` in one process and ``coupled-dmp run --lcm-url`` in
+    another, RESUME_TEXT's 2 epochs into ``out``; the records of ``summary.json``."""
     cli = [sys.executable, "-m", "coupled_dmp.experiments.cli"]
     # In lock-step (the sim waits for each answer) the run does not depend on the two
     # processes' timing. At the wall clock's pace (the default), as the contact test's: the
-    # tare's window and the holds are timed by the wall clock, so a sim running faster than
-    # that (--realtime-rate 0) gives the epoch another start than the in-process run's.
-    sim = subprocess.Popen([*cli, "sim-hardware", NAME, "--lcm-url", url, "--duration", "200",
-                            "--lock-step", "--scenario-text", RESUME_TEXT],
+    # tare's window and the holds are timed by the wall clock.
+    sim = subprocess.Popen([*cli, "sim-hardware", NAME, "--lcm-url", LCM_URL, "--duration",
+                            "200", "--lock-step", "--scenario-text", RESUME_TEXT],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         controller = subprocess.run(
-            [*cli, "run", NAME, "--lcm-url", url, "--scenario-text", RESUME_TEXT, "--epochs",
-             "2", "--out", str(tmp_path / "lcm"), "--quiet"],
+            [*cli, "run", NAME, "--lcm-url", LCM_URL, "--scenario-text", RESUME_TEXT,
+             "--epochs", "2", "--out", str(out), "--quiet"],
             capture_output=True, text=True, timeout=180)
     finally:
         if sim.poll() is None:
             sim.terminate()
         sim_out = sim.communicate(timeout=30)
     assert controller.returncode == 0, (controller.stderr, sim_out)
-    over_lcm = json.loads((tmp_path / "lcm" / "summary.json").read_text())["epochs"]
+    return json.loads((out / "summary.json").read_text())["epochs"]
+
+
+def test_a_periodic_run_over_lcm_learns_as_the_in_process_run(uninterrupted, tmp_path):
+    """The same controller Diagram (periodic DMP, per-period ILC) over LCM, on the robot's
+    clock, as in-process."""
+    reference, in_process = uninterrupted
+    # Now and then (about one run in ten at this pace, more often with the sim as fast as it
+    # goes, and with contact-short too: not the periodic loop's doing) the status and wrist
+    # reading of one period at an epoch's start do not reach the controller; the lock-step sim
+    # waits out its answer timeout and goes on, and the controller skips the epoch's first
+    # ticks (``skipped_ticks``). That run is another one (the arm held where the DMP's first
+    # commands were due): it is run again, once.
+    for attempt in range(2):
+        out = tmp_path / f"lcm_{attempt}"
+        over_lcm = _two_process_run(out)
+        if all(record["skipped_ticks"] == 0 for record in over_lcm):
+            break
+    assert [record["skipped_ticks"] for record in over_lcm] == [0, 0], over_lcm
     assert [record["ticks"] for record in over_lcm] == [1201, 1201]  # 6 s at 200 Hz
     lcm_rms = [record["rms_force_error_N"] for record in over_lcm]
     own_rms = [record["rms_force_error_N"] for record in in_process]
@@ -317,19 +335,18 @@ def test_a_periodic_run_over_lcm_learns_as_the_in_process_run(uninterrupted, tmp
     # apart relatively; the force errors sample by sample within 2e-9 N, 2026-12-24), and so
     # is what the per-period ILC learned in it.
     assert lcm_rms[0] == pytest.approx(own_rms[0], rel=1e-9), (lcm_rms, own_rms)
-    with np.load(tmp_path / "lcm" / "epoch_001.npz") as lcm, \
-            np.load(reference / "epoch_001.npz") as own:
+    with np.load(out / "epoch_001.npz") as lcm, np.load(reference / "epoch_001.npz") as own:
         np.testing.assert_allclose(lcm["left.force_error_n"], own["left.force_error_n"],
                                    rtol=0, atol=1e-6)
-    with np.load(tmp_path / "lcm" / "ilc_memory.npz") as lcm, \
-            np.load(reference / "ilc_memory.npz") as own:
+    with np.load(out / "ilc_memory.npz") as lcm, np.load(reference / "ilc_memory.npz") as own:
         assert lcm["left.epoch_ends"].tolist() == own["left.epoch_ends"].tolist() == [2, 4]
         np.testing.assert_allclose(lcm["left.history"][:3], own["left.history"][:3],
                                    rtol=0, atol=1e-9)
     # Epoch 2 starts after the return move, from a state a little different from the
-    # in-process reset (a physical difference, not round-off): measured 0.84221 N over LCM
-    # against 0.84156 N in-process (+0.08 %; the force errors sample by sample within 0.015 N).
-    # Held within 2 %, 25 times that: a periodic memory that did not carry over, or learned
-    # otherwise over LCM, is off by far more (epoch 1's 3.30 N is 4 times epoch 2's).
+    # in-process reset (a physical difference, not round-off): measured 0.84220-0.84221 N
+    # over LCM in nine runs against 0.84156 N in-process (+0.08 %; the force errors sample
+    # by sample within 0.015 N). Held within 2 %, 25 times that: a periodic memory that did not
+    # carry over, or learned otherwise over LCM, is off by far more (epoch 1's 3.30 N is 4
+    # times epoch 2's).
     assert lcm_rms[1] == pytest.approx(own_rms[1], rel=0.02), (lcm_rms, own_rms)
     assert lcm_rms[1] < 0.5 * lcm_rms[0], lcm_rms
