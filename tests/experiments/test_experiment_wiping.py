@@ -4,7 +4,9 @@ The full runs (one epoch of 30 periods, 60 s simulated, about a minute each: ``c
 wipe-table --epochs 1 --out DIR``, the same with ``wipe-slope``) are not run here. Here each
 scenario runs one epoch of 6 periods (12 s simulated, about 15 s), which shows the learning
 period by period (the ILC updates at the end of each period inside the epoch); the analysis is
-checked on synthetic arrays and its targets on synthetic summaries.
+checked on synthetic arrays and its targets on synthetic summaries. Two epochs of 3 periods (6 s
+simulated each) are the reference of a run resumed with ``--resume`` and of the same run over LCM
+(``sim-hardware`` and ``run --lcm-url`` in two processes).
 """
 
 from __future__ import annotations
