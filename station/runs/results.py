@@ -198,6 +198,12 @@ def load_memories(path: Path,
         prefix = f"{arm}."
         saved = {key[len(prefix):]: value for key, value in arrays.items()
                  if key.startswith(prefix)}
+        if "kind" not in saved and "kernel_width" in saved and "alpha_x" not in saved:
+            # A periodic memory saved before kinds (and epoch ends) were written.
+            raise CorruptResultError(
+                f"{path}: the {arm} memory is a PeriodicILCMemory saved without its kind and "
+                "epoch ends (before --resume restored periodic memories): it cannot be rolled "
+                "back to an epoch; start a new run in an empty folder; nothing was changed")
         kind_name = str(saved.pop("kind")) if "kind" in saved else "ILCMemory"
         kind = MEMORY_KINDS.get(kind_name)
         if kind is None:

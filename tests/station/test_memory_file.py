@@ -139,6 +139,8 @@ def test_a_file_saved_before_kinds_loads_as_ilc_memories(tmp_path):
      r"non-decreasing update counts in \[0, 6\].*\[3, 7\]"),
     (lambda arrays: arrays.update({"left.kind": np.array("ILCMemory")}),
      r"the left memory \(ILCMemory\) cannot be rebuilt \(arrays is missing \['alpha_x'"),
+    (lambda arrays: arrays.pop("left.kind") is not None and arrays.pop("left.epoch_ends"),
+     r"the left memory is a PeriodicILCMemory saved without its kind and epoch ends"),
 ])
 def test_a_memory_that_cannot_be_rebuilt_is_refused_naming_the_file_and_memory(
         tmp_path, damage, message):
