@@ -180,8 +180,8 @@ def _memory_settings(arrays: dict[str, np.ndarray], name: str) -> dict[str, Any]
             continue
         value = np.asarray(arrays[prefix + key])
         settings[key] = value.item() if value.ndim == 0 else value.tolist()
-    if "kind" not in settings:
-        settings["kind"] = "periodic" if "kernel_width" in settings else "ilc"
+    # Told by its fields (files saved before the kinds were written have none).
+    settings["kind"] = "periodic" if "kernel_width" in settings else "ilc"
     return settings
 
 
