@@ -279,7 +279,9 @@ class _Link:
     robot stamps both with its simulated time; a real sensor's driver has a clock of its own).
     If so, a tick waits for the reading of its status's time too, so that it never reads the
     previous one (the two messages of a period arrive microseconds apart).
-    ``watch_wrench``: whether :meth:`check` stops on a wrist reading that stopped."""
+    ``watch_wrench``: whether :meth:`check` stops on a wrist reading that stopped.
+    ``answered``: each arm's status count when a command last answered its newest status
+    (``_stream``): a status counted after it has not been answered yet."""
 
     lcm: DrakeLcm
     arms: list[str]
@@ -293,6 +295,7 @@ class _Link:
     first_status_at: float = math.nan
     # The wrist readings ``[torque_T, force_T]`` of a tare's window, by arm, while one runs.
     tare_readings: dict[str, list[list[float]]] | None = None
+    answered: dict[str, int] = field(default_factory=dict)
     same_clock: bool = False
     watch_wrench: bool = False
     subscriptions: list[Any] = field(default_factory=list)
@@ -440,6 +443,7 @@ def _stream(link: _Link, targets: dict[str, Any], duration_s: float) -> None:
         answered = dict(link.count)
         for arm, target in targets.items():
             link.lcm.Publish(arm_channels(arm).command, command_bytes(target(s), link.utime(arm)))
+        link.answered = answered
         if s >= 1.0:
             return
         link.wait_new(answered)
@@ -632,7 +636,14 @@ class _RemoteLoop:
         self.lcm.Publish(RESET_CHANNEL, b"reset")
         link.wait_new(answered)
         tare_s = float(self.scenario.task.tare_s)
-        readings = _tare_window(link, self.plans, tare_s) if tare_s > 0.0 else None
+        readings = None
+        if tare_s > 0.0:
+            readings = _tare_window(link, self.plans, tare_s)
+            # The window's last hold answered the newest status: the epoch starts at the next
+            # one, which no command has answered yet (else, the epoch's time 0 at a status the
+            # robot already acted on, a lock-step sim would not wait for the epoch's first
+            # command, and the first tick could come one status late: skipped_ticks 1).
+            link.wait_new(link.answered)
         context.SetTime(0.0)
         loop.diagram.SetDefaultContext(context)
         measured = {name: link.measured(name) for name in link.arms}

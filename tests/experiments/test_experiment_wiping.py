@@ -316,17 +316,11 @@ def test_a_periodic_run_over_lcm_learns_as_the_in_process_run(uninterrupted, tmp
     """The same controller Diagram (periodic DMP, per-period ILC) over LCM, on the robot's
     clock, as in-process."""
     reference, in_process = uninterrupted
-    # Now and then (about one run in ten at this pace, more often with the sim as fast as it
-    # goes, and with contact-short too: not the periodic loop's doing) the status and wrist
-    # reading of one period at an epoch's start do not reach the controller; the lock-step sim
-    # waits out its answer timeout and goes on, and the controller skips the epoch's first
-    # ticks (``skipped_ticks``). That run is another one (the arm held where the DMP's first
-    # commands were due): it is run again, once.
-    for attempt in range(2):
-        out = tmp_path / f"lcm_{attempt}"
-        over_lcm = _two_process_run(out)
-        if all(record["skipped_ticks"] == 0 for record in over_lcm):
-            break
+    # Every epoch starts at a status no command has answered (the controller waits for the one
+    # after the tare window's last hold), so the lock-step sim waits for its first tick: no
+    # tick is skipped.
+    out = tmp_path / "lcm"
+    over_lcm = _two_process_run(out)
     assert [record["skipped_ticks"] for record in over_lcm] == [0, 0], over_lcm
     assert [record["ticks"] for record in over_lcm] == [1201, 1201]  # 6 s at 200 Hz
     lcm_rms = [record["rms_force_error_N"] for record in over_lcm]
