@@ -1,13 +1,15 @@
 """Learned once, carried to new tasks: epochs to target without a skill and with it (issue 25).
 
-Run: ``python bench/generalise.py [--experiments contact-box contact-force] [--out DIR]
-[--workers 2]`` (after ``pip install -e .``; about 40 min for both on 2 cores). For each
+Run: ``python bench/generalise.py [--experiments contact-box contact-force bimanual-lift]
+[--out DIR] [--workers 2]`` (after ``pip install -e .``; about 14 min for the contact
+experiments on 2 cores). For each
 experiment it sweeps a grid of the task's parameter (``coupled-dmp sweep``, the experiment's own
 epoch count at every point), builds a skill from the sweep (``coupled-dmp generalise``), and at
 query points between the sweep's points (none of them a sweep point) runs the experiment's epochs
 from an empty memory and from the skill's prediction. Per query it prints the judged figure per
 epoch (``coupled_dmp.experiments.targets.long_learning_figure``: the true peak contact force for
-``contact-box``, the contact phase's true RMS force error for ``contact-force``), epoch 1's with
+``contact-box``, the contact phase's true RMS force error for ``contact-force``, the larger final
+hand difference for ``bimanual-lift``), epoch 1's with
 and without the skill, the epochs to target of each, and whether the run from the skill stays at
 or below the run from an empty memory (within ``STAY_ALLOWED_RISE``) at every later epoch.
 It writes ``generalise.json`` and ``generalise.png`` into ``--out`` (default a new folder under
@@ -15,7 +17,9 @@ It writes ``generalise.json`` and ``generalise.png`` into ``--out`` (default a n
 
 Targets (issue 25): ``contact-box`` over the box top's height (four heights over +-3 cm): epoch 1
 with the skill at most 25 % of the true peak force of epoch 1 without it; ``contact-force`` over
-F_d (2-8 N): the contact phase's true RMS error below 0.5 N in epoch 1.
+F_d (2-8 N): the contact phase's true RMS error below 0.5 N in epoch 1; ``bimanual-lift`` over
+the box's mass (0.5-2 kg): the final height (and depth) difference of the hands below 1 cm and
+the box's final tilt below 2 deg in epoch 1.
 """
 
 from __future__ import annotations
@@ -52,6 +56,8 @@ class Study:
     # ("below", v) for below v.
     target: tuple[str, float]
     unit: str
+    # A second figure of the epoch record judged on epoch 1 with the skill: (key, upper bound).
+    also: tuple[str, float] | None = None
 
 
 def _box(z: float) -> str:
@@ -73,6 +79,10 @@ STUDIES = {
                            tuple(_force(f) for f in (2.0, 4.0, 6.0, 8.0)),
                            tuple(_force(f) for f in (3.0, 7.0)), (3.0, 7.0),
                            ("below", 0.5), "N"),
+    # The free box's mass, 0.5-2 kg; queries 0.25 kg from the nearest sweep point.
+    "bimanual-lift": Study("bimanual-lift", "boxes.box.mass_kg",
+                           ("0.5", "1.0", "1.5", "2.0"), ("0.75", "1.75"), (0.75, 1.75),
+                           ("below", 0.01), "m", also=("final_object_tilt_deg", 2.0)),
 }
 
 
@@ -83,15 +93,16 @@ def _override(key: str, value: str) -> str:
     return text
 
 
-def _run_query(job: tuple[str, str, int, str, str | None]) -> list[float]:
-    """One query run (in a worker): the judged figure of every epoch."""
+def _run_query(job: tuple[str, str, int, str, str | None, str | None]
+               ) -> tuple[list[float], list[float | None]]:
+    """One query run (in a worker): the judged figure of every epoch, and the ``also`` key's."""
     from coupled_dmp.experiments.registry import analysis_for
     from coupled_dmp.station.runs.epochs import resolved_scenario
     from coupled_dmp.station.runs.harness import run_epochs
     from coupled_dmp.station.runs.results import read_summary
     from coupled_dmp.station.scenario import load_scenario
 
-    name, overrides, epochs, folder, skill_path = job
+    name, overrides, epochs, folder, skill_path, also = job
     scenario = load_scenario(name, overrides_text=overrides)
     weights = record = None
     if skill_path is not None:
@@ -104,7 +115,8 @@ def _run_query(job: tuple[str, str, int, str, str | None]) -> list[float]:
         run_epochs(scenario, epochs, folder, quiet=True, scenario_name=name,
                    analysis=analysis_for(scenario), start_weights=weights, start_record=record)
     summary = read_summary(folder)
-    return [long_learning_figure(summary, entry, name) for entry in summary["epochs"]]
+    return ([long_learning_figure(summary, entry, name) for entry in summary["epochs"]],
+            [None if also is None else float(entry[also]) for entry in summary["epochs"]])
 
 
 def _epochs_to(values: list[float], threshold: float) -> int | None:
@@ -133,24 +145,29 @@ def study(item: Study, out: Path, workers: int) -> dict[str, Any]:
         text = _override(item.key, value)
         for mode, path in (("without", None), ("with", str(skill_path))):
             jobs.append((item.scenario, text, epochs,
-                         str(out / f"{item.scenario}-query{index + 1}-{mode}"), path))
+                         str(out / f"{item.scenario}-query{index + 1}-{mode}"), path,
+                         None if item.also is None else item.also[0]))
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        figures = list(pool.map(_run_query, jobs))
+        outcomes = list(pool.map(_run_query, jobs))
     queries = []
     for index, label in enumerate(item.labels):
-        without, with_skill = figures[2 * index], figures[2 * index + 1]
+        (without, also_without), (with_skill, also_with) = outcomes[2 * index: 2 * index + 2]
         kind, bound = item.target
         threshold = bound * without[0] if kind == "ratio" else bound
         met = (with_skill[0] <= threshold) if kind == "ratio" else (with_skill[0] < threshold)
+        if item.also is not None:
+            met = met and also_with[0] < item.also[1]
         stays = all(w <= (1.0 + STAY_ALLOWED_RISE) * e for w, e in zip(with_skill, without))
         queries.append({"query": label, "without": without, "with": with_skill,
+                        "also_without": also_without, "also_with": also_with,
                         "threshold": threshold, "epoch1_met": bool(met),
                         "epochs_to_target_without": _epochs_to(without, threshold),
                         "epochs_to_target_with": _epochs_to(with_skill, threshold),
                         "not_worse_after": bool(stays)})
     return {"scenario": item.scenario, "key": item.key, "grid": list(item.grid),
             "epochs": epochs, "leave_one_out": skill["leave_one_out"], "sweep_s": sweep_s,
-            "target": list(item.target), "queries": queries,
+            "unit": item.unit,
+            "target": list(item.target), "also": item.also, "queries": queries,
             "wall_s": time.perf_counter() - started}
 
 
@@ -165,7 +182,7 @@ def draw(results: list[dict[str, Any]], path: Path) -> Path:
             axes.plot(epochs, query["with"], "s-", color=line.get_color(),
                       label=f"query {query['query']:g}, from the skill")
             axes.axhline(query["threshold"], color=line.get_color(), ls=":", lw=1.0)
-        axes.set(xlabel="epoch", ylabel="judged figure (N)", yscale="log",
+        axes.set(xlabel="epoch", ylabel=f"judged figure ({result['unit']})", yscale="log",
                  title=f"{result['scenario']} over {result['key'].split('.')[-1]}")
         axes.legend(fontsize=7)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -193,22 +210,27 @@ def main(argv: list[str] | None = None) -> int:
               f"({result['sweep_s']:.0f} s), then {len(result['queries'])} queries "
               f"({result['wall_s'] - result['sweep_s']:.0f} s)")
         for row in result["leave_one_out"]:
-            entry = next(iter(row["memories"].values())) if row["memories"] else None
-            if entry is not None:
-                print(f"  leave-one-out at {row['point']}: {entry['error_m'] * 1e3:.3g} mm of "
-                      f"{entry['term_m'] * 1e3:.3g} mm RMS")
+            if row["memories"] is not None:
+                print(f"  leave-one-out at {row['point']}: " + "; ".join(
+                    f"{name} {entry['error_m'] * 1e3:.3g} mm of {entry['term_m'] * 1e3:.3g} mm "
+                    "RMS" for name, entry in row["memories"].items()))
         for query in result["queries"]:
             target = (f"<= {bound:g} x epoch 1 without = {query['threshold']:.3f}"
                       if kind == "ratio" else f"< {bound:g}")
-            print(f"  query {query['query']:g}: epoch 1 without {query['without'][0]:.3f}, "
-                  f"with {query['with'][0]:.3f} (target {target}: "
+            print(f"  query {query['query']:g}: epoch 1 without {query['without'][0]:.4g}, "
+                  f"with {query['with'][0]:.4g} (target {target}: "
                   f"{'met' if query['epoch1_met'] else 'NOT MET'}); epochs to target "
                   f"without {query['epochs_to_target_without']}, with "
                   f"{query['epochs_to_target_with']}; from the skill never above "
                   f"{1 + STAY_ALLOWED_RISE:g} x the empty memory's at the same epoch: "
                   f"{'yes' if query['not_worse_after'] else 'NO'}")
-            print("    without: " + ", ".join(f"{value:.3f}" for value in query["without"]))
-            print("    with:    " + ", ".join(f"{value:.3f}" for value in query["with"]))
+            print("    without: " + ", ".join(f"{value:.4g}" for value in query["without"]))
+            print("    with:    " + ", ".join(f"{value:.4g}" for value in query["with"]))
+            if result["also"] is not None:
+                key, limit = result["also"]
+                print(f"    {key} (epoch 1 with the skill below {limit:g}): without "
+                      + ", ".join(f"{value:.3g}" for value in query["also_without"])
+                      + "; with " + ", ".join(f"{value:.3g}" for value in query["also_with"]))
     (out / "generalise.json").write_text(json.dumps(results, indent=1))
     print(f"figure: {draw(results, out / 'generalise.png')}")
     return 0
