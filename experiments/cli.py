@@ -410,8 +410,7 @@ def _run_over_lcm(arguments: argparse.Namespace) -> int:
         raise ValueError("give --lcm-url or --lcm, not both")
     if arguments.lcm_url is not None:
         _check_lcm_url(arguments.lcm_url)
-    for flag, given in (("--meshcat", arguments.meshcat), ("--resume", arguments.resume),
-                        ("--skill", arguments.skill is not None)):
+    for flag, given in (("--meshcat", arguments.meshcat), ("--resume", arguments.resume)):
         if given:
             raise ValueError(f"{flag} does not go with --lcm-url or --lcm")
     if arguments.epochs < 1:
@@ -430,6 +429,7 @@ def _run_over_lcm(arguments: argparse.Namespace) -> int:
         check_max_missed_periods(arguments.max_missed_periods, "--max-missed-periods"))
     scenario = _load_scenario(arguments, arguments.scenario)
     lcm_url = _lcm_url(arguments, scenario)
+    start_weights, start_record = _skill_start(arguments, arguments.scenario, scenario)
     default_show = warnings.showwarning
 
     def show_warning(message: Any, category: Any, *where: Any, **more: Any) -> None:
@@ -444,7 +444,8 @@ def _run_over_lcm(arguments: argparse.Namespace) -> int:
         warnings.showwarning = show_warning
         records = run_lcm_epochs(scenario, arguments.epochs, arguments.out, lcm_url,
                                  scenario_name=arguments.scenario, quiet=arguments.quiet,
-                                 max_missed_periods=missed)
+                                 max_missed_periods=missed, start_weights=start_weights,
+                                 start_record=start_record)
 
     def show(record: dict[str, Any]) -> dict[str, str]:
         return {**headline(record),

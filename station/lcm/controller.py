@@ -770,12 +770,16 @@ class _RemoteLoop:
 def run_lcm_epochs(scenario: Scenario, epochs: int, out_dir: str | Path, lcm_url: str,
                    scenario_name: str | None = None, quiet: bool = False,
                    lcm: DrakeLcm | None = None,
-                   max_missed_periods: int = MAX_MISSED_PERIODS) -> list[dict[str, Any]]:
+                   max_missed_periods: int = MAX_MISSED_PERIODS,
+                   start_weights: dict[str, np.ndarray] | None = None,
+                   start_record: dict[str, Any] | None = None) -> list[dict[str, Any]]:
     """Run ``scenario``'s task for ``epochs`` epochs against the robot on ``lcm_url`` (see the
     module docstring) through the shared runner (``coupled_dmp.station.runs.epochs``); returns
     the epoch records (as ``summary.json`` holds them, with the timing figures). ``quiet``: no
     progress bar and no line while waiting for the robot; ``max_missed_periods``: the controller
-    periods in a row without a timely answer after which the run stops.
+    periods in a row without a timely answer after which the run stops; ``start_weights`` and
+    ``start_record``: the ILC memories' weights for epoch 1 (a skill's) and what the summary
+    saves of them (``coupled_dmp.station.runs.epochs.RunOptions``).
 
     Raises:
         ValueError: a bad epoch count or ``max_missed_periods`` (an integer >= 1), a folder that
@@ -790,7 +794,8 @@ def run_lcm_epochs(scenario: Scenario, epochs: int, out_dir: str | Path, lcm_url
     """
     check_max_missed_periods(max_missed_periods)
     options = RunOptions(epochs=epochs, out_dir=Path(out_dir), quiet=quiet,
-                         scenario_name=scenario_name, replays="none")
+                         scenario_name=scenario_name, replays="none",
+                         start_weights=start_weights, start_record=start_record)
     options.check()
     out = options.out_dir
     if out.exists() and results.saved_files(out):

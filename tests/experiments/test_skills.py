@@ -176,6 +176,27 @@ def test_the_command_line_builds_and_uses_a_skill(sweep_dir, tmp_path, capsys):
                  "--scenario-text", "{task: {arms: {left: {coupling: {c: 0.007}}}}}",
                  "--skill", str(out)]) == 2
     assert "coupling.c: 0.008 -> 0.007" in capsys.readouterr().err
-    assert main(["run", NAME, "--epochs", "1", "--out", str(tmp_path / "lcm"), "--lcm",
+
+
+
+def test_over_lcm_the_skill_reaches_the_runner_and_a_refused_one_commands_nothing(
+        sweep_dir, tmp_path, monkeypatch, capsys):
+    import coupled_dmp.station.lcm.controller as controller
+
+    out = skills.save_skill(skills.build_skill(sweep_dir), tmp_path / "skill.json")
+    calls = []
+    monkeypatch.setattr(controller, "run_lcm_epochs",
+                        lambda *args, **options: calls.append(options) or [])
+    url = "memq://"
+    assert main(["run", NAME, "--epochs", "1", "--out", str(tmp_path / "lcm"), "--lcm-url", url,
+                 "--scenario-text", _box_at(0.985), "--skill", str(out), "--quiet"]) == 0
+    (options,) = calls
+    assert sorted(options["start_weights"]) == ["left"]
+    assert options["start_record"]["query"] == {f"{KEY}[2]": 0.985}
+    assert options["start_record"]["file"] == str(out.resolve())
+    capsys.readouterr()
+    assert main(["run", NAME, "--epochs", "1", "--out", str(tmp_path / "lcm2"), "--lcm-url", url,
+                 "--scenario-text", "{task: {arms: {left: {coupling: {c: 0.007}}}}}",
                  "--skill", str(out)]) == 2
-    assert "--skill does not go with --lcm-url or --lcm" in capsys.readouterr().err
+    assert "coupling.c: 0.008 -> 0.007" in capsys.readouterr().err
+    assert len(calls) == 1  # refused before the robot is reached
