@@ -110,6 +110,7 @@ def _run_query(job: tuple[str, str, int, str, str | None, str | None]
             warnings.simplefilter("error", skills.ExtrapolationWarning)
             weights, record = skills.skill_start(skills.load_skill(skill_path),
                                                  resolved_scenario(scenario), name)
+        record["file"] = skill_path
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         run_epochs(scenario, epochs, folder, quiet=True, scenario_name=name,

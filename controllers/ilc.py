@@ -363,11 +363,8 @@ class ILCMemory:
     @classmethod
     def from_arrays(cls, arrays: dict[str, np.ndarray]) -> ILCMemory:
         """Rebuild a memory from ``to_arrays()`` output (or an opened ``.npz``)."""
-        required = ("n_dofs", "n_kernels", "alpha_x", "q", "l", "c", "update", "ridge",
-                    "weights", "history")
-        missing = [key for key in required if key not in arrays]
-        if missing:
-            raise ValueError(f"arrays is missing {missing}, got keys {sorted(arrays)}")
+        require_arrays(arrays, ("n_dofs", "n_kernels", "alpha_x", "q", "l", "c", "update",
+                                "ridge", "weights", "history"))
         memory = cls(
             n_dofs=int(np.asarray(arrays["n_dofs"])),
             n_kernels=int(np.asarray(arrays["n_kernels"])),
@@ -384,11 +381,25 @@ class ILCMemory:
             lead_samples=int(np.asarray(arrays["lead_samples"])) if "lead_samples" in arrays
             else 1,
         )
-        shape = (memory.n_dofs, memory.n_kernels)
-        memory.weights_ = as_finite_array("weights", arrays["weights"], shape).copy()
-        history = as_finite_array("history", arrays["history"], (None,) + shape)
-        memory.history_ = [entry.copy() for entry in history]
+        restore_weights(memory, arrays)
         return memory
+
+
+def require_arrays(arrays: dict[str, np.ndarray], required: tuple[str, ...]) -> None:
+    """``ValueError`` naming the keys of ``required`` that ``arrays`` (a memory's
+    ``to_arrays()`` output) lacks."""
+    missing = [key for key in required if key not in arrays]
+    if missing:
+        raise ValueError(f"arrays is missing {missing}, got keys {sorted(arrays)}")
+
+
+def restore_weights(memory: ILCMemory | Any, arrays: dict[str, np.ndarray]) -> None:
+    """The ``weights`` and ``history`` of ``to_arrays()`` output into ``memory``
+    (``ILCMemory`` or ``PeriodicILCMemory``), checked against its shape (n_dofs, n_kernels)."""
+    shape = (memory.n_dofs, memory.n_kernels)
+    memory.weights_ = as_finite_array("weights", arrays["weights"], shape).copy()
+    history = as_finite_array("history", arrays["history"], (None,) + shape)
+    memory.history_ = [entry.copy() for entry in history]
 
 
 def start_from(memory: ILCMemory | Any, weights: np.ndarray) -> None:

@@ -8,7 +8,7 @@ import math
 import numpy as np
 from scipy.signal import butter, freqz
 
-from coupled_dmp.controllers.ilc import start_from
+from coupled_dmp.controllers.ilc import require_arrays, restore_weights, start_from
 from coupled_dmp.controllers.periodic import (
     TWO_PI,
     VonMisesBasis,
@@ -226,11 +226,8 @@ class PeriodicILCMemory:
         """Rebuild a memory from ``to_arrays()`` output (or an opened ``.npz``); arrays saved
         before ``epoch_ends`` existed give a memory of no ended epoch. Raises ``ValueError``
         naming the key that is missing or does not fit."""
-        required = ("n_dofs", "n_kernels", "kernel_width", "q", "l", "c", "ridge",
-                    "q_filter_hz", "lead_samples", "weights", "history")
-        missing = [key for key in required if key not in arrays]
-        if missing:
-            raise ValueError(f"arrays is missing {missing}, got keys {sorted(arrays)}")
+        require_arrays(arrays, ("n_dofs", "n_kernels", "kernel_width", "q", "l", "c", "ridge",
+                                "q_filter_hz", "lead_samples", "weights", "history"))
         memory = cls(
             n_dofs=int(np.asarray(arrays["n_dofs"])),
             n_kernels=int(np.asarray(arrays["n_kernels"])),
@@ -242,12 +239,9 @@ class PeriodicILCMemory:
             q_filter_hz=float(np.asarray(arrays["q_filter_hz"])),
             lead_samples=int(np.asarray(arrays["lead_samples"])),
         )
-        shape = (memory.n_dofs, memory.n_kernels)
-        memory.weights_ = as_finite_array("weights", arrays["weights"], shape).copy()
-        history = as_finite_array("history", arrays["history"], (None,) + shape)
-        if history.shape[0] < 1:
+        restore_weights(memory, arrays)
+        if not memory.history_:
             raise ValueError("history must hold at least the initial weights, got 0 entries")
-        memory.history_ = [entry.copy() for entry in history]
         ends = np.asarray(arrays["epoch_ends"]) if "epoch_ends" in arrays else np.zeros(0, int)
         if (ends.ndim != 1 or (ends.size and not np.issubdtype(ends.dtype, np.integer))
                 or np.any(ends < 0) or np.any(np.diff(ends) < 0)

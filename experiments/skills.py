@@ -205,6 +205,7 @@ def build_skill(sweep_dir: str | os.PathLike[str], smoothing: float = 0.0) -> di
     rows = [row for row in spec.get("rows", [])
             if row["status"] == "complete" and row["epochs_completed"] >= spec["epochs"]]
     numbers, weights, scenarios = [], [], []
+    counts: dict[str, int] = {}
     shapes: dict[str, list[int]] = {}
     settings: dict[str, dict[str, Any]] = {}
     for row in sorted(rows, key=lambda item: item["point"]):
@@ -231,6 +232,11 @@ def build_skill(sweep_dir: str | os.PathLike[str], smoothing: float = 0.0) -> di
             settings[name] = _memory_settings(arrays, name)
         where = f"{folder / 'summary.json'}"
         found = query_numbers(summary["scenario"], keys, where)
+        point_counts = {key: len(values) for key, values in found.items()}
+        if counts and point_counts != counts:
+            raise SkillError(f"{where}: the swept keys hold {point_counts} numbers, the first "
+                             f"point's {counts}")
+        counts = point_counts
         numbers.append([number for key in keys for number in found[key]])
         weights.append(np.concatenate(flat))
         scenarios.append(_without(summary["scenario"], keys))
@@ -245,9 +251,8 @@ def build_skill(sweep_dir: str | os.PathLike[str], smoothing: float = 0.0) -> di
             raise SkillError(f"{str(sweep)!r}: point {index}'s scenario differs from the first "
                              "in keys other than the swept ones")
     table = np.asarray(numbers, dtype=float)
-    first = query_numbers(read_summary(sweep / rows[0]["folder"])["scenario"], keys, str(sweep))
-    labels = [(key, index if len(first[key]) > 1 else -1)
-              for key in keys for index in range(len(first[key]))]
+    labels = [(key, index if counts[key] > 1 else -1)
+              for key in keys for index in range(counts[key])]
     varying = np.ptp(table, axis=0) > 0.0
     if not np.any(varying):
         raise SkillError(f"{str(sweep)!r}: no swept number varies over its complete points")
@@ -359,7 +364,7 @@ def skill_start(skill: dict[str, Any], resolved: dict[str, Any], scenario_name: 
                 source: str = "--skill") -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     """The weights (per memory name, ``n_dofs x n_kernels``, m) a run of the resolved scenario
     ``resolved`` (named ``scenario_name``) starts epoch 1 from, and the record of it for the
-    run's summary (the skill's file, the query, the extrapolations).
+    run's summary (the query, the extrapolations, the memories; the caller adds the file).
 
     Raises ``SkillError`` naming the differences when the scenario is not the one the skill was
     learned on; warns with :class:`ExtrapolationWarning` for each query number outside its range
@@ -406,8 +411,7 @@ def skill_start(skill: dict[str, Any], resolved: dict[str, Any], scenario_name: 
         size = int(np.prod(entry["shape"]))
         weights[name] = predicted[start:start + size].reshape(entry["shape"]).copy()
         start += size
-    record = {"file": source.removeprefix("--skill ").strip(),
-              "query": dict(zip([item.label for item in model.inputs], point)),
+    record = {"query": dict(zip([item.label for item in model.inputs], point)),
               "extrapolation": notes, "memories": sorted(weights)}
     return weights, record
 

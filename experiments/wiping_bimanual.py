@@ -86,7 +86,12 @@ def bimanual_arms(scenario: Scenario) -> tuple[str, str]:
 def relative_error(scenario: Scenario, arrays: dict[str, np.ndarray]) -> np.ndarray:
     """``|p_f - p_l - d_d|`` (m), shape (n,), on the spring's coupled axes, from the measured
     tool positions of the follower f and the leader l."""
-    leader, follower = bimanual_arms(scenario)
+    return _relative_error(scenario, arrays, *bimanual_arms(scenario))
+
+
+def _relative_error(scenario: Scenario, arrays: dict[str, np.ndarray], leader: str,
+                    follower: str) -> np.ndarray:
+    """:func:`relative_error` for the arms ``bimanual_arms`` gave."""
     spring = scenario.task.arms[follower].second_coupling
     axes = np.asarray(spring.coupled_axes, dtype=bool)
     offset = (np.asarray(arrays[f"{follower}.measured_position_m"], dtype=float)
@@ -117,7 +122,7 @@ def epoch_metrics(scenario: Scenario, arrays: dict[str, np.ndarray]) -> dict[str
         per_period, count = wiping.period_figures(scenario, arrays, arm)
         arms[arm] = wiping.judged_figures(per_period)
     times = np.asarray(arrays["time_s"], dtype=float)
-    distance = relative_error(scenario, arrays)
+    distance = _relative_error(scenario, arrays, leader, follower)
     windows = wiping.period_windows(times, 1.0 / frequency)
     relative_max = [float(distance[inside].max()) for inside in windows]
     relative_rms = [float(np.sqrt(np.mean(distance[inside] ** 2))) for inside in windows]

@@ -348,7 +348,6 @@ def _validate_ilc(scenario: Scenario, ipath: str, ilc: ILCConfig, cpath: str, mo
             f"{mode!r})")
 
 
-
 def _validate_task(scenario: Scenario) -> None:
     task = scenario.task
     require_non_negative("task.settle_time_s", task.settle_time_s)
@@ -410,8 +409,8 @@ def _validate_task(scenario: Scenario) -> None:
         for name in ("alpha_z", "beta_z", "alpha_x"):
             require_positive(f"{path}.motion.{name}", getattr(motion, name))
 
-        mode = _validate_coupling(scenario, arm_name, f"{path}.coupling", arm_task.coupling)
         cpath = f"{path}.coupling"
+        mode = _validate_coupling(scenario, arm_name, cpath, arm_task.coupling)
         second = arm_task.second_coupling
         if second is not None:
             spath = f"{path}.second_coupling"
