@@ -161,6 +161,15 @@ def test_bad_files_and_folders_are_refused_naming_them(tmp_path, sweep_dir):
     shutil.copytree(sweep_dir / "point_001", one / "point_001")
     with pytest.raises(skills.SkillError, match="1 complete point"):
         skills.build_skill(one)
+    ragged = tmp_path / "ragged"
+    shutil.copytree(sweep_dir, ragged)
+    summary_path = ragged / "point_002" / "summary.json"
+    summary = json.loads(summary_path.read_text())
+    summary["scenario"]["boxes"]["box"]["pose"]["xyz_m"].append(0.0)
+    summary_path.write_text(json.dumps(summary))
+    with pytest.raises(skills.SkillError,
+                       match=r"point_002.*hold \{'boxes\.box\.pose\.xyz_m': 4\}"):
+        skills.build_skill(ragged)
 
 
 def test_the_command_line_builds_and_uses_a_skill(sweep_dir, tmp_path, capsys):
