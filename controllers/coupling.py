@@ -181,8 +181,11 @@ class ObstacleAvoidance:
 
     For each obstacle o, with a = o - y and v = ydot::
 
-        C = gamma * R(r, +90 deg) v * phi * exp(-beta * phi) * exp(-distance_decay * |a|),
-        phi = angle between a and v (rad, in [0, pi]),  r = a x v.
+        C = gamma * R(r, +90 deg) v * phi * exp(-beta * phi) * exp(-distance_decay * d),
+        phi = angle between a and v (rad, in [0, pi]),  r = a x v,  d = |a|
+
+    or, when the call gives ``distances``, d = the obstacle's distance to the nearest point of
+    the moving geometry (the arm, its tool and its bar; ``__call__``).
 
     R(r, +90 deg) v = (r / |r|) x v has the length of v and points perpendicular to v, away from
     the obstacle. The term vanishes when heading straight at the obstacle (phi = 0) and is
@@ -222,23 +225,37 @@ class ObstacleAvoidance:
         self.beta = require_non_negative("beta", beta)
         self.distance_decay = require_non_negative("distance_decay", distance_decay)
 
-    def __call__(self, y: np.ndarray, yd: np.ndarray) -> np.ndarray:
-        """C_a (m), shape (3,), for position ``y`` (m) and velocity ``yd`` (m/s), each (3,)."""
+    def __call__(self, y: np.ndarray, yd: np.ndarray,
+                 distances: np.ndarray | None = None) -> np.ndarray:
+        """C_a (m), shape (3,), for position ``y`` (m) and velocity ``yd`` (m/s), each (3,).
+
+        ``distances`` (m, shape (n,), one per obstacle, optional) replaces |a| in the distance
+        decay: e.g. the distance from each obstacle's centre to the nearest point of the arm, its
+        tool and its carried bar (``station.loop.obstacle_distances``), so that the term grows as
+        any of them nears the obstacle while ``y`` and ``yd`` still set its direction and angle.
+        Negative values (the centre inside that geometry) count as 0. None: |a|.
+        """
         y = as_finite_array("y", y, (3,))
         velocity = as_finite_array("yd", yd, (3,))
         speed = math.sqrt(float(velocity @ velocity))
         if speed <= self.min_speed or self.obstacles.shape[0] == 0:
             return np.zeros(3)
         offsets = self.obstacles - y
-        distances = np.linalg.norm(offsets, axis=1)
+        distances_to_y = np.linalg.norm(offsets, axis=1)
+        if distances is None:
+            decay_distances = distances_to_y
+        else:
+            decay_distances = np.maximum(
+                as_finite_array("distances", distances, (self.obstacles.shape[0],)), 0.0)
         axes = np.cross(offsets, velocity)
         axis_norms = np.linalg.norm(axes, axis=1)
         angles = np.arctan2(axis_norms, offsets @ velocity)
-        collinear = axis_norms <= self._collinear_tolerance * distances * speed
+        collinear = axis_norms <= self._collinear_tolerance * distances_to_y * speed
         if np.any(collinear):
             axes[collinear] = np.cross(velocity, np.eye(3)[np.argmin(np.abs(velocity))])
             axis_norms[collinear] = np.linalg.norm(axes[collinear], axis=1)
-        gains = self.gamma * angles * np.exp(-self.beta * angles - self.distance_decay * distances)
-        gains[distances == 0.0] = 0.0
+        gains = self.gamma * angles * np.exp(-self.beta * angles
+                                             - self.distance_decay * decay_distances)
+        gains[distances_to_y == 0.0] = 0.0
         steering = np.cross(axes / axis_norms[:, None], velocity)
         return gains @ steering

@@ -73,6 +73,8 @@ class CouplingSystem(LeafSystem):
     - ``learned_coupling`` (3): F_c (m) from ``ILCMemorySystem``, when ``learned_coupling=True``.
     - ``dmp_position`` (3, m) and ``dmp_velocity`` (3, m/s): the DMP's ``position`` and
       ``velocity`` outputs, when ``obstacle_avoidance`` is given.
+    - ``obstacle_distances`` (n, m): per obstacle of the avoidance, the distance its decay is
+      taken from (e.g. to the arm's nearest geometry), when ``obstacle_distances=True``.
 
     Output ports (world frame, per axis):
 
@@ -99,6 +101,8 @@ class CouplingSystem(LeafSystem):
         learned_coupling: declare the ``learned_coupling`` input and add F_c (needs c > 0: the
             learned term enters ``ForceCoupling`` as the force F_c / c).
         obstacle_avoidance: the core's ``ObstacleAvoidance`` for an arm that avoids obstacles.
+        obstacle_distances: declare the ``obstacle_distances`` input: per obstacle, the distance
+            its decay is taken from (``ObstacleAvoidance``'s ``distances`` argument).
 
     The values are not checked again here: the scenario (``validate_scenario``) and the core
     (``ForceCoupling``, ``ForceSchedule``, the force sources) check them where they are made.
@@ -114,6 +118,7 @@ class CouplingSystem(LeafSystem):
         leader_follower: float = 1.0,
         learned_coupling: bool = False,
         obstacle_avoidance: ObstacleAvoidance | None = None,
+        obstacle_distances: bool = False,
     ):
         super().__init__()
         if not isinstance(force_coupling, ForceCoupling):
@@ -203,6 +208,13 @@ class CouplingSystem(LeafSystem):
             self._dmp_velocity_port = self.DeclareVectorInputPort("dmp_velocity", CARTESIAN_DOFS)
             prerequisites.add(self._dmp_position_port.ticket())
             prerequisites.add(self._dmp_velocity_port.ticket())
+        self._obstacle_distances_port = None
+        if obstacle_distances:
+            if obstacle_avoidance is None:
+                raise ValueError("obstacle_distances needs an obstacle_avoidance, got None")
+            self._obstacle_distances_port = self.DeclareVectorInputPort(
+                "obstacle_distances", obstacle_avoidance.obstacles.shape[0])
+            prerequisites.add(self._obstacle_distances_port.ticket())
 
         self._previous_index = self.DeclareDiscreteState(CARTESIAN_DOFS)
         self._has_previous_index = self.DeclareDiscreteState(1)
@@ -311,11 +323,18 @@ class CouplingSystem(LeafSystem):
                 acceleration = [c2 * ((now - before) / step)
                                 for now, before in zip(coupling, previous)]
         if self._obstacle_avoidance is not None:
-            avoidance = self._obstacle_avoidance(
-                self._dmp_position_port.Eval(context), self._dmp_velocity_port.Eval(context)
-            ).tolist()
+            avoidance = self._avoidance(context).tolist()
             acceleration = [a + o for a, o in zip(acceleration, avoidance)]
         value.set_value([velocity, acceleration, error, coupling])
+
+    def _avoidance(self, context: Context) -> np.ndarray:
+        """The obstacle avoidance's C_a (m) at the DMP's position and velocity, its decay from
+        ``obstacle_distances`` when that input is declared."""
+        distances = None
+        if self._obstacle_distances_port is not None:
+            distances = self._obstacle_distances_port.Eval(context)
+        return self._obstacle_avoidance(self._dmp_position_port.Eval(context),
+                                        self._dmp_velocity_port.Eval(context), distances)
 
     def _force_values(self, context: Context) -> list[float]:
         """``_force`` as floats."""
@@ -355,9 +374,7 @@ class CouplingSystem(LeafSystem):
                 force_coupling.reset()
         velocity_coupling, acceleration_coupling = force_coupling(drive, self._time_step)
         if self._obstacle_avoidance is not None:
-            acceleration_coupling = acceleration_coupling + self._obstacle_avoidance(
-                self._dmp_position_port.Eval(context), self._dmp_velocity_port.Eval(context)
-            )
+            acceleration_coupling = acceleration_coupling + self._avoidance(context)
         value.set_value([velocity_coupling.tolist(), acceleration_coupling.tolist(),
                          error.tolist(), force_coupling.coupling.tolist()])
 

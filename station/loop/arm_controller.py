@@ -76,6 +76,7 @@ from coupled_dmp.controllers.systems.ilc_memory_system import ILCMemorySystem
 from coupled_dmp.controllers.systems.periodic_dmp_system import PeriodicDMPSystem
 from coupled_dmp.controllers.systems.pose_dmp_system import PoseDMPSystem
 from coupled_dmp.models import NUM_ARM_JOINTS
+from coupled_dmp.station.loop.obstacle_distances import ArmGeometry, ObstacleDistances
 from coupled_dmp.station.loop.task import ArmPlan
 from coupled_dmp.station.scenario import ArmTaskConfig, Scenario
 from coupled_dmp.station.scenario.schema import (
@@ -306,7 +307,7 @@ class ArmController(Diagram):
             couplings = [(key, system) for key, system in couplings if system is not None]
             for key, system in couplings:
                 builder.AddNamedSystem(key, system)
-                self._connect_coupling_inputs(builder, system, other_plan, period,
+                self._connect_coupling_inputs(builder, scenario, system, other_plan, period,
                                               hold_offset_s)
             coupling_outputs = []
             for port_name in ("velocity_coupling", "acceleration_coupling", "error"):
@@ -346,7 +347,8 @@ class ArmController(Diagram):
         self.set_name(f"{name}.controller")
 
     # ------------------------------------------------------------------ building
-    def _connect_coupling_inputs(self, builder: DiagramBuilder, coupling: CouplingSystem,
+    def _connect_coupling_inputs(self, builder: DiagramBuilder, scenario: Scenario,
+                                 coupling: CouplingSystem,
                                  other_plan: ArmPlan | None, period: float,
                                  hold_offset_s: float) -> None:
         """Connect the inputs ``coupling`` declared: this arm's wrench and pose, the other's
@@ -371,6 +373,16 @@ class ArmController(Diagram):
                             self.other_tool_pose.get_input_port())
             builder.Connect(self.other_tool_pose.GetOutputPort("tool_pose"),
                             coupling.GetInputPort("other_tool_pose"))
+        if coupling.HasInputPort("obstacle_distances"):
+            config = self.plan.task.obstacle_avoidance
+            names = config.obstacles or list(scenario.obstacles)
+            centres = np.array([scenario.obstacles[name].position_m for name in names])
+            distances = builder.AddNamedSystem("obstacle_distances", ObstacleDistances(
+                ArmGeometry(scenario, self.plan.name), centres))
+            builder.Connect(self.position_hold.get_output_port(),
+                            distances.GetInputPort("position_measured"))
+            builder.Connect(distances.GetOutputPort("distances"),
+                            coupling.GetInputPort("obstacle_distances"))
         if coupling.HasInputPort("phase"):
             builder.Connect(self.dmp.GetOutputPort("phase"), coupling.GetInputPort("phase"))
         if coupling.HasInputPort("dmp_position"):
@@ -568,13 +580,15 @@ def _coupling_system(scenario: Scenario, task: ArmTaskConfig, coupling: Coupling
                            dtype=float)
         avoidance = ObstacleAvoidance(centres, gamma=config.gamma, beta=config.beta,
                                       distance_decay=config.distance_decay_per_m)
+    nearest = (avoidance is not None
+               and task.obstacle_avoidance.distance_from == "nearest_geometry")
     if coupling.mode == "none":
         if avoidance is None:
             return None
         # Obstacle avoidance alone: a coupling with no coupled axis and c = 0 adds only C_a.
         return CouplingSystem(ForceCoupling(0.0, 0.0, level="velocity", n_dofs=3), rate_hz,
                               MeasuredForce(), coupled_axes=np.zeros(3, dtype=bool),
-                              obstacle_avoidance=avoidance)
+                              obstacle_avoidance=avoidance, obstacle_distances=nearest)
     schedule = coupling.desired_force
     desired_force = ForceSchedule(np.asarray(schedule.breaks, dtype=float),
                                   np.asarray(schedule.values_n, dtype=float),
@@ -595,4 +609,5 @@ def _coupling_system(scenario: Scenario, task: ArmTaskConfig, coupling: Coupling
         leader_follower=float(coupling.leader_follower),
         learned_coupling=bool(learned),
         obstacle_avoidance=avoidance,
+        obstacle_distances=nearest,
     )

@@ -29,6 +29,7 @@ from coupled_dmp.station.scenario.recorded import (
 )
 from coupled_dmp.station.scenario.schema import (
     ARM_NAMES,
+    AVOIDANCE_DISTANCES,
     CONTACT_MODELS,
     COUPLING_MODES,
     DEMONSTRATION_FRAMES,
@@ -465,6 +466,7 @@ def _validate_task(scenario: Scenario) -> None:
         opath = f"{path}.obstacle_avoidance"
         for name in ("gamma", "beta", "distance_decay_per_m"):
             require_non_negative(f"{opath}.{name}", getattr(avoidance, name))
+        require_one_of(f"{opath}.distance_from", avoidance.distance_from, AVOIDANCE_DISTANCES)
         require(isinstance(avoidance.obstacles, list), f"{opath}.obstacles", avoidance.obstacles,
                 "a list of obstacle names")
         for index, name in enumerate(avoidance.obstacles):

@@ -373,6 +373,10 @@ def ilc_lead_samples(ilc: ILCConfig, controller_rate_hz: float) -> int:
     return max(1, round(float(ilc.lead_s) * float(controller_rate_hz)))
 
 
+#: ``ObstacleAvoidanceConfig.distance_from``: what the avoidance's decay measures to.
+AVOIDANCE_DISTANCES = ("nearest_geometry", "tool_tip")
+
+
 @dataclass
 class ObstacleAvoidanceConfig:
     """Steering around the scenario's obstacles at the acceleration level (the paper's [16])."""
@@ -387,6 +391,11 @@ class ObstacleAvoidanceConfig:
     beta: float = 20.0 / math.pi
     # Spatial decay (1/m); 0 is the original term.
     distance_decay_per_m: float = 0.0
+    # What the spatial decay's distance is measured to: "nearest_geometry", the point of the
+    # arm's links, tool and held bar nearest the obstacle's centre (station.loop.
+    # obstacle_distances), or "tool_tip", the tool tip (the paper's term). The tool tip's heading
+    # sets the steering's direction and angle either way.
+    distance_from: str = "nearest_geometry"
 
 
 @dataclass

@@ -193,6 +193,25 @@ def test_obstacle_distance_decay_scales_each_term():
     np.testing.assert_allclose(decayed, plain * math.exp(-4.0 * 0.5))
 
 
+def test_obstacle_distances_replace_the_decay_distance_only():
+    y, yd = np.zeros(3), np.array([0.1, 0.0, 1.0])
+    obstacles = np.array([[0.0, 0.0, 0.5], [0.3, 0.0, 0.4]])
+    avoidance = ObstacleAvoidance(obstacles, distance_decay=4.0)
+    own = np.linalg.norm(obstacles - y, axis=1)
+    # Given their own distances the term is the plain one (the same arithmetic to round-off).
+    np.testing.assert_allclose(avoidance(y, yd, own), avoidance(y, yd), rtol=1e-14)
+    # A nearer geometry scales each obstacle's term by exp(decay * (|a| - d)); direction kept.
+    near = np.array([0.1, 0.5])
+    single = [ObstacleAvoidance(o, distance_decay=4.0)(y, yd) for o in obstacles]
+    expected = sum(term * math.exp(4.0 * (d_own - d_near))
+                   for term, d_own, d_near in zip(single, own, near))
+    np.testing.assert_allclose(avoidance(y, yd, near), expected, rtol=1e-12)
+    # A centre inside the geometry (negative) counts as touching it (0), not nearer still.
+    np.testing.assert_allclose(avoidance(y, yd, [-0.02, 0.5]), avoidance(y, yd, [0.0, 0.5]))
+    with pytest.raises(ValueError, match=r"^distances must have shape \(2\), got shape \(1,\)"):
+        avoidance(y, yd, [0.1])
+
+
 def test_obstacle_term_is_zero_when_moving_away_and_finite_at_rest():
     avoidance = ObstacleAvoidance([[0.0, 0.0, 0.5]], gamma=1000.0)
     y = np.zeros(3)

@@ -317,6 +317,26 @@ def test_virtual_surface_and_obstacle_avoidance_reuse_the_core():
     assert np.linalg.norm(coupling_a) > 0.0
 
 
+def test_obstacle_distances_reach_the_avoidance_through_their_port():
+    obstacles = ObstacleAvoidance([[0.7, 0.45, 1.0], [0.75, -0.4, 0.9]], distance_decay=10.0)
+    system = CouplingSystem(ForceCoupling(0.0, 0.0, level="velocity", n_dofs=3), 100.0,
+                            MeasuredForce(), coupled_axes=(False, False, False),
+                            obstacle_avoidance=obstacles, obstacle_distances=True)
+    context = system.CreateDefaultContext()
+    position, velocity = np.array([0.7, 0.4, 0.9]), np.array([0.0, 0.0, 0.025])
+    system.GetInputPort("wrench").FixValue(context, np.zeros(12))
+    system.GetInputPort("dmp_position").FixValue(context, position)
+    system.GetInputPort("dmp_velocity").FixValue(context, velocity)
+    system.GetInputPort("obstacle_distances").FixValue(context, [0.03, 0.2])
+    _, coupling_a, _ = _terms(system, context)
+    np.testing.assert_allclose(coupling_a, obstacles(position, velocity, np.array([0.03, 0.2])),
+                               atol=1e-15)
+    assert np.linalg.norm(coupling_a - obstacles(position, velocity)) > 1e-3
+    with pytest.raises(ValueError, match="obstacle_distances needs an obstacle_avoidance"):
+        CouplingSystem(ForceCoupling(0.0, 0.0, level="velocity", n_dofs=3), 100.0,
+                       MeasuredForce(), obstacle_distances=True)
+
+
 @pytest.mark.parametrize("level", ["velocity", "velocity_acceleration", "acceleration"])
 @pytest.mark.parametrize("source", ["measured", "spring", "surface"])
 def test_coupling_terms_on_floats_are_the_core_terms(level, source):

@@ -12,6 +12,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Sine, VectorLogSink, ZeroOrderHold
 
 from coupled_dmp.station.loop.control_loop import add_command_filter, build_diagram
+from coupled_dmp.station.loop.obstacle_distances import ArmGeometry
 from coupled_dmp.station.loop.task import fit_motion_dmp, plan_task
 from coupled_dmp.station.runs import harness
 from coupled_dmp.station.scenario import apply_overrides, load_scenario
@@ -330,3 +331,40 @@ def test_every_controller_sample_reads_the_station_after_the_previous_plant_step
     axis = np.flatnonzero(scenario.task.arms["left"].coupling.coupled_axes)[0]
     np.testing.assert_allclose(signals["left"]["force_error"][1:n_samples + 1, axis],
                                readings[:, 3 + axis], rtol=1e-12, atol=1e-12)
+
+
+def test_the_avoidance_decays_with_the_distance_to_the_nearest_geometry(tmp_path):
+    # The ball lies ahead of the left tip and nearer its pad: with a spatial decay k, the term
+    # measured from the pad's nearest point is exp(k (|o - y| - d)) times the tip's, about 1.5.
+    decay = 10.0
+    centre = np.array([0.68, 0.5, 1.2])
+    runs = {}
+    for distance_from in ("tool_tip", "nearest_geometry"):
+        overrides = (
+            "{task: {settle_time_s: 0.1, arms: {"
+            "left: {motion: {displacement_m: [0.12, 0, 0], duration_s: 1.0},"
+            " coupling: {mode: none}, ilc: {enabled: false}, obstacle_avoidance: {enabled: true,"
+            f" distance_decay_per_m: {decay}, distance_from: {distance_from}}}}},"
+            " right: {motion: {displacement_m: [0, 0, 0.02], duration_s: 1.0},"
+            " coupling: {mode: none}, ilc: {enabled: false}}}},"
+            " obstacles: {ball: {shape: sphere, position_m: "
+            f"{centre.tolist()}, radius_m: 0.02}}}}}}")
+        scenario = load_scenario("bimanual-spring-short", overrides_text=overrides)
+        harness.run_epochs(scenario, 1, tmp_path / distance_from, quiet=True)
+        with np.load(tmp_path / distance_from / "epoch_001.npz") as epoch:
+            runs[distance_from] = {key: epoch[f"left.{key}"] for key in (
+                "acceleration_coupling_m", "desired_position_m", "joint_positions_rad")}
+    geometry = ArmGeometry(scenario, "left")
+    near, tip = runs["nearest_geometry"], runs["tool_tip"]
+    moving = np.flatnonzero(np.linalg.norm(tip["acceleration_coupling_m"], axis=1) > 1e-9)
+    assert moving.size > 10
+    # The first samples the term acts on, before the two paths part (the term changes the DMP's
+    # velocity at once, and the term scales with it).
+    for index in moving[:2]:
+        (nearest,), _, names = geometry.nearest(near["joint_positions_rad"][index], [centre])
+        from_tip = np.linalg.norm(centre - near["desired_position_m"][index])
+        factor = np.exp(decay * (from_tip - nearest))
+        assert factor > 1.4, names
+        ratio = (np.linalg.norm(near["acceleration_coupling_m"][index])
+                 / np.linalg.norm(tip["acceleration_coupling_m"][index]))
+        assert ratio == pytest.approx(factor, rel=1e-3)
