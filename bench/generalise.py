@@ -1,17 +1,17 @@
 """Learned once, carried to new tasks: epochs to target without a skill and with it (issue 25).
 
-Run: ``python bench/generalise.py [--experiments contact-box contact-force bimanual-lift]
-[--out DIR] [--workers 2]`` (after ``pip install -e .``; about 14 min for the contact
-experiments on 2 cores). For each
+Run: ``python bench/generalise.py [--experiments contact-box contact-force bimanual-lift
+bimanual-carry] [--out DIR] [--workers 2]`` (after ``pip install -e .``; on 2 cores about 14 min
+for the contact experiments, 4 min for the lift, 19 min for the carry). For each
 experiment it sweeps a grid of the task's parameter (``coupled-dmp sweep``, the experiment's own
 epoch count at every point), builds a skill from the sweep (``coupled-dmp generalise``), and at
 query points between the sweep's points (none of them a sweep point) runs the experiment's epochs
 from an empty memory and from the skill's prediction. Per query it prints the judged figure per
 epoch (``coupled_dmp.experiments.targets.long_learning_figure``: the true peak contact force for
 ``contact-box``, the contact phase's true RMS force error for ``contact-force``, the larger final
-hand difference for ``bimanual-lift``), epoch 1's with
-and without the skill, the epochs to target of each, and whether the run from the skill stays at
-or below the run from an empty memory (within ``STAY_ALLOWED_RISE``) at every later epoch.
+hand difference for ``bimanual-lift``, the true peak bar force for ``bimanual-carry``), epoch
+1's with and without the skill, the epochs to target of each, and whether the run from the skill
+stays at or below the run from an empty memory (within ``STAY_ALLOWED_RISE``) at every later epoch.
 It writes ``generalise.json`` and ``generalise.png`` into ``--out`` (default a new folder under
 ``results/``).
 
@@ -19,7 +19,9 @@ Targets (issue 25): ``contact-box`` over the box top's height (four heights over
 with the skill at most 25 % of the true peak force of epoch 1 without it; ``contact-force`` over
 F_d (2-8 N): the contact phase's true RMS error below 0.5 N in epoch 1; ``bimanual-lift`` over
 the box's mass (0.5-2 kg): the final height (and depth) difference of the hands below 1 cm and
-the box's final tilt below 2 deg in epoch 1.
+the box's final tilt below 2 deg in epoch 1; ``bimanual-carry`` over the leader's ball position
+(+-3 cm in x and z, a 3 x 3 grid): the true peak bar force of epoch 1 with the skill at most 25 %
+of epoch 1's without it, and no collision (obstacle clearance above 0) in any epoch of either run.
 """
 
 from __future__ import annotations
@@ -50,14 +52,17 @@ class Study:
     # YAML texts of the swept values and of the queries.
     grid: tuple[str, ...]
     queries: tuple[str, ...]
-    # The query's number, for the tables.
-    labels: tuple[float, ...]
+    # The query's number (or a text naming its numbers), for the tables.
+    labels: tuple[float | str, ...]
     # The target on epoch 1 with the skill: ("ratio", r) for at most r times epoch 1 without,
     # ("below", v) for below v.
     target: tuple[str, float]
     unit: str
     # A second figure of the epoch record judged on epoch 1 with the skill: (key, upper bound).
     also: tuple[str, float] | None = None
+    # A figure of the epoch record that must stay above a bound in every epoch of both runs:
+    # (key, lower bound), e.g. the carry's obstacle clearance above 0 (no collision).
+    every_epoch: tuple[str, float] | None = None
 
 
 def _box(z: float) -> str:
@@ -66,6 +71,10 @@ def _box(z: float) -> str:
 
 def _force(f: float) -> str:
     return f"[[0.0, 0.0, 0.0], [0.0, 0.0, {f:g}]]"
+
+
+def _ball(x: float, z: float) -> str:
+    return f"[{x:g}, 0.45, {z:g}]"
 
 
 STUDIES = {
@@ -83,7 +92,20 @@ STUDIES = {
     "bimanual-lift": Study("bimanual-lift", "boxes.box.mass_kg",
                            ("0.5", "1.0", "1.5", "2.0"), ("0.75", "1.75"), (0.75, 1.75),
                            ("below", 0.01), "m", also=("final_object_tilt_deg", 2.0)),
+    # The leader's ball at (0.7, 0.45, 1.0) m +-3 cm in x and z, a 3 x 3 grid; queries half
+    # way between sweep points in both.
+    "bimanual-carry": Study("bimanual-carry", "obstacles.ball.position_m",
+                            tuple(_ball(x, z) for x in (0.67, 0.70, 0.73)
+                                  for z in (0.97, 1.00, 1.03)),
+                            (_ball(0.685, 0.985), _ball(0.715, 1.015)), ("x 0.685 z 0.985",
+                                                                         "x 0.715 z 1.015"),
+                            ("ratio", 0.25), "N",
+                            every_epoch=("min_obstacle_clearance_m", 0.0)),
 }
+
+
+def _label(value: float | str) -> str:
+    return value if isinstance(value, str) else f"{value:g}"
 
 
 def _override(key: str, value: str) -> str:
@@ -93,16 +115,17 @@ def _override(key: str, value: str) -> str:
     return text
 
 
-def _run_query(job: tuple[str, str, int, str, str | None, str | None]
-               ) -> tuple[list[float], list[float | None]]:
-    """One query run (in a worker): the judged figure of every epoch, and the ``also`` key's."""
+def _run_query(job: tuple[str, str, int, str, str | None, tuple[str | None, str | None]]
+               ) -> tuple[list[float], list[float | None], list[float | None]]:
+    """One query run (in a worker): the judged figure of every epoch, and the ``also`` and
+    ``every_epoch`` keys' (None where the study has no such key)."""
     from coupled_dmp.experiments.registry import analysis_for
     from coupled_dmp.station.runs.epochs import resolved_scenario
     from coupled_dmp.station.runs.harness import run_epochs
     from coupled_dmp.station.runs.results import read_summary
     from coupled_dmp.station.scenario import load_scenario
 
-    name, overrides, epochs, folder, skill_path, also = job
+    name, overrides, epochs, folder, skill_path, (also, every) = job
     scenario = load_scenario(name, overrides_text=overrides)
     weights = record = None
     if skill_path is not None:
@@ -117,7 +140,8 @@ def _run_query(job: tuple[str, str, int, str, str | None, str | None]
                    analysis=analysis_for(scenario), start_weights=weights, start_record=record)
     summary = read_summary(folder)
     return ([long_learning_figure(summary, entry, name) for entry in summary["epochs"]],
-            [None if also is None else float(entry[also]) for entry in summary["epochs"]])
+            [None if also is None else float(entry[also]) for entry in summary["epochs"]],
+            [None if every is None else float(entry[every]) for entry in summary["epochs"]])
 
 
 def _epochs_to(values: list[float], threshold: float) -> int | None:
@@ -147,20 +171,28 @@ def study(item: Study, out: Path, workers: int) -> dict[str, Any]:
         for mode, path in (("without", None), ("with", str(skill_path))):
             jobs.append((item.scenario, text, epochs,
                          str(out / f"{item.scenario}-query{index + 1}-{mode}"), path,
-                         None if item.also is None else item.also[0]))
+                         (None if item.also is None else item.also[0],
+                          None if item.every_epoch is None else item.every_epoch[0])))
     with ProcessPoolExecutor(max_workers=workers) as pool:
         outcomes = list(pool.map(_run_query, jobs))
     queries = []
     for index, label in enumerate(item.labels):
-        (without, also_without), (with_skill, also_with) = outcomes[2 * index: 2 * index + 2]
+        ((without, also_without, every_without),
+         (with_skill, also_with, every_with)) = outcomes[2 * index: 2 * index + 2]
         kind, bound = item.target
         threshold = bound * without[0] if kind == "ratio" else bound
         met = (with_skill[0] <= threshold) if kind == "ratio" else (with_skill[0] < threshold)
         if item.also is not None:
             met = met and also_with[0] < item.also[1]
+        every_met = None
+        if item.every_epoch is not None:
+            every_met = all(value > item.every_epoch[1] for value in every_with + every_without)
+            met = met and every_met
         stays = all(w <= (1.0 + STAY_ALLOWED_RISE) * e for w, e in zip(with_skill, without))
         queries.append({"query": label, "without": without, "with": with_skill,
                         "also_without": also_without, "also_with": also_with,
+                        "every_without": every_without, "every_with": every_with,
+                        "every_epoch_met": every_met,
                         "threshold": threshold, "epoch1_met": bool(met),
                         "epochs_to_target_without": _epochs_to(without, threshold),
                         "epochs_to_target_with": _epochs_to(with_skill, threshold),
@@ -168,7 +200,8 @@ def study(item: Study, out: Path, workers: int) -> dict[str, Any]:
     return {"scenario": item.scenario, "key": item.key, "grid": list(item.grid),
             "epochs": epochs, "leave_one_out": skill["leave_one_out"], "sweep_s": sweep_s,
             "unit": item.unit,
-            "target": list(item.target), "also": item.also, "queries": queries,
+            "target": list(item.target), "also": item.also, "every_epoch": item.every_epoch,
+            "queries": queries,
             "wall_s": time.perf_counter() - started}
 
 
@@ -179,9 +212,9 @@ def draw(results: list[dict[str, Any]], path: Path) -> Path:
         for query in result["queries"]:
             epochs = np.arange(1, len(query["without"]) + 1)
             line = axes.plot(epochs, query["without"], "o--",
-                             label=f"query {query['query']:g}, empty memory")[0]
+                             label=f"query {_label(query['query'])}, empty memory")[0]
             axes.plot(epochs, query["with"], "s-", color=line.get_color(),
-                      label=f"query {query['query']:g}, from the skill")
+                      label=f"query {_label(query['query'])}, from the skill")
             axes.axhline(query["threshold"], color=line.get_color(), ls=":", lw=1.0)
         axes.set(xlabel="epoch", ylabel=f"judged figure ({result['unit']})", yscale="log",
                  title=f"{result['scenario']} over {result['key'].split('.')[-1]}")
@@ -218,7 +251,7 @@ def main(argv: list[str] | None = None) -> int:
         for query in result["queries"]:
             target = (f"<= {bound:g} x epoch 1 without = {query['threshold']:.3f}"
                       if kind == "ratio" else f"< {bound:g}")
-            print(f"  query {query['query']:g}: epoch 1 without {query['without'][0]:.4g}, "
+            print(f"  query {_label(query['query'])}: epoch 1 without {query['without'][0]:.4g}, "
                   f"with {query['with'][0]:.4g} (target {target}: "
                   f"{'met' if query['epoch1_met'] else 'NOT MET'}); epochs to target "
                   f"without {query['epochs_to_target_without']}, with "
@@ -227,6 +260,12 @@ def main(argv: list[str] | None = None) -> int:
                   f"{'yes' if query['not_worse_after'] else 'NO'}")
             print("    without: " + ", ".join(f"{value:.4g}" for value in query["without"]))
             print("    with:    " + ", ".join(f"{value:.4g}" for value in query["with"]))
+            if result.get("every_epoch") is not None:
+                key, limit = result["every_epoch"]
+                print(f"    {key} (above {limit:g} in every epoch of both runs: "
+                      f"{'met' if query['every_epoch_met'] else 'NOT MET'}): without "
+                      + ", ".join(f"{value:.4g}" for value in query["every_without"])
+                      + "; with " + ", ".join(f"{value:.4g}" for value in query["every_with"]))
             if result["also"] is not None:
                 key, limit = result["also"]
                 print(f"    {key} (epoch 1 with the skill below {limit:g}): without "

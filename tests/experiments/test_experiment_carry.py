@@ -250,17 +250,19 @@ def fast_run(request, tmp_path_factory):
 def test_the_follower_learns_to_carry_the_bar_without_squeezing_it(fast_run):
     name, out, records = fast_run
     peaks = [record["peak_bar_force_N"] for record in records]
-    # The peak force along the bar falls in every epoch (measured 94.42, 41.94, 19.18, 9.23 N;
-    # two obstacles 33.57, 12.91, 5.13, 2.10 N): the follower's ILC learns the leader's detour.
-    # Epoch 4 / epoch 1 measured 0.098 and 0.059; the paper's target is 0.25 in epoch 7, here
-    # at most 0.15 already in epoch 4.
+    # The peak force along the bar falls in every epoch (measured 125.72, 52.89, 23.21,
+    # 10.87 N; two obstacles 95.18, 30.46, 8.77, 1.88 N): the follower's ILC learns the leader's
+    # detour. Epoch 4 / epoch 1 measured 0.086 and 0.020; the paper's target is 0.25 in epoch 7,
+    # here at most 0.15 already in epoch 4.
     assert all(later < earlier for earlier, later in pairwise(peaks)), peaks
     assert peaks[-1] <= 0.15 * peaks[0], peaks
-    assert peaks[0] > 20.0  # epoch 1 really squeezes the bar (measured 94.4 / 83.0 N)
+    assert peaks[0] > 20.0  # epoch 1 really squeezes the bar (measured 125.7 / 95.2 N)
     # Every epoch passes its obstacles without touching them (smallest clearance measured
-    # 19.9 and 14.5 mm) and close by (at most 29.8 and 15.3 mm): the 0.5 m rise reaches them.
+    # 34.4 and 24.3 mm) and close by (at most 44.1 and 25.0 mm): the 0.5 m rise reaches them.
+    # (With the decay from the tool tip alone, before the nearest geometry: 19.9-29.8 mm and
+    # 14.5-15.3 mm.)
     for record in records:
-        assert 0.0 < record["min_obstacle_clearance_m"] < 0.04, record["epoch"]
+        assert 0.0 < record["min_obstacle_clearance_m"] < 0.06, record["epoch"]
     summary, _ = results.read_results(out)
     ratio, description, met = analysis_carry.evaluate(summary)[name]
     # Judged on the true force on the grips, which is the sensors' but for their noise and the
