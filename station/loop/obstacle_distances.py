@@ -32,7 +32,7 @@ from pydrake.systems.framework import BasicVector, Context, DiagramBuilder, Leaf
 from coupled_dmp.models import NUM_ARM_JOINTS
 from coupled_dmp.station.scenario import Scenario
 from coupled_dmp.station.world import objects
-from coupled_dmp.station.world.station import _arm_directives, _parser, tool_model_name
+from coupled_dmp.station.world.station import arm_directives, model_parser, tool_model_name
 
 
 class ArmGeometry:
@@ -47,8 +47,8 @@ class ArmGeometry:
         arm = scenario.arms[arm_name]
         builder = DiagramBuilder()
         plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
-        parser = _parser(plant)
-        ProcessModelDirectives(ModelDirectives(directives=_arm_directives(arm_name, arm)),
+        parser = model_parser(plant)
+        ProcessModelDirectives(ModelDirectives(directives=arm_directives(arm_name, arm)),
                                plant, parser)
         tool = plant.GetModelInstanceByName(tool_model_name(arm_name))
         held = None

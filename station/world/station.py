@@ -193,13 +193,14 @@ def _joint_with_child(plant: MultibodyPlant, body: RigidBody) -> Joint:
 # Building.
 
 
-def _parser(plant: MultibodyPlant) -> Parser:
+def model_parser(plant: MultibodyPlant) -> Parser:
+    """A Parser adding to ``plant`` that finds our ``models/`` package (``package://``)."""
     parser = Parser(plant)
     parser.package_map().AddPackageXml(str(models.package_xml_path()))
     return parser
 
 
-def _arm_directives(arm_name: str, arm: ArmConfig) -> list[ModelDirective]:
+def arm_directives(arm_name: str, arm: ArmConfig) -> list[ModelDirective]:
     """Model directives of one arm and its tool: models, base weld, flange-tool weld."""
     tool_name = tool_model_name(arm_name)
     return [
@@ -217,8 +218,8 @@ def make_controller_plant(arm_name: str, arm: ArmConfig) -> MultibodyPlant:
     """A finalized continuous plant with only this arm (base welded as in the scenario, so gravity
     acts the same way) and its tool, for the arm's InverseDynamicsController."""
     plant = MultibodyPlant(time_step=0.0)
-    ProcessModelDirectives(ModelDirectives(directives=_arm_directives(arm_name, arm)), plant,
-                           _parser(plant))
+    ProcessModelDirectives(ModelDirectives(directives=arm_directives(arm_name, arm)), plant,
+                           model_parser(plant))
     plant.Finalize()
     return plant
 
@@ -354,9 +355,9 @@ def make_station_parts(scenario: Scenario, meshcat: Meshcat | None = None) -> St
     """
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
-    parser = _parser(plant)
+    parser = model_parser(plant)
     directives = [d for arm_name, arm in scenario.arms.items()
-                  for d in _arm_directives(arm_name, arm)]
+                  for d in arm_directives(arm_name, arm)]
     ProcessModelDirectives(ModelDirectives(directives=directives), plant, parser)
     for arm_name, arm in scenario.arms.items():
         _add_pedestal(plant, arm_name, arm)

@@ -55,7 +55,7 @@ EFFORT_LIMITS_NM = [320, 320, 176, 176, 110, 40, 40]
 # Helpers.
 
 
-def _parser(plant: MultibodyPlant) -> Parser:
+def model_parser(plant: MultibodyPlant) -> Parser:
     parser = Parser(plant)
     parser.package_map().AddPackageXml(str(models.package_xml_path()))
     return parser
@@ -65,7 +65,7 @@ def _welded_arm(time_step: float = 0.0):
     """A finalized plant (with a SceneGraph) holding one arm welded to the world at its base."""
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step)
-    (arm,) = _parser(plant).AddModels(url=IIWA_URL)
+    (arm,) = model_parser(plant).AddModels(url=IIWA_URL)
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("iiwa_link_0", arm))
     plant.Finalize()
     return plant, scene_graph, arm
@@ -278,7 +278,7 @@ def test_every_link_has_compliant_hydroelastic_collision_geometry():
 def test_links_of_one_arm_never_collide_but_two_arms_do():
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
-    parser = _parser(plant)
+    parser = model_parser(plant)
     parser.SetAutoRenaming(True)
     (left,) = parser.AddModels(url=IIWA_URL)
     (right,) = parser.AddModels(url=IIWA_URL)
@@ -323,7 +323,7 @@ def test_tool_parses_with_frames_mass_and_hydroelastic_geometry(
 ):
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
-    (tool,) = _parser(plant).AddModels(url=f"package://{models.PACKAGE_NAME}/tools/{file_name}")
+    (tool,) = model_parser(plant).AddModels(url=f"package://{models.PACKAGE_NAME}/tools/{file_name}")
     assert plant.GetModelInstanceName(tool) == model_name
     body = plant.GetBodyByName("tool_body", tool)
     plant.Finalize()
@@ -341,7 +341,7 @@ def test_tool_parses_with_frames_mass_and_hydroelastic_geometry(
 def test_tool_on_the_flange_is_filtered_against_link_7_only():
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
-    parser = _parser(plant)
+    parser = model_parser(plant)
     (arm,) = parser.AddModels(url=IIWA_URL)
     (tool,) = parser.AddModels(url=f"package://{models.PACKAGE_NAME}/tools/pad.sdf")
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("iiwa_link_0", arm))
@@ -458,7 +458,7 @@ def test_arm_with_pad_and_box_on_table_simulates():
         discrete_contact_approximation="sap",
     )
     plant, _ = AddMultibodyPlant(config, builder)
-    parser = _parser(plant)
+    parser = model_parser(plant)
     (arm,) = parser.AddModels(url=IIWA_URL)
     (pad,) = parser.AddModels(url=f"package://{models.PACKAGE_NAME}/tools/pad.sdf")
     (table,) = parser.AddModelsFromString(objects.table_sdf("table", [0.5, 0.6, 0.2]), "sdf")
