@@ -267,16 +267,18 @@ bimanual-lift:
 # constraint to the right one, so the force along the bar is real and both wrists measure it),
 # but point forward (+x, rpy (0, 90, 0) deg): with the grips pointing down, the links above the
 # tool tip would sweep through the obstacle's height after the tip had passed it and its
-# avoidance (which steers the tool tip only) had ended; pointing forward, the links trail behind
-# the tip at its own height. Both tips start at (0.7, +-0.4, 0.75) m (joints from
+# avoidance (which steers the tool tip's path) had ended; pointing forward, the links trail
+# behind the tip at its own height. Both tips start at (0.7, +-0.4, 0.75) m (joints from
 # station.layout.solve_tool_ik at that pose) and move straight up 0.5 m in 20 s, so the follower
 # meets its obstacle (z = 0.9 m) before the leader meets its own (z = 1.0 m), as in Fig. 9.
 # The left arm leads (lf = 0) and steers around the ball at (0.7, 0.45, 1.0) m (radius 0.04 m;
 # the paper gives no size) with the acceleration-level term of the paper's [16]. Its gains are
 # not the usual gamma = 1000 s, beta = 20/pi: over a 20 s motion those deflect the tip by 2 mm
 # (the term enters tau zdot, tau^2 = 400) and act mostly well before the obstacle; gamma = 2e4 s,
-# beta = 2 /rad and a spatial decay of 10 /m deflect it 5 cm towards the other arm where it
-# passes the ball. The right arm follows through the force it measures along the bar (world y;
+# beta = 2 /rad and a spatial decay of 10 /m deflect it 6.8 cm towards the other arm where it
+# passes the ball (epoch 1). The decay is measured from the ball to the nearest point of the
+# arm, the grip and the bar (distance_from: nearest_geometry, the default; docs/control_loop.md):
+# from the tip alone the deflection was 5 cm, and with the ball 3 cm nearer the bar touched it. The right arm follows through the force it measures along the bar (world y;
 # x and z are not coupled: z carries the bar's weight, and in the second scenario a coupled x
 # would pull the follower back towards its own obstacle), at the velocity level (Eq. 9),
 # c = 0.004 m/N, learned by ILC (Q = 0.99, L = 1); k = 4180 N/m is the stiffness between the two
