@@ -374,11 +374,8 @@ class ArmController(Diagram):
             builder.Connect(self.other_tool_pose.GetOutputPort("tool_pose"),
                             coupling.GetInputPort("other_tool_pose"))
         if coupling.HasInputPort("obstacle_distances"):
-            config = self.plan.task.obstacle_avoidance
-            names = config.obstacles or list(scenario.obstacles)
-            centres = np.array([scenario.obstacles[name].position_m for name in names])
             distances = builder.AddNamedSystem("obstacle_distances", ObstacleDistances(
-                ArmGeometry(scenario, self.plan.name), centres))
+                ArmGeometry(scenario, self.plan.name), _avoided_centres(scenario, self.plan.task)))
             builder.Connect(self.position_hold.get_output_port(),
                             distances.GetInputPort("position_measured"))
             builder.Connect(distances.GetOutputPort("distances"),
@@ -566,6 +563,13 @@ def _sum_of(builder: DiagramBuilder, system_name: str, ports: list[OutputPort]) 
     return adder.get_output_port()
 
 
+def _avoided_centres(scenario: Scenario, task: ArmTaskConfig) -> np.ndarray:
+    """Centres (m, world, shape (n, 3)) of the obstacles the arm's avoidance names (all the
+    scenario's when it names none), in that order."""
+    names = task.obstacle_avoidance.obstacles or list(scenario.obstacles)
+    return np.array([scenario.obstacles[name].position_m for name in names], dtype=float)
+
+
 def _coupling_system(scenario: Scenario, task: ArmTaskConfig, coupling: CouplingConfig,
                      rate_hz: float, with_avoidance: bool,
                      learned: bool) -> CouplingSystem | None:
@@ -575,12 +579,11 @@ def _coupling_system(scenario: Scenario, task: ArmTaskConfig, coupling: Coupling
     avoidance = None
     if with_avoidance and task.obstacle_avoidance.enabled:
         config = task.obstacle_avoidance
-        names = config.obstacles or list(scenario.obstacles)
-        centres = np.array([scenario.obstacles[obstacle].position_m for obstacle in names],
-                           dtype=float)
-        avoidance = ObstacleAvoidance(centres, gamma=config.gamma, beta=config.beta,
+        avoidance = ObstacleAvoidance(_avoided_centres(scenario, task), gamma=config.gamma,
+                                      beta=config.beta,
                                       distance_decay=config.distance_decay_per_m)
-    nearest = (avoidance is not None
+    # Without a spatial decay the distances would not change the term: no geometry query.
+    nearest = (avoidance is not None and avoidance.distance_decay > 0.0
                and task.obstacle_avoidance.distance_from == "nearest_geometry")
     if coupling.mode == "none":
         if avoidance is None:

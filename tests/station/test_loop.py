@@ -132,6 +132,8 @@ def test_plan_resolves_starts_goals_and_orientation_from_the_initial_pose():
      r"coupling\.mode must be used by an arm that holds an object"),
     ("contact-short", "task: {arms: {left: {obstacle_avoidance: {enabled: true}}}}",
      r"obstacle_avoidance\.enabled must be false in a scenario without obstacles"),
+    ("bimanual-carry", "task: {arms: {left: {obstacle_avoidance: {distance_from: tip}}}}",
+     r"task\.arms\.left\.obstacle_avoidance\.distance_from must be one of .*'tip'"),
     ("contact-short", "task: {arms: {right: {motion: {displacement_m: [0, 0, 0.1]}}}}",
      r"task\.arms\.right \(arm name\) must be one of 'left'"),
     ("contact-short", "{controller_rate_hz: 2000}",
