@@ -98,7 +98,10 @@ def test_two_processes_learn_as_the_in_process_run(tmp_path):
 def test_a_dropped_link_stops_the_controller_and_keeps_the_saved_epochs(tmp_path):
     url = "udpm://239.255.76.67:7684?ttl=0"
     out = tmp_path / "run"
-    sim = _sim(url)
+    # In lock-step, so that only the dropped link stops the run: free-running, a controller
+    # slowed by the other test worker can miss its periods first and stop on those (it did once
+    # in a fresh-clone CI run, 2026-12-24: "latest latency 13.3 ms, computation 7.8 ms").
+    sim = _sim(url, 120.0, "--lock-step")
     controller = subprocess.Popen(
         _cli("run", "contact-short", "--lcm-url", url, "--epochs", "6", "--out", str(out),
              "--quiet"),
