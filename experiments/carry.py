@@ -74,7 +74,11 @@ from coupled_dmp.experiments.targets import EPOCHS
 from coupled_dmp.station.loop.task import motion_goal
 from coupled_dmp.station.runs.results import saved_scenario
 from coupled_dmp.station.scenario import ArmConfig, Scenario
-from coupled_dmp.station.world.station import make_station_parts, tool_model_name
+from coupled_dmp.station.world.station import (
+    collision_geometry_names,
+    make_station_parts,
+    tool_model_name,
+)
 
 #: The paper's targets, one line per scenario.
 #: The figures of an epoch record a sweep's table shows (``coupled_dmp.experiments.sweep``).
@@ -148,26 +152,14 @@ def _scene(scenario: Scenario) -> _ClearanceScene:
     parts = make_station_parts(scenario)
     plant, scene_graph = parts.plant, parts.scene_graph
     context = parts.diagram.CreateDefaultContext()
-    inspector = scene_graph.model_inspector()
 
-    def geometries(instance_name: str) -> list[GeometryId]:
-        """The proximity (collision) geometries of a model instance's bodies."""
-        instance = plant.GetModelInstanceByName(instance_name)
-        ids = []
-        for body_index in plant.GetBodyIndices(instance):
-            ids.extend(plant.GetCollisionGeometriesForBody(plant.get_body(body_index)))
-        return ids
+    def geometries(names: list[str]) -> dict[GeometryId, str]:
+        """The collision geometries of these model instances, with their names."""
+        return collision_geometry_names(plant, scene_graph,
+                                        [plant.GetModelInstanceByName(name) for name in names])
 
-    def label(geometry: GeometryId) -> str:
-        """``<model instance>::<body>/<geometry>``, e.g. ``left::iiwa_link_7/shell``."""
-        body = plant.GetBodyFromFrameId(inspector.GetFrameId(geometry))
-        local = inspector.GetName(geometry).rpartition("::")[2]
-        return f"{plant.GetModelInstanceName(body.model_instance())}::{body.name()}/{local}"
-
-    moving = [(geometry, label(geometry))
-              for name in [*scenario.arms, *[tool_model_name(arm) for arm in scenario.arms],
-                           *scenario.bars]
-              for geometry in geometries(name)]
+    moving = list(geometries([*scenario.arms, *[tool_model_name(arm) for arm in scenario.arms],
+                              *scenario.bars]).items())
     scene = _ClearanceScene(
         diagram=parts.diagram,
         plant=plant,
@@ -177,7 +169,7 @@ def _scene(scenario: Scenario) -> _ClearanceScene:
         scene_graph_context=scene_graph.GetMyContextFromRoot(context),
         arm_instances={arm: plant.GetModelInstanceByName(arm) for arm in scenario.arms},
         free_bodies=dict(parts.free_bodies),
-        obstacle_geometries={name: geometries(name) for name in scenario.obstacles},
+        obstacle_geometries={name: list(geometries([name])) for name in scenario.obstacles},
         moving_geometries=moving,
     )
     _SCENES[key] = scene

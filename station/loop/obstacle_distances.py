@@ -22,6 +22,7 @@ clear (docs/results.md, "Robustness").
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from pydrake.geometry import GeometryId, SceneGraph
@@ -32,7 +33,12 @@ from pydrake.systems.framework import BasicVector, Context, DiagramBuilder, Leaf
 from coupled_dmp.models import NUM_ARM_JOINTS
 from coupled_dmp.station.scenario import Scenario
 from coupled_dmp.station.world import objects
-from coupled_dmp.station.world.station import arm_directives, model_parser, tool_model_name
+from coupled_dmp.station.world.station import (
+    arm_directives,
+    collision_geometry_names,
+    model_parser,
+    tool_model_name,
+)
 
 
 class ArmGeometry:
@@ -67,18 +73,28 @@ class ArmGeometry:
         self.plant_context: Context = plant.GetMyMutableContextFromRoot(self.context)
         self.scene_graph_context: Context = scene_graph.GetMyContextFromRoot(self.context)
         self.arm_instance = plant.GetModelInstanceByName(arm_name)
-        fixed = plant.GetBodyByName("iiwa_link_0", self.arm_instance)
-        inspector = scene_graph.model_inspector()
-        self.geometries: dict[GeometryId, str] = {}
-        for instance in [self.arm_instance, tool] + ([held] if held is not None else []):
-            for index in plant.GetBodyIndices(instance):
-                body = plant.get_body(index)
-                if body.index() == fixed.index():
-                    continue
-                for geometry in plant.GetCollisionGeometriesForBody(body):
-                    local = inspector.GetName(geometry).rpartition("::")[2]
-                    self.geometries[geometry] = (
-                        f"{plant.GetModelInstanceName(instance)}::{body.name()}/{local}")
+        self.geometries: dict[GeometryId, str] = collision_geometry_names(
+            plant, scene_graph, [self.arm_instance, tool] + ([held] if held is not None else []),
+            skip_bodies=("iiwa_link_0",))
+
+    def _nearest_results(self, q: np.ndarray, centres: np.ndarray) -> list[Any]:
+        """Per row of ``centres`` (m, world, (n, 3)), SceneGraph's signed-distance result of the
+        arm's geometry nearest it, at joints ``q`` (rad, 7)."""
+        self.plant.SetPositions(self.plant_context, self.arm_instance, q)
+        query = self.scene_graph.get_query_output_port().Eval(self.scene_graph_context)
+        nearest = []
+        for centre in centres:
+            best, best_result = math.inf, None
+            for result in query.ComputeSignedDistanceToPoint(centre, math.inf):
+                if result.id_G in self.geometries and result.distance < best:
+                    best, best_result = result.distance, result
+            nearest.append(best_result)
+        return nearest
+
+    def distances(self, q: np.ndarray, centres: np.ndarray) -> np.ndarray:
+        """At joints ``q`` (rad, 7), the signed distance (m, (n,); negative inside) from each
+        row of ``centres`` (m, world, (n, 3)) to the nearest point of the arm's geometry."""
+        return np.array([result.distance for result in self._nearest_results(q, centres)])
 
     def nearest(self, q: np.ndarray, centres: np.ndarray
                 ) -> tuple[np.ndarray, np.ndarray, list[str]]:
@@ -87,27 +103,19 @@ class ArmGeometry:
         point of the arm's geometry (m, (n,); negative inside it), that point (m, world,
         (n, 3)) and its geometry's name (``<instance>::<body>/<geometry>``)."""
         centres = np.asarray(centres, dtype=float).reshape(-1, 3)
-        self.plant.SetPositions(self.plant_context, self.arm_instance, q)
+        results = self._nearest_results(q, centres)
         query = self.scene_graph.get_query_output_port().Eval(self.scene_graph_context)
-        distances = np.empty(len(centres))
-        points = np.empty((len(centres), 3))
-        names = []
-        for row, centre in enumerate(centres):
-            best, best_result = math.inf, None
-            for result in query.ComputeSignedDistanceToPoint(centre, math.inf):
-                if result.id_G in self.geometries and result.distance < best:
-                    best, best_result = result.distance, result
-            distances[row] = best
-            points[row] = query.GetPoseInWorld(best_result.id_G) @ best_result.p_GN
-            names.append(self.geometries[best_result.id_G])
-        return distances, points, names
+        points = np.array([query.GetPoseInWorld(result.id_G) @ result.p_GN
+                           for result in results]).reshape(-1, 3)
+        return (np.array([result.distance for result in results]), points,
+                [self.geometries[result.id_G] for result in results])
 
 
 class ObstacleDistances(LeafSystem):
     """Per obstacle, the distance (m) from its centre to this arm's nearest geometry.
 
     Input ``position_measured`` (7, rad): the arm's joints. Output ``distances`` (n, m): the
-    signed distances (``ArmGeometry.nearest``), one per obstacle centre in order. Direct
+    signed distances (``ArmGeometry.distances``), one per obstacle centre in order. Direct
     feedthrough, computed where read (once per controller sample, from the held joints).
     """
 
@@ -120,5 +128,4 @@ class ObstacleDistances(LeafSystem):
                                      prerequisites_of_calc={self._input.ticket()})
 
     def _calc(self, context: Context, output: BasicVector) -> None:
-        distances, _, _ = self._geometry.nearest(self._input.Eval(context), self._centres)
-        output.SetFromVector(distances)
+        output.SetFromVector(self._geometry.distances(self._input.Eval(context), self._centres))

@@ -50,6 +50,7 @@ from pydrake.geometry import (
     AddRigidHydroelasticProperties,
     Box,
     CollisionFilterDeclaration,
+    GeometryId,
     GeometrySet,
     Meshcat,
     ProximityProperties,
@@ -286,6 +287,26 @@ def _add_holds(plant: MultibodyPlant, scenario: Scenario) -> None:
             plant.AddWeldConstraint(
                 grip.body(), grip.GetFixedPoseInBodyFrame(),
                 held_frame.body(), held_frame.GetFixedPoseInBodyFrame())
+
+
+def collision_geometry_names(plant: MultibodyPlant, scene_graph: SceneGraph,
+                             instances: list[ModelInstanceIndex],
+                             skip_bodies: tuple[str, ...] = ()) -> dict[GeometryId, str]:
+    """The proximity (collision) geometries of the bodies of ``instances`` (but those named in
+    ``skip_bodies``), in that order, each with its name ``<model instance>::<body>/<geometry>``
+    (e.g. ``left::iiwa_link_7/shell``)."""
+    inspector = scene_graph.model_inspector()
+    names = {}
+    for instance in instances:
+        instance_name = plant.GetModelInstanceName(instance)
+        for index in plant.GetBodyIndices(instance):
+            body = plant.get_body(index)
+            if body.name() in skip_bodies:
+                continue
+            for geometry in plant.GetCollisionGeometriesForBody(body):
+                local = inspector.GetName(geometry).rpartition("::")[2]
+                names[geometry] = f"{instance_name}::{body.name()}/{local}"
+    return names
 
 
 def _geometries(plant: MultibodyPlant, instances: list[ModelInstanceIndex]) -> GeometrySet:
