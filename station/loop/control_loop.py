@@ -197,6 +197,11 @@ class LoopParts:
     # The station alone in a context of its own, for the tare's still window (made when first
     # needed).
     _tare_simulator: Simulator | None = field(default=None, repr=False)
+    # The last still window's readings by arm (n x 6) and the joints measured at its end, with
+    # the noise seed they were drawn with (None: a noise-free sensor, whose window does not
+    # depend on the seed): ``tare`` simulates the window again only for another seed.
+    _tare_window: tuple[int | None, dict[str, np.ndarray], dict[str, np.ndarray]] | None = field(
+        default=None, repr=False)
 
     @property
     def rate_hz(self) -> float:
@@ -250,7 +255,26 @@ class LoopParts:
         and, less the tool's weight, set as each controller's offset (``ArmController.tare``) in
         ``context`` (the root's); their spread is the noise the ILCs' noise gain uses. The
         window's sensor noise is drawn from times ``TARE_TIME_S`` on, apart from any epoch's.
-        Returns the offsets ``[torque_T (N m), force_T (N)]`` by arm."""
+        The window is simulated again only for a new noise seed: a noise-free sensor's (the
+        same readings before every epoch) is simulated once and kept. Returns the offsets ``[torque_T (N m), force_T (N)]`` by arm."""
+        sensor = self.scenario.sensor
+        noisy = float(sensor.force_noise_std_n) > 0.0 or float(sensor.torque_noise_std_nm) > 0.0
+        # The window starts from the scenario's initial state every time, so that a noise-free
+        # sensor reads the same window before every epoch: it is simulated once and its readings
+        # kept (the offsets are set in ``context`` each time all the same).
+        key = sensor_seed if noisy else None
+        if self._tare_window is None or self._tare_window[0] != key:
+            self._tare_window = (key, *self._simulate_tare_window(sensor_seed))
+        _, readings, measured = self._tare_window
+        offsets = {}
+        for name, loop in self.arms.items():
+            offsets[name] = loop.controller.tare(context, readings[name], measured[name])
+        return offsets
+
+    def _simulate_tare_window(self, sensor_seed: int | None
+                              ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+        """The tare's still window (see :meth:`tare`), simulated: every arm's readings in it
+        (n x 6, ``[torque_T, force_T]``) and its joints measured at its end (rad), by arm."""
         station = self.station.diagram
         if self._tare_simulator is None:
             self._tare_simulator = Simulator(station)
@@ -275,11 +299,9 @@ class LoopParts:
             for name in self.arms:
                 wrench = station.GetOutputPort(f"{name}.wrench").Eval(tare_context)
                 readings[name].append(np.array(wrench[6:12]))
-        offsets = {}
-        for name, loop in self.arms.items():
-            q = station.GetOutputPort(f"{name}.position_measured").Eval(tare_context)
-            offsets[name] = loop.controller.tare(context, np.array(readings[name]), q)
-        return offsets
+        measured = {name: np.array(station.GetOutputPort(f"{name}.position_measured").Eval(
+            tare_context)) for name in self.arms}
+        return {name: np.array(rows) for name, rows in readings.items()}, measured
 
     def read_logs(self, context: Context) -> tuple[np.ndarray, dict[str, dict[str, np.ndarray]]]:
         """The epoch's samples so far: times t (s), shape (n,), and per arm the ``LOG_LAYOUT``

@@ -317,4 +317,7 @@ def tool_weight_wrench(mass_kg: float, p_TC_T: np.ndarray, R_WT: np.ndarray,
     (N, world) at the centre of mass ``p_TC_T`` (m, from T, in T). A raw wrist sensor's reading
     is the environment's wrench on the tool plus this."""
     force_T = np.asarray(R_WT, dtype=float).T @ (float(mass_kg) * np.asarray(gravity_W, float))
-    return np.concatenate([np.cross(np.asarray(p_TC_T, dtype=float), force_T), force_T])
+    # The controller reads it at every sample: the cross product on floats (np.cross on
+    # 3-vectors costs tens of microseconds a call; the same products and differences).
+    torque_T = _cross(np.asarray(p_TC_T, dtype=float).tolist(), force_T.tolist())
+    return np.concatenate([torque_T, force_T])

@@ -370,3 +370,41 @@ def test_the_avoidance_decays_with_the_distance_to_the_nearest_geometry(tmp_path
         ratio = (np.linalg.norm(near["acceleration_coupling_m"][index])
                  / np.linalg.norm(tip["acceleration_coupling_m"][index]))
         assert ratio == pytest.approx(factor, rel=1e-3)
+
+
+@pytest.mark.parametrize("noise_std_n", [0.0, 0.5])
+def test_the_tare_window_is_simulated_again_only_for_another_noise_seed(noise_std_n, monkeypatch):
+    # A noise-free sensor reads the same still window before every epoch (it starts from the
+    # scenario's initial state): the window is simulated once, whatever the seed. A noisy one
+    # reads each seed's own noise: the window is simulated for each new seed.
+    scenario = load_scenario("contact-short", overrides_text=(
+        f"{{sensor: {{force_noise_std_n: {noise_std_n}, force_bias_n: [0.4, -0.2, 1.1]}}}}"))
+    diagram, parts = build_diagram(scenario)
+    context = diagram.CreateDefaultContext()
+    simulated = []
+    simulate = parts._simulate_tare_window
+
+    def counted(seed):
+        simulated.append(seed)
+        return simulate(seed)
+
+    monkeypatch.setattr(parts, "_simulate_tare_window", counted)
+    first = parts.tare(context, 3)["left"]
+    again = parts.tare(context, 4)["left"]
+    # What the window would read, simulated afresh for each seed: the premise of keeping it.
+    fresh = {seed: simulate(seed)[0]["left"] for seed in (3, 4)}
+    if noise_std_n == 0.0:
+        assert simulated == [3]
+        np.testing.assert_array_equal(fresh[3], fresh[4])
+        np.testing.assert_array_equal(again, first)
+    else:
+        assert simulated == [3, 4]
+        assert np.abs(fresh[3] - fresh[4]).max() > 0.1
+        assert np.abs(again - first).max() > 1e-3
+        # Back to the first seed: its own window again.
+        np.testing.assert_array_equal(parts.tare(context, 3)["left"], first)
+        assert simulated == [3, 4, 3]
+    # Either way the offset found is the sensor's bias (force part, tool frame): to round-off
+    # without noise, within 0.1 N (about four standard errors of the window's 500-sample mean)
+    # with it.
+    np.testing.assert_allclose(first[3:], [0.4, -0.2, 1.1], atol=1e-6 if noise_std_n == 0 else 0.1)
