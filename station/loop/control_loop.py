@@ -256,7 +256,8 @@ class LoopParts:
         ``context`` (the root's); their spread is the noise the ILCs' noise gain uses. The
         window's sensor noise is drawn from times ``TARE_TIME_S`` on, apart from any epoch's.
         The window is simulated again only for a new noise seed: a noise-free sensor's (the
-        same readings before every epoch) is simulated once and kept. Returns the offsets ``[torque_T (N m), force_T (N)]`` by arm."""
+        same readings before every epoch) is simulated once and kept. Returns the offsets
+        ``[torque_T (N m), force_T (N)]`` by arm."""
         sensor = self.scenario.sensor
         noisy = float(sensor.force_noise_std_n) > 0.0 or float(sensor.torque_noise_std_nm) > 0.0
         # The window starts from the scenario's initial state every time, so that a noise-free

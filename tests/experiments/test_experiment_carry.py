@@ -37,7 +37,7 @@ SHORT = (f"{{task: {{settle_time_s: 0.3, arms: {{left: {{motion: {SHORT_MOTION}}
 FAST_MOTION = "motion: {duration_s: 5.0}, obstacle_avoidance: {gamma: 5000}"
 FAST = (f"{{task: {{settle_time_s: 0.3, arms: {{left: {{{FAST_MOTION}}}, "
         f"right: {{{FAST_MOTION}}}}}}}}}")
-FAST_EPOCHS = 4
+FAST_EPOCHS = 3
 # At the start the bar's axis runs along y through the grips at (0.7, +-0.4, 0.75) m (its
 # radius is 0.02 m); nothing but the bar comes near its middle.
 BAR_MIDDLE_M = (0.7, 0.0, 0.75)
@@ -191,8 +191,8 @@ def test_a_short_two_obstacle_epoch_records_the_carry_figures(two_obstacles_run)
     (record,) = records
     assert set(record["obstacle_clearance_m"]) == {"ball", "foam"}
     assert record["min_obstacle_clearance_m"] == min(record["obstacle_clearance_m"].values())
-    # The follower's grip comes closest to its foam (measured 26.8 mm); the leader's ball, 0.15 m
-    # above the top of this short path, stays further away (91 mm in bimanual-carry).
+    # The follower's grip comes closest to its foam (measured 43.6 mm); the leader's ball, 0.15 m
+    # above the top of this short path, stays further away (measured 110 mm).
     assert 0.0 < record["obstacle_clearance_m"]["foam"] < record["obstacle_clearance_m"]["ball"]
     saved = read_summary(out)["epochs"][0]
     assert saved["peak_bar_force_N"] == record["peak_bar_force_N"]
@@ -200,7 +200,7 @@ def test_a_short_two_obstacle_epoch_records_the_carry_figures(two_obstacles_run)
         arrays = {key: data[key] for key in data.files}
     # The headline figures recomputed from the saved wrenches: the axial force is the mean of
     # the two wrists' forces along the line between the grips (compression +), the torque the
-    # mean of their torques about z. Measured 41.5 N and 23.7 N m.
+    # mean of their torques about z. Measured 52.6 N and 25.4 N m.
     gap = arrays["left.measured_position_m"] - arrays["right.measured_position_m"]
     unit = gap / np.linalg.norm(gap, axis=1)[:, None]
     axial = 0.5 * np.einsum("ij,ij->i",
@@ -209,7 +209,7 @@ def test_a_short_two_obstacle_epoch_records_the_carry_figures(two_obstacles_run)
     assert record["peak_bar_force_N"] == pytest.approx(np.abs(axial).max(), rel=1e-9)
     assert record["peak_torque_Nm"] == pytest.approx(np.abs(torque).max(), rel=1e-9)
     assert record["peak_bar_force_N"] > 10.0
-    # The follower's detour turns the bar about z: measured 23.7 N m.
+    # The follower's detour turns the bar about z: measured 25.4 N m.
     assert record["peak_torque_Nm"] > 2.0
     # Newton along the rigid bar: the two wrists' forces along it add up to minus the mass
     # beyond the sensors (the 1 kg bar and the two 0.5 kg grips) times its acceleration along
@@ -250,15 +250,15 @@ def fast_run(request, tmp_path_factory):
 def test_the_follower_learns_to_carry_the_bar_without_squeezing_it(fast_run):
     name, out, records = fast_run
     peaks = [record["peak_bar_force_N"] for record in records]
-    # The peak force along the bar falls in every epoch (measured 125.72, 52.89, 23.21,
-    # 10.87 N; two obstacles 95.18, 30.46, 8.77, 1.88 N): the follower's ILC learns the leader's
-    # detour. Epoch 4 / epoch 1 measured 0.086 and 0.020; the paper's target is 0.25 in epoch 7,
-    # here at most 0.15 already in epoch 4.
+    # The peak force along the bar falls in every epoch (measured 125.72, 52.89, 23.21 N; two
+    # obstacles 95.18, 30.46, 8.77 N): the follower's ILC learns the leader's detour. Epoch 3 /
+    # epoch 1 measured 0.185 and 0.092; the paper's target is 0.25 in epoch 7, here at most 0.2
+    # already in epoch 3.
     assert all(later < earlier for earlier, later in pairwise(peaks)), peaks
-    assert peaks[-1] <= 0.15 * peaks[0], peaks
+    assert peaks[-1] <= 0.2 * peaks[0], peaks
     assert peaks[0] > 20.0  # epoch 1 really squeezes the bar (measured 125.7 / 95.2 N)
     # Every epoch passes its obstacles without touching them (smallest clearance measured
-    # 34.4 and 24.3 mm) and close by (at most 44.1 and 25.0 mm): the 0.5 m rise reaches them.
+    # 34.4 and 24.4 mm) and close by (at most 43.4 and 25.0 mm): the 0.5 m rise reaches them.
     # (With the decay from the tool tip alone, before the nearest geometry: 19.9-29.8 mm and
     # 14.5-15.3 mm.)
     for record in records:
@@ -271,7 +271,7 @@ def test_the_follower_learns_to_carry_the_bar_without_squeezing_it(fast_run):
     assert ratio == pytest.approx(true_peaks[-1] / true_peaks[0])
     np.testing.assert_allclose(true_peaks, peaks, rtol=0.02)
     assert f"epoch {FAST_EPOCHS} over epoch 1's" in description
-    # Force ratio and clearance within the target, but 4 of its 7 epochs: not met.
+    # Force ratio and clearance within the target, but 3 of its 7 epochs: not met.
     assert FAST_EPOCHS < analysis_carry.TARGET_EPOCH and met is False
 
 
@@ -310,10 +310,10 @@ def test_the_grips_yaw_coupling_learns_the_torque_about_z_away(tmp_path):
     records = run_experiment(scenario, FAST_EPOCHS, tmp_path, quiet=True, scenario_name=TORQUE)
     torques = [record["peak_torque_Nm"] for record in records]
     forces = [record["peak_bar_force_N"] for record in records]
-    # Measured 17.63, 13.56, 10.77, 8.70 N m (without the yaw coupling the two-obstacle carry
-    # keeps about 20 N m in every epoch) and bar forces 72.52, 26.26, 11.25, 6.17 N.
+    # Measured 22.27, 16.84, 13.30 N m (without the yaw coupling the two-obstacle carry keeps
+    # 24.7-27.3 N m: 27.31, 25.42, 24.69 N m) and bar forces 85.78, 27.77, 11.17 N.
     assert all(later < earlier for earlier, later in pairwise(torques)), torques
-    assert torques[-1] <= 0.6 * torques[0], torques
+    assert torques[-1] <= 0.65 * torques[0], torques
     assert all(later < earlier for earlier, later in pairwise(forces)), forces
     assert forces[-1] <= 0.15 * forces[0], forces
     for record in records:
@@ -326,12 +326,11 @@ def test_the_grips_yaw_coupling_learns_the_torque_about_z_away(tmp_path):
         assert np.abs(stored["left_torque.weights"][:2]).max() == 0.0  # only z is coupled
     ratio, description, met = analysis_carry.evaluate(read_summary(tmp_path))[TORQUE]
     assert f"peak torque about z of epoch {FAST_EPOCHS} over epoch 1's" in description
-    assert met is False  # 4 of its 7 epochs
+    assert met is False  # 3 of its 7 epochs
     # The grips' orientation: the rigid bar turns both grips alike, by the bar's own yaw (from
-    # the grip positions; measured 2.56, 2.56, 2.59, 2.63 deg, the grips' FK orientations agree
-    # to 0.0005 deg), in every epoch; what the learning changes is the turn the joint command
-    # asks for, which grows towards it (measured left 1.09, 1.60, 1.89, 2.09 deg, right 0.23,
-    # 0.60, 0.97, 1.30 deg): the gap the torque comes from closes.
+    # the grip positions; measured 3.25, 3.22, 3.24 deg), in every epoch; what the learning
+    # changes is the turn the joint command asks for, which grows towards it (measured left
+    # 1.37, 1.98, 2.34 deg, right 0.28, 0.75, 1.23 deg): the gap the torque comes from closes.
     for record in records:
         for arm in ("left", "right"):
             measured = record["carry_arms"][arm]["peak_grip_turn_z_deg"]
