@@ -258,12 +258,10 @@ class LoopParts:
         The window is simulated again only for a new noise seed: a noise-free sensor's (the
         same readings before every epoch) is simulated once and kept. Returns the offsets
         ``[torque_T (N m), force_T (N)]`` by arm."""
-        sensor = self.scenario.sensor
-        noisy = float(sensor.force_noise_std_n) > 0.0 or float(sensor.torque_noise_std_nm) > 0.0
         # The window starts from the scenario's initial state every time, so that a noise-free
         # sensor reads the same window before every epoch: it is simulated once and its readings
         # kept (the offsets are set in ``context`` each time all the same).
-        key = sensor_seed if noisy else None
+        key = sensor_seed if self.station.sensors.has_noise else None
         if self._tare_window is None or self._tare_window[0] != key:
             self._tare_window = (key, *self._simulate_tare_window(sensor_seed))
         _, readings, measured = self._tare_window

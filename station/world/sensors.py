@@ -197,6 +197,12 @@ class WristSensors(LeafSystem):
 
     # --------------------------------------------------------------------------------------------
 
+    @property
+    def has_noise(self) -> bool:
+        """Whether the readings draw noise (a force or torque standard deviation above 0), so
+        that they depend on the seed."""
+        return self._has_noise
+
     def set_seed(self, context: Context, seed: int) -> None:
         """Sets the noise seed in this system's ``context`` (its own, not the root's)."""
         context.get_mutable_numeric_parameter(self._seed_index).SetAtIndex(0, float(seed))
