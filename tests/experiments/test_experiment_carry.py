@@ -312,7 +312,7 @@ def test_the_grips_yaw_coupling_learns_the_torque_about_z_away(tmp_path):
     forces = [record["peak_bar_force_N"] for record in records]
     # Measured 22.27, 16.84, 13.30 N m (without the yaw coupling the two-obstacle carry keeps
     # 24.7-27.3 N m: 27.31, 25.42, 24.69 N m) and bar forces 85.78, 27.77, 11.17 N. Epoch 3 /
-    # epoch 1 of the torque: 0.597, under the 0.6 this test held at epoch 4 before.
+    # epoch 1 of the torque: 0.597.
     assert all(later < earlier for earlier, later in pairwise(torques)), torques
     assert torques[-1] <= 0.6 * torques[0], torques
     assert all(later < earlier for earlier, later in pairwise(forces)), forces
