@@ -19,7 +19,9 @@ SIGTERM, as the real driver does:
 
 On SIGTERM it writes ``--record`` (JSON): every command received as ``[wall_s, utime, q]``
 (``wall_s``: ``time.monotonic()`` when handled), the wall times of the first status, of the first
-one stamped > 0 and of every reset message, and the number of statuses sent.
+one stamped > 0 and of every reset message, the number of statuses sent, and the stamps of
+those stamped > 0 in the order sent (``stamps``: the robot's clock, which runs late with the
+emulator when the machine is loaded, as a late robot's does).
 """
 
 from __future__ import annotations
@@ -79,6 +81,7 @@ def main() -> None:
     status.num_joints = 7
     wrench = lcmt_force_torque()
     sent, first_status, first_synced = 0, None, None
+    stamps = []
     deadline = time.monotonic()
     while not stop.is_set():
         lcm.HandleSubscriptions(0)
@@ -94,6 +97,7 @@ def main() -> None:
                     and since_command >= arguments.clock_step_after):
                 host += arguments.clock_step
             status.utime = int(host * 1e6)
+            stamps.append(status.utime)
             if first_synced is None:
                 first_synced = now
         for name in ("joint_position_measured", "joint_position_commanded", "joint_position_ipo"):
@@ -119,7 +123,7 @@ def main() -> None:
     lcm.HandleSubscriptions(0)
     with open(arguments.record, "w") as file:
         json.dump({"commands": commands, "resets": resets, "first_status": first_status,
-                   "first_synced": first_synced, "statuses": sent}, file)
+                   "first_synced": first_synced, "statuses": sent, "stamps": stamps}, file)
 
 
 if __name__ == "__main__":

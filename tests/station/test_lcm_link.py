@@ -196,12 +196,20 @@ def test_start_up_waits_out_the_drivers_clock_and_moves_by_the_wall_clock(tmp_pa
     assert sent[0][0] - record["first_status"] > 0.25
     assert all(utime > 1e15 for _, utime, _ in sent), "a command answered a -1 stamp"
     # The epoch's commands, one per answered tick, answer statuses in the order of their
-    # stamps, over 3.5 s of the robot's clock.
+    # stamps, over 3.5 s of the robot's clock: the last one answers the driver's first status
+    # stamped 3.5 s or more after the first answered one (its first tick may come one status
+    # late), as the statuses came. A loaded machine makes the emulator late, and a late status
+    # is stamped late (34.5 ms past 3.5 s once), so the stamps' span alone does not say it.
     first, after = epoch_commands
     assert epoch["ticks"] == TICKS and after - first == TICKS - epoch["skipped_ticks"]
-    stamps = np.array([utime for _, utime, _ in sent[first:after]])
+    stamps = [utime for _, utime, _ in sent[first:after]]
     assert np.all(np.diff(stamps) > 0)
-    assert abs((stamps[-1] - stamps[0]) * 1e-6 - (TICKS - 1) * STATUS_PERIOD_S) < 0.02
+    index = {stamp: i for i, stamp in enumerate(record["stamps"])}
+    assert all(stamp in index for stamp in stamps), "a command answered no status sent"
+    period_us, span_us = STATUS_PERIOD_S * 1e6, (TICKS - 1) * STATUS_PERIOD_S * 1e6
+    assert stamps[-1] - stamps[0] >= span_us - 1.5 * period_us
+    before_last = record["stamps"][index[stamps[-1]] - 1]
+    assert before_last - stamps[0] < span_us - 0.5 * period_us
     # Every move (the first from 0.05 rad off, the return after the epoch, the holds): each
     # command within the joint-speed bound over one status period of the one before (0.1 % for
     # round-off), whatever the stamps did.
