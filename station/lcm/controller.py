@@ -34,7 +34,9 @@ has, a late one is simply late), and the controller measures itself against the 
    (``time.monotonic()``), never by the stamps: the move's time advances by one status period
    per command and never runs more than ``MOVE_LEAD_PERIODS`` periods ahead of the wall-clock
    time since the move's first command, so that no joint is commanded faster than the bound
-   (one status period per command at most) whatever the stamps do;
+   (one status period per command at most) whatever the stamps do. At the start, with the
+   arms at rest, the process's garbage is collected and the rest frozen out of later collections
+   (``collect_at_rest``), so that the collector's full passes do not stall a tick;
 4. start the IK and the tool-pose holds from the measured joints and run the epoch on the
    robot's clock: the epoch's time 0 is the stamp of the newest status at its start, and
    controller tick ``k`` (period ``1 / controller_rate_hz``) belongs to the status stamped ``k``
@@ -73,6 +75,7 @@ Units: m, rad, s, N; frames: world unless named.
 
 from __future__ import annotations
 
+import gc
 import math
 import sys
 import time
@@ -472,6 +475,23 @@ def _hold(link: _Link) -> None:
         link.watch_wrench = watching
 
 
+def collect_at_rest() -> None:
+    """Collect the process's garbage now, with the arms at rest, and freeze what is left out of
+    the garbage collector's later passes (``gc.freeze``), so that a full collection during an
+    epoch's ticks scans only what the epoch made.
+
+    A full pass over a controller process's objects (Drake's bindings, the plans, the imported
+    modules: about 130 thousand) took 68-80 ms on the 2-core machine (``python
+    bench/gc_pause.py``), 8 periods of the carry's 100 Hz and 14 of ``contact-short``'s 200 Hz;
+    the collector starts one by itself every so many allocations, and the ticks allocate. Frozen,
+    a full pass scans only what was made since: about 1 ms. Called at every epoch's start, so
+    each epoch's garbage is collected at the next rest and the frozen set does not grow with
+    the run."""
+    gc.unfreeze()
+    gc.collect()
+    gc.freeze()
+
+
 def _return_to_start(link: _Link, plans: dict[str, ArmPlan]) -> None:
     """A minimum-jerk joint move of every arm from its measured joints to the plan's initial
     ones (at most ``RETURN_SPEED_RAD_S``, at least ``RETURN_MIN_S``), then a hold of
@@ -632,6 +652,7 @@ class _RemoteLoop:
         epoch's time 0 is the newest status's stamp once all that is done."""
         link, loop, context = self.link, self.loop, self.context
         _return_to_start(link, self.plans)
+        collect_at_rest()
         answered = dict(link.count)
         self.lcm.Publish(RESET_CHANNEL, b"reset")
         link.wait_new(answered)

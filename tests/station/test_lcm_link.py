@@ -5,6 +5,7 @@ for ``drake-iiwa-driver``)."""
 
 from __future__ import annotations
 
+import gc
 import json
 import math
 import queue
@@ -179,9 +180,18 @@ def test_start_up_waits_out_the_drivers_clock_and_moves_by_the_wall_clock(tmp_pa
 
     def run_epoch_noting_its_commands(self, epoch: int) -> None:
         epoch_commands.append(len(sent))
+        frozen_in_epoch.append(gc.get_freeze_count())
         run_epoch(self, epoch)
         epoch_commands.append(len(sent))
 
+    # The garbage collector's pass at rest (collect_at_rest): when it runs, and what it froze.
+    collect_at_rest, collections, frozen_in_epoch = lcm_controller.collect_at_rest, [], []
+
+    def collect_at_rest_noted() -> None:
+        collect_at_rest()
+        collections.append((time.monotonic(), gc.get_freeze_count()))
+
+    monkeypatch.setattr(lcm_controller, "collect_at_rest", collect_at_rest_noted)
     monkeypatch.setattr(lcm_controller, "command_bytes", recorded)
     monkeypatch.setattr(remote, "connect", connect_to_the_starting_driver)
     monkeypatch.setattr(remote, "run_epoch", run_epoch_noting_its_commands)
@@ -221,6 +231,14 @@ def test_start_up_waits_out_the_drivers_clock_and_moves_by_the_wall_clock(tmp_pa
     # The first move ends at the scenario's start; the run ends there too.
     np.testing.assert_allclose(sent[first - 1][2], _q0(), atol=1e-12)
     np.testing.assert_allclose(sent[-1][2], _q0(), atol=1e-12)
+    # The process's garbage was collected once, after the first move and before the epoch's
+    # first command, and the epoch's ticks ran with the rest frozen out of the collector's
+    # passes (a full pass over it took 68-80 ms, bench/gc_pause.py).
+    ((collected_s, frozen),) = collections
+    assert sent[0][0] < collected_s < sent[first][0]
+    # (Frozen objects that die leave the frozen set: it may shrink a little by then.)
+    (frozen_at_ticks,) = frozen_in_epoch
+    assert frozen > 10_000 and frozen_at_ticks > 0.99 * frozen
 
 
 def test_a_wrist_reading_on_its_own_clock_that_stops_holds_the_arm_and_stops(tmp_path):
