@@ -24,7 +24,7 @@ import statistics
 import time
 
 from coupled_dmp.experiments import cli  # noqa: F401  (what the command line imports)
-from coupled_dmp.station.lcm.controller import collect_at_rest
+from coupled_dmp.station.lcm.pauses import collect_at_rest
 from coupled_dmp.station.loop.control_loop import build_diagram
 from coupled_dmp.station.scenario import load_scenario
 

@@ -75,7 +75,6 @@ Units: m, rad, s, N; frames: world unless named.
 
 from __future__ import annotations
 
-import gc
 import math
 import sys
 import time
@@ -94,6 +93,7 @@ from pydrake.systems.framework import BasicVector, Context, Diagram, DiagramBuil
 from pydrake.systems.lcm import LcmInterfaceSystem
 from pydrake.systems.primitives import Demultiplexer, Multiplexer, PassThrough
 
+from coupled_dmp.station.lcm.pauses import collect_at_rest
 from coupled_dmp.station.lcm.robot import (
     RESET_CHANNEL,
     STAMP_TOLERANCE_US,
@@ -473,23 +473,6 @@ def _hold(link: _Link) -> None:
         pass
     finally:
         link.watch_wrench = watching
-
-
-def collect_at_rest() -> None:
-    """Collect the process's garbage now, with the arms at rest, and freeze what is left out of
-    the garbage collector's later passes (``gc.freeze``), so that a full collection during an
-    epoch's ticks scans only what the epoch made.
-
-    A full pass over a controller process's objects (Drake's bindings, the plans, the imported
-    modules: about 130 thousand) took 68-80 ms on the 2-core machine (``python
-    bench/gc_pause.py``), 8 periods of the carry's 100 Hz and 14 of ``contact-short``'s 200 Hz;
-    the collector starts one by itself every so many allocations, and the ticks allocate. Frozen,
-    a full pass scans only what was made since: about 1 ms. Called at every epoch's start, so
-    each epoch's garbage is collected at the next rest and the frozen set does not grow with
-    the run."""
-    gc.unfreeze()
-    gc.collect()
-    gc.freeze()
 
 
 def _return_to_start(link: _Link, plans: dict[str, ArmPlan]) -> None:

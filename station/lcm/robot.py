@@ -31,7 +31,10 @@ sensor publishing ``lcmt_force_torque``:
   before each step; the last command is held when none came). A late controller is simply late.
   A machine too slow to keep the pace runs as fast as it can, and a period it fell behind in is
   not made up later (the pacing starts again from there: no burst of statuses faster than real
-  time); the achieved real-time factor is reported on exit (:class:`LcmStation`).
+  time); the achieved real-time factor is reported on exit (:class:`LcmStation`). Python's
+  garbage is collected before the first status and at every reset message, and the rest frozen
+  (``coupled_dmp.station.lcm.pauses.collect_at_rest``), so that the collector's full passes do
+  not hold up a status period.
 - lock-step (``lock_step=True``, ``coupled-dmp sim-hardware --lock-step``), for deterministic
   tests only, not how a robot behaves: while a controller is commanding, after each status
   stamped ``t`` the station waits (up to ``ANSWER_TIMEOUT_S`` of wall time) until every arm's
@@ -60,6 +63,7 @@ from pydrake.systems.framework import Context, Diagram, DiagramBuilder, LeafSyst
 from pydrake.systems.lcm import LcmInterfaceSystem, LcmPublisherSystem, LcmSubscriberSystem
 
 from coupled_dmp.controllers.wrench import FORCE_T, TORQUE_T
+from coupled_dmp.station.lcm.pauses import collect_at_rest
 from coupled_dmp.station.loop.control_loop import CommandFilter, add_command_filter
 from coupled_dmp.station.scenario import Scenario
 from coupled_dmp.station.world.station import (
@@ -306,6 +310,8 @@ def run_sim_hardware(scenario: Scenario, lcm_url: str, duration_s: float = math.
     # The pacing's origin: moved up to now after a period the simulation fell behind in.
     paced_s, paced_wall = start_s, wall_start
     first_command_s = None
+    # Before the first status: a pause then delays nothing a controller waits on.
+    collect_at_rest()
     step = 0
     try:
         while context.get_time() < duration_s:
@@ -318,6 +324,8 @@ def run_sim_hardware(scenario: Scenario, lcm_url: str, duration_s: float = math.
             if requested:
                 requested.clear()
                 robot.reset_objects(context)
+                # The controller sends the reset with its arms at rest, before its tare.
+                collect_at_rest()
             if first_command_s is None and commands.heard_any:
                 first_command_s = now_s
             if (wrench_stops_after_s is not None and first_command_s is not None
