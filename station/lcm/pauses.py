@@ -12,12 +12,14 @@ def collect_at_rest() -> None:
     so that a full collection during the periods that follow scans only what they made.
 
     A full pass over an LCM process's objects (Drake's bindings, the plans, the imported
-    modules: about 130 thousand) took 68-80 ms on the 2-core machine (``python
+    modules: about 130 thousand) took 60-80 ms on the 2-core machine (``python
     bench/gc_pause.py``), 8 periods of the carry's 100 Hz and 14 of ``contact-short``'s 200 Hz;
-    the collector starts one by itself every so many allocations, and every period allocates.
-    Frozen, a full pass scans only what was made since: about 1 ms. Called at every epoch's
-    start, so each epoch's garbage is collected at the next rest and the frozen set does not
-    grow with the run."""
+    frozen, a full pass scans only what was made since: about 1 ms. The collector starts a full
+    pass by itself once enough new objects outlive its younger passes. The controller's ticks
+    leave few: over seven epochs of ``bimanual-carry`` without this call, no full pass fell in
+    the ticks (docs/performance.md). So this bounds the pause should one come (a longer run, an
+    analysis that keeps what it reads), at the cost of one pass at each epoch's start; the
+    frozen set is renewed there and does not grow with the run."""
     gc.unfreeze()
     gc.collect()
     gc.freeze()

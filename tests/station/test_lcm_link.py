@@ -233,7 +233,7 @@ def test_start_up_waits_out_the_drivers_clock_and_moves_by_the_wall_clock(tmp_pa
     np.testing.assert_allclose(sent[-1][2], _q0(), atol=1e-12)
     # The process's garbage was collected once, after the first move and before the epoch's
     # first command, and the epoch's ticks ran with the rest frozen out of the collector's
-    # passes (a full pass over it took 68-80 ms, bench/gc_pause.py).
+    # passes (a full pass over it took 60-80 ms, bench/gc_pause.py).
     ((collected_s, frozen),) = collections
     assert sent[0][0] < collected_s < sent[first][0]
     # (Frozen objects that die leave the frozen set: it may shrink a little by then.)
