@@ -36,7 +36,8 @@ has, a late one is simply late), and the controller measures itself against the 
    time since the move's first command, so that no joint is commanded faster than the bound
    (one status period per command at most) whatever the stamps do. At the start, with the
    arms at rest, the process's garbage is collected and the rest frozen out of later collections
-   (``collect_at_rest``), so that the collector's full passes do not stall a tick;
+   (``collect_at_rest``), so that a full pass of the collector in a tick scans only what was
+   made since (about 1 ms, where the whole process takes 60-80 ms);
 4. start the IK and the tool-pose holds from the measured joints and run the epoch on the
    robot's clock: the epoch's time 0 is the stamp of the newest status at its start, and
    controller tick ``k`` (period ``1 / controller_rate_hz``) belongs to the status stamped ``k``

@@ -33,8 +33,8 @@ sensor publishing ``lcmt_force_torque``:
   not made up later (the pacing starts again from there: no burst of statuses faster than real
   time); the achieved real-time factor is reported on exit (:class:`LcmStation`). Python's
   garbage is collected before the first status and at every reset message, and the rest frozen
-  (``coupled_dmp.station.lcm.pauses.collect_at_rest``), so that the collector's full passes do
-  not hold up a status period.
+  (``coupled_dmp.station.lcm.pauses.collect_at_rest``), so that a full pass of the collector in
+  a status period scans only what was made since (about 1 ms).
 - lock-step (``lock_step=True``, ``coupled-dmp sim-hardware --lock-step``), for deterministic
   tests only, not how a robot behaves: while a controller is commanding, after each status
   stamped ``t`` the station waits (up to ``ANSWER_TIMEOUT_S`` of wall time) until every arm's
@@ -304,14 +304,14 @@ def run_sim_hardware(scenario: Scenario, lcm_url: str, duration_s: float = math.
     context = simulator.get_mutable_context()
     robot.set_initial_state(context)
     simulator.set_target_realtime_rate(realtime_rate)
+    # Before the first status and the pacing's start: the pause delays nothing.
+    collect_at_rest()
     # The wall clock from before Initialize(), where Drake's pacing starts.
     start_s, wall_start = context.get_time(), time.monotonic()
     simulator.Initialize()
     # The pacing's origin: moved up to now after a period the simulation fell behind in.
     paced_s, paced_wall = start_s, wall_start
     first_command_s = None
-    # Before the first status: a pause then delays nothing a controller waits on.
-    collect_at_rest()
     step = 0
     try:
         while context.get_time() < duration_s:
