@@ -8,10 +8,9 @@ controller does (``build_diagram``), and times, in milliseconds (the median and 
 
 - a full collection (``gc.collect()``) over every object the process holds, the pause the
   collector makes by itself every so many allocations;
-- the same pass after ``coupled_dmp.station.lcm.controller.collect_at_rest`` (collect, then
-  ``gc.freeze()``), with as many new container objects as an epoch's ticks leave alive
-  (``--new-objects``), the pass an epoch's ticks can meet since the controller calls it at every
-  epoch's start.
+- the same pass after ``coupled_dmp.station.lcm.pauses.collect_at_rest`` (collect, then
+  ``gc.freeze()``) with ``--new-objects`` container objects made since (20000 by default), the
+  pass an epoch's ticks can meet since the controller calls it at every epoch's start.
 
 It prints the number of objects the collector tracks and both timings, against the controller
 period of the scenario. With ``--over-lcm EPOCHS`` it then runs that many epochs of the

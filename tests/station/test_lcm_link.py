@@ -231,11 +231,13 @@ def test_start_up_waits_out_the_drivers_clock_and_moves_by_the_wall_clock(tmp_pa
     # The first move ends at the scenario's start; the run ends there too.
     np.testing.assert_allclose(sent[first - 1][2], _q0(), atol=1e-12)
     np.testing.assert_allclose(sent[-1][2], _q0(), atol=1e-12)
-    # The process's garbage was collected once, after the first move and before the epoch's
-    # first command, and the epoch's ticks ran with the rest frozen out of the collector's
-    # passes (a full pass over it took 60-80 ms, bench/gc_pause.py).
+    # The process's garbage was collected once, with the arm at rest: after the first move's
+    # last command (the first at the scenario's start) and before the epoch's first command;
+    # the epoch's ticks ran with the rest frozen out of the collector's passes (a full pass
+    # over it took 60-80 ms, bench/gc_pause.py).
     ((collected_s, frozen),) = collections
-    assert sent[0][0] < collected_s < sent[first][0]
+    move_end = next(i for i, (_, _, q) in enumerate(sent) if np.array_equal(q, sent[first - 1][2]))
+    assert sent[move_end][0] < collected_s < sent[first][0]
     # (Frozen objects that die leave the frozen set: it may shrink a little by then.)
     (frozen_at_ticks,) = frozen_in_epoch
     assert frozen > 10_000 and frozen_at_ticks > 0.99 * frozen
