@@ -11,8 +11,9 @@ along one world axis, linearised at a contact posture:
 - the arm: joint-space dynamics of the controller plant at ``q`` (mass matrix ``M``), the servo's
   gains, and the environment's force ``-(k p + b p') n`` on the tool, ``p`` the tool's travel along
   the unit axis ``n`` (m) and ``b = relaxation_time k`` (SAP's linear dissipation, the time summed
-  over the two geometries); the desired joint motion for a commanded tool travel ``u`` along ``n``
-  is ``u J^+ [0; n]`` (orientation held, as the IK holds it);
+  over the two geometries; for Hunt-Crossley's, ``b = d F`` about a press of force ``F``, i.e. a
+  relaxation time ``d F / k``); the desired joint motion for a commanded tool travel ``u`` along
+  ``n`` is ``u J^+ [0; n]`` (orientation held, as the IK holds it);
 - the command path at the plant step ``h``: the IK's output for the DMP's sample ``n`` reaches the
   moving average from the next plant step on, the average spans one controller period, the
   interpolator adds one plant step and a backward-difference velocity;
@@ -47,6 +48,10 @@ SLOW_POLE_RAD_S = 1.0
 #: The contact model's relaxation time summed over pad and object (s; 0.02 s each, objects.py and
 #: models/tools/*.sdf): SAP's dissipation is this times the contact stiffness.
 CONTACT_RELAXATION_TIME_S = 0.04
+#: Hunt-Crossley dissipation of the tools and objects (s/m; 5 s/m on every geometry, so also their
+#: combination), used by the "similar", "lagged" and "tamsi" approximations: pressed with a force
+#: F the contact's damping is this times F, nothing at the touch.
+CONTACT_HUNT_CROSSLEY_DISSIPATION_S_PER_M = 5.0
 
 
 @dataclass(frozen=True)

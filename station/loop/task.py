@@ -45,6 +45,8 @@ from coupled_dmp.controllers.orientation import PoseDMP
 from coupled_dmp.controllers.periodic import PeriodicDMP
 from coupled_dmp.controllers.stability import GainCheck, check_gains, check_rotational_gains
 from coupled_dmp.station.loop.force_loop import (
+    CONTACT_HUNT_CROSSLEY_DISSIPATION_S_PER_M,
+    CONTACT_RELAXATION_TIME_S,
     RIPPLE_WARNING_N,
     ArmGainCheck,
     ContactRippleWarning,
@@ -420,7 +422,8 @@ def force_loop(scenario: Scenario, plan: ArmPlan, axis_index: int,
     ``posture`` (default :func:`contact_posture`), with the arm's servo gains, the stiffness and
     level of ``coupling`` (default the arm's first, ``task.coupling``) and the DMP, at
     ``rate_hz`` (default the scenario's controller rate), the force reaching the coupling
-    ``reading_delay`` samples late."""
+    ``reading_delay`` samples late. The contact's damping follows the plant's contact
+    approximation (:func:`contact_relaxation_time`)."""
     coupling = plan.task.coupling if coupling is None else coupling
     motion = plan.task.motion
     rate = float(scenario.controller_rate_hz if rate_hz is None else rate_hz)
@@ -430,7 +433,23 @@ def force_loop(scenario: Scenario, plan: ArmPlan, axis_index: int,
                  *driver_gains(scenario.model_drivers[plan.name])),
         float(coupling.stiffness_n_per_m), motion.alpha_z, motion.beta_z, plan.tau,
         1.0 / rate, scenario.plant_config.time_step, coupling.level,
-        level_c2(coupling.level, coupling.c2), reading_delay=reading_delay)
+        level_c2(coupling.level, coupling.c2), reading_delay=reading_delay,
+        relaxation_time=contact_relaxation_time(scenario, coupling, axis_index))
+
+
+def contact_relaxation_time(scenario: Scenario, coupling: CouplingConfig,
+                            axis_index: int) -> float:
+    """The relaxation time (s) of the linear contact model along world axis ``axis_index``:
+    SAP's summed over pad and object (``CONTACT_RELAXATION_TIME_S``), or, under the Hunt-Crossley
+    approximations ("similar", "lagged", "tamsi"), ``d F / k`` with ``F`` the largest desired
+    force of ``coupling`` along the axis (N), ``d`` the geometries' dissipation (s/m) and ``k``
+    the coupling's stiffness (N/m): Hunt-Crossley damps a press of ``F`` by ``d F``."""
+    if scenario.plant_config.discrete_contact_approximation == "sap":
+        return CONTACT_RELAXATION_TIME_S
+    force = max((abs(float(values[axis_index])) for values in coupling.desired_force.values_n),
+                default=0.0)
+    return (CONTACT_HUNT_CROSSLEY_DISSIPATION_S_PER_M * force
+            / float(coupling.stiffness_n_per_m))
 
 
 def _check_arm_gains(scenario: Scenario, arm_name: str, plan: ArmPlan,

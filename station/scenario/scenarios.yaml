@@ -492,10 +492,17 @@ contact-box-stiff:
 # impact within tens of ms: 1000 kernels (15 ms apart), the zero-phase Q filter at 15 Hz, the
 # error 30 ms (6 samples; the command path's and servo's lag) ahead, and learning from the force
 # on the pad, not the sensor's reading of the pad's own 0.35 kg inertia (README, contact-force).
+# The contact is Hunt-Crossley's ("similar"), not SAP's: SAP's linear dissipation puts a force of
+# relaxation time x stiffness x speed on the pad the moment it touches (0.04 N per mm/s here), so
+# a learned approach that reaches the box one controller sample before the step takes that jump
+# into the contact phase or not, and at some forces the ILC flipped between the two from epoch to
+# epoch (at F_d = 3 N: 0.032 and 0.073 N). Hunt-Crossley's damping grows with the press (5 s/m x
+# the force), so the force starts from zero at the touch (docs/results.md, contact-force).
 contact-force:
   <<: *press_box
   description: "Sec. IV-A / Fig. 5: as contact-box with F_d = 4 N from 9.814 s (the uncoupled motion meets the box top), ILC"
   controller_rate_hz: 200
+  plant_config: {discrete_contact_approximation: similar}
   boxes: {box: *soft_box}
   task:
     analysis: contact

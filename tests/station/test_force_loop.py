@@ -3,7 +3,9 @@
 Measured on the station (docs/contact_oscillation.md): with the soft box's friction at 0.9 the
 contact force rang at 20 Hz at a 100 Hz controller, 33.4 Hz at 200 Hz and 100 Hz at 1 kHz, with
 about the same amplitude at c = 0.1 and 0.5; without friction, contact-force with c = 1.0 m/N rang
-at 46.6 Hz and grew until the pad left the box, while c = 0.5 settled.
+at 46.6 Hz and grew until the pad left the box, while c = 0.5 settled. Those runs had SAP's
+contact (linear dissipation, 0.04 s relaxation time); contact-force now runs Hunt-Crossley's
+("similar"), so the loops compared with them put SAP back.
 """
 
 from __future__ import annotations
@@ -29,10 +31,32 @@ from coupled_dmp.station.scenario import apply_overrides, load_scenario
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def _contact_force_loop(rate_hz: float = 200.0, name: str = "contact-force") -> ForceLoop:
-    scenario = load_scenario(name)
-    plan = plan_task(scenario, name, check_reachability=False)["left"]
+def _measured_scenario():
+    """contact-force with the contact its measurements were taken with (SAP)."""
+    return apply_overrides(load_scenario("contact-force"),
+                           "plant_config: {discrete_contact_approximation: sap}", "contact-force")
+
+
+def _contact_force_loop(rate_hz: float = 200.0) -> ForceLoop:
+    scenario = _measured_scenario()
+    plan = plan_task(scenario, "contact-force", check_reachability=False)["left"]
     return force_loop(scenario, plan, 2, rate_hz=rate_hz)
+
+
+@pytest.mark.parametrize("name, overrides, damping_n_s_per_m", [
+    ("contact-box", "{}", 0.04 * 1000.0),  # SAP: relaxation time x stiffness
+    ("contact-force", "{}", 5.0 * 4.0),  # Hunt-Crossley: dissipation x the desired 4 N
+    ("contact-force", "task: {arms: {left: {coupling: {desired_force: {values_n: [[0, 0, 0], "
+                      "[0, 0, 7.0]]}}}}}", 5.0 * 7.0),
+    ("contact-box", "plant_config: {discrete_contact_approximation: lagged}", 0.0),  # F_d = 0
+])
+def test_the_loops_contact_damping_follows_the_contact_approximation(name, overrides,
+                                                                     damping_n_s_per_m):
+    scenario = load_scenario(name, overrides_text=overrides)
+    plan = plan_task(scenario, name, check_reachability=False)["left"]
+    loop = force_loop(scenario, plan, 2)
+    assert loop.stiffness == 1000.0
+    assert loop.damping == pytest.approx(damping_n_s_per_m, rel=1e-12, abs=1e-12)
 
 
 def _ripple(loop: ForceLoop, c: float, friction: float) -> tuple[float, float]:
@@ -74,7 +98,7 @@ def test_the_arm_aware_check_passes_the_soft_box_gain_and_refuses_the_ringing_on
 
 def test_the_sensor_reading_the_tools_inertia_lowers_the_soft_box_loops_gain_limit():
     with_inertia = _contact_force_loop()
-    scenario = load_scenario("contact-force")
+    scenario = _measured_scenario()
     plan = plan_task(scenario, "contact-force", check_reachability=False)["left"]
     motion = plan.task.motion
     without = ForceLoop(with_inertia.arm, 1000.0, motion.alpha_z, motion.beta_z,
