@@ -376,14 +376,14 @@ def test_contact_box_peak_force_falls_every_epoch(short_runs):
 def test_contact_force_rms_error_falls_every_epoch(short_runs):
     out, records = short_runs("contact-force")
     errors = [record["contact_rms_force_error_N"] for record in records]
-    # Measured 7.27, 1.05, 0.410, 0.375 N: falling in every epoch, epoch 4 at 5 % of epoch 1.
+    # Measured 7.28, 1.00, 0.369, 0.322 N: falling in every epoch, epoch 4 at 4 % of epoch 1.
     assert all(later < earlier for earlier, later in pairwise(errors)), errors
     assert errors[-1] <= 0.1 * errors[0], errors
-    # Epoch 4's mean force is close to F_d = 4 N (measured 4.05 N; epoch 1: 11.1 N).
+    # Epoch 4's mean force is close to F_d = 4 N (measured 4.04 N; epoch 1: 11.1 N).
     assert records[-1]["contact_mean_force_N"] == pytest.approx(4.0, abs=0.25)
     summary, _ = results.read_results(out)
     ((value, text, met),) = analysis_contact.evaluate(summary).values()
-    # Judged on the true force over the judged contact phase (measured 0.302 N in epoch 4, the
+    # Judged on the true force over the judged contact phase (measured 0.239 N in epoch 4, the
     # impact's transients included), in epoch 4 of the target's 9, so not met.
     assert value == pytest.approx(records[-1]["contact_true_rms_force_error_N"])
     assert "epoch 4" in text and "true force" in text and "planned start" in text
@@ -396,7 +396,7 @@ def test_contact_force_learns_from_the_force_on_the_pad_not_its_inertia(short_ru
     # (ilc.compensate_tool_inertia), i.e. from the force on the pad. Learning from the reading
     # alone, the ILC takes the inertia force the sensor reads while the pad decelerates at the
     # impact for contact force, and the true force overshoots F_d more there: measured in epoch
-    # 2, 1.77 N with the compensation against 2.40 N without (epoch 1, before any learning: the
+    # 2, 1.08 N with the compensation against 2.12 N without (epoch 1, before any learning: the
     # same peak, 12.09 N).
     assert load_scenario("contact-force").task.arms["left"].ilc.compensate_tool_inertia
     _, records = short_runs("contact-force")
@@ -413,9 +413,9 @@ def test_contact_force_learns_from_the_force_on_the_pad_not_its_inertia(short_ru
 def test_contact_force_learns_better_than_the_papers_plain_update(short_runs, variant_runs):
     # The present learning (1000 kernels, a 15 Hz Q filter, a six-sample lead, the inertia
     # compensation) against the paper's plain update (30 kernels, no filter, a one-sample lead,
-    # no compensation) at the same epoch: the impact's true overshoot over F_d measured 1.77
-    # against 2.92 N in epoch 2, and the contact-phase RMS error of the true force 1.010 against
-    # 1.112 N. (The shortened motion squeezes 15 s into 3 s, so the plain update's 30 kernels are
+    # no compensation) at the same epoch: the impact's true overshoot over F_d measured 1.08
+    # against 4.47 N in epoch 2, and the contact-phase RMS error of the true force 0.973 against
+    # 1.241 N. (The shortened motion squeezes 15 s into 3 s, so the plain update's 30 kernels are
     # five times finer in time than in the full run: the error after the impact differs little
     # here.)
     _, records = short_runs("contact-force")
