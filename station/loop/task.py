@@ -446,10 +446,15 @@ def contact_relaxation_time(scenario: Scenario, coupling: CouplingConfig,
     the coupling's stiffness (N/m): Hunt-Crossley damps a press of ``F`` by ``d F``."""
     if scenario.plant_config.discrete_contact_approximation == "sap":
         return CONTACT_RELAXATION_TIME_S
-    force = max((abs(float(values[axis_index])) for values in coupling.desired_force.values_n),
-                default=0.0)
-    return (CONTACT_HUNT_CROSSLEY_DISSIPATION_S_PER_M * force
+    return (CONTACT_HUNT_CROSSLEY_DISSIPATION_S_PER_M * largest_desired_force(coupling, axis_index)
             / float(coupling.stiffness_n_per_m))
+
+
+def largest_desired_force(coupling: CouplingConfig, axis_index: int) -> float:
+    """The largest magnitude (N) of ``coupling``'s desired-force schedule along world axis
+    ``axis_index``; 0 for an empty schedule."""
+    return max((abs(float(values[axis_index])) for values in coupling.desired_force.values_n),
+               default=0.0)
 
 
 def _check_arm_gains(scenario: Scenario, arm_name: str, plan: ArmPlan,
@@ -488,8 +493,7 @@ def _warn_about_ripple(scenario: Scenario, arm_name: str, plan: ArmPlan, loop: F
     if scenario.arms[arm_name].tool != "pad":
         return
     box = pressed_box(scenario, plan.goal_m)
-    schedule = coupling.desired_force
-    force = max(abs(float(values[index])) for values in schedule.values_n)
+    force = largest_desired_force(coupling, index)
     if box is None or force <= 0.0:
         return
     friction = dent_wall_friction(force, loop.stiffness, float(box.hydroelastic_modulus_pa),
