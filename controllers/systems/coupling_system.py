@@ -280,36 +280,103 @@ class CouplingSystem(LeafSystem):
         )
 
     def _calc_terms(self, context: Context, value: AbstractValue) -> None:
-        # The module docstring's formulas, those of ForceCoupling included, element by element on
-        # Python floats: the same operations in the same order as ``_calc_terms_with_core``, whose
-        # numbers these match to round-off (numpy may fuse or reorder a product); plain floats
-        # keep numpy's per-call cost off the controller sample (docs/performance.md).
-        if self._phase_port is not None:
-            desired = self._desired_force(float(self._phase_port.Eval(context)[0])).tolist()
-        elif self._constant_desired is not None:
-            desired = self._constant_desired
-        else:
-            desired = self._desired_force(context.get_time()).tolist()
+        previous = None
+        if (self._uses_previous
+                and context.get_discrete_state(self._has_previous_index).GetAtIndex(0) > 0.0):
+            previous = context.get_discrete_state(self._previous_index).value().tolist()
+        learned = (self._learned_coupling_port.Eval(context).tolist() if self._learned_coupling
+                   else None)
+        avoidance = (self._avoidance(context).tolist() if self._obstacle_avoidance is not None
+                     else None)
+        terms = self.terms(self._force_values(context), self.desired_force_at(
+            context.get_time(),
+            None if self._phase_port is None else float(self._phase_port.Eval(context)[0])),
+            learned, previous, avoidance)
+        if terms is None:  # not finite: the core's checks name the culprit
+            self._calc_terms_with_core(context, value)
+            return
+        value.set_value(terms)
+
+    # ------------------------------------------------------------------ the terms on values
+    # The per-sample arithmetic on plain values, which ``_calc_terms`` reads from the ports and
+    # which a controller that runs the whole sample in one system
+    # (``coupled_dmp.station.loop.fused_controller``) calls with its own values.
+    @property
+    def uses_previous(self) -> bool:
+        """Whether the terms depend on the previous sample's C (the velocity_acceleration
+        level), which the caller then keeps."""
+        return self._uses_previous
+
+    @property
+    def desired_force_varies_in_time(self) -> bool:
+        """Whether F_d is a schedule over the epoch's time (the terms then depend on it)."""
+        return self._desired_force.variable != "phase" and self._constant_desired is None
+
+    @property
+    def obstacle_avoidance(self) -> ObstacleAvoidance | None:
+        """The obstacle avoidance whose C_a the terms add, or None."""
+        return self._obstacle_avoidance
+
+    @property
+    def avoids_obstacles(self) -> bool:
+        """Whether the terms add an obstacle avoidance's C_a."""
+        return self._obstacle_avoidance is not None
+
+    def avoidance_at(self, dmp_position: np.ndarray, dmp_velocity: np.ndarray,
+                     distances: np.ndarray | None) -> np.ndarray:
+        """The obstacle avoidance's C_a (m, 3) at the DMP's position (m) and velocity (m/s),
+        its decay from ``distances`` (m, per obstacle) when given."""
+        return self._obstacle_avoidance(dmp_position, dmp_velocity, distances)
+
+    def desired_force_at(self, time_s: float, phase: float | None) -> list[float]:
+        """F_d (N, world, 3 floats) at ``time_s`` (s of the epoch) or, for a schedule over the
+        phase, at ``phase``."""
+        if self._desired_force.variable == "phase":
+            return self._desired_force(float(phase)).tolist()
+        if self._constant_desired is not None:
+            return self._constant_desired
+        return self._desired_force(time_s).tolist()
+
+    def force_from(self, wrench: list[float], position: list[float] | None = None,
+                   other_position: list[float] | None = None) -> list[float]:
+        """The coupled force F (3 floats; N, or N m for a torque) from the 12 floats of the
+        world-frame ``wrench`` (``[torque_W, force_W, torque_T, force_T]``) or, for a spring or
+        a surface, the tool position ``position`` (m, world) and the other tool's."""
+        source = self._force_source
+        if isinstance(source, (MeasuredForce, MeasuredTorque)):
+            return wrench[self._wrench_part]
+        if isinstance(source, VirtualSpring):
+            stiffness, desired_distance = self._spring
+            return [k * (d - (p - q)) for k, d, p, q in
+                    zip(stiffness, desired_distance, position, other_position)]
+        return virtual_environment_force(np.asarray(position, dtype=float), source.surface,
+                                         source.stiffness, source.free_side).tolist()
+
+    def terms(self, force: list[float], desired: list[float], learned: list[float] | None,
+              previous: list[float] | None, avoidance: list[float] | None
+              ) -> list[list[float]] | None:
+        """``[C_v, C_a, e, C]`` (3 floats each; m, m, N, m) from the force F and F_d (3 floats
+        each), the ILC's F_c (m; None without learning), the previous sample's C (None on the
+        epoch's first sample, or when the level does not use it) and the obstacle avoidance's
+        C_a (None without avoidance): the module docstring's formulas, element by element on
+        Python floats, in the same order as ``_calc_terms_with_core`` (to round-off; numpy may
+        fuse or reorder a product; floats keep numpy's per-call cost off the sample,
+        docs/performance.md). None when C is not finite (the core's checks then name the
+        culprit)."""
         mask = self._mask
-        error = [
-            force - wanted if coupled else 0.0
-            for force, wanted, coupled in zip(self._force_values(context), desired, mask)
-        ]
+        error = [value - wanted if coupled else 0.0
+                 for value, wanted, coupled in zip(force, desired, mask)]
         force_coupling = self._force_coupling
         gain = force_coupling.c
         drive = error
-        if self._learned_coupling:
+        if learned is not None:
             # C = c e + F_c, fed to ForceCoupling (C = c * force) as the force e + F_c / c.
-            learned = self._learned_coupling_port.Eval(context).tolist()
-            drive = [
-                e + (f_c if coupled else 0.0) / gain
-                for e, f_c, coupled in zip(drive, learned, mask)
-            ]
+            drive = [e + (f_c if coupled else 0.0) / gain
+                     for e, f_c, coupled in zip(drive, learned, mask)]
         leader_follower = self._leader_follower
         coupling = [gain * (leader_follower * d) for d in drive]
-        if not math.isfinite(sum(coupling)):  # the core's checks name the culprit
-            self._calc_terms_with_core(context, value)
-            return
+        if not math.isfinite(sum(coupling)):
+            return None
         zeros = [0.0] * CARTESIAN_DOFS
         if force_coupling.level == "velocity":
             velocity, acceleration = coupling, zeros
@@ -317,15 +384,13 @@ class CouplingSystem(LeafSystem):
             velocity, acceleration = zeros, coupling
         else:
             velocity, acceleration = coupling, zeros
-            if context.get_discrete_state(self._has_previous_index).GetAtIndex(0) > 0.0:
-                previous = context.get_discrete_state(self._previous_index).value().tolist()
+            if previous is not None:
                 step, c2 = self._time_step, force_coupling.c2
                 acceleration = [c2 * ((now - before) / step)
                                 for now, before in zip(coupling, previous)]
-        if self._obstacle_avoidance is not None:
-            avoidance = self._avoidance(context).tolist()
+        if avoidance is not None:
             acceleration = [a + o for a, o in zip(acceleration, avoidance)]
-        value.set_value([velocity, acceleration, error, coupling])
+        return [velocity, acceleration, error, coupling]
 
     def _avoidance(self, context: Context) -> np.ndarray:
         """The obstacle avoidance's C_a (m) at the DMP's position and velocity, its decay from
@@ -333,50 +398,57 @@ class CouplingSystem(LeafSystem):
         distances = None
         if self._obstacle_distances_port is not None:
             distances = self._obstacle_distances_port.Eval(context)
-        return self._obstacle_avoidance(self._dmp_position_port.Eval(context),
-                                        self._dmp_velocity_port.Eval(context), distances)
+        return self.avoidance_at(self._dmp_position_port.Eval(context),
+                                 self._dmp_velocity_port.Eval(context), distances)
 
     def _force_values(self, context: Context) -> list[float]:
         """``_force`` as floats."""
         source = self._force_source
         if isinstance(source, (MeasuredForce, MeasuredTorque)):
             return self._wrench_port.Eval(context).tolist()[self._wrench_part]
-        if isinstance(source, VirtualSpring):
-            stiffness, desired_distance = self._spring
-            position = self._tool_pose_port.Eval(context).translation().tolist()
-            other = self._other_tool_pose_port.Eval(context).translation().tolist()
-            return [k * (d - (p - q)) for k, d, p, q in
-                    zip(stiffness, desired_distance, position, other)]
-        return self._force(context).tolist()
+        position = self._tool_pose_port.Eval(context).translation().tolist()
+        other = (self._other_tool_pose_port.Eval(context).translation().tolist()
+                 if isinstance(source, VirtualSpring) else None)
+        return self.force_from([], position, other)
 
     def _calc_terms_with_core(self, context: Context, value: AbstractValue) -> None:
         """``_calc_terms`` through the numpy core (``ForceCoupling``), with its checks."""
+        previous = None
+        if (self._uses_previous
+                and context.get_discrete_state(self._has_previous_index).GetAtIndex(0) > 0.0):
+            previous = context.get_discrete_state(self._previous_index).value().copy()
+        value.set_value(self.terms_with_core(
+            self._force(context), context.get_time(),
+            None if self._phase_port is None else float(self._phase_port.Eval(context)[0]),
+            self._learned_coupling_port.Eval(context) if self._learned_coupling else None,
+            previous, self._avoidance(context) if self._obstacle_avoidance is not None else None))
+
+    def terms_with_core(self, force: np.ndarray, time_s: float, phase: float | None,
+                        learned: np.ndarray | None, previous: np.ndarray | None,
+                        avoidance: np.ndarray | None) -> list[list[float]]:
+        """``terms`` through the numpy core (``ForceCoupling``), whose checks raise a
+        ``ValueError`` naming a non-finite value; arguments as ``terms``'s, F_d from
+        ``time_s`` or ``phase``."""
         schedule = self._desired_force
-        if self._phase_port is not None:
-            desired = schedule(float(self._phase_port.Eval(context)[0]))
-        else:
-            desired = schedule(context.get_time())
+        desired = schedule(float(phase) if schedule.variable == "phase" else time_s)
         mask = self._coupled_axes
-        error = np.where(mask, self._force(context) - desired, 0.0)
+        error = np.where(mask, np.asarray(force, dtype=float) - desired, 0.0)
         force_coupling = self._force_coupling
         drive = error
-        if self._learned_coupling:
+        if learned is not None:
             # C = c e + F_c, fed to ForceCoupling (C = c * force) as the force e + F_c / c.
-            learned = self._learned_coupling_port.Eval(context)
             drive = error + np.where(mask, learned, 0.0) / force_coupling.c
         drive = self._leader_follower * drive
         if self._uses_previous:  # the other levels' outputs do not depend on it
-            if context.get_discrete_state(self._has_previous_index).GetAtIndex(0) > 0.0:
-                force_coupling.coupling = context.get_discrete_state(
-                    self._previous_index
-                ).value().copy()
+            if previous is not None:
+                force_coupling.coupling = np.array(previous, dtype=float)
             else:
                 force_coupling.reset()
         velocity_coupling, acceleration_coupling = force_coupling(drive, self._time_step)
-        if self._obstacle_avoidance is not None:
-            acceleration_coupling = acceleration_coupling + self._avoidance(context)
-        value.set_value([velocity_coupling.tolist(), acceleration_coupling.tolist(),
-                         error.tolist(), force_coupling.coupling.tolist()])
+        if avoidance is not None:
+            acceleration_coupling = acceleration_coupling + np.asarray(avoidance, dtype=float)
+        return [velocity_coupling.tolist(), acceleration_coupling.tolist(), error.tolist(),
+                force_coupling.coupling.tolist()]
 
     def _store_coupling(self, context: Context, discrete_state: DiscreteValues) -> None:
         discrete_state.get_mutable_vector(self._previous_index).SetFromVector(

@@ -45,6 +45,8 @@ the ILC showing its current weights. The same Diagram runs in-process with the s
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
@@ -87,6 +89,9 @@ from coupled_dmp.station.scenario.schema import (
 )
 from coupled_dmp.station.world.kinematics import add_differential_ik
 from coupled_dmp.station.world.sensors import tool_weight_wrench
+
+if TYPE_CHECKING:
+    from coupled_dmp.station.loop.fused_controller import FusedArmController
 
 #: The log signals an :class:`ArmController` exports, with their sizes, in the log's order.
 CONTROLLER_SIGNALS: tuple[tuple[str, int], ...] = (
@@ -168,6 +173,17 @@ def noise_std_world(readings: np.ndarray, R_WT: np.ndarray) -> np.ndarray:
     return std
 
 
+def tool_weight_constants(plant: MultibodyPlant, tool_frame: Frame
+                          ) -> tuple[float, np.ndarray, np.ndarray]:
+    """What the tool's weight at the wrist takes, from ``plant`` (an arm's controller plant):
+    the mass (kg) of ``tool_frame``'s body, its centre of mass from the frame T, in T (m), and
+    gravity (m/s^2, world)."""
+    body = tool_frame.body()
+    X_TB = tool_frame.GetFixedPoseInBodyFrame().inverse()
+    return (float(body.default_mass()), X_TB @ np.asarray(body.default_com(), dtype=float),
+            np.asarray(plant.gravity_field().gravity_vector(), dtype=float))
+
+
 class WristTare(LeafSystem):
     """The wrist sensor's reading ``wrench_tool`` ``[torque_T, force_T]`` (6; N m, N; tool frame
     T) less the sensor's offset (a numeric parameter, set by a tare: :meth:`tare`) and, when the
@@ -178,12 +194,7 @@ class WristTare(LeafSystem):
 
     def __init__(self, plant: MultibodyPlant, tool_frame: Frame, with_weight: bool) -> None:
         super().__init__()
-        body = tool_frame.body()
-        self._mass = float(body.default_mass())
-        # The tool's centre of mass from T, in T.
-        X_TB = tool_frame.GetFixedPoseInBodyFrame().inverse()
-        self._p_TC_T = X_TB @ np.asarray(body.default_com(), dtype=float)
-        self._gravity_W = np.asarray(plant.gravity_field().gravity_vector(), dtype=float)
+        self._mass, self._p_TC_T, self._gravity_W = tool_weight_constants(plant, tool_frame)
         self._with_weight = bool(with_weight)
         self._reading = self.DeclareVectorInputPort("wrench_tool", 6)
         self._pose = self.DeclareAbstractInputPort("tool_pose",
@@ -429,6 +440,17 @@ class ArmController(Diagram):
         return [system for system in (self.ilc, self.second_ilc, self.torque_ilc)
                 if system is not None]
 
+    def held_tool_pose(self, root_context: Context) -> RigidTransform:
+        """X_WT of the held measured joints (the tool pose the couplings read), in the root
+        context ``root_context``."""
+        return self.tool_pose.GetOutputPort("tool_pose").Eval(
+            self.tool_pose.GetMyContextFromRoot(root_context))
+
+    def wrist_offset(self, root_context: Context) -> np.ndarray:
+        """The wrist sensor's offset now taken out of every reading (6; ``[torque_T,
+        force_T]``, N m, N), in the root context ``root_context``."""
+        return self.wrist_tare.offset(self.wrist_tare.GetMyContextFromRoot(root_context))
+
     def _hold_reading_at_rest(self, root_context: Context, R_WT: np.ndarray) -> None:
         """The held wrist reading, until the first sample, as one that tares to zero: the
         offset plus the tool's weight at ``R_WT`` (the couplings read no force then)."""
@@ -496,13 +518,22 @@ class ArmController(Diagram):
 
 
 def build_controller(scenario: Scenario, plan: ArmPlan, other_plan: ArmPlan | None = None,
-                     hold_offset_s: float | None = None) -> ArmController:
-    """The :class:`ArmController` of ``plan``'s arm (``plan_task(scenario)[arm]``), with
-    ``other_plan`` the other arm's when the coupling is the virtual spring, its inputs sampled
-    ``hold_offset_s`` (s; default one plant step before each tick) after each tick."""
+                     hold_offset_s: float | None = None) -> ArmController | FusedArmController:
+    """The controller of ``plan``'s arm (``plan_task(scenario)[arm]``), with ``other_plan`` the
+    other arm's when the coupling is the virtual spring, its inputs sampled ``hold_offset_s``
+    (s; default one plant step before each tick) after each tick: a
+    :class:`~coupled_dmp.station.loop.fused_controller.FusedArmController` (the whole sample in
+    one system) where ``scenario.controller_form`` asks for it or, "auto", where it runs the
+    task; else an :class:`ArmController` (the Diagram of systems). Both have the same ports and
+    methods and compute the same numbers."""
     if hold_offset_s is None:
         period = 1.0 / float(scenario.controller_rate_hz)
         hold_offset_s = hold_offset(period, float(scenario.plant_config.time_step))
+    # Imported here: the fused form is built from this module's parts.
+    from coupled_dmp.station.loop.fused_controller import FusedArmController, uses_fused_form
+
+    if uses_fused_form(scenario, plan):
+        return FusedArmController(scenario, plan, other_plan, float(hold_offset_s))
     return ArmController(scenario, plan, other_plan, float(hold_offset_s))
 
 
@@ -539,17 +570,30 @@ def _add_ilc(builder: DiagramBuilder, system_name: str, task: ArmTaskConfig, ilc
                            update=ilc.update, q_filter_hz=ilc.q_filter_hz,
                            lead_samples=ilc_lead_samples(ilc, rate_hz),
                            noise_gain=bool(ilc.noise_gain))
-    mass, axes, position = tool_inertia if tool_inertia is not None else (0.0, None, None)
     per_period = (isinstance(memory, PeriodicILCMemory)
                   and bool(task.motion.periodic.learn_per_period))
+    ilc = _add_ilc_memory(builder, system_name, memory, rate_hz, dmp.GetOutputPort("phase"),
+                          coupling.GetOutputPort("error"), tool_inertia, per_period)
+    builder.Connect(ilc.GetOutputPort("learned_coupling"),
+                    coupling.GetInputPort("learned_coupling"))
+    return ilc
+
+
+def _add_ilc_memory(builder: DiagramBuilder, system_name: str,
+                    memory: ILCMemory | PeriodicILCMemory, rate_hz: float, phase: OutputPort,
+                    error: OutputPort,
+                    tool_inertia: tuple[float, np.ndarray, OutputPort] | None = None,
+                    per_period: bool = False) -> ILCMemorySystem:
+    """An ILCMemorySystem named ``system_name`` on ``memory``, recording ``phase`` and
+    ``error`` at ``rate_hz`` and, with ``tool_inertia`` (mass, coupled axes, tool position
+    port), the tool's position; its ``learned_coupling`` output left to the caller."""
+    mass, axes, position = tool_inertia if tool_inertia is not None else (0.0, None, None)
     ilc = builder.AddNamedSystem(system_name, ILCMemorySystem(memory, rate_hz, mass, axes,
                                                               per_period=per_period))
     if position is not None:
         builder.Connect(position, ilc.GetInputPort("tool_position"))
-    builder.Connect(dmp.GetOutputPort("phase"), ilc.GetInputPort("phase"))
-    builder.Connect(coupling.GetOutputPort("error"), ilc.GetInputPort("error"))
-    builder.Connect(ilc.GetOutputPort("learned_coupling"),
-                    coupling.GetInputPort("learned_coupling"))
+    builder.Connect(phase, ilc.GetInputPort("phase"))
+    builder.Connect(error, ilc.GetInputPort("error"))
     return ilc
 
 

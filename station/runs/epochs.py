@@ -347,8 +347,7 @@ def wrist_offsets(arms: dict[str, ArmLoop], context: Context) -> dict[str, dict[
     epoch's record: ``torque_T_nm`` and ``force_T_n`` (3 each; tool frame T)."""
     offsets = {}
     for name, arm in arms.items():
-        tare = arm.controller.wrist_tare
-        offset = tare.offset(tare.GetMyContextFromRoot(context))
+        offset = arm.controller.wrist_offset(context)
         offsets[name] = {"torque_T_nm": offset[:3].tolist(), "force_T_n": offset[3:].tolist()}
     return offsets
 

@@ -31,6 +31,7 @@ from coupled_dmp.station.scenario.schema import (
     ARM_NAMES,
     AVOIDANCE_DISTANCES,
     CONTACT_MODELS,
+    CONTROLLER_FORMS,
     COUPLING_MODES,
     DEMONSTRATION_FRAMES,
     DEMONSTRATIONS,
@@ -82,6 +83,7 @@ def _validate(scenario: Scenario) -> None:
                    tuple(GetIntegrationSchemes()))
     require_positive("simulator_config.max_step_size", simulator.max_step_size)
     require_positive("controller_rate_hz", scenario.controller_rate_hz)
+    require_one_of("controller_form", scenario.controller_form, CONTROLLER_FORMS)
 
     require(len(scenario.arms) > 0, "arms", dict(scenario.arms), "at least one arm")
     for driver_name in scenario.model_drivers:

@@ -44,6 +44,8 @@ HOLD_ATTACHMENTS: tuple[str, ...] = ("weld_joint", "weld_constraint")
 OBSTACLE_SHAPES: tuple[str, ...] = ("sphere", "box")
 CONTACT_MODELS: tuple[str, ...] = ("point", "hydroelastic", "hydroelastic_with_fallback")
 DISCRETE_CONTACT_APPROXIMATIONS: tuple[str, ...] = ("", "tamsi", "sap", "similar", "lagged")
+#: The forms of an arm's controller (``Scenario.controller_form``).
+CONTROLLER_FORMS: tuple[str, ...] = ("auto", "fused", "diagram")
 COUPLING_MODES: tuple[str, ...] = ("none", "environment", "virtual_spring", "measured_force")
 DEMONSTRATIONS: tuple[str, ...] = ("minimum_jerk",)
 #: Frames of the positions in a demonstration file (DemonstrationConfig.frame).
@@ -561,6 +563,12 @@ class Scenario:
     # Rate at which a task controller updates ``<arm>.position`` (Hz): the rate of the
     # DMPs, couplings, ILC and differential IK (any rate up to the plant's, e.g. 30 as the paper's).
     controller_rate_hz: float = 100.0
+    # How each arm's controller is built (``coupled_dmp.station.loop.arm_controller.
+    # build_controller``): "fused", the whole controller sample in one Python system per arm
+    # (``coupled_dmp.station.loop.fused_controller``, a fraction of the Diagram's cost; not for a
+    # periodic motion, an orientation DMP or the torque coupling); "diagram", a Diagram of one
+    # system per part; "auto", fused wherever it runs the arm's task. The same numbers either way.
+    controller_form: str = "auto"
     # One line saying what the scenario is for (``coupled-dmp list`` prints it).
     description: str = ""
     # The DMP/coupling/ILC task run by ``coupled_dmp.station.runs.harness.run_epochs``.

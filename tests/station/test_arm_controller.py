@@ -90,8 +90,7 @@ def test_the_tool_pose_and_world_wrench_come_from_the_measured_joints():
     period = 1.0 / scenario.controller_rate_hz
     simulator.AdvanceTo(period)  # the holds have sampled the inputs
     X_WT = station.GetOutputPort("left.tool_pose").Eval(station_context)
-    pose = controller.GetSubsystemByName("tool_pose").GetOutputPort("tool_pose").Eval(
-        controller.GetSubsystemByName("tool_pose").GetMyContextFromRoot(context))
+    pose = controller.held_tool_pose(context)
     np.testing.assert_allclose(pose.GetAsMatrix4(), X_WT.GetAsMatrix4(), atol=1e-12)
     # The reading less the tool's weight (the sensor reads it: sensor.reads_tool_weight), its
     # mass and centre of mass those of the station's tool, at the tool's orientation; no offset
@@ -126,8 +125,7 @@ def test_a_tare_takes_the_mean_reading_at_rest_less_the_tools_weight_out():
     at_rest = weight + offset + rng.normal(0.0, 0.3, (200, 6))
     found = controller.tare(context, at_rest, q)
     np.testing.assert_allclose(found, at_rest.mean(axis=0) - weight, atol=1e-12)
-    tare = controller.GetSubsystemByName("wrist_tare")
-    np.testing.assert_array_equal(tare.offset(tare.GetMyContextFromRoot(context)), found)
+    np.testing.assert_array_equal(controller.wrist_offset(context), found)
     # A touch of 4 N along the tool's z and 0.1 N m about it: read as that, offset and weight
     # taken out, to the tare's noise (0.3 N / sqrt(200) per component).
     touch = np.array([0.0, 0.0, 0.1, 0.0, 0.0, 4.0])

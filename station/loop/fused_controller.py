@@ -1,0 +1,497 @@
+"""Each arm's controller with its whole sample in one system: the loop at the plant's pace.
+
+:class:`FusedArmController` is :class:`~coupled_dmp.station.loop.arm_controller.ArmController`
+(the same ports, the same methods, the same numbers to round-off) with the forward kinematics,
+the wrist tare, the world-frame wrench, the couplings, the ILC's look-up and the DMP's step done by
+one Python system per arm, :class:`ArmStep`, in one cache entry and one periodic update at the
+controller rate, instead of a dozen systems and their ports. Around it only Drake's C++ systems
+run: the ``ZeroOrderHold`` s that sample the measured signals just before each tick, a
+``Demultiplexer`` for the log's signals, Drake's ``DifferentialInverseKinematicsIntegrator``
+and, with learning, the ``VectorLogSink`` inside each ``ILCMemorySystem`` recording the epoch's
+samples. Why: each Python system Drake calls per sample costs a port evaluation, a cache entry
+and a callback, and the Diagram's dozen of them cost one to three plants' worth of wall time
+(issue 23; ``bench/loop.py`` measures both forms in the same run).
+
+It runs a task with a position DMP (``task.motion``, fitted or taught, with a goal schedule or
+not), its coupling (measured force, virtual spring or a virtual surface, any level, with the
+leader-follower factor, the learned term, the tool-inertia compensation and the obstacle
+avoidance) and a second coupling on other axes. Tasks whose orientation is a DMP of its own (a
+taught orientation, the torque coupling) or whose motion is periodic run the Diagram form
+(:func:`controller_form`); ``controller_form: fused`` in the scenario asks for this form and is
+refused for them, naming the field.
+
+Timing, the same as the Diagram's: the update at ``t_k`` reads the held signals (sampled just
+before ``t_k``) and the state ``(y_k, z_k, x_k)``; the log and the ILC's recorder read, at
+``t_k``, the same sample the update uses; the ``pose`` the IK tracks at ``t_k`` is ``y_k`` with
+the task's fixed orientation. Units: m, rad, s, N; frames: world unless named.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.inverse_kinematics import DifferentialInverseKinematicsIntegrator
+from pydrake.systems.framework import (
+    BasicVector,
+    Context,
+    Diagram,
+    DiagramBuilder,
+    DiscreteValues,
+    LeafSystem,
+    ValueProducer,
+)
+from pydrake.systems.primitives import Demultiplexer, ZeroOrderHold
+
+from coupled_dmp.controllers.ilc import ILCMemory
+from coupled_dmp.controllers.systems.coupling_system import CouplingSystem
+from coupled_dmp.controllers.systems.dmp_system import GoalSchedule
+from coupled_dmp.controllers.systems.ilc_memory_system import ILCMemorySystem
+from coupled_dmp.models import NUM_ARM_JOINTS
+from coupled_dmp.station.loop.arm_controller import (
+    CONTROLLER_SIGNALS,
+    FORCE_MODES,
+    ToolPose,
+    _add_ilc_memory,
+    _coupling_system,
+    noise_std_world,
+    tool_weight_constants,
+)
+from coupled_dmp.station.loop.obstacle_distances import ArmGeometry, ObstacleDistances
+from coupled_dmp.station.loop.task import ArmPlan
+from coupled_dmp.station.scenario import Scenario
+from coupled_dmp.station.scenario.schema import ilc_lead_samples, second_ilc_config
+from coupled_dmp.station.world.kinematics import add_differential_ik
+from coupled_dmp.station.world.sensors import tool_weight_wrench
+
+#: The vector :class:`ArmStep` outputs each sample, (name, size) in order: the log's signals
+#: (``CONTROLLER_SIGNALS``), then what the ILCs record: each coupling's own error (N, world) and
+#: the tool position (m, world; for the tool-inertia compensation).
+SAMPLE_LAYOUT: tuple[tuple[str, int], ...] = CONTROLLER_SIGNALS + (
+    ("first_error", 3),
+    ("second_error", 3),
+    ("tool_position", 3),
+)
+#: The size of the DMP's state in :class:`ArmStep`.
+_DMP_STATE = 10  # y (3), z (3), x (1), the DMP's velocity (3)
+
+
+def fused_form_refusal(plan: ArmPlan) -> tuple[str, str] | None:
+    """Why ``plan``'s task needs the Diagram form: (the scenario field, the reason), or None
+    when :class:`FusedArmController` runs it."""
+    task = plan.task
+    field = f"task.arms.{plan.name}"
+    if plan.periodic:
+        return (f"{field}.motion.periodic", "a periodic motion")
+    if plan.pose_dmp is not None:
+        return (f"{field}.motion", "an orientation DMP (a taught orientation)")
+    if task.orientation_coupling.enabled:
+        return (f"{field}.orientation_coupling", "the torque coupling")
+    return None
+
+
+class ArmStep(LeafSystem):
+    """One arm's whole controller sample (see the module docstring), one Python system.
+
+    Input ports: ``position_measured`` (7; rad, held), ``wrench_tool`` (6; ``[torque_T,
+    force_T]``, N m, N, the raw reading, held), and when the couplings need them
+    ``other_position_measured`` (7; rad, held) and ``obstacle_distances`` (n; m).
+
+    Outputs: ``sample`` (``SAMPLE_LAYOUT``), the values of the current sample; ``pose``
+    (abstract ``RigidTransform`` X_WT), the DMP's position with the task's orientation, for the
+    IK. State: the DMP's ``(y, z, x, velocity)`` and each coupling's previous C (velocity-
+    acceleration level); numeric parameter: the wrist sensor's offset (6, tool frame).
+
+    The couplings are :class:`~coupled_dmp.controllers.systems.coupling_system.CouplingSystem`
+    objects used for their arithmetic only (``terms``), so that both forms compute the same
+    numbers with the same code; they are not part of any Diagram.
+    """
+
+    def __init__(self, scenario: Scenario, plan: ArmPlan, couplings: list[CouplingSystem],
+                 memories: list[ILCMemory | None], other_plan: ArmPlan | None,
+                 n_distances: int, rate_hz: float) -> None:
+        super().__init__()
+        self._plan = plan
+        self._dmp = plan.dmp
+        self._time_step = 1.0 / float(rate_hz)
+        self._orientation = RotationMatrix(plan.orientation)
+        schedule = plan.task.motion.goal_schedule
+        self._goals = None if schedule is None else GoalSchedule(
+            schedule.times_s, schedule.goals_m, plan.dmp.goal)
+        self._couplings = couplings
+        self._memories = memories
+        self._kinematics = ToolPose(plan.controller_plant, plan.tool_frame)
+        self._other_kinematics = (None if other_plan is None
+                                  else ToolPose(other_plan.controller_plant, other_plan.tool_frame))
+        self._with_weight = bool(scenario.sensor.reads_tool_weight)
+        self._mass, self._p_TC_T, self._gravity_W = tool_weight_constants(plan.controller_plant,
+                                                                           plan.tool_frame)
+
+        self._q = self.DeclareVectorInputPort("position_measured", NUM_ARM_JOINTS)
+        self._reading = self.DeclareVectorInputPort("wrench_tool", 6)
+        tickets = {self._q.ticket(), self._reading.ticket(), self.all_state_ticket(),
+                   self.all_parameters_ticket()}
+        self._other_q = None
+        if other_plan is not None:
+            self._other_q = self.DeclareVectorInputPort("other_position_measured",
+                                                        NUM_ARM_JOINTS)
+            tickets.add(self._other_q.ticket())
+        self._distances = None
+        if n_distances:
+            self._distances = self.DeclareVectorInputPort("obstacle_distances", n_distances)
+            tickets.add(self._distances.ticket())
+        if any(coupling.desired_force_varies_in_time for coupling in couplings):
+            tickets.add(self.time_ticket())
+        self._offset = self.DeclareNumericParameter(BasicVector(np.zeros(6)))
+        start = np.zeros(_DMP_STATE)
+        start[:3] = plan.dmp.y0
+        start[6] = 1.0
+        self._dmp_state = self.DeclareDiscreteState(start)
+        # Per coupling: its previous C (3) and whether there is one (1).
+        self._previous = self.DeclareDiscreteState(4 * max(1, len(couplings)))
+        self.DeclarePeriodicDiscreteUpdateEvent(self._time_step, 0.0, self._update)
+
+        self._size = sum(size for _, size in SAMPLE_LAYOUT)
+        # The sample's values: (the ``sample`` vector as floats, [C_v, C_a] summed, each
+        # coupling's C).
+        self._values = self.DeclareCacheEntry(
+            "sample", ValueProducer(allocate=lambda: AbstractValue.Make(([], [], [], [])),
+                                    calc=self._calc_sample),
+            prerequisites_of_calc=tickets)
+        self.DeclareVectorOutputPort(
+            "sample", self._size,
+            lambda context, output: output.SetFromVector(self._values.Eval(context)[0]),
+            prerequisites_of_calc={self._values.ticket()})
+        pose_model = RigidTransform(self._orientation, plan.dmp.y0)
+        self.DeclareAbstractOutputPort(
+            "pose", lambda: AbstractValue.Make(pose_model), self._calc_pose,
+            prerequisites_of_calc={self.discrete_state_ticket(self._dmp_state)})
+
+    # ------------------------------------------------------------------ the tare
+    def weight(self, R_WT: np.ndarray) -> np.ndarray:
+        """The part of a reading that is the tool's weight at orientation ``R_WT`` (6; zeros for
+        a sensor that does not read it)."""
+        if not self._with_weight:
+            return np.zeros(6)
+        return tool_weight_wrench(self._mass, self._p_TC_T, R_WT, self._gravity_W)
+
+    def set_offset(self, context: Context, offset: np.ndarray) -> None:
+        """Take ``offset`` (6; N m, N; tool frame) out of every reading, in this system's
+        ``context``."""
+        context.get_mutable_numeric_parameter(self._offset).SetFromVector(
+            np.asarray(offset, dtype=float))
+
+    def offset(self, context: Context) -> np.ndarray:
+        """The offset now taken out (6; N m, N; tool frame), in this system's ``context``."""
+        return context.get_numeric_parameter(self._offset).CopyToVector()
+
+    def pose_at(self, q: np.ndarray) -> RigidTransform:
+        """X_WT at joint positions ``q`` (rad)."""
+        return self._kinematics.pose(q)
+
+    # ------------------------------------------------------------------ epochs
+    def start_epoch(self, context: Context) -> None:
+        """The DMP at its start (``plan.start_m``) and no previous coupling, in ``context``
+        (this system's)."""
+        dmp = self._dmp
+        dmp.reset(self._plan.start_m)
+        state = np.zeros(_DMP_STATE)
+        state[:3] = dmp.y
+        state[3:6] = dmp.z
+        state[6] = dmp.x
+        context.get_mutable_discrete_state(self._dmp_state).SetFromVector(state)
+        context.get_mutable_discrete_state(self._previous).SetZero()
+
+    # ------------------------------------------------------------------ the sample
+    def _calc_sample(self, context: Context, value: AbstractValue) -> None:
+        # What the Diagram form's systems compute at a sample, in their order: the tool pose
+        # from the held joints (ToolPose), the tared reading (WristTare) turned to world
+        # (WorldWrench), each coupling's terms (CouplingSystem) with the ILC's F_c at the
+        # DMP's phase, their sums (Adder).
+        q = self._q.Eval(context)
+        X_WT = self._kinematics.pose(q)
+        rotation = X_WT.rotation().matrix()
+        tared = self._reading.Eval(context) - context.get_numeric_parameter(
+            self._offset).get_value()
+        if self._with_weight:
+            tared = tared - self.weight(rotation)
+        wrench = np.concatenate([rotation @ tared[:3], rotation @ tared[3:], tared]).tolist()
+        position = X_WT.translation().tolist()
+        other_position = None
+        if self._other_q is not None:
+            other_position = self._other_kinematics.pose(
+                self._other_q.Eval(context)).translation().tolist()
+        dmp_state = context.get_discrete_state(self._dmp_state).value()
+        phase = float(dmp_state[6])
+        previous_state = context.get_discrete_state(self._previous).value().tolist()
+        velocity_sum = acceleration_sum = error_sum = learned_sum = None
+        errors, couplings = [], []
+        time_s = context.get_time()
+        for index, (coupling, memory) in enumerate(zip(self._couplings, self._memories)):
+            learned = None if memory is None else memory.learned(phase).tolist()
+            previous = None
+            if coupling.uses_previous and previous_state[4 * index + 3] > 0.0:
+                previous = previous_state[4 * index:4 * index + 3]
+            avoidance = None
+            if coupling.avoids_obstacles:
+                distances = None if self._distances is None else self._distances.Eval(context)
+                avoidance = coupling.avoidance_at(dmp_state[:3], dmp_state[7:10],
+                                                  distances).tolist()
+            force = coupling.force_from(wrench, position, other_position)
+            terms = coupling.terms(force, coupling.desired_force_at(time_s, phase), learned,
+                                   previous, avoidance)
+            if terms is None:  # not finite: the core names the culprit
+                terms = coupling.terms_with_core(np.asarray(force), time_s, phase,
+                                                 None if learned is None else np.asarray(learned),
+                                                 previous, avoidance)
+            velocity, acceleration, error, total = terms
+            if velocity_sum is None:
+                velocity_sum, acceleration_sum, error_sum = velocity, acceleration, error
+            else:
+                velocity_sum = [a + b for a, b in zip(velocity_sum, velocity)]
+                acceleration_sum = [a + b for a, b in zip(acceleration_sum, acceleration)]
+                error_sum = [a + b for a, b in zip(error_sum, error)]
+            if learned is not None:
+                learned_sum = (learned if learned_sum is None
+                               else [a + b for a, b in zip(learned_sum, learned)])
+            errors.append(error)
+            couplings.append(total)
+        zeros = [0.0] * 3
+        if velocity_sum is None:
+            velocity_sum = acceleration_sum = error_sum = zeros
+        errors += [zeros] * (2 - len(errors))
+        sample = ([phase] + dmp_state[:3].tolist() + wrench + velocity_sum + acceleration_sum
+                  + error_sum + (learned_sum or zeros) + errors[0] + errors[1] + position)
+        value.set_value((sample, velocity_sum, acceleration_sum, couplings))
+
+    def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
+        _, velocity, acceleration, couplings = self._values.Eval(context)
+        dmp = self._dmp
+        state = context.get_discrete_state(self._dmp_state).value()
+        dmp.y = state[:3].copy()
+        dmp.z = state[3:6].copy()
+        dmp.x = float(state[6])
+        if self._goals is not None:
+            dmp.goal = self._goals(context.get_time())
+        position, dmp_velocity, _ = dmp.step(self._time_step, np.array(velocity),
+                                             np.array(acceleration))
+        new_state = np.empty(_DMP_STATE)
+        new_state[:3] = position
+        new_state[3:6] = dmp.z
+        new_state[6] = dmp.x
+        new_state[7:10] = dmp_velocity
+        discrete_state.set_value(self._dmp_state, new_state)
+        if any(coupling.uses_previous for coupling in self._couplings):
+            previous = []
+            for total in couplings:
+                previous += total + [1.0]
+            previous += [0.0] * (discrete_state.get_vector(self._previous).size()
+                                 - len(previous))
+            discrete_state.set_value(self._previous, previous)
+
+    def _calc_pose(self, context: Context, output: AbstractValue) -> None:
+        # The allocated value carries the fixed rotation already; only the translation changes.
+        output.get_mutable_value().set_translation(
+            context.get_discrete_state(self._dmp_state).value()[:3])
+
+
+class FusedArmController(Diagram):
+    """One arm's controller with its sample in :class:`ArmStep` (see the module docstring);
+    build with :func:`~coupled_dmp.station.loop.arm_controller.build_controller`. Its ports and
+    methods are :class:`~coupled_dmp.station.loop.arm_controller.ArmController` 's."""
+
+    def __init__(self, scenario: Scenario, plan: ArmPlan, other_plan: ArmPlan | None,
+                 hold_offset_s: float) -> None:
+        super().__init__()
+        refusal = fused_form_refusal(plan)
+        if refusal is not None:
+            raise ValueError(f"{refusal[0]}: controller_form 'fused' does not run {refusal[1]}; "
+                             "use controller_form 'auto' or 'diagram'")
+        self.plan = plan
+        name, task = plan.name, plan.task
+        rate_hz = float(scenario.controller_rate_hz)
+        period = 1.0 / rate_hz
+        builder = DiagramBuilder()
+
+        couplings: list[CouplingSystem] = []
+        configs = []
+        first = _coupling_system(scenario, task, task.coupling, rate_hz, with_avoidance=True,
+                                 learned=task.ilc.enabled)
+        second_ilc = second_ilc_config(task)
+        if first is not None:
+            couplings.append(first)
+            configs.append((task.coupling, task.ilc))
+            if task.second_coupling is not None:
+                couplings.append(_coupling_system(scenario, task, task.second_coupling, rate_hz,
+                                                  with_avoidance=False,
+                                                  learned=second_ilc.enabled))
+                configs.append((task.second_coupling, second_ilc))
+        memories: list[ILCMemory | None] = []
+        for coupling, (_, ilc) in zip(couplings, configs):
+            memories.append(None if not ilc.enabled else ILCMemory(
+                3, n_kernels=ilc.n_kernels, alpha_x=task.motion.alpha_x, q=ilc.q, l=ilc.l,
+                c=coupling.force_coupling.c, update=ilc.update, q_filter_hz=ilc.q_filter_hz,
+                lead_samples=ilc_lead_samples(ilc, rate_hz), noise_gain=bool(ilc.noise_gain)))
+        reads_other = any(coupling.HasInputPort("other_tool_pose") for coupling in couplings)
+        if reads_other and other_plan is None:
+            raise ValueError(f"task.arms.{name}.coupling: the virtual spring needs the other "
+                             "arm's task (its controller plant)")
+        avoidance = couplings[0].obstacle_avoidance if couplings else None
+        nearest = bool(couplings) and couplings[0].HasInputPort("obstacle_distances")
+        n_distances = avoidance.obstacles.shape[0] if nearest else 0
+        # The couplings' arithmetic (not systems of this Diagram), as ArmController names them.
+        self.coupling: CouplingSystem | None = couplings[0] if couplings else None
+        self.second_coupling: CouplingSystem | None = (couplings[1] if len(couplings) > 1
+                                                       else None)
+        self.step = builder.AddNamedSystem("step", ArmStep(
+            scenario, plan, couplings, memories, other_plan if reads_other else None,
+            n_distances, rate_hz))
+
+        self.position_hold = builder.AddNamedSystem(
+            "position_measured.hold", ZeroOrderHold(period, NUM_ARM_JOINTS, hold_offset_s))
+        builder.ExportInput(self.position_hold.get_input_port(), "position_measured")
+        builder.Connect(self.position_hold.get_output_port(),
+                        self.step.GetInputPort("position_measured"))
+        self.wrench_hold = builder.AddNamedSystem("wrench.hold",
+                                                  ZeroOrderHold(period, 6, hold_offset_s))
+        builder.ExportInput(self.wrench_hold.get_input_port(), "wrench")
+        builder.Connect(self.wrench_hold.get_output_port(), self.step.GetInputPort("wrench_tool"))
+        self.other_position_hold: ZeroOrderHold | None = None
+        if reads_other:
+            self.other_position_hold = builder.AddNamedSystem(
+                "other_position_measured.hold",
+                ZeroOrderHold(period, NUM_ARM_JOINTS, hold_offset_s))
+            builder.ExportInput(self.other_position_hold.get_input_port(),
+                                "other_position_measured")
+            builder.Connect(self.other_position_hold.get_output_port(),
+                            self.step.GetInputPort("other_position_measured"))
+        if n_distances:
+            distances = builder.AddNamedSystem("obstacle_distances", ObstacleDistances(
+                ArmGeometry(scenario, name), avoidance.obstacles))
+            builder.Connect(self.position_hold.get_output_port(),
+                            distances.GetInputPort("position_measured"))
+            builder.Connect(distances.GetOutputPort("distances"),
+                            self.step.GetInputPort("obstacle_distances"))
+
+        self.diff_ik: DifferentialInverseKinematicsIntegrator = add_differential_ik(
+            builder, plan.controller_plant, plan.tool_frame_name, period, plan.q0, name="diff_ik")
+        builder.Connect(self.step.GetOutputPort("pose"), self.diff_ik.GetInputPort("X_AE_desired"))
+        builder.ExportOutput(self.diff_ik.GetOutputPort("joint_positions"), "position")
+
+        signals = builder.AddNamedSystem("sample", Demultiplexer(
+            [size for _, size in SAMPLE_LAYOUT]))
+        builder.Connect(self.step.GetOutputPort("sample"), signals.get_input_port())
+        ports = {signal_name: signals.get_output_port(index)
+                 for index, (signal_name, _) in enumerate(SAMPLE_LAYOUT)}
+        for signal_name, _ in CONTROLLER_SIGNALS:
+            builder.ExportOutput(ports[signal_name], signal_name)
+
+        # The recorders of the ILCs: each its own coupling's error at the DMP's phase.
+        self.ilc: ILCMemorySystem | None = None
+        self.second_ilc: ILCMemorySystem | None = None
+        self.torque_ilc: ILCMemorySystem | None = None
+        for index, ((_, ilc), memory) in enumerate(zip(configs, memories)):
+            if memory is None:
+                continue
+            tool_position = None
+            if index == 0 and ilc.compensate_tool_inertia:
+                tool_position = (float(plan.tool_frame.body().default_mass()),
+                                 np.asarray(task.coupling.coupled_axes, dtype=bool),
+                                 ports["tool_position"])
+            system = _add_ilc_memory(builder, ("ilc", "second_ilc")[index], memory, rate_hz,
+                                     ports["phase"],
+                                     ports[("first_error", "second_error")[index]],
+                                     tool_position)
+            if index == 0:
+                self.ilc = system
+            else:
+                self.second_ilc = system
+        builder.BuildInto(self)
+        self.set_name(f"{name}.controller")
+
+    # ------------------------------------------------------------------ running
+    @property
+    def reads_other_arm(self) -> bool:
+        """Whether the controller has an ``other_position_measured`` input."""
+        return self.HasInputPort("other_position_measured")
+
+    def learning_systems(self) -> list[ILCMemorySystem]:
+        """The controller's ILC systems."""
+        return [system for system in (self.ilc, self.second_ilc) if system is not None]
+
+    def held_tool_pose(self, root_context: Context) -> RigidTransform:
+        """X_WT of the held measured joints (the tool pose the couplings read), in the root
+        context ``root_context``."""
+        return self.step.pose_at(self.position_hold.get_output_port().Eval(
+            self.position_hold.GetMyContextFromRoot(root_context)))
+
+    def wrist_offset(self, root_context: Context) -> np.ndarray:
+        """The wrist sensor's offset now taken out of every reading (6; ``[torque_T,
+        force_T]``, N m, N), in the root context ``root_context``."""
+        return self.step.offset(self.step.GetMyContextFromRoot(root_context))
+
+    def _hold_reading_at_rest(self, root_context: Context, R_WT: np.ndarray) -> None:
+        """The held wrist reading, until the first sample, as one that tares to zero."""
+        self.wrench_hold.GetMyMutableContextFromRoot(
+            root_context).get_mutable_discrete_state_vector().SetFromVector(
+            self.wrist_offset(root_context) + self.step.weight(R_WT))
+
+    def set_wrist_offset(self, root_context: Context, offset: np.ndarray,
+                         q_measured: np.ndarray) -> None:
+        """Take ``offset`` (6; ``[torque_T, force_T]``, N m, N) out of every reading, the arm at
+        rest at ``q_measured`` (rad); no readings taken."""
+        self.step.set_offset(self.step.GetMyMutableContextFromRoot(root_context), offset)
+        self._hold_reading_at_rest(
+            root_context, self.step.pose_at(np.asarray(q_measured, dtype=float))
+            .rotation().matrix())
+
+    def tare(self, root_context: Context, readings: np.ndarray, q_measured: np.ndarray
+             ) -> np.ndarray:
+        """Tare the wrist reading from ``readings`` (n x 6, ``[torque_T, force_T]``, N m, N)
+        taken at rest at ``q_measured`` (rad): their mean less the tool's weight there; sets the
+        ILCs' noise gain from their spread; returns the offset (6)."""
+        readings = np.asarray(readings, dtype=float)
+        if readings.ndim != 2 or readings.shape[1] != 6 or readings.shape[0] < 1:
+            raise ValueError(f"tare readings must have shape (n >= 1, 6), got {readings.shape}")
+        R_WT = self.step.pose_at(np.asarray(q_measured, dtype=float)).rotation().matrix()
+        offset = readings.mean(axis=0) - self.step.weight(R_WT)
+        self.step.set_offset(self.step.GetMyMutableContextFromRoot(root_context), offset)
+        self._hold_reading_at_rest(root_context, R_WT)
+        noise = noise_std_world(readings, R_WT)
+        for ilc, coupling in ((self.ilc, self.plan.task.coupling),
+                              (self.second_ilc, self.plan.task.second_coupling)):
+            if ilc is not None and coupling.mode in FORCE_MODES:
+                ilc.memory.set_noise_std(noise[3:])
+        return offset
+
+    def start_epoch(self, root_context: Context, q_measured: np.ndarray,
+                    q_other_measured: np.ndarray | None = None) -> None:
+        """Put the controller at the start of an epoch from the measured joints (rad), as
+        :meth:`ArmController.start_epoch` does."""
+        q = np.asarray(q_measured, dtype=float)
+        self.diff_ik.SetPositions(self.diff_ik.GetMyMutableContextFromRoot(root_context), q)
+        self.position_hold.GetMyMutableContextFromRoot(
+            root_context).get_mutable_discrete_state_vector().SetFromVector(q)
+        if self.other_position_hold is not None:
+            if q_other_measured is None:
+                raise ValueError(f"{self.plan.name} arm: the virtual spring's controller starts "
+                                 "from the other arm's measured joints too")
+            self.other_position_hold.GetMyMutableContextFromRoot(
+                root_context).get_mutable_discrete_state_vector().SetFromVector(
+                np.asarray(q_other_measured, dtype=float))
+        self._hold_reading_at_rest(root_context, self.step.pose_at(q).rotation().matrix())
+        self.step.start_epoch(self.step.GetMyMutableContextFromRoot(root_context))
+        for ilc in self.learning_systems():
+            ilc.start_epoch(ilc.GetMyMutableContextFromRoot(root_context))
+
+
+def uses_fused_form(scenario: Scenario, plan: ArmPlan) -> bool:
+    """Whether ``plan``'s arm runs :class:`FusedArmController`: ``controller_form`` "fused", or
+    "auto" for a task it runs (``fused_form_refusal``)."""
+    form = scenario.controller_form
+    if form == "diagram":
+        return False
+    if form == "fused":
+        return True
+    return fused_form_refusal(plan) is None
+

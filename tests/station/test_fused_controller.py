@@ -1,0 +1,99 @@
+"""The fused controller (the whole sample in one system) computes what the Diagram form does."""
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+
+from coupled_dmp.station.loop.arm_controller import ArmController
+from coupled_dmp.station.loop.control_loop import build_diagram
+from coupled_dmp.station.loop.fused_controller import FusedArmController
+from coupled_dmp.station.scenario import apply_overrides, load_scenario
+
+#: contact-short faster (1.5 s), with sensor noise (the tare's noise gain), the coupling at the
+#: velocity-acceleration level (the previous C), a desired force over time (F_d steps once in
+#: contact) and the tool-inertia compensation.
+CONTACT = ("{sensor: {force_noise_std_n: 0.5}, task: {settle_time_s: 0.2, arms: {left: {"
+           "motion: {duration_s: 1.5},"
+           " coupling: {level: velocity_acceleration, c: 0.004, c2: 0.0005,"
+           " desired_force: {variable: time, interpolation: previous, breaks: [0.0, 1.3],"
+           " values_n: [[0, 0, 0], [0, 0, 1.0]]}},"
+           " ilc: {compensate_tool_inertia: true, noise_gain: true}}}}}")
+#: bimanual-spring-short faster (1 s), the spring on x alone, the left arm also avoiding an
+#: obstacle by its nearest geometry and coupled along z to a desired force it never meets (free
+#: air: the error is -F_d) as a second coupling with its own ILC.
+SPRING = ("{obstacles: {ball: {shape: sphere, position_m: [0.68, 0.5, 1.25], radius_m: 0.02}},"
+          " task: {settle_time_s: 0.1, arms: {"
+          "left: {motion: {duration_s: 1.0}, coupling: {coupled_axes: [true, false, false]},"
+          " obstacle_avoidance: {enabled: true},"
+          " second_coupling: {mode: environment, coupled_axes: [false, false, true],"
+          " c: 0.002, level: velocity, stiffness_n_per_m: 1000,"
+          " desired_force: {values_n: [[0.0, 0.0, 0.5]]}},"
+          " second_ilc: {enabled: true}},"
+          " right: {motion: {duration_s: 1.0}, coupling: {coupled_axes: [true, false, false]}}}}}")
+
+
+def _epochs(scenario, form: str, epochs: int = 2):
+    """Each epoch's logs of ``scenario`` with its controllers in ``form``, learning between."""
+    scenario = apply_overrides(scenario, f"controller_form: {form}", form)
+    diagram, parts = build_diagram(scenario)
+    kind = FusedArmController if form == "fused" else ArmController
+    assert all(isinstance(arm.controller, kind) for arm in parts.arms.values())
+    simulator = Simulator(diagram)
+    ApplySimulatorConfig(scenario.simulator_config, simulator)
+    context = simulator.get_mutable_context()
+    logs = []
+    for epoch in range(epochs):
+        parts.start_epoch(context, sensor_seed=epoch)
+        simulator.Initialize()
+        simulator.AdvanceTo(parts.epoch_duration_s)
+        logs.append(parts.read_logs(context))
+        for arm in parts.arms.values():
+            for ilc in arm.learning_systems():
+                ilc.end_epoch(ilc.GetMyMutableContextFromRoot(context))
+    memories = {key: memory.weights_.copy() for arm in parts.arms.values()
+                for key, memory in arm.memories().items()}
+    return logs, memories
+
+
+@pytest.mark.parametrize("name, overrides", [("contact-short", CONTACT),
+                                             ("bimanual-spring-short", SPRING)])
+def test_both_forms_run_the_same_epochs(name, overrides):
+    scenario = load_scenario(name, overrides_text=overrides)
+    fused, fused_memories = _epochs(scenario, "fused")
+    diagram, diagram_memories = _epochs(scenario, "diagram")
+    assert fused_memories.keys() == diagram_memories.keys()
+    if name == "bimanual-spring-short":
+        assert "left_second" in fused_memories
+    for key, weights in diagram_memories.items():
+        assert np.any(weights), key  # the epochs learned something
+        # The same code on the same values: equal to round-off.
+        np.testing.assert_allclose(fused_memories[key], weights, rtol=1e-9, atol=1e-12)
+    for (times, signals), (fused_times, fused_signals) in zip(diagram, fused):
+        np.testing.assert_array_equal(fused_times, times)
+        for arm, arm_signals in signals.items():
+            for signal, values in arm_signals.items():
+                np.testing.assert_allclose(fused_signals[arm][signal], values, rtol=1e-9,
+                                           atol=1e-12, err_msg=f"{arm}.{signal}")
+    # What the overrides were for happened: the touch, the avoidance's steering.
+    _, last = fused[-1]
+    if name == "contact-short":
+        assert np.max(np.abs(last["left"]["true_force"][:, 2])) > 1.0
+    else:
+        assert np.max(np.abs(last["left"]["acceleration_coupling"][:, 1])) > 1e-3
+
+
+def test_auto_picks_the_fused_form_where_it_runs_the_task():
+    _, parts = build_diagram(load_scenario("contact-short"))
+    assert isinstance(parts.arms["left"].controller, FusedArmController)
+    _, parts = build_diagram(load_scenario("wipe-table", overrides_text=(
+        "{task: {arms: {left: {motion: {periodic: {periods: 2}}}}}}")))
+    assert isinstance(parts.arms["left"].controller, ArmController)
+
+
+def test_the_fused_form_refuses_what_it_does_not_run_by_the_field():
+    scenario = load_scenario("wipe-table", overrides_text="controller_form: fused")
+    with pytest.raises(ValueError, match=r"task\.arms\.left\.motion\.periodic: controller_form "
+                                         r"'fused' does not run a periodic motion"):
+        build_diagram(scenario)
+    with pytest.raises(ValueError, match=r"controller_form must be one of .*got 'compiled'"):
+        load_scenario("contact-short", overrides_text="controller_form: compiled")
