@@ -18,7 +18,9 @@ For each scene and controller rate, in one process:
 
 Per part (issue 23's probe, printed after the table; ``--no-parts`` leaves it out, ``--json``
 too): the station driven through each of ``PARTS`` in turn, each replaying the loop's commands,
-as a ratio to the station with the ``TrajectorySource`` alone, beside the full loop's ratio:
+as a ratio to the station with the ``TrajectorySource`` alone, beside the full loop's ratio and
+the ratio of the same loop with its controllers in the Diagram form (``controller_form:
+diagram``, one system per part; the loop itself runs each scenario's default, the fused form):
 what one per-sample part costs against the plant, measured in the same run with every change.
 
 Runs alternate (loop, station, loop, ...) so that load bursts on the shared machine hit both;
@@ -217,11 +219,19 @@ def measure(scene: str, rate_hz: float | None, repeats: int,
                 for part in (PARTS if with_parts else PARTS[:1])}
     for station in stations.values():
         station.run(ends)
+    # The same loop with the Diagram form of the controllers (one system per part), beside.
+    diagram_loop = None
+    if with_parts:
+        diagram_loop = LoopRun(apply_overrides(scenario, "controller_form: diagram", name), name)
+        diagram_loop.run(ends)
     loop_runs, part_runs = [], {part: [] for part in stations}
+    diagram_runs = []
     for _ in range(repeats):
         loop_runs.append(loop.run(ends))
         for part, station in stations.items():
             part_runs[part].append(station.run(ends))
+        if diagram_loop is not None:
+            diagram_runs.append(diagram_loop.run(ends))
     station_runs = part_runs["replay"]
 
     def best(runs: list[list[tuple[float, float]]], segment: slice, index: int) -> float:
@@ -236,6 +246,8 @@ def measure(scene: str, rate_hz: float | None, repeats: int,
             result[f"{label}_contact_wall"] = best(runs, slice(1, 2), 0) / (duration - split)
     result["parts_wall"] = {part: best(runs, slice(None), 0) / duration
                             for part, runs in part_runs.items()}
+    if diagram_runs:
+        result["parts_wall"]["diagram"] = best(diagram_runs, slice(None), 0) / duration
     return result
 
 
@@ -296,12 +308,14 @@ def main() -> None:
     elif not args.no_parts:
         print("\nper part (wall time over the station replaying the commands, same run):")
         print(f"{'scene':17s} {'rate Hz':>7s} " + " ".join(f"{part:>8s}" for part in PARTS)
-              + f" {'loop':>8s}")
+              + f" {'loop':>8s} {'diagram':>8s}")
         for scene, result in part_rows:
             base = result["parts_wall"]["replay"]
             cells = " ".join(f"{result['parts_wall'][part] / base:7.2f}x" for part in PARTS)
+            diagram = result["parts_wall"].get("diagram")
+            diagram_cell = "-" if diagram is None else f"{diagram / base:.2f}x"
             print(f"{scene:17s} {result['rate_hz']:7.0f} {cells} "
-                  f"{result['loop_wall'] / base:7.2f}x")
+                  f"{result['loop_wall'] / base:7.2f}x {diagram_cell:>8s}")
 
 
 if __name__ == "__main__":

@@ -105,6 +105,8 @@ class DMP:
         # What ``step`` needs for the current (dt, tau, gains): see ``_prepare_step``.
         self._step_key: tuple[float, ...] | None = None
         self._step_constants: tuple[float, float, np.ndarray] | None = None
+        # The step map and its rows as lists, for ``advance``.
+        self._step_rows: tuple[np.ndarray, list[list[float]]] | None = None
         self.reset()
 
     # ------------------------------------------------------------------ parameters
@@ -358,6 +360,54 @@ class DMP:
         self.x *= decay
         self.t += dt
         return y.copy(), yd, ydd
+
+    def advance(self, dt: float, y: list[float], z: list[float], x: float,
+                velocity_coupling: list[float], acceleration_coupling: list[float],
+                goal: list[float] | None = None
+                ) -> tuple[list[float], list[float], float, list[float]]:
+        """``step`` from a given state on plain floats, the DMP's own state untouched: the
+        controller's sample (``coupled_dmp.station.loop.fused_controller``), where numpy's
+        per-call cost on 3-vectors is most of the work.
+
+        Args:
+            dt: step (s), > 0.
+            y, z, x: the state (``y``, ``tau * ydot``, the phase) before the step.
+            velocity_coupling, acceleration_coupling: C_v, C_a (one float per DOF), held over
+                the step.
+            goal: the goal (one float per DOF); the DMP's ``goal`` when omitted.
+
+        Returns:
+            ``(y, z, x, yd)`` after the step, as ``step`` leaves them (to round-off: the same
+            products, summed in order).
+
+        Raises:
+            ValueError: for a bad ``dt`` or a non-finite coupling (``step``'s checks).
+        """
+        tau = self._tau
+        if (dt.__class__ is not float and dt.__class__ is not np.float64) or self._step_key != (
+            dt, tau, self.alpha_z, self.beta_z, self.alpha_x
+        ):
+            self._prepare_step(dt)
+        decay, half_decay, step_map = self._step_constants
+        rows = self._step_rows
+        if rows is None or rows[0] is not step_map:
+            rows = (step_map, step_map.tolist())
+            self._step_rows = rows
+        m_y, m_z, m_yd, _ = rows[1]
+        gain = self.alpha_z * self.beta_z
+        forcing = self._forcing_at(x * half_decay).tolist()
+        goal = self.goal.tolist() if goal is None else goal
+        u_z = [g * gain + f + c for g, f, c in zip(goal, forcing, acceleration_coupling)]
+        columns = list(zip(y, z, u_z, velocity_coupling))
+        y_next = [m_y[0] * a + m_y[1] * b + m_y[2] * c + m_y[3] * d for a, b, c, d in columns]
+        z_next = [m_z[0] * a + m_z[1] * b + m_z[2] * c + m_z[3] * d for a, b, c, d in columns]
+        yd = [m_yd[0] * a + m_yd[1] * b + m_yd[2] * c + m_yd[3] * d for a, b, c, d in columns]
+        if not math.isfinite(sum(z_next) + sum(y_next)):
+            for name, value in (("velocity_coupling", velocity_coupling),
+                                ("acceleration_coupling", acceleration_coupling)):
+                if not all(math.isfinite(v) for v in value):
+                    raise ValueError(f"{name} must be finite, got {value!r}")
+        return y_next, z_next, x * decay, yd
 
     # ------------------------------------------------------------------ open loop
     def rollout(

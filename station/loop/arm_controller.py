@@ -50,7 +50,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
-from pydrake.multibody.inverse_kinematics import DifferentialInverseKinematicsIntegrator
+from pydrake.multibody.inverse_kinematics import (
+    DifferentialInverseKinematicsIntegrator,
+    DifferentialInverseKinematicsStatus,
+)
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame
 from pydrake.systems.framework import (
@@ -445,6 +448,20 @@ class ArmController(Diagram):
         context ``root_context``."""
         return self.tool_pose.GetOutputPort("tool_pose").Eval(
             self.tool_pose.GetMyContextFromRoot(root_context))
+
+    def ik_positions(self, root_context: Context) -> np.ndarray:
+        """The IK's joint positions (rad; the command), in the root context."""
+        return self.diff_ik.GetMyContextFromRoot(root_context).get_discrete_state(
+            0).CopyToVector()
+
+    def ik_status(self, root_context: Context) -> DifferentialInverseKinematicsStatus | None:
+        """The status of the IK's last step, in the root context; None when the integrator
+        does not keep it (it logs a warning instead)."""
+        context = self.diff_ik.GetMyContextFromRoot(root_context)
+        if context.num_discrete_state_groups() < 2:
+            return None
+        return DifferentialInverseKinematicsStatus(
+            int(context.get_discrete_state(1).GetAtIndex(0)))
 
     def wrist_offset(self, root_context: Context) -> np.ndarray:
         """The wrist sensor's offset now taken out of every reading (6; ``[torque_T,

@@ -18,7 +18,6 @@ from typing import TypeVar
 
 import numpy as np
 from pydrake.geometry import Meshcat
-from pydrake.multibody.inverse_kinematics import DifferentialInverseKinematicsIntegrator
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder, OutputPort
 from pydrake.systems.primitives import (
@@ -40,6 +39,7 @@ from coupled_dmp.station.loop.arm_controller import (
     build_controller,
     hold_offset,
 )
+from coupled_dmp.station.loop.fused_controller import FusedArmController
 from coupled_dmp.station.loop.task import ArmPlan, plan_task
 from coupled_dmp.station.scenario import Scenario
 from coupled_dmp.station.world.station import (
@@ -146,16 +146,11 @@ class ArmLoop:
     # The resolved task (DMP, start, orientation, controller plant).
     plan: ArmPlan
     # The arm's controller Diagram (DMP, coupling, ILC, IK) on the measured signals.
-    controller: ArmController
+    controller: ArmController | FusedArmController
     # The moving average between the controller and the station; None at the plant rate.
     command_filter: CommandFilter | None
     # The log of ``LOG_LAYOUT``.
     log: VectorLogSink
-
-    @property
-    def diff_ik(self) -> DifferentialInverseKinematicsIntegrator:
-        """The controller's DifferentialInverseKinematicsIntegrator (controller rate)."""
-        return self.controller.diff_ik
 
     @property
     def ilc(self) -> ILCMemorySystem | None:

@@ -28,10 +28,12 @@ the task's fixed orientation. Units: m, rad, s, N; frames: world unless named.
 
 from __future__ import annotations
 
+from operator import mul
+
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.multibody.inverse_kinematics import DifferentialInverseKinematicsIntegrator
+from pydrake.multibody.inverse_kinematics import DifferentialInverseKinematicsStatus
 from pydrake.systems.framework import (
     BasicVector,
     Context,
@@ -61,7 +63,7 @@ from coupled_dmp.station.loop.obstacle_distances import ArmGeometry, ObstacleDis
 from coupled_dmp.station.loop.task import ArmPlan
 from coupled_dmp.station.scenario import Scenario
 from coupled_dmp.station.scenario.schema import ilc_lead_samples, second_ilc_config
-from coupled_dmp.station.world.kinematics import add_differential_ik
+from coupled_dmp.station.world.kinematics import ClosedFormDiffIK
 from coupled_dmp.station.world.sensors import tool_weight_wrench
 
 #: The vector :class:`ArmStep` outputs each sample, (name, size) in order: the log's signals
@@ -121,11 +123,16 @@ class ArmStep(LeafSystem):
         self._couplings = couplings
         self._memories = memories
         self._kinematics = ToolPose(plan.controller_plant, plan.tool_frame)
+        self.ik = ClosedFormDiffIK(plan.controller_plant, plan.tool_frame, self._time_step,
+                                   plan.q0)
         self._other_kinematics = (None if other_plan is None
                                   else ToolPose(other_plan.controller_plant, other_plan.tool_frame))
         self._with_weight = bool(scenario.sensor.reads_tool_weight)
         self._mass, self._p_TC_T, self._gravity_W = tool_weight_constants(plan.controller_plant,
                                                                            plan.tool_frame)
+        # The same as floats for ``_weight_values``: the weight (N, world) and the centre of mass.
+        self._weight_W = (self._mass * self._gravity_W).tolist()
+        self._p_TC_T_values = np.asarray(self._p_TC_T, dtype=float).tolist()
 
         self._q = self.DeclareVectorInputPort("position_measured", NUM_ARM_JOINTS)
         self._reading = self.DeclareVectorInputPort("wrench_tool", 6)
@@ -148,24 +155,27 @@ class ArmStep(LeafSystem):
         start[6] = 1.0
         self._dmp_state = self.DeclareDiscreteState(start)
         # Per coupling: its previous C (3) and whether there is one (1).
-        self._previous = self.DeclareDiscreteState(4 * max(1, len(couplings)))
+        self._previous_size = 4 * max(1, len(couplings))
+        self._previous = self.DeclareDiscreteState(self._previous_size)
+        self._stores_previous = any(coupling.uses_previous for coupling in couplings)
+        # The IK's own joint positions (rad) and the status of its last step.
+        self._ik_positions = self.DeclareDiscreteState(np.asarray(plan.q0, dtype=float))
+        self._ik_status = self.DeclareDiscreteState(
+            [float(int(DifferentialInverseKinematicsStatus.kSolutionFound))])
         self.DeclarePeriodicDiscreteUpdateEvent(self._time_step, 0.0, self._update)
 
         self._size = sum(size for _, size in SAMPLE_LAYOUT)
-        # The sample's values: (the ``sample`` vector as floats, [C_v, C_a] summed, each
-        # coupling's C).
+        # The sample's values: (the ``sample`` vector as floats, C_v and C_a summed, each
+        # coupling's C, the DMP's state).
         self._values = self.DeclareCacheEntry(
-            "sample", ValueProducer(allocate=lambda: AbstractValue.Make(([], [], [], [])),
+            "sample", ValueProducer(allocate=lambda: AbstractValue.Make(([], [], [], [], [])),
                                     calc=self._calc_sample),
             prerequisites_of_calc=tickets)
         self.DeclareVectorOutputPort(
             "sample", self._size,
             lambda context, output: output.SetFromVector(self._values.Eval(context)[0]),
             prerequisites_of_calc={self._values.ticket()})
-        pose_model = RigidTransform(self._orientation, plan.dmp.y0)
-        self.DeclareAbstractOutputPort(
-            "pose", lambda: AbstractValue.Make(pose_model), self._calc_pose,
-            prerequisites_of_calc={self.discrete_state_ticket(self._dmp_state)})
+        self.DeclareStateOutputPort("position", self._ik_positions)
 
     # ------------------------------------------------------------------ the tare
     def weight(self, R_WT: np.ndarray) -> np.ndarray:
@@ -190,9 +200,9 @@ class ArmStep(LeafSystem):
         return self._kinematics.pose(q)
 
     # ------------------------------------------------------------------ epochs
-    def start_epoch(self, context: Context) -> None:
-        """The DMP at its start (``plan.start_m``) and no previous coupling, in ``context``
-        (this system's)."""
+    def start_epoch(self, context: Context, q_measured: np.ndarray) -> None:
+        """The DMP at its start (``plan.start_m``), no previous coupling and the IK at the
+        measured joints ``q_measured`` (rad), in ``context`` (this system's)."""
         dmp = self._dmp
         dmp.reset(self._plan.start_m)
         state = np.zeros(_DMP_STATE)
@@ -201,28 +211,44 @@ class ArmStep(LeafSystem):
         state[6] = dmp.x
         context.get_mutable_discrete_state(self._dmp_state).SetFromVector(state)
         context.get_mutable_discrete_state(self._previous).SetZero()
+        context.get_mutable_discrete_state(self._ik_positions).SetFromVector(
+            np.asarray(q_measured, dtype=float))
+        context.get_mutable_discrete_state(self._ik_status).SetFromVector(
+            [float(int(DifferentialInverseKinematicsStatus.kSolutionFound))])
+
+    def ik_positions(self, context: Context) -> np.ndarray:
+        """The IK's joint positions (rad), the command, in ``context`` (this system's)."""
+        return context.get_discrete_state(self._ik_positions).CopyToVector()
+
+    def ik_status(self, context: Context) -> DifferentialInverseKinematicsStatus:
+        """The status of the IK's last step, in ``context`` (this system's)."""
+        return DifferentialInverseKinematicsStatus(
+            int(context.get_discrete_state(self._ik_status).GetAtIndex(0)))
 
     # ------------------------------------------------------------------ the sample
     def _calc_sample(self, context: Context, value: AbstractValue) -> None:
         # What the Diagram form's systems compute at a sample, in their order: the tool pose
         # from the held joints (ToolPose), the tared reading (WristTare) turned to world
         # (WorldWrench), each coupling's terms (CouplingSystem) with the ILC's F_c at the
-        # DMP's phase, their sums (Adder).
-        q = self._q.Eval(context)
-        X_WT = self._kinematics.pose(q)
-        rotation = X_WT.rotation().matrix()
-        tared = self._reading.Eval(context) - context.get_numeric_parameter(
-            self._offset).get_value()
+        # DMP's phase, their sums (Adder); on plain floats (numpy's per-call cost on 3-vectors
+        # would be most of the work), the same products to round-off.
+        X_WT = self._kinematics.pose(self._q.Eval(context))
+        rotation = X_WT.rotation().matrix().tolist()
+        tared = [r - o for r, o in zip(self._reading.Eval(context).tolist(),
+                                       context.get_numeric_parameter(
+                                           self._offset).get_value().tolist())]
         if self._with_weight:
-            tared = tared - self.weight(rotation)
-        wrench = np.concatenate([rotation @ tared[:3], rotation @ tared[3:], tared]).tolist()
+            tared = [t - w for t, w in zip(tared, self._weight_values(rotation))]
+        torque, force = tared[:3], tared[3:]
+        wrench = ([sum(map(mul, row, torque)) for row in rotation]
+                  + [sum(map(mul, row, force)) for row in rotation] + tared)
         position = X_WT.translation().tolist()
         other_position = None
         if self._other_q is not None:
             other_position = self._other_kinematics.pose(
                 self._other_q.Eval(context)).translation().tolist()
-        dmp_state = context.get_discrete_state(self._dmp_state).value()
-        phase = float(dmp_state[6])
+        dmp_state = context.get_discrete_state(self._dmp_state).value().tolist()
+        phase = dmp_state[6]
         previous_state = context.get_discrete_state(self._previous).value().tolist()
         velocity_sum = acceleration_sum = error_sum = learned_sum = None
         errors, couplings = [], []
@@ -235,8 +261,8 @@ class ArmStep(LeafSystem):
             avoidance = None
             if coupling.avoids_obstacles:
                 distances = None if self._distances is None else self._distances.Eval(context)
-                avoidance = coupling.avoidance_at(dmp_state[:3], dmp_state[7:10],
-                                                  distances).tolist()
+                avoidance = coupling.avoidance_at(np.array(dmp_state[:3]),
+                                                  np.array(dmp_state[7:10]), distances).tolist()
             force = coupling.force_from(wrench, position, other_position)
             terms = coupling.terms(force, coupling.desired_force_at(time_s, phase), learned,
                                    previous, avoidance)
@@ -260,39 +286,36 @@ class ArmStep(LeafSystem):
         if velocity_sum is None:
             velocity_sum = acceleration_sum = error_sum = zeros
         errors += [zeros] * (2 - len(errors))
-        sample = ([phase] + dmp_state[:3].tolist() + wrench + velocity_sum + acceleration_sum
+        sample = ([phase] + dmp_state[:3] + wrench + velocity_sum + acceleration_sum
                   + error_sum + (learned_sum or zeros) + errors[0] + errors[1] + position)
-        value.set_value((sample, velocity_sum, acceleration_sum, couplings))
+        value.set_value((sample, velocity_sum, acceleration_sum, couplings, dmp_state))
+
+    def _weight_values(self, rotation: list[list[float]]) -> list[float]:
+        """``weight`` on floats, at the rows of R_WT: ``[torque_T, force_T]`` of the tool's
+        weight (``tool_weight_wrench``'s products)."""
+        force = [sum(map(mul, column, self._weight_W)) for column in zip(*rotation)]
+        p = self._p_TC_T_values
+        return [p[1] * force[2] - p[2] * force[1], p[2] * force[0] - p[0] * force[2],
+                p[0] * force[1] - p[1] * force[0]] + force
 
     def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
-        _, velocity, acceleration, couplings = self._values.Eval(context)
-        dmp = self._dmp
-        state = context.get_discrete_state(self._dmp_state).value()
-        dmp.y = state[:3].copy()
-        dmp.z = state[3:6].copy()
-        dmp.x = float(state[6])
-        if self._goals is not None:
-            dmp.goal = self._goals(context.get_time())
-        position, dmp_velocity, _ = dmp.step(self._time_step, np.array(velocity),
-                                             np.array(acceleration))
-        new_state = np.empty(_DMP_STATE)
-        new_state[:3] = position
-        new_state[3:6] = dmp.z
-        new_state[6] = dmp.x
-        new_state[7:10] = dmp_velocity
-        discrete_state.set_value(self._dmp_state, new_state)
-        if any(coupling.uses_previous for coupling in self._couplings):
+        _, velocity, acceleration, couplings, state = self._values.Eval(context)
+        goal = None if self._goals is None else self._goals(context.get_time()).tolist()
+        y, z, x, yd = self._dmp.advance(self._time_step, state[:3], state[3:6], state[6],
+                                        velocity, acceleration, goal)
+        discrete_state.set_value(self._dmp_state, y + z + [x] + yd)
+        # The IK towards the DMP's position at t_k (the state before this update) with the
+        # task's orientation, as the Diagram form's integrator reads the DMP's pose output.
+        q_ik, status = self.ik.step(context.get_discrete_state(self._ik_positions).value(),
+                                    RigidTransform(self._orientation, state[:3]))
+        discrete_state.set_value(self._ik_positions, q_ik)
+        discrete_state.set_value(self._ik_status, [float(int(status))])
+        if self._stores_previous:
             previous = []
             for total in couplings:
                 previous += total + [1.0]
-            previous += [0.0] * (discrete_state.get_vector(self._previous).size()
-                                 - len(previous))
+            previous += [0.0] * (self._previous_size - len(previous))
             discrete_state.set_value(self._previous, previous)
-
-    def _calc_pose(self, context: Context, output: AbstractValue) -> None:
-        # The allocated value carries the fixed rotation already; only the translation changes.
-        output.get_mutable_value().set_translation(
-            context.get_discrete_state(self._dmp_state).value()[:3])
 
 
 class FusedArmController(Diagram):
@@ -373,10 +396,7 @@ class FusedArmController(Diagram):
             builder.Connect(distances.GetOutputPort("distances"),
                             self.step.GetInputPort("obstacle_distances"))
 
-        self.diff_ik: DifferentialInverseKinematicsIntegrator = add_differential_ik(
-            builder, plan.controller_plant, plan.tool_frame_name, period, plan.q0, name="diff_ik")
-        builder.Connect(self.step.GetOutputPort("pose"), self.diff_ik.GetInputPort("X_AE_desired"))
-        builder.ExportOutput(self.diff_ik.GetOutputPort("joint_positions"), "position")
+        builder.ExportOutput(self.step.GetOutputPort("position"), "position")
 
         signals = builder.AddNamedSystem("sample", Demultiplexer(
             [size for _, size in SAMPLE_LAYOUT]))
@@ -425,6 +445,14 @@ class FusedArmController(Diagram):
         return self.step.pose_at(self.position_hold.get_output_port().Eval(
             self.position_hold.GetMyContextFromRoot(root_context)))
 
+    def ik_positions(self, root_context: Context) -> np.ndarray:
+        """The IK's joint positions (rad; the command), in the root context."""
+        return self.step.ik_positions(self.step.GetMyContextFromRoot(root_context))
+
+    def ik_status(self, root_context: Context) -> DifferentialInverseKinematicsStatus:
+        """The status of the IK's last step, in the root context."""
+        return self.step.ik_status(self.step.GetMyContextFromRoot(root_context))
+
     def wrist_offset(self, root_context: Context) -> np.ndarray:
         """The wrist sensor's offset now taken out of every reading (6; ``[torque_T,
         force_T]``, N m, N), in the root context ``root_context``."""
@@ -469,7 +497,6 @@ class FusedArmController(Diagram):
         """Put the controller at the start of an epoch from the measured joints (rad), as
         :meth:`ArmController.start_epoch` does."""
         q = np.asarray(q_measured, dtype=float)
-        self.diff_ik.SetPositions(self.diff_ik.GetMyMutableContextFromRoot(root_context), q)
         self.position_hold.GetMyMutableContextFromRoot(
             root_context).get_mutable_discrete_state_vector().SetFromVector(q)
         if self.other_position_hold is not None:
@@ -480,7 +507,7 @@ class FusedArmController(Diagram):
                 root_context).get_mutable_discrete_state_vector().SetFromVector(
                 np.asarray(q_other_measured, dtype=float))
         self._hold_reading_at_rest(root_context, self.step.pose_at(q).rotation().matrix())
-        self.step.start_epoch(self.step.GetMyMutableContextFromRoot(root_context))
+        self.step.start_epoch(self.step.GetMyMutableContextFromRoot(root_context), q)
         for ilc in self.learning_systems():
             ilc.start_epoch(ilc.GetMyMutableContextFromRoot(root_context))
 

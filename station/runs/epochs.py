@@ -227,17 +227,16 @@ class EpochCheck:
                     f"its command at t = {times[column]:.3f} s, beyond "
                     f"task.safety.max_joint_tracking_error_rad = "
                     f"{safety.max_joint_tracking_error_rad} rad")
-            ik_context = loop.diff_ik.GetMyContextFromRoot(context)
-            if ik_context.num_discrete_state_groups() > 1:
-                status = int(ik_context.get_discrete_state(1).GetAtIndex(0))
-                if status == int(DifferentialInverseKinematicsStatus.kNoSolutionFound):
+            status = loop.controller.ik_status(context)
+            if status is not None:
+                if status == DifferentialInverseKinematicsStatus.kNoSolutionFound:
                     raise self._fail(
                         f", {arm} arm: differential IK found no solution at t = "
                         f"{context.get_time():.3f} s (desired tool position "
                         f"{np.round(data[LOG_SLICES['desired_position'], -1], 4).tolist()} m)")
             # The IK's state answers the DMP sample before the last one logged (or the last
             # one, depending on where the check fell in the controller period): the nearer.
-            q_ik = ik_context.get_discrete_state(0).value()
+            q_ik = loop.controller.ik_positions(context)
             ik_position = loop.plan.tool_positions(q_ik)[0]
             recent = logged[LOG_SLICES["desired_position"], -2:].T
             gaps = np.linalg.norm(recent - ik_position, axis=1)

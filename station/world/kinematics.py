@@ -24,6 +24,8 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.inverse_kinematics import (
     DifferentialInverseKinematicsIntegrator,
     DifferentialInverseKinematicsParameters,
+    DifferentialInverseKinematicsStatus,
+    DoDifferentialInverseKinematics,
     InverseKinematics,
 )
 from pydrake.multibody.plant import MultibodyPlant
@@ -94,10 +96,30 @@ def add_differential_ik(
     if not controller_plant.is_finalized():
         raise ValueError("controller_plant must be finalized, got a plant still being built")
     tool_frame = find_frame(controller_plant, tool_frame_name)
+    q_nominal = as_finite_array("q_nominal", q_nominal, (controller_plant.num_positions(),))
+    parameters = differential_ik_parameters(controller_plant, q_nominal, centering_gain, scale,
+                                            max_tool_speed)
+    integrator = DifferentialInverseKinematicsIntegrator(
+        controller_plant, tool_frame, time_step, parameters
+    )
+    if name is None:
+        instance = controller_plant.GetModelInstanceName(tool_frame.model_instance())
+        name = f"{instance}_diff_ik"
+    integrator.set_name(name)
+    return builder.AddSystem(integrator)
+
+
+def differential_ik_parameters(controller_plant: MultibodyPlant, q_nominal: np.ndarray,
+                               centering_gain: float = 1.0, velocity_limit_scale: float = 1.0,
+                               max_tool_speed: float | None = None
+                               ) -> DifferentialInverseKinematicsParameters:
+    """The parameters of :func:`add_differential_ik` (its arguments' meaning) for Drake's
+    differential IK on ``controller_plant``: the nominal posture and its centering gain, the
+    plant's joint position limits and its velocity limits scaled, an optional tool speed limit
+    (m/s per component). The time step is the caller's to set."""
     n_q = controller_plant.num_positions()
     n_v = controller_plant.num_velocities()
-    q_nominal = as_finite_array("q_nominal", q_nominal, (n_q,))
-
+    scale = float(velocity_limit_scale)
     parameters = DifferentialInverseKinematicsParameters(n_q, n_v)
     parameters.set_nominal_joint_position(q_nominal)
     parameters.set_joint_centering_gain(centering_gain * np.eye(n_q))
@@ -115,14 +137,112 @@ def add_differential_ik(
         parameters.set_end_effector_translational_velocity_limits(
             np.full(3, -speed), np.full(3, speed)
         )
-    integrator = DifferentialInverseKinematicsIntegrator(
-        controller_plant, tool_frame, time_step, parameters
-    )
-    if name is None:
-        instance = controller_plant.GetModelInstanceName(tool_frame.model_instance())
-        name = f"{instance}_diff_ik"
-    integrator.set_name(name)
-    return builder.AddSystem(integrator)
+    return parameters
+
+
+class ClosedFormDiffIK:
+    """One step of Drake's ``DifferentialInverseKinematicsIntegrator`` (as
+    :func:`add_differential_ik` configures it), solved in closed form wherever no limit binds.
+
+    Drake's step solves a QP (OSQP) each sample: the largest alpha in [0, 1] with J v = alpha V
+    (V the pose error over the step, J the tool's spatial-velocity Jacobian, both in world),
+    joint position and velocity limits on v, and, in J's null space, v nearest K (q_nominal -
+    q). Where the limits do not bind, alpha = 1 and that QP's solution is the closed form
+    ``v = J+ V + (I - J+ J) K (q_nominal - q)``, J+ = J^T (J J^T)^-1: one 6 x 6 solve instead of
+    a solver's iterations (the same v to round-off: OSQP polishes this QP's solution). Where a
+    limit would bind (the closed form's v outside a velocity limit, or q + v dt outside a
+    position limit; near a singularity v grows past the velocity limits) or J J^T is singular,
+    the step is Drake's QP (``DoDifferentialInverseKinematics``) itself. The state is the IK's
+    own joint positions q (rad), integrated q + v dt, as the integrator's.
+
+    Args:
+        controller_plant: the arm's controller plant (finalized; revolute joints, v = qdot).
+        tool_frame: the tracked frame T, or its name (``find_frame``).
+        time_step: the step dt (s), > 0.
+        q_nominal: nominal posture (rad), (n_q,).
+        centering_gain: joint-centering gain K (1/s), >= 0.
+        velocity_limit_scale: fraction (0, 1] of the plant's velocity limits.
+    """
+
+    def __init__(self, controller_plant: MultibodyPlant, tool_frame: Frame | str,
+                 time_step: float, q_nominal: np.ndarray, centering_gain: float = 1.0,
+                 velocity_limit_scale: float = 1.0) -> None:
+        self._dt = require_positive("time_step", time_step)
+        require_non_negative("centering_gain", centering_gain)
+        scale = require_positive("velocity_limit_scale", velocity_limit_scale)
+        if scale > 1.0:
+            raise ValueError(f"velocity_limit_scale must lie in (0, 1], got "
+                             f"{velocity_limit_scale!r}")
+        if not controller_plant.is_finalized():
+            raise ValueError("controller_plant must be finalized, got a plant still being built")
+        if not controller_plant.IsVelocityEqualToQDot():
+            raise ValueError("ClosedFormDiffIK needs a plant whose velocities are the position "
+                             "derivatives (revolute or prismatic joints)")
+        self._plant = controller_plant
+        self._frame = find_frame(controller_plant, tool_frame)
+        self._world = controller_plant.world_frame()
+        self._context = controller_plant.CreateDefaultContext()
+        n_q = controller_plant.num_positions()
+        self._q_nominal = as_finite_array("q_nominal", q_nominal, (n_q,)).copy()
+        self._gain = float(centering_gain)
+        # (lower, upper) per joint, as floats for ``_within``.
+        self._q_bounds = list(zip(controller_plant.GetPositionLowerLimits().tolist(),
+                                  controller_plant.GetPositionUpperLimits().tolist()))
+        self._v_bounds = list(zip((scale * controller_plant.GetVelocityLowerLimits()).tolist(),
+                                  (scale * controller_plant.GetVelocityUpperLimits()).tolist()))
+        self._parameters = differential_ik_parameters(controller_plant, self._q_nominal,
+                                                      self._gain, scale)
+        self._parameters.set_time_step(self._dt)
+        #: Steps solved by Drake's QP since construction (the closed form did not hold).
+        self.qp_steps = 0
+
+    @property
+    def time_step(self) -> float:
+        """The step dt (s)."""
+        return self._dt
+
+    def step(self, q: np.ndarray, X_WT_desired: RigidTransform
+             ) -> tuple[np.ndarray, DifferentialInverseKinematicsStatus]:
+        """The IK's joint positions (rad) one step on from ``q``, towards the tool pose
+        ``X_WT_desired`` (world), and the step's status (the QP's, where it solved it; "no
+        solution" leaves q where it was, as the integrator does)."""
+        plant, context, dt = self._plant, self._context, self._dt
+        plant.SetPositions(context, q)
+        X_WT = plant.CalcRelativeTransform(context, self._world, self._frame)
+        J = plant.CalcJacobianSpatialVelocity(context, JacobianWrtVariable.kV, self._frame,
+                                              _ORIGIN, self._world, self._world)
+        # The pose error over the step, [angular; linear] as Drake's ComputePoseDiffInCommonFrame.
+        rotation_error = X_WT_desired.rotation().multiply(X_WT.rotation().inverse())
+        angle_axis = rotation_error.ToAngleAxis()
+        V = np.concatenate([angle_axis.axis() * angle_axis.angle(),
+                            X_WT_desired.translation() - X_WT.translation()]) / dt
+        # v = c + J^T (J J^T)^-1 (V - J c), c = K (q_nominal - q): the closed form above.
+        centering = self._gain * (self._q_nominal - q)
+        try:
+            weights = np.linalg.solve(J @ J.T, V - J @ centering)
+        except np.linalg.LinAlgError:
+            weights = None
+        if weights is not None:
+            v = centering + J.T @ weights
+            q_next = q + dt * v
+            # Near a singularity v grows past the velocity limits, and the QP takes the step.
+            if (_within(v.tolist(), self._v_bounds)
+                    and _within(q_next.tolist(), self._q_bounds)):
+                return q_next, DifferentialInverseKinematicsStatus.kSolutionFound
+        self.qp_steps += 1
+        result = DoDifferentialInverseKinematics(plant, context, X_WT_desired, self._frame,
+                                                 self._parameters)
+        if result.status == DifferentialInverseKinematicsStatus.kNoSolutionFound:
+            return np.array(q, dtype=float), result.status
+        return q + dt * result.joint_velocities, result.status
+
+
+_ORIGIN = np.zeros(3)
+
+
+def _within(values: list[float], bounds: list[tuple[float, float]]) -> bool:
+    """Whether every value lies in its (lower, upper) bound (a NaN does not)."""
+    return all(lower <= value <= upper for value, (lower, upper) in zip(values, bounds))
 
 
 # ---------------------------------------------------------------------- reachability

@@ -147,6 +147,12 @@ class WristSensors(LeafSystem):
             for (reaction_map, weight_map), weight_W, R_BT in zip(
                 self._maps, self._weights_W, self._R_BT)
         ]
+        # For ``true_force``: R_BJc's rows, the centre of mass in B and the mass, as floats.
+        self._true_force_constants = [
+            (spec.X_BJc.rotation().matrix().tolist(),
+             np.asarray(spec.p_BoBcm_B, dtype=float).tolist(), float(spec.mass_kg))
+            for spec in self._specs
+        ]
         self._bias = np.concatenate([np.asarray(torque_bias_nm, float),
                                      np.asarray(force_bias_n, float)])
         self._noise_std = np.array([torque_noise_std_nm] * 3 + [force_noise_std_n] * 3, float)
@@ -207,27 +213,30 @@ class WristSensors(LeafSystem):
         """Sets the noise seed in this system's ``context`` (its own, not the root's)."""
         context.get_mutable_numeric_parameter(self._seed_index).SetAtIndex(0, float(seed))
 
-    def true_force(self, context: Context, arm_index: int) -> np.ndarray:
-        """The physical force (N, world) on the tool from everything but the arm, now (see the
-        module docstring); zero before the plant's first step, as the wrench."""
+    def true_force(self, context: Context, arm_index: int) -> list[float]:
+        """The physical force (N, world, 3 floats) on the tool from everything but the arm, now
+        (see the module docstring); zero before the plant's first step, as the wrench."""
         spec = self._specs[arm_index]
-        coeffs = self._reaction_port.Eval(context)[spec.joint_index].get_coeffs()
-        if not np.any(coeffs):
-            return np.zeros(3)
-        X_WB = self._poses_port.Eval(context)[spec.body_index]
-        R_WB = X_WB.rotation().matrix()
-        X_WJc = X_WB @ spec.X_BJc
-        force_arm_W = X_WJc.rotation().matrix() @ coeffs[3:]
+        coeffs = self._reaction_port.Eval(context)[spec.joint_index].get_coeffs().tolist()
+        if not any(coeffs):
+            return [0.0, 0.0, 0.0]
+        R_WB = self._poses_port.Eval(context)[spec.body_index].rotation().matrix().tolist()
+        R_BJc, p_BoBcm_B, mass = self._true_force_constants[arm_index]
+        # The arm's force on the tool, F_CJc_Jc's force turned to B, then to W (R_WJc = R_WB
+        # R_BJc); the centre of mass's offset from Bo in W. On floats: np.cross and 3x3
+        # products cost tens of microseconds a call, and this runs every controller sample.
+        force_arm_B = [sum(map(mul, row, coeffs[3:])) for row in R_BJc]
+        force_arm_W = [sum(map(mul, row, force_arm_B)) for row in R_WB]
+        p_BoBcm_W = [sum(map(mul, row, p_BoBcm_B)) for row in R_WB]
         acceleration = self._accelerations_port.Eval(context)[spec.body_index]
-        velocity = self._velocities_port.Eval(context)[spec.body_index]
-        p_BoBcm_W = (R_WB @ np.asarray(spec.p_BoBcm_B, dtype=float)).tolist()
-        omega = velocity.rotational().tolist()
-        # a_Bcm = a_Bo + alpha x p + omega x (omega x p), on floats (np.cross on 3-vectors costs
-        # tens of microseconds a call).
+        omega = self._velocities_port.Eval(context)[spec.body_index].rotational().tolist()
+        # a_Bcm = a_Bo + alpha x p + omega x (omega x p).
         alpha_cross_p = _cross(acceleration.rotational().tolist(), p_BoBcm_W)
         centripetal = _cross(omega, _cross(omega, p_BoBcm_W))
-        a_Bcm_W = acceleration.translational() + np.array(alpha_cross_p) + np.array(centripetal)
-        return spec.mass_kg * a_Bcm_W - self._weights_W[arm_index] - force_arm_W
+        weight = self._float_constants[arm_index][2]
+        return [mass * (a + b + c) - w - f for a, b, c, w, f in zip(
+            acceleration.translational().tolist(), alpha_cross_p, centripetal, weight,
+            force_arm_W)]
 
     def true_wrench(self, context: Context, arm_index: int) -> np.ndarray:
         """Noise- and bias-free wrench [torque_W, force_W, torque_T, force_T] of the environment

@@ -66,14 +66,18 @@ def test_both_forms_run_the_same_epochs(name, overrides):
         assert "left_second" in fused_memories
     for key, weights in diagram_memories.items():
         assert np.any(weights), key  # the epochs learned something
-        # The same code on the same values: equal to round-off.
-        np.testing.assert_allclose(fused_memories[key], weights, rtol=1e-9, atol=1e-12)
+        # The same operations, on floats in one form and partly in numpy in the other: equal
+        # to round-off, at the scale of each signal (a stiff contact turns a round-off in the
+        # position into 1e-11 N).
+        np.testing.assert_allclose(fused_memories[key], weights, rtol=0,
+                                   atol=1e-9 * np.max(np.abs(weights)))
     for (times, signals), (fused_times, fused_signals) in zip(diagram, fused):
         np.testing.assert_array_equal(fused_times, times)
         for arm, arm_signals in signals.items():
             for signal, values in arm_signals.items():
-                np.testing.assert_allclose(fused_signals[arm][signal], values, rtol=1e-9,
-                                           atol=1e-12, err_msg=f"{arm}.{signal}")
+                np.testing.assert_allclose(fused_signals[arm][signal], values, rtol=0,
+                                           atol=1e-9 * max(1.0, np.max(np.abs(values))),
+                                           err_msg=f"{arm}.{signal}")
     # What the overrides were for happened: the touch, the avoidance's steering.
     _, last = fused[-1]
     if name == "contact-short":
