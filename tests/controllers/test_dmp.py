@@ -321,3 +321,30 @@ def test_step_follows_changes_of_gains_and_dt(fitted):
         np.testing.assert_array_equal(dmp.step(dt)[0], expected[0])
     # A numpy float dt gives the same step as the Python float (the same double).
     np.testing.assert_array_equal(dmp.step(np.float64(DT))[0], reference.step(DT)[0])
+
+
+def test_advance_on_floats_is_step_to_round_off():
+    # A 3-DOF fit, stepped with couplings by ``step`` and by ``advance`` from the same states:
+    # the same products on floats, so the same states to round-off; ``advance`` leaves the
+    # DMP's own state alone.
+    times = np.linspace(0.0, 2.0, 201)
+    path = np.column_stack([np.ravel(minimum_jerk(start, goal, 2.0, times)[0]) for start, goal in
+                            ((0.1, 0.4), (-0.2, 0.3), (1.0, 0.7))])
+    dmp = DMP(3, n_kernels=25).fit(times, path)
+    rng = np.random.default_rng(3)
+    dmp.reset()
+    y, z, x = dmp.y.tolist(), dmp.z.tolist(), dmp.x
+    for _ in range(300):
+        c_v, c_a = rng.normal(0.0, 0.01, 3), rng.normal(0.0, 0.5, 3)
+        before = (dmp.y.copy(), dmp.z.copy(), dmp.x)
+        y, z, x, yd = dmp.advance(0.005, y, z, x, c_v.tolist(), c_a.tolist())
+        np.testing.assert_array_equal(dmp.y, before[0])
+        position, velocity, _ = dmp.step(0.005, c_v, c_a)
+        scale = max(1.0, float(np.max(np.abs(dmp.z))))
+        np.testing.assert_allclose(y, position, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(z, dmp.z, rtol=0, atol=1e-12 * scale)
+        np.testing.assert_allclose(yd, velocity, rtol=0, atol=1e-12 * scale)
+        assert x == dmp.x  # the same product
+        y, z = dmp.y.tolist(), dmp.z.tolist()  # both go on from the same state
+    with pytest.raises(ValueError, match="acceleration_coupling must be finite"):
+        dmp.advance(0.005, y, z, x, [0.0] * 3, [0.0, float("nan"), 0.0])
