@@ -24,6 +24,7 @@ from pydrake.systems.primitives import (
     ConstantVectorSource,
     Demultiplexer,
     DiscreteTimeDelay,
+    Integrator,
     LinearSystem,
     Multiplexer,
     VectorLogSink,
@@ -117,6 +118,36 @@ class CommandFilter:
             root_context).get_mutable_discrete_state_vector().SetFromVector(value)
 
 
+@dataclass
+class CommandRamp:
+    """The command ramped over each controller period: a C++ ``Integrator`` of the fused
+    controller's ``position_rate``, (u_k - u_{k-1}) / period from each update on, so that it
+    goes from u_{k-1} at t_k to u_k at t_{k+1} (to round-off). At the plant's steps it is the
+    :class:`CommandFilter`'s moving average; only the driver's continuous states (its PID's
+    integral) read it between steps, one plant step later than the filter's. Build with
+    :func:`add_command_ramp`."""
+
+    # The integrator, whose state is the command (rad).
+    integrator: Integrator
+
+    @property
+    def output(self) -> OutputPort:
+        """The ramped command (rad)."""
+        return self.integrator.get_output_port()
+
+    def set_initial_value(self, root_context: Context, value: np.ndarray) -> None:
+        """Start at rest at ``value`` (rad)."""
+        self.integrator.set_integral_value(
+            self.integrator.GetMyMutableContextFromRoot(root_context), value)
+
+
+def add_command_ramp(builder: DiagramBuilder, rate: OutputPort, name: str) -> CommandRamp:
+    """Add a :class:`CommandRamp` integrating ``rate`` (rad/s), named ``name``."""
+    integrator = builder.AddNamedSystem(name, Integrator(rate.size()))
+    builder.Connect(rate, integrator.get_input_port())
+    return CommandRamp(integrator)
+
+
 def add_command_filter(builder: DiagramBuilder, source: OutputPort, taps: int,
                        time_step: float, name: str) -> CommandFilter:
     """Add a :class:`CommandFilter` of ``taps`` (>= 2) samples of ``source``, every
@@ -147,8 +178,9 @@ class ArmLoop:
     plan: ArmPlan
     # The arm's controller Diagram (DMP, coupling, ILC, IK) on the measured signals.
     controller: ArmController | FusedArmController
-    # The moving average between the controller and the station; None at the plant rate.
-    command_filter: CommandFilter | None
+    # The smoothing between the controller and the station (the Diagram form's moving average,
+    # the fused form's ramp); None at the plant rate.
+    command_filter: CommandFilter | CommandRamp | None
     # The log of ``LOG_LAYOUT``.
     log: VectorLogSink
 
@@ -366,6 +398,8 @@ def build_diagram(
     meshcat: Meshcat | None = None,
     label: str = "scenario",
     plans: dict[str, ArmPlan] | None = None,
+    *,
+    ramp_commands: bool = True,
 ) -> tuple[Diagram, LoopParts]:
     """Build the closed loop of ``scenario`` (see the module docstring) as a Diagram of its own.
 
@@ -376,6 +410,9 @@ def build_diagram(
         label: the scenario's name, for error messages.
         plans: the task already resolved by ``coupled_dmp.station.loop.task.plan_task`` (which
             checks gains and reachability); resolved here when omitted.
+        ramp_commands: smooth a fused controller's commands with the :class:`CommandRamp` (a
+            C++ integrator; the default); False: with the :class:`CommandFilter`, as the
+            Diagram form's (a moving average updated at every plant step).
 
     Returns:
         The Diagram (no free input ports) and its :class:`LoopParts`.
@@ -385,7 +422,8 @@ def build_diagram(
             built.
     """
     builder = DiagramBuilder()
-    parts = add_control_loop(builder, scenario, meshcat, label, plans)
+    parts = add_control_loop(builder, scenario, meshcat, label, plans,
+                             ramp_commands=ramp_commands)
     parts.diagram = builder.Build()
     parts.diagram.set_name("coupled_dmp_loop")
     return parts.diagram, parts
@@ -397,6 +435,8 @@ def add_control_loop(
     meshcat: Meshcat | None = None,
     label: str = "scenario",
     plans: dict[str, ArmPlan] | None = None,
+    *,
+    ramp_commands: bool = True,
 ) -> LoopParts:
     """Add the station and every arm's loop of ``scenario`` to a builder of the caller's own.
 
@@ -426,7 +466,8 @@ def add_control_loop(
     loops = {}
     for arm_name, plan in plans.items():
         loops[arm_name] = add_arm_loop(builder, station, samples, scenario, plan,
-                                       other_arm(plans, arm_name), taps, plant_step, offset)
+                                       other_arm(plans, arm_name), taps, plant_step, offset,
+                                       ramp_commands=ramp_commands)
     object_logs = {}
     for object_name in station_parts.free_bodies:
         object_logs[object_name] = builder.AddNamedSystem(
@@ -446,12 +487,16 @@ def add_arm_loop(
     taps: int,
     plant_step: float,
     hold_offset_s: float,
+    *,
+    ramp_commands: bool = True,
 ) -> ArmLoop:
-    """Add one arm's loop for ``plan``: its :class:`~coupled_dmp.station.arm_controller.
-    ArmController` (inputs sampled ``hold_offset_s`` s after each tick; ``other_plan`` the other
-    arm's, for the virtual spring) on ``station``'s ``<arm>.position_measured`` and the tool-frame
-    half of ``<arm>.wrench``, commanding ``<arm>.position`` through the command filter when
-    ``taps`` > 1 (at ``plant_step`` s), and the log (``true_force`` through ``samples``)."""
+    """Add one arm's loop for ``plan``: its controller (``build_controller``: inputs sampled
+    ``hold_offset_s`` s after each tick; ``other_plan`` the other arm's, for the virtual spring)
+    on ``station``'s ``<arm>.position_measured`` and the tool-frame half of ``<arm>.wrench``,
+    commanding ``<arm>.position`` smoothed when ``taps`` > 1 (a fused controller's through the
+    :class:`CommandRamp` unless ``ramp_commands`` is False, else through the
+    :class:`CommandFilter` at ``plant_step`` s), and the log (``true_force`` through
+    ``samples``)."""
     name = plan.name
     rate_hz = float(scenario.controller_rate_hz)
     controller = builder.AddSystem(build_controller(scenario, plan, other_plan, hold_offset_s))
@@ -465,7 +510,11 @@ def add_arm_loop(
                         controller.GetInputPort("other_position_measured"))
     command = controller.GetOutputPort("position")
     command_filter = None
-    if taps > 1:
+    if taps > 1 and ramp_commands and controller.HasOutputPort("position_rate"):
+        command_filter = add_command_ramp(builder, controller.GetOutputPort("position_rate"),
+                                          f"{name}.command_ramp")
+        command = command_filter.output
+    elif taps > 1:
         command_filter = add_command_filter(builder, command, taps, plant_step,
                                             f"{name}.command_filter")
         command = command_filter.output

@@ -176,6 +176,10 @@ class ArmStep(LeafSystem):
             lambda context, output: output.SetFromVector(self._values.Eval(context)[0]),
             prerequisites_of_calc={self._values.ticket()})
         self.DeclareStateOutputPort("position", self._ik_positions)
+        # The command's rate over the period that starts at the last update (rad/s): in-process,
+        # integrated (a C++ ``Integrator``) into the command ramped from the one before.
+        self._ik_slope = self.DeclareDiscreteState(NUM_ARM_JOINTS)
+        self.DeclareStateOutputPort("position_rate", self._ik_slope)
 
     # ------------------------------------------------------------------ the tare
     def weight(self, R_WT: np.ndarray) -> np.ndarray:
@@ -213,6 +217,7 @@ class ArmStep(LeafSystem):
         context.get_mutable_discrete_state(self._previous).SetZero()
         context.get_mutable_discrete_state(self._ik_positions).SetFromVector(
             np.asarray(q_measured, dtype=float))
+        context.get_mutable_discrete_state(self._ik_slope).SetZero()
         context.get_mutable_discrete_state(self._ik_status).SetFromVector(
             [float(int(DifferentialInverseKinematicsStatus.kSolutionFound))])
 
@@ -306,9 +311,10 @@ class ArmStep(LeafSystem):
         discrete_state.set_value(self._dmp_state, y + z + [x] + yd)
         # The IK towards the DMP's position at t_k (the state before this update) with the
         # task's orientation, as the Diagram form's integrator reads the DMP's pose output.
-        q_ik, status = self.ik.step(context.get_discrete_state(self._ik_positions).value(),
-                                    RigidTransform(self._orientation, state[:3]))
+        q_now = context.get_discrete_state(self._ik_positions).value()
+        q_ik, status = self.ik.step(q_now, RigidTransform(self._orientation, state[:3]))
         discrete_state.set_value(self._ik_positions, q_ik)
+        discrete_state.set_value(self._ik_slope, (q_ik - q_now) / self._time_step)
         discrete_state.set_value(self._ik_status, [float(int(status))])
         if self._stores_previous:
             previous = []
@@ -397,6 +403,7 @@ class FusedArmController(Diagram):
                             self.step.GetInputPort("obstacle_distances"))
 
         builder.ExportOutput(self.step.GetOutputPort("position"), "position")
+        builder.ExportOutput(self.step.GetOutputPort("position_rate"), "position_rate")
 
         signals = builder.AddNamedSystem("sample", Demultiplexer(
             [size for _, size in SAMPLE_LAYOUT]))

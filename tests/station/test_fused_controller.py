@@ -3,10 +3,17 @@
 import numpy as np
 import pytest
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import VectorLogSink
 
-from coupled_dmp.station.loop.arm_controller import ArmController
-from coupled_dmp.station.loop.control_loop import build_diagram
+from coupled_dmp.station.loop.arm_controller import ArmController, build_controller
+from coupled_dmp.station.loop.control_loop import (
+    add_command_filter,
+    add_command_ramp,
+    build_diagram,
+)
 from coupled_dmp.station.loop.fused_controller import FusedArmController
+from coupled_dmp.station.loop.task import plan_task
 from coupled_dmp.station.scenario import apply_overrides, load_scenario
 
 #: contact-short faster (1.5 s), with sensor noise (the tare's noise gain), the coupling at the
@@ -33,9 +40,10 @@ SPRING = ("{obstacles: {ball: {shape: sphere, position_m: [0.68, 0.5, 1.25], rad
 
 
 def _epochs(scenario, form: str, epochs: int = 2):
-    """Each epoch's logs of ``scenario`` with its controllers in ``form``, learning between."""
+    """Each epoch's logs of ``scenario`` with its controllers in ``form``, learning between;
+    the commands through the same moving average in both forms."""
     scenario = apply_overrides(scenario, f"controller_form: {form}", form)
-    diagram, parts = build_diagram(scenario)
+    diagram, parts = build_diagram(scenario, ramp_commands=False)
     kind = FusedArmController if form == "fused" else ArmController
     assert all(isinstance(arm.controller, kind) for arm in parts.arms.values())
     simulator = Simulator(diagram)
@@ -101,3 +109,37 @@ def test_the_fused_form_refuses_what_it_does_not_run_by_the_field():
         build_diagram(scenario)
     with pytest.raises(ValueError, match=r"controller_form must be one of .*got 'compiled'"):
         load_scenario("contact-short", overrides_text="controller_form: compiled")
+
+
+def test_the_ramped_command_is_the_moving_average_at_the_plants_steps():
+    # The fused controller alone (its inputs fixed), its command through both smoothings, logged
+    # at every plant step (each log sample is the value the plant's update at that step reads).
+    scenario = load_scenario("contact-short")
+    plan = plan_task(scenario)["left"]
+    period = 1.0 / scenario.controller_rate_hz
+    plant_step = scenario.plant_config.time_step
+    builder = DiagramBuilder()
+    controller = builder.AddSystem(build_controller(scenario, plan))
+    assert isinstance(controller, FusedArmController)
+    moving_average = add_command_filter(builder, controller.GetOutputPort("position"),
+                                        round(period / plant_step), plant_step, "filter")
+    ramp = add_command_ramp(builder, controller.GetOutputPort("position_rate"), "ramp")
+    logs = []
+    for port in (moving_average.output, ramp.output):
+        logs.append(builder.AddSystem(VectorLogSink(7, plant_step)))
+        builder.Connect(port, logs[-1].get_input_port())
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    ApplySimulatorConfig(scenario.simulator_config, simulator)
+    context = simulator.get_mutable_context()
+    controller_context = controller.GetMyMutableContextFromRoot(context)
+    controller.GetInputPort("position_measured").FixValue(controller_context, plan.q0)
+    controller.GetInputPort("wrench").FixValue(controller_context, np.zeros(6))
+    controller.start_epoch(context, plan.q0)
+    moving_average.set_initial_value(context, plan.q0)
+    ramp.set_initial_value(context, plan.q0)
+    simulator.Initialize()
+    simulator.AdvanceTo(1.0)
+    averaged, ramped = (log.GetLog(log.GetMyContextFromRoot(context)).data() for log in logs)
+    assert np.max(np.abs(averaged - plan.q0[:, None])) > 1e-3  # the command moved
+    np.testing.assert_allclose(ramped, averaged, rtol=0, atol=1e-12)
