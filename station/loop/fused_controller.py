@@ -1,29 +1,35 @@
-"""Each arm's controller with its whole sample in one system: the loop at the plant's pace.
+"""Each arm's controller with its whole sample in one system, for a loop that costs less.
 
 :class:`FusedArmController` is :class:`~coupled_dmp.station.loop.arm_controller.ArmController`
-(the same ports, the same methods, the same numbers to round-off) with the forward kinematics,
-the wrist tare, the world-frame wrench, the couplings, the ILC's look-up and the DMP's step done by
-one Python system per arm, :class:`ArmStep`, in one cache entry and one periodic update at the
-controller rate, instead of a dozen systems and their ports. Around it only Drake's C++ systems
-run: the ``ZeroOrderHold`` s that sample the measured signals just before each tick, a
-``Demultiplexer`` for the log's signals, Drake's ``DifferentialInverseKinematicsIntegrator``
-and, with learning, the ``VectorLogSink`` inside each ``ILCMemorySystem`` recording the epoch's
-samples. Why: each Python system Drake calls per sample costs a port evaluation, a cache entry
-and a callback, and the Diagram's dozen of them cost one to three plants' worth of wall time
-(issue 23; ``bench/loop.py`` measures both forms in the same run).
+(the same ports and methods, the same numbers to round-off) with the forward kinematics, the
+wrist tare, the world-frame wrench, the couplings, the ILC's look-up, the DMP's step and the
+differential IK done by one Python system per arm, :class:`ArmStep`, in one cache entry and one
+periodic update at the controller rate, on plain floats, instead of a dozen systems and their
+ports. The IK is Drake's differential-IK step solved in closed form where no joint limit binds
+and by Drake's QP where one would (``coupled_dmp.station.world.kinematics.ClosedFormDiffIK``).
+Around :class:`ArmStep` only Drake's C++ systems run: the ``ZeroOrderHold`` s that sample the
+measured signals just before each tick, a ``Demultiplexer`` for the log's signals and, with
+learning, the ``VectorLogSink`` inside each ``ILCMemorySystem`` recording the epoch's samples.
+
+Outputs besides :class:`ArmController` 's: ``position_rate`` (7; rad/s), the command's change
+over the period that starts at the last update divided by the period, which the in-process loop
+integrates (``coupled_dmp.station.loop.control_loop.CommandRamp``, a C++ ``Integrator``) into
+the command ramped from one sample to the next, instead of a moving average updated at every
+plant step.
 
 It runs a task with a position DMP (``task.motion``, fitted or taught, with a goal schedule or
 not), its coupling (measured force, virtual spring or a virtual surface, any level, with the
 leader-follower factor, the learned term, the tool-inertia compensation and the obstacle
-avoidance) and a second coupling on other axes. Tasks whose orientation is a DMP of its own (a
-taught orientation, the torque coupling) or whose motion is periodic run the Diagram form
-(:func:`controller_form`); ``controller_form: fused`` in the scenario asks for this form and is
-refused for them, naming the field.
+avoidance) and a second coupling on other axes. Tasks with the torque coupling, a taught
+orientation or a periodic motion run the Diagram form (:func:`fused_form_refusal`);
+``controller_form: fused`` in the scenario asks for this form and is refused for them, naming
+the field. Why a second form: ``bench/loop.py`` measures both in the same run
+(docs/performance.md, issue 23).
 
 Timing, the same as the Diagram's: the update at ``t_k`` reads the held signals (sampled just
 before ``t_k``) and the state ``(y_k, z_k, x_k)``; the log and the ILC's recorder read, at
-``t_k``, the same sample the update uses; the ``pose`` the IK tracks at ``t_k`` is ``y_k`` with
-the task's fixed orientation. Units: m, rad, s, N; frames: world unless named.
+``t_k``, the same sample the update uses; the pose the IK tracks at ``t_k`` is ``y_k`` with the
+task's fixed orientation. Units: m, rad, s, N; frames: world unless named.
 """
 
 from __future__ import annotations
@@ -85,10 +91,10 @@ def fused_form_refusal(plan: ArmPlan) -> tuple[str, str] | None:
     field = f"task.arms.{plan.name}"
     if plan.periodic:
         return (f"{field}.motion.periodic", "a periodic motion")
-    if plan.pose_dmp is not None:
-        return (f"{field}.motion", "an orientation DMP (a taught orientation)")
     if task.orientation_coupling.enabled:
         return (f"{field}.orientation_coupling", "the torque coupling")
+    if plan.pose_dmp is not None:
+        return (f"{field}.motion", "an orientation DMP (a taught orientation)")
     return None
 
 
