@@ -187,23 +187,18 @@ def tool_weight_constants(plant: MultibodyPlant, tool_frame: Frame
             np.asarray(plant.gravity_field().gravity_vector(), dtype=float))
 
 
-class WristTare(LeafSystem):
-    """The wrist sensor's reading ``wrench_tool`` ``[torque_T, force_T]`` (6; N m, N; tool frame
-    T) less the sensor's offset (a numeric parameter, set by a tare: :meth:`tare`) and, when the
-    sensor reads it (``with_weight``), the tool's own weight at the orientation of ``tool_pose``
-    (:func:`~coupled_dmp.station.world.sensors.tool_weight_wrench`, its mass and centre of mass
-    from the arm's controller plant): ``wrench_tool`` out, the environment's wrench on the tool
-    about T, in T."""
+class WristOffset:
+    """The wrist tare's part of a LeafSystem that reads the wrist sensor (a mixin): the sensor's
+    offset as a numeric parameter (6; ``[torque_T, force_T]``, N m, N; tool frame T), set by
+    :meth:`tare`, and the tool's own weight at an orientation, its mass and centre of mass from
+    the arm's controller plant (:func:`~coupled_dmp.station.world.sensors.tool_weight_wrench`),
+    taken out when the sensor reads it. Call :meth:`_declare_wrist_offset` in ``__init__``."""
 
-    def __init__(self, plant: MultibodyPlant, tool_frame: Frame, with_weight: bool) -> None:
-        super().__init__()
+    def _declare_wrist_offset(self, plant: MultibodyPlant, tool_frame: Frame,
+                              with_weight: bool) -> None:
         self._mass, self._p_TC_T, self._gravity_W = tool_weight_constants(plant, tool_frame)
         self._with_weight = bool(with_weight)
-        self._reading = self.DeclareVectorInputPort("wrench_tool", 6)
-        self._pose = self.DeclareAbstractInputPort("tool_pose",
-                                                   AbstractValue.Make(RigidTransform()))
         self._offset = self.DeclareNumericParameter(BasicVector(np.zeros(6)))
-        self.DeclareVectorOutputPort("wrench_tool", 6, self._calc)
 
     def weight(self, R_WT: np.ndarray) -> np.ndarray:
         """The part of a reading that is the tool's weight at orientation ``R_WT`` (6; zeros for
@@ -232,6 +227,21 @@ class WristTare(LeafSystem):
     def offset(self, context: Context) -> np.ndarray:
         """The offset now taken out (6; N m, N; tool frame), in this system's ``context``."""
         return context.get_numeric_parameter(self._offset).CopyToVector()
+
+
+class WristTare(WristOffset, LeafSystem):
+    """The wrist sensor's reading ``wrench_tool`` ``[torque_T, force_T]`` (6; N m, N; tool frame
+    T) less the sensor's offset (set by a tare: :meth:`~WristOffset.tare`) and, when the sensor
+    reads it (``with_weight``), the tool's own weight at the orientation of ``tool_pose``:
+    ``wrench_tool`` out, the environment's wrench on the tool about T, in T."""
+
+    def __init__(self, plant: MultibodyPlant, tool_frame: Frame, with_weight: bool) -> None:
+        LeafSystem.__init__(self)
+        self._declare_wrist_offset(plant, tool_frame, with_weight)
+        self._reading = self.DeclareVectorInputPort("wrench_tool", 6)
+        self._pose = self.DeclareAbstractInputPort("tool_pose",
+                                                   AbstractValue.Make(RigidTransform()))
+        self.DeclareVectorOutputPort("wrench_tool", 6, self._calc)
 
     def _calc(self, context: Context, output: BasicVector) -> None:
         reading = self._reading.Eval(context)
@@ -514,15 +524,8 @@ class ArmController(Diagram):
         spring); see the module docstring. The root context's other states are left alone."""
         q = np.asarray(q_measured, dtype=float)
         self.diff_ik.SetPositions(self.diff_ik.GetMyMutableContextFromRoot(root_context), q)
-        self.position_hold.GetMyMutableContextFromRoot(
-            root_context).get_mutable_discrete_state_vector().SetFromVector(q)
-        if self.other_position_hold is not None:
-            if q_other_measured is None:
-                raise ValueError(f"{self.plan.name} arm: the virtual spring's controller starts "
-                                 "from the other arm's measured joints too")
-            self.other_position_hold.GetMyMutableContextFromRoot(
-                root_context).get_mutable_discrete_state_vector().SetFromVector(
-                np.asarray(q_other_measured, dtype=float))
+        start_held_joints(root_context, self.plan.name, self.position_hold, q,
+                          self.other_position_hold, q_other_measured)
         self._hold_reading_at_rest(
             root_context, self.tool_pose.pose(q).rotation().matrix())
         self.dmp.start_epoch(self.dmp.GetMyMutableContextFromRoot(root_context),
@@ -532,6 +535,23 @@ class ArmController(Diagram):
                 coupling.start_epoch(coupling.GetMyMutableContextFromRoot(root_context))
         for ilc in self.learning_systems():
             ilc.start_epoch(ilc.GetMyMutableContextFromRoot(root_context))
+
+
+def start_held_joints(root_context: Context, arm_name: str, position_hold: ZeroOrderHold,
+                      q_measured: np.ndarray, other_position_hold: ZeroOrderHold | None,
+                      q_other_measured: np.ndarray | None) -> None:
+    """A controller's held joints at the start of an epoch: this arm's ``q_measured`` and, for
+    the virtual spring (``other_position_hold``), the other arm's ``q_other_measured`` (rad),
+    which that needs."""
+    position_hold.GetMyMutableContextFromRoot(
+        root_context).get_mutable_discrete_state_vector().SetFromVector(q_measured)
+    if other_position_hold is not None:
+        if q_other_measured is None:
+            raise ValueError(f"{arm_name} arm: the virtual spring's controller starts from the "
+                             "other arm's measured joints too")
+        other_position_hold.GetMyMutableContextFromRoot(
+            root_context).get_mutable_discrete_state_vector().SetFromVector(
+            np.asarray(q_other_measured, dtype=float))
 
 
 def build_controller(scenario: Scenario, plan: ArmPlan, other_plan: ArmPlan | None = None,

@@ -41,7 +41,6 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.inverse_kinematics import DifferentialInverseKinematicsStatus
 from pydrake.systems.framework import (
-    BasicVector,
     Context,
     Diagram,
     DiagramBuilder,
@@ -60,17 +59,17 @@ from coupled_dmp.station.loop.arm_controller import (
     CONTROLLER_SIGNALS,
     FORCE_MODES,
     ToolPose,
+    WristOffset,
     _add_ilc_memory,
     _coupling_system,
     noise_std_world,
-    tool_weight_constants,
+    start_held_joints,
 )
 from coupled_dmp.station.loop.obstacle_distances import ArmGeometry, ObstacleDistances
 from coupled_dmp.station.loop.task import ArmPlan
 from coupled_dmp.station.scenario import Scenario
 from coupled_dmp.station.scenario.schema import ilc_lead_samples, second_ilc_config
 from coupled_dmp.station.world.kinematics import ClosedFormDiffIK
-from coupled_dmp.station.world.sensors import tool_weight_wrench
 
 #: The vector :class:`ArmStep` outputs each sample, (name, size) in order: the log's signals
 #: (``CONTROLLER_SIGNALS``), then what the ILCs record: each coupling's own error (N, world) and
@@ -98,7 +97,7 @@ def fused_form_refusal(plan: ArmPlan) -> tuple[str, str] | None:
     return None
 
 
-class ArmStep(LeafSystem):
+class ArmStep(WristOffset, LeafSystem):
     """One arm's whole controller sample (see the module docstring), one Python system.
 
     Input ports: ``position_measured`` (7; rad, held), ``wrench_tool`` (6; ``[torque_T,
@@ -118,7 +117,7 @@ class ArmStep(LeafSystem):
     def __init__(self, scenario: Scenario, plan: ArmPlan, couplings: list[CouplingSystem],
                  memories: list[ILCMemory | None], other_plan: ArmPlan | None,
                  n_distances: int, rate_hz: float) -> None:
-        super().__init__()
+        LeafSystem.__init__(self)
         self._plan = plan
         self._dmp = plan.dmp
         self._time_step = 1.0 / float(rate_hz)
@@ -133,9 +132,8 @@ class ArmStep(LeafSystem):
                                    plan.q0)
         self._other_kinematics = (None if other_plan is None
                                   else ToolPose(other_plan.controller_plant, other_plan.tool_frame))
-        self._with_weight = bool(scenario.sensor.reads_tool_weight)
-        self._mass, self._p_TC_T, self._gravity_W = tool_weight_constants(plan.controller_plant,
-                                                                           plan.tool_frame)
+        self._declare_wrist_offset(plan.controller_plant, plan.tool_frame,
+                                   scenario.sensor.reads_tool_weight)
         # The same as floats for ``_weight_values``: the weight (N, world) and the centre of mass.
         self._weight_W = (self._mass * self._gravity_W).tolist()
         self._p_TC_T_values = np.asarray(self._p_TC_T, dtype=float).tolist()
@@ -155,7 +153,6 @@ class ArmStep(LeafSystem):
             tickets.add(self._distances.ticket())
         if any(coupling.desired_force_varies_in_time for coupling in couplings):
             tickets.add(self.time_ticket())
-        self._offset = self.DeclareNumericParameter(BasicVector(np.zeros(6)))
         start = np.zeros(_DMP_STATE)
         start[:3] = plan.dmp.y0
         start[6] = 1.0
@@ -188,23 +185,6 @@ class ArmStep(LeafSystem):
         self.DeclareStateOutputPort("position_rate", self._ik_slope)
 
     # ------------------------------------------------------------------ the tare
-    def weight(self, R_WT: np.ndarray) -> np.ndarray:
-        """The part of a reading that is the tool's weight at orientation ``R_WT`` (6; zeros for
-        a sensor that does not read it)."""
-        if not self._with_weight:
-            return np.zeros(6)
-        return tool_weight_wrench(self._mass, self._p_TC_T, R_WT, self._gravity_W)
-
-    def set_offset(self, context: Context, offset: np.ndarray) -> None:
-        """Take ``offset`` (6; N m, N; tool frame) out of every reading, in this system's
-        ``context``."""
-        context.get_mutable_numeric_parameter(self._offset).SetFromVector(
-            np.asarray(offset, dtype=float))
-
-    def offset(self, context: Context) -> np.ndarray:
-        """The offset now taken out (6; N m, N; tool frame), in this system's ``context``."""
-        return context.get_numeric_parameter(self._offset).CopyToVector()
-
     def pose_at(self, q: np.ndarray) -> RigidTransform:
         """X_WT at joint positions ``q`` (rad)."""
         return self._kinematics.pose(q)
@@ -491,12 +471,9 @@ class FusedArmController(Diagram):
         """Tare the wrist reading from ``readings`` (n x 6, ``[torque_T, force_T]``, N m, N)
         taken at rest at ``q_measured`` (rad): their mean less the tool's weight there; sets the
         ILCs' noise gain from their spread; returns the offset (6)."""
-        readings = np.asarray(readings, dtype=float)
-        if readings.ndim != 2 or readings.shape[1] != 6 or readings.shape[0] < 1:
-            raise ValueError(f"tare readings must have shape (n >= 1, 6), got {readings.shape}")
         R_WT = self.step.pose_at(np.asarray(q_measured, dtype=float)).rotation().matrix()
-        offset = readings.mean(axis=0) - self.step.weight(R_WT)
-        self.step.set_offset(self.step.GetMyMutableContextFromRoot(root_context), offset)
+        offset = self.step.tare(self.step.GetMyMutableContextFromRoot(root_context), readings,
+                                R_WT)
         self._hold_reading_at_rest(root_context, R_WT)
         noise = noise_std_world(readings, R_WT)
         for ilc, coupling in ((self.ilc, self.plan.task.coupling),
@@ -510,15 +487,8 @@ class FusedArmController(Diagram):
         """Put the controller at the start of an epoch from the measured joints (rad), as
         :meth:`ArmController.start_epoch` does."""
         q = np.asarray(q_measured, dtype=float)
-        self.position_hold.GetMyMutableContextFromRoot(
-            root_context).get_mutable_discrete_state_vector().SetFromVector(q)
-        if self.other_position_hold is not None:
-            if q_other_measured is None:
-                raise ValueError(f"{self.plan.name} arm: the virtual spring's controller starts "
-                                 "from the other arm's measured joints too")
-            self.other_position_hold.GetMyMutableContextFromRoot(
-                root_context).get_mutable_discrete_state_vector().SetFromVector(
-                np.asarray(q_other_measured, dtype=float))
+        start_held_joints(root_context, self.plan.name, self.position_hold, q,
+                          self.other_position_hold, q_other_measured)
         self._hold_reading_at_rest(root_context, self.step.pose_at(q).rotation().matrix())
         self.step.start_epoch(self.step.GetMyMutableContextFromRoot(root_context), q)
         for ilc in self.learning_systems():

@@ -31,6 +31,8 @@ def test_the_controller_reads_only_what_a_real_arm_gives(name, arm, inputs):
     assert _ports(controller, "input") == inputs
     outputs = _ports(controller, "output")
     assert outputs.pop("position") == 7
+    # The fused form also gives the command's rate, for the in-process ramp.
+    assert outputs.pop("position_rate", 7) == 7
     assert outputs == dict(CONTROLLER_SIGNALS)
 
 
