@@ -1,9 +1,10 @@
 """Each arm's controller as a Diagram of its own, on what a real arm gives.
 
-:func:`build_controller` returns an :class:`ArmController`: the arm's coupled DMP, its coupling to
-the measured wrench (or to the other arm through the virtual spring), the ILC and Drake's
-differential IK, running at the scenario's controller rate. It reads only what a real iiwa with a
-wrist sensor gives:
+:func:`~coupled_dmp.station.loop.controllers.build_controller` returns an :class:`ArmController`
+(or the same controller fused into one system, ``coupled_dmp.station.loop.fused_controller``):
+the arm's coupled DMP, its coupling to the measured wrench (or to the other arm through the
+virtual spring), the ILC and Drake's differential IK, running at the scenario's controller rate.
+It reads only what a real iiwa with a wrist sensor gives:
 
 - input ``position_measured`` (7; rad): the arm's measured joints (the driver's output of that
   name, or ``lcmt_iiwa_status.joint_position_measured``);
@@ -44,8 +45,6 @@ the ILC showing its current weights. The same Diagram runs in-process with the s
 """
 
 from __future__ import annotations
-
-from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -92,9 +91,6 @@ from coupled_dmp.station.scenario.schema import (
 )
 from coupled_dmp.station.world.kinematics import add_differential_ik
 from coupled_dmp.station.world.sensors import tool_weight_wrench
-
-if TYPE_CHECKING:
-    from coupled_dmp.station.loop.fused_controller import FusedArmController
 
 #: The log signals an :class:`ArmController` exports, with their sizes, in the log's order.
 CONTROLLER_SIGNALS: tuple[tuple[str, int], ...] = (
@@ -253,7 +249,8 @@ class WristTare(WristOffset, LeafSystem):
 
 
 class ArmController(Diagram):
-    """One arm's controller (see the module docstring); build with :func:`build_controller`."""
+    """One arm's controller (see the module docstring); build with
+    :func:`~coupled_dmp.station.loop.controllers.build_controller`."""
 
     def __init__(self, scenario: Scenario, plan: ArmPlan, other_plan: ArmPlan | None,
                  hold_offset_s: float) -> None:
@@ -552,26 +549,6 @@ def start_held_joints(root_context: Context, arm_name: str, position_hold: ZeroO
         other_position_hold.GetMyMutableContextFromRoot(
             root_context).get_mutable_discrete_state_vector().SetFromVector(
             np.asarray(q_other_measured, dtype=float))
-
-
-def build_controller(scenario: Scenario, plan: ArmPlan, other_plan: ArmPlan | None = None,
-                     hold_offset_s: float | None = None) -> ArmController | FusedArmController:
-    """The controller of ``plan``'s arm (``plan_task(scenario)[arm]``), with ``other_plan`` the
-    other arm's when the coupling is the virtual spring, its inputs sampled ``hold_offset_s``
-    (s; default one plant step before each tick) after each tick: a
-    :class:`~coupled_dmp.station.loop.fused_controller.FusedArmController` (the whole sample in
-    one system) where ``scenario.controller_form`` asks for it or, "auto", where it runs the
-    task; else an :class:`ArmController` (the Diagram of systems). Both have the same ports and
-    methods and compute the same numbers."""
-    if hold_offset_s is None:
-        period = 1.0 / float(scenario.controller_rate_hz)
-        hold_offset_s = hold_offset(period, float(scenario.plant_config.time_step))
-    # Imported here: the fused form is built from this module's parts.
-    from coupled_dmp.station.loop.fused_controller import FusedArmController, uses_fused_form
-
-    if uses_fused_form(scenario, plan):
-        return FusedArmController(scenario, plan, other_plan, float(hold_offset_s))
-    return ArmController(scenario, plan, other_plan, float(hold_offset_s))
 
 
 #: How far (in plant steps) the holds sample before each controller sample.

@@ -37,9 +37,9 @@ from coupled_dmp.models import NUM_ARM_JOINTS
 from coupled_dmp.station.loop.arm_controller import (
     CONTROLLER_SIGNALS,
     ArmController,
-    build_controller,
     hold_offset,
 )
+from coupled_dmp.station.loop.controllers import build_controller
 from coupled_dmp.station.loop.fused_controller import FusedArmController
 from coupled_dmp.station.loop.task import ArmPlan, plan_task
 from coupled_dmp.station.scenario import Scenario
@@ -399,7 +399,7 @@ def build_diagram(
     label: str = "scenario",
     plans: dict[str, ArmPlan] | None = None,
     *,
-    ramp_commands: bool = True,
+    ramp_commands: bool = False,
 ) -> tuple[Diagram, LoopParts]:
     """Build the closed loop of ``scenario`` (see the module docstring) as a Diagram of its own.
 
@@ -436,7 +436,7 @@ def add_control_loop(
     label: str = "scenario",
     plans: dict[str, ArmPlan] | None = None,
     *,
-    ramp_commands: bool = True,
+    ramp_commands: bool = False,
 ) -> LoopParts:
     """Add the station and every arm's loop of ``scenario`` to a builder of the caller's own.
 
@@ -488,7 +488,7 @@ def add_arm_loop(
     plant_step: float,
     hold_offset_s: float,
     *,
-    ramp_commands: bool = True,
+    ramp_commands: bool = False,
 ) -> ArmLoop:
     """Add one arm's loop for ``plan``: its controller (``build_controller``: inputs sampled
     ``hold_offset_s`` s after each tick; ``other_plan`` the other arm's, for the virtual spring)

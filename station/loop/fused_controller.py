@@ -312,7 +312,7 @@ class ArmStep(WristOffset, LeafSystem):
 
 class FusedArmController(Diagram):
     """One arm's controller with its sample in :class:`ArmStep` (see the module docstring);
-    build with :func:`~coupled_dmp.station.loop.arm_controller.build_controller`. Its ports and
+    build with :func:`~coupled_dmp.station.loop.controllers.build_controller`. Its ports and
     methods are :class:`~coupled_dmp.station.loop.arm_controller.ArmController` 's."""
 
     def __init__(self, scenario: Scenario, plan: ArmPlan, other_plan: ArmPlan | None,

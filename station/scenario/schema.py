@@ -563,11 +563,11 @@ class Scenario:
     # Rate at which a task controller updates ``<arm>.position`` (Hz): the rate of the
     # DMPs, couplings, ILC and differential IK (any rate up to the plant's, e.g. 30 as the paper's).
     controller_rate_hz: float = 100.0
-    # How each arm's controller is built (``coupled_dmp.station.loop.arm_controller.
+    # How each arm's controller is built (``coupled_dmp.station.loop.controllers.
     # build_controller``): "fused", the whole controller sample in one Python system per arm
-    # (``coupled_dmp.station.loop.fused_controller``, a fraction of the Diagram's cost; not for a
-    # periodic motion, an orientation DMP or the torque coupling); "diagram", a Diagram of one
-    # system per part; "auto", fused wherever it runs the arm's task. The same numbers either way.
+    # (``coupled_dmp.station.loop.fused_controller``; not for a periodic motion, a taught
+    # orientation or the torque coupling); "diagram", a Diagram of one system per part; "auto",
+    # fused wherever it runs the arm's task. The same numbers either way, to round-off.
     controller_form: str = "auto"
     # One line saying what the scenario is for (``coupled-dmp list`` prints it).
     description: str = ""

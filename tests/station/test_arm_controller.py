@@ -5,8 +5,9 @@ import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from coupled_dmp.station.loop.arm_controller import CONTROLLER_SIGNALS, build_controller
+from coupled_dmp.station.loop.arm_controller import CONTROLLER_SIGNALS
 from coupled_dmp.station.loop.control_loop import other_arm
+from coupled_dmp.station.loop.controllers import build_controller
 from coupled_dmp.station.loop.task import plan_task
 from coupled_dmp.station.scenario import load_scenario
 from coupled_dmp.station.world.sensors import tool_weight_wrench

@@ -6,12 +6,13 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import VectorLogSink
 
-from coupled_dmp.station.loop.arm_controller import ArmController, build_controller
+from coupled_dmp.station.loop.arm_controller import ArmController
 from coupled_dmp.station.loop.control_loop import (
     add_command_filter,
     add_command_ramp,
     build_diagram,
 )
+from coupled_dmp.station.loop.controllers import build_controller
 from coupled_dmp.station.loop.fused_controller import FusedArmController
 from coupled_dmp.station.loop.task import plan_task
 from coupled_dmp.station.scenario import apply_overrides, load_scenario
