@@ -411,8 +411,9 @@ def build_diagram(
         plans: the task already resolved by ``coupled_dmp.station.loop.task.plan_task`` (which
             checks gains and reachability); resolved here when omitted.
         ramp_commands: smooth a fused controller's commands with the :class:`CommandRamp` (a
-            C++ integrator; the default); False: with the :class:`CommandFilter`, as the
-            Diagram form's (a moving average updated at every plant step).
+            C++ integrator; cheaper, but a stiff impact comes out differently,
+            docs/control_loop.md); False (the default): with the :class:`CommandFilter`, as the
+            Diagram form's and ``sim-hardware``'s (a moving average updated at every plant step).
 
     Returns:
         The Diagram (no free input ports) and its :class:`LoopParts`.
@@ -493,10 +494,9 @@ def add_arm_loop(
     """Add one arm's loop for ``plan``: its controller (``build_controller``: inputs sampled
     ``hold_offset_s`` s after each tick; ``other_plan`` the other arm's, for the virtual spring)
     on ``station``'s ``<arm>.position_measured`` and the tool-frame half of ``<arm>.wrench``,
-    commanding ``<arm>.position`` smoothed when ``taps`` > 1 (a fused controller's through the
-    :class:`CommandRamp` unless ``ramp_commands`` is False, else through the
-    :class:`CommandFilter` at ``plant_step`` s), and the log (``true_force`` through
-    ``samples``)."""
+    commanding ``<arm>.position`` smoothed when ``taps`` > 1 (through the :class:`CommandFilter`
+    at ``plant_step`` s; a fused controller's through the :class:`CommandRamp` with
+    ``ramp_commands``), and the log (``true_force`` through ``samples``)."""
     name = plan.name
     rate_hz = float(scenario.controller_rate_hz)
     controller = builder.AddSystem(build_controller(scenario, plan, other_plan, hold_offset_s))

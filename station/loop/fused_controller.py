@@ -13,9 +13,9 @@ learning, the ``VectorLogSink`` inside each ``ILCMemorySystem`` recording the ep
 
 Outputs besides :class:`ArmController` 's: ``position_rate`` (7; rad/s), the command's change
 over the period that starts at the last update divided by the period, which the in-process loop
-integrates (``coupled_dmp.station.loop.control_loop.CommandRamp``, a C++ ``Integrator``) into
-the command ramped from one sample to the next, instead of a moving average updated at every
-plant step.
+can integrate (``build_diagram(..., ramp_commands=True)``:
+``coupled_dmp.station.loop.control_loop.CommandRamp``, a C++ ``Integrator``) into the command
+ramped from one sample to the next, instead of the moving average updated at every plant step.
 
 It runs a task with a position DMP (``task.motion``, fitted or taught, with a goal schedule or
 not), its coupling (measured force, virtual spring or a virtual surface, any level, with the
@@ -179,8 +179,8 @@ class ArmStep(WristOffset, LeafSystem):
             lambda context, output: output.SetFromVector(self._values.Eval(context)[0]),
             prerequisites_of_calc={self._values.ticket()})
         self.DeclareStateOutputPort("position", self._ik_positions)
-        # The command's rate over the period that starts at the last update (rad/s): in-process,
-        # integrated (a C++ ``Integrator``) into the command ramped from the one before.
+        # The command's rate over the period that starts at the last update (rad/s): for the
+        # in-process ramp (``control_loop.CommandRamp``, a C++ ``Integrator``) when asked for.
         self._ik_slope = self.DeclareDiscreteState(NUM_ARM_JOINTS)
         self.DeclareStateOutputPort("position_rate", self._ik_slope)
 
