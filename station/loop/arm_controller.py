@@ -248,7 +248,53 @@ class WristTare(WristOffset, LeafSystem):
         output.SetFromVector(tared)
 
 
-class ArmController(Diagram):
+class HeldInputs:
+    """What both controller forms do with their held inputs (a mixin for the Diagram of
+    :class:`ArmController` and of ``fused_controller.FusedArmController``): the wrist tare and the
+    held reading at rest. Needs ``self.wrench_hold`` (the reading's ``ZeroOrderHold``), and
+    ``_wrist()`` (the :class:`WristOffset` system) and ``_pose_at(q)`` (X_WT at joints q, rad) of
+    the form."""
+
+    @property
+    def reads_other_arm(self) -> bool:
+        """Whether the controller has an ``other_position_measured`` input."""
+        return self.HasInputPort("other_position_measured")
+
+    def wrist_offset(self, root_context: Context) -> np.ndarray:
+        """The wrist sensor's offset now taken out of every reading (6; ``[torque_T,
+        force_T]``, N m, N), in the root context ``root_context``."""
+        wrist = self._wrist()
+        return wrist.offset(wrist.GetMyContextFromRoot(root_context))
+
+    def _hold_reading_at_rest(self, root_context: Context, R_WT: np.ndarray) -> None:
+        """The held wrist reading, until the first sample, as one that tares to zero: the
+        offset plus the tool's weight at ``R_WT`` (the couplings read no force then)."""
+        self.wrench_hold.GetMyMutableContextFromRoot(
+            root_context).get_mutable_discrete_state_vector().SetFromVector(
+            self.wrist_offset(root_context) + self._wrist().weight(R_WT))
+
+    def set_wrist_offset(self, root_context: Context, offset: np.ndarray,
+                         q_measured: np.ndarray) -> None:
+        """Take ``offset`` (6; ``[torque_T, force_T]``, N m, N; e.g. an earlier tare's) out of
+        every reading, the arm at rest at ``q_measured`` (rad); no readings taken."""
+        wrist = self._wrist()
+        wrist.set_offset(wrist.GetMyMutableContextFromRoot(root_context), offset)
+        self._hold_reading_at_rest(
+            root_context,
+            self._pose_at(np.asarray(q_measured, dtype=float)).rotation().matrix())
+
+    def _tare_offset(self, root_context: Context, readings: np.ndarray,
+                     q_measured: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Tare from ``readings`` (n x 6, ``[torque_T, force_T]``) taken at rest at
+        ``q_measured`` (rad), the held reading put at rest too: (the offset (6), R_WT there)."""
+        R_WT = self._pose_at(np.asarray(q_measured, dtype=float)).rotation().matrix()
+        wrist = self._wrist()
+        offset = wrist.tare(wrist.GetMyMutableContextFromRoot(root_context), readings, R_WT)
+        self._hold_reading_at_rest(root_context, R_WT)
+        return offset, R_WT
+
+
+class ArmController(HeldInputs, Diagram):
     """One arm's controller (see the module docstring); build with
     :func:`~coupled_dmp.station.loop.controllers.build_controller`."""
 
@@ -410,15 +456,8 @@ class ArmController(Diagram):
                             coupling.GetInputPort("dmp_velocity"))
 
     def _tool_inertia(self, task: ArmTaskConfig) -> tuple[float, np.ndarray, OutputPort] | None:
-        """(tool mass (kg), coupled axes, tool position port) for an ILC that adds the tool's
-        inertia back to the wrist reading's error (``ilc.compensate_tool_inertia``), else None.
-        The mass is that of the tool frame's body on the controller plant: what lies beyond the
-        sensor."""
-        if not task.ilc.compensate_tool_inertia:
-            return None
-        return (float(self.plan.tool_frame.body().default_mass()),
-                np.asarray(task.coupling.coupled_axes, dtype=bool),
-                self.tool_pose.GetOutputPort("tool_position"))
+        """``tool_inertia`` of this arm, from the tool position of its forward kinematics."""
+        return tool_inertia(self.plan, self.tool_pose.GetOutputPort("tool_position"))
 
     def _add_torque_coupling(self, builder: DiagramBuilder, task: ArmTaskConfig,
                              rate_hz: float) -> None:
@@ -440,11 +479,6 @@ class ArmController(Diagram):
                                        self.torque_coupling)
 
     # ------------------------------------------------------------------ running
-    @property
-    def reads_other_arm(self) -> bool:
-        """Whether the controller has an ``other_position_measured`` input."""
-        return self.HasInputPort("other_position_measured")
-
     def learning_systems(self) -> list[ILCMemorySystem]:
         """The controller's ILC systems."""
         return [system for system in (self.ilc, self.second_ilc, self.torque_ilc)
@@ -470,38 +504,18 @@ class ArmController(Diagram):
         return DifferentialInverseKinematicsStatus(
             int(context.get_discrete_state(1).GetAtIndex(0)))
 
-    def wrist_offset(self, root_context: Context) -> np.ndarray:
-        """The wrist sensor's offset now taken out of every reading (6; ``[torque_T,
-        force_T]``, N m, N), in the root context ``root_context``."""
-        return self.wrist_tare.offset(self.wrist_tare.GetMyContextFromRoot(root_context))
+    def _wrist(self) -> WristTare:
+        return self.wrist_tare
 
-    def _hold_reading_at_rest(self, root_context: Context, R_WT: np.ndarray) -> None:
-        """The held wrist reading, until the first sample, as one that tares to zero: the
-        offset plus the tool's weight at ``R_WT`` (the couplings read no force then)."""
-        tare_context = self.wrist_tare.GetMyContextFromRoot(root_context)
-        self.wrench_hold.GetMyMutableContextFromRoot(
-            root_context).get_mutable_discrete_state_vector().SetFromVector(
-            self.wrist_tare.offset(tare_context) + self.wrist_tare.weight(R_WT))
-
-    def set_wrist_offset(self, root_context: Context, offset: np.ndarray,
-                         q_measured: np.ndarray) -> None:
-        """Take ``offset`` (6; ``[torque_T, force_T]``, N m, N; e.g. an earlier tare's) out of
-        every reading, the arm at rest at ``q_measured`` (rad); no readings taken."""
-        self.wrist_tare.set_offset(self.wrist_tare.GetMyMutableContextFromRoot(root_context),
-                                   offset)
-        self._hold_reading_at_rest(
-            root_context,
-            self.tool_pose.pose(np.asarray(q_measured, dtype=float)).rotation().matrix())
+    def _pose_at(self, q: np.ndarray) -> RigidTransform:
+        return self.tool_pose.pose(q)
 
     def tare(self, root_context: Context, readings: np.ndarray, q_measured: np.ndarray
              ) -> np.ndarray:
         """Tare the wrist reading (:class:`WristTare`) from ``readings`` (n x 6, ``[torque_T,
         force_T]``, N m, N) taken at rest at the measured joints ``q_measured`` (rad); returns
         the offset (6) now taken out of every reading."""
-        R_WT = self.tool_pose.pose(np.asarray(q_measured, dtype=float)).rotation().matrix()
-        offset = self.wrist_tare.tare(self.wrist_tare.GetMyMutableContextFromRoot(root_context),
-                                      readings, R_WT)
-        self._hold_reading_at_rest(root_context, R_WT)
+        offset, R_WT = self._tare_offset(root_context, readings, q_measured)
         # The readings' spread at rest is the sensor's noise: the noise gain of the ILCs that
         # learn a force or a torque (per world axis, as their errors are).
         noise = noise_std_world(readings, R_WT)
@@ -532,6 +546,18 @@ class ArmController(Diagram):
                 coupling.start_epoch(coupling.GetMyMutableContextFromRoot(root_context))
         for ilc in self.learning_systems():
             ilc.start_epoch(ilc.GetMyMutableContextFromRoot(root_context))
+
+
+def tool_inertia(plan: ArmPlan, tool_position: OutputPort
+                 ) -> tuple[float, np.ndarray, OutputPort] | None:
+    """(tool mass (kg), coupled axes, ``tool_position``: the port of the tool's position) for an
+    ILC that adds the tool's inertia back to the wrist reading's error
+    (``ilc.compensate_tool_inertia`` of ``plan``'s task), else None. The mass is that of the
+    tool frame's body on the controller plant: what lies beyond the sensor."""
+    if not plan.task.ilc.compensate_tool_inertia:
+        return None
+    return (float(plan.tool_frame.body().default_mass()),
+            np.asarray(plan.task.coupling.coupled_axes, dtype=bool), tool_position)
 
 
 def start_held_joints(root_context: Context, arm_name: str, position_hold: ZeroOrderHold,
@@ -579,11 +605,7 @@ def _add_ilc(builder: DiagramBuilder, system_name: str, task: ArmTaskConfig, ilc
                                    c=coupling.force_coupling.c, q_filter_hz=ilc.q_filter_hz,
                                    lead_samples=ilc_lead_samples(ilc, rate_hz))
     else:
-        memory = ILCMemory(3, n_kernels=ilc.n_kernels, alpha_x=task.motion.alpha_x,
-                           q=ilc.q, l=ilc.l, c=coupling.force_coupling.c,
-                           update=ilc.update, q_filter_hz=ilc.q_filter_hz,
-                           lead_samples=ilc_lead_samples(ilc, rate_hz),
-                           noise_gain=bool(ilc.noise_gain))
+        memory = ilc_memory(task, ilc, rate_hz, coupling.force_coupling.c)
     per_period = (isinstance(memory, PeriodicILCMemory)
                   and bool(task.motion.periodic.learn_per_period))
     ilc = _add_ilc_memory(builder, system_name, memory, rate_hz, dmp.GetOutputPort("phase"),
@@ -591,6 +613,15 @@ def _add_ilc(builder: DiagramBuilder, system_name: str, task: ArmTaskConfig, ilc
     builder.Connect(ilc.GetOutputPort("learned_coupling"),
                     coupling.GetInputPort("learned_coupling"))
     return ilc
+
+
+def ilc_memory(task: ArmTaskConfig, ilc: ILCConfig, rate_hz: float, c: float) -> ILCMemory:
+    """The ``ILCMemory`` of the settings ``ilc`` (one of the arm's ``task``), its lead
+    ``ilc.lead_s`` in samples of ``rate_hz``, learning through the coupling gain ``c`` (m/N)."""
+    return ILCMemory(3, n_kernels=ilc.n_kernels, alpha_x=task.motion.alpha_x, q=ilc.q, l=ilc.l,
+                     c=c, update=ilc.update, q_filter_hz=ilc.q_filter_hz,
+                     lead_samples=ilc_lead_samples(ilc, rate_hz),
+                     noise_gain=bool(ilc.noise_gain))
 
 
 def _add_ilc_memory(builder: DiagramBuilder, system_name: str,

@@ -58,17 +58,20 @@ from coupled_dmp.models import NUM_ARM_JOINTS
 from coupled_dmp.station.loop.arm_controller import (
     CONTROLLER_SIGNALS,
     FORCE_MODES,
+    HeldInputs,
     ToolPose,
     WristOffset,
     _add_ilc_memory,
     _coupling_system,
+    ilc_memory,
     noise_std_world,
     start_held_joints,
+    tool_inertia,
 )
 from coupled_dmp.station.loop.obstacle_distances import ArmGeometry, ObstacleDistances
 from coupled_dmp.station.loop.task import ArmPlan
 from coupled_dmp.station.scenario import Scenario
-from coupled_dmp.station.scenario.schema import ilc_lead_samples, second_ilc_config
+from coupled_dmp.station.scenario.schema import second_ilc_config
 from coupled_dmp.station.world.kinematics import ClosedFormDiffIK
 
 #: The vector :class:`ArmStep` outputs each sample, (name, size) in order: the log's signals
@@ -104,10 +107,11 @@ class ArmStep(WristOffset, LeafSystem):
     force_T]``, N m, N, the raw reading, held), and when the couplings need them
     ``other_position_measured`` (7; rad, held) and ``obstacle_distances`` (n; m).
 
-    Outputs: ``sample`` (``SAMPLE_LAYOUT``), the values of the current sample; ``pose``
-    (abstract ``RigidTransform`` X_WT), the DMP's position with the task's orientation, for the
-    IK. State: the DMP's ``(y, z, x, velocity)`` and each coupling's previous C (velocity-
-    acceleration level); numeric parameter: the wrist sensor's offset (6, tool frame).
+    Outputs: ``sample`` (``SAMPLE_LAYOUT``), the values of the current sample; ``position`` (7;
+    rad), the IK's joint command; ``position_rate`` (7; rad/s), its change at the last update
+    over the period. State: the DMP's ``(y, z, x, velocity)``, each coupling's previous C
+    (velocity-acceleration level), the IK's joint positions, their rate and its last status;
+    numeric parameter: the wrist sensor's offset (6, tool frame; :class:`WristOffset`).
 
     The couplings are :class:`~coupled_dmp.controllers.systems.coupling_system.CouplingSystem`
     objects used for their arithmetic only (``terms``), so that both forms compute the same
@@ -184,7 +188,7 @@ class ArmStep(WristOffset, LeafSystem):
         self._ik_slope = self.DeclareDiscreteState(NUM_ARM_JOINTS)
         self.DeclareStateOutputPort("position_rate", self._ik_slope)
 
-    # ------------------------------------------------------------------ the tare
+    # ------------------------------------------------------------------ kinematics
     def pose_at(self, q: np.ndarray) -> RigidTransform:
         """X_WT at joint positions ``q`` (rad)."""
         return self._kinematics.pose(q)
@@ -310,7 +314,7 @@ class ArmStep(WristOffset, LeafSystem):
             discrete_state.set_value(self._previous, previous)
 
 
-class FusedArmController(Diagram):
+class FusedArmController(HeldInputs, Diagram):
     """One arm's controller with its sample in :class:`ArmStep` (see the module docstring);
     build with :func:`~coupled_dmp.station.loop.controllers.build_controller`. Its ports and
     methods are :class:`~coupled_dmp.station.loop.arm_controller.ArmController` 's."""
@@ -328,25 +332,23 @@ class FusedArmController(Diagram):
         period = 1.0 / rate_hz
         builder = DiagramBuilder()
 
+        # The couplings and their ILC settings, the first coupling's then the second's.
         couplings: list[CouplingSystem] = []
-        configs = []
+        ilcs = []
         first = _coupling_system(scenario, task, task.coupling, rate_hz, with_avoidance=True,
                                  learned=task.ilc.enabled)
         second_ilc = second_ilc_config(task)
         if first is not None:
             couplings.append(first)
-            configs.append((task.coupling, task.ilc))
+            ilcs.append(task.ilc)
             if task.second_coupling is not None:
                 couplings.append(_coupling_system(scenario, task, task.second_coupling, rate_hz,
                                                   with_avoidance=False,
                                                   learned=second_ilc.enabled))
-                configs.append((task.second_coupling, second_ilc))
-        memories: list[ILCMemory | None] = []
-        for coupling, (_, ilc) in zip(couplings, configs):
-            memories.append(None if not ilc.enabled else ILCMemory(
-                3, n_kernels=ilc.n_kernels, alpha_x=task.motion.alpha_x, q=ilc.q, l=ilc.l,
-                c=coupling.force_coupling.c, update=ilc.update, q_filter_hz=ilc.q_filter_hz,
-                lead_samples=ilc_lead_samples(ilc, rate_hz), noise_gain=bool(ilc.noise_gain)))
+                ilcs.append(second_ilc)
+        memories: list[ILCMemory | None] = [
+            ilc_memory(task, ilc, rate_hz, coupling.force_coupling.c) if ilc.enabled else None
+            for coupling, ilc in zip(couplings, ilcs)]
         reads_other = any(coupling.HasInputPort("other_tool_pose") for coupling in couplings)
         if reads_other and other_plan is None:
             raise ValueError(f"task.arms.{name}.coupling: the virtual spring needs the other "
@@ -403,18 +405,14 @@ class FusedArmController(Diagram):
         self.ilc: ILCMemorySystem | None = None
         self.second_ilc: ILCMemorySystem | None = None
         self.torque_ilc: ILCMemorySystem | None = None
-        for index, ((_, ilc), memory) in enumerate(zip(configs, memories)):
+        for index, memory in enumerate(memories):
             if memory is None:
                 continue
-            tool_position = None
-            if index == 0 and ilc.compensate_tool_inertia:
-                tool_position = (float(plan.tool_frame.body().default_mass()),
-                                 np.asarray(task.coupling.coupled_axes, dtype=bool),
-                                 ports["tool_position"])
             system = _add_ilc_memory(builder, ("ilc", "second_ilc")[index], memory, rate_hz,
                                      ports["phase"],
                                      ports[("first_error", "second_error")[index]],
-                                     tool_position)
+                                     tool_inertia(plan, ports["tool_position"]) if index == 0
+                                     else None)
             if index == 0:
                 self.ilc = system
             else:
@@ -423,11 +421,6 @@ class FusedArmController(Diagram):
         self.set_name(f"{name}.controller")
 
     # ------------------------------------------------------------------ running
-    @property
-    def reads_other_arm(self) -> bool:
-        """Whether the controller has an ``other_position_measured`` input."""
-        return self.HasInputPort("other_position_measured")
-
     def learning_systems(self) -> list[ILCMemorySystem]:
         """The controller's ILC systems."""
         return [system for system in (self.ilc, self.second_ilc) if system is not None]
@@ -446,35 +439,18 @@ class FusedArmController(Diagram):
         """The status of the IK's last step, in the root context."""
         return self.step.ik_status(self.step.GetMyContextFromRoot(root_context))
 
-    def wrist_offset(self, root_context: Context) -> np.ndarray:
-        """The wrist sensor's offset now taken out of every reading (6; ``[torque_T,
-        force_T]``, N m, N), in the root context ``root_context``."""
-        return self.step.offset(self.step.GetMyContextFromRoot(root_context))
+    def _wrist(self) -> ArmStep:
+        return self.step
 
-    def _hold_reading_at_rest(self, root_context: Context, R_WT: np.ndarray) -> None:
-        """The held wrist reading, until the first sample, as one that tares to zero."""
-        self.wrench_hold.GetMyMutableContextFromRoot(
-            root_context).get_mutable_discrete_state_vector().SetFromVector(
-            self.wrist_offset(root_context) + self.step.weight(R_WT))
-
-    def set_wrist_offset(self, root_context: Context, offset: np.ndarray,
-                         q_measured: np.ndarray) -> None:
-        """Take ``offset`` (6; ``[torque_T, force_T]``, N m, N) out of every reading, the arm at
-        rest at ``q_measured`` (rad); no readings taken."""
-        self.step.set_offset(self.step.GetMyMutableContextFromRoot(root_context), offset)
-        self._hold_reading_at_rest(
-            root_context, self.step.pose_at(np.asarray(q_measured, dtype=float))
-            .rotation().matrix())
+    def _pose_at(self, q: np.ndarray) -> RigidTransform:
+        return self.step.pose_at(q)
 
     def tare(self, root_context: Context, readings: np.ndarray, q_measured: np.ndarray
              ) -> np.ndarray:
         """Tare the wrist reading from ``readings`` (n x 6, ``[torque_T, force_T]``, N m, N)
         taken at rest at ``q_measured`` (rad): their mean less the tool's weight there; sets the
         ILCs' noise gain from their spread; returns the offset (6)."""
-        R_WT = self.step.pose_at(np.asarray(q_measured, dtype=float)).rotation().matrix()
-        offset = self.step.tare(self.step.GetMyMutableContextFromRoot(root_context), readings,
-                                R_WT)
-        self._hold_reading_at_rest(root_context, R_WT)
+        offset, R_WT = self._tare_offset(root_context, readings, q_measured)
         noise = noise_std_world(readings, R_WT)
         for ilc, coupling in ((self.ilc, self.plan.task.coupling),
                               (self.second_ilc, self.plan.task.second_coupling)):
