@@ -1,8 +1,8 @@
 """The free-running LCM link against the in-process run: forces per epoch and the link's timing.
 
 Run: ``python bench/lcm_link.py [--only NAME ...] [--json] [--port 7740]
-[--max-missed-periods N]`` (after ``pip install -e .``). For each case (``contact-short``, 3
-epochs; ``bimanual-carry``, 7 epochs) it runs the epochs in-process
+[--max-missed-periods N] [--reset objects|station]`` (after ``pip install -e .``). For each
+case (``contact-short``, 3 epochs; ``bimanual-carry``, 7 epochs) it runs the epochs in-process
 (``coupled_dmp.experiments.registry.run_experiment``: the harness with the scenario's analysis),
 then against ``coupled-dmp sim-hardware`` (free-running, the default) in a subprocess on its own
 UDP port on loopback, with ``run_lcm_epochs`` in this process, and prints per epoch:
@@ -45,14 +45,15 @@ TIMING = ("ticks", "skipped_ticks", "late_ticks", "latency_p99_ms", "latency_wor
 
 
 def run_over_lcm(name: str, epochs: int, port: int, out: Path,
-                 max_missed_periods: int) -> tuple[list[dict[str, Any]], str]:
+                 max_missed_periods: int, reset: str = "objects"
+                 ) -> tuple[list[dict[str, Any]], str]:
     """The LCM run's epoch records (with the analysis' figures added from the saved arrays) and
-    sim-hardware's output, against a fresh sim-hardware on ``port``."""
+    sim-hardware's output, against a fresh sim-hardware (``--reset reset``) on ``port``."""
     url = f"udpm://239.255.76.67:{port}?ttl=0"
     scenario = load_scenario(name)
     sim = subprocess.Popen(
         [sys.executable, "-m", "coupled_dmp.experiments.cli", "sim-hardware", name,
-         "--lcm-url", url, "--duration", "3600"],
+         "--lcm-url", url, "--duration", "3600", "--reset", reset],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         records = run_lcm_epochs(scenario, epochs, out, url, scenario_name=name, quiet=True,
@@ -80,11 +81,13 @@ def _verdict(name: str, records: list[dict[str, Any]]) -> dict[str, Any] | None:
 
 
 def compare(name: str, epochs: int, port: int, root: Path,
-            max_missed_periods: int) -> dict[str, Any]:
-    """The case ``name`` both ways, as one JSON-able document."""
+            max_missed_periods: int, reset: str = "objects") -> dict[str, Any]:
+    """The case ``name`` both ways (sim-hardware's ``--reset reset``), as one JSON-able
+    document."""
     own = run_experiment(load_scenario(name), epochs, root / f"{name}-in-process", quiet=True,
                          replays="none", scenario_name=name)
-    lcm, sim_output = run_over_lcm(name, epochs, port, root / f"{name}-lcm", max_missed_periods)
+    lcm, sim_output = run_over_lcm(name, epochs, port, root / f"{name}-lcm", max_missed_periods,
+                                   reset)
     rows = []
     for mine, remote in zip(own, lcm):
         row: dict[str, Any] = {
@@ -103,12 +106,12 @@ def compare(name: str, epochs: int, port: int, root: Path,
     return {"scenario": name, "epochs": rows,
             "target": {"in_process": _verdict(name, own), "lcm": _verdict(name, lcm)},
             "sim_hardware_realtime_factor": float(factor.group(1)) if factor else None,
-            "max_missed_periods": max_missed_periods}
+            "max_missed_periods": max_missed_periods, "reset": reset}
 
 
 def show(result: dict[str, Any]) -> None:
     """The case's lines, for people."""
-    print(f"{result['scenario']} (sim-hardware real-time factor "
+    print(f"{result['scenario']} (sim-hardware --reset {result['reset']}, real-time factor "
           f"{result['sim_hardware_realtime_factor']})")
     for row in result["epochs"]:
         peaks = row["peak_force_N"]
@@ -141,13 +144,16 @@ def main() -> None:
     parser.add_argument("--port", type=int, default=7740,
                         help="UDP port of the first case (the next ones count up)")
     parser.add_argument("--max-missed-periods", type=int, default=MAX_MISSED_PERIODS)
+    parser.add_argument("--reset", choices=("objects", "station"), default="objects",
+                        help="sim-hardware's --reset: what its reset message before each epoch "
+                        "puts back (default: the free objects, as on a real robot)")
     arguments = parser.parse_args()
     names = arguments.only or list(CASES)
     results = []
     with tempfile.TemporaryDirectory() as folder:
         for offset, name in enumerate(names):
             result = compare(name, CASES[name], arguments.port + offset, Path(folder),
-                             arguments.max_missed_periods)
+                             arguments.max_missed_periods, arguments.reset)
             results.append(result)
             if not arguments.json:
                 show(result)

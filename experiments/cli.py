@@ -679,8 +679,9 @@ def _add_sim_hardware(subparsers: argparse._SubParsersAction) -> None:
         description="Simulate the scenario's station behind the iiwa driver's LCM interface: "
         "per arm IIWA_COMMAND_<ARM> in, IIWA_STATUS_<ARM> and WRIST_FT_<ARM> "
         "(lcmt_force_torque, tool frame) out every 5 ms; a message on COUPLED_DMP_RESET puts "
-        "the free objects back. Free-running by default, as the real driver is: the plant "
-        "advances at the wall clock's pace whether or not a controller answers, and each plant "
+        "the free objects back (--reset station: the whole station). Free-running by "
+        "default, as the real driver is: the plant advances at the wall clock's pace whether "
+        "or not a controller answers, and each plant "
         "step uses the newest command received (the last one held; until the first, the arm "
         "holds where it started); a machine too slow for real time runs as fast as it can. "
         "Runs until --duration or Ctrl-C, then prints its real-time factor.",
@@ -700,6 +701,12 @@ def _add_sim_hardware(subparsers: argparse._SubParsersAction) -> None:
                         help="wait (up to 0.25 s) for the controller's answer to each status "
                         "before simulating on: for deterministic tests, not how a robot behaves "
                         "(a real driver never waits)")
+    parser.add_argument("--reset", choices=("objects", "station"), default="objects",
+                        help="what a reset message puts back: 'objects' (default), the free "
+                        "objects, the arms left as the controller brought them back, as on a "
+                        "real robot; 'station', the whole station at the scenario's start (arms "
+                        "within 0.1 rad of their initial joints moved there, servo integrals "
+                        "zeroed, a held bar re-seated), as the in-process harness starts an epoch")
     parser.add_argument("--meshcat", action="store_true", help="live view in Meshcat")
     parser.add_argument("--port", type=int, default=None,
                         help="Meshcat's port (default: the first free one from 7000)")
@@ -742,6 +749,7 @@ def _run_sim_hardware(arguments: argparse.Namespace) -> int:
             "tests)" if arguments.lock_step else
             "free-running: does not wait for commands, uses the newest")
     print(f"mode: {mode}", flush=True)
+    print(f"reset: {arguments.reset}", flush=True)
     duration = math.inf if arguments.duration is None else arguments.duration
 
     def interrupt(signum: int, frame: Any) -> None:
@@ -752,7 +760,7 @@ def _run_sim_hardware(arguments: argparse.Namespace) -> int:
     try:
         robot = run_sim_hardware(scenario, lcm_url, duration, arguments.realtime_rate,
                                  meshcat, lock_step=arguments.lock_step,
-                                 wrench_stops_after_s=stops)
+                                 wrench_stops_after_s=stops, reset=arguments.reset)
     except KeyboardInterrupt:  # before the simulation started
         print("stopped", flush=True)
         return EXIT_OK

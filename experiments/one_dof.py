@@ -293,13 +293,21 @@ def _contact_epochs(
             dmp.z = dmp.tau * open_loop.yd[first - 1] - free_coupling[first - 1]
             dmp.x = float(open_loop.x[first - 1])
             dmp.t = float(open_loop.t[first - 1])
+        # The closed stretch on floats (``DMP.advance``: ``step``'s arithmetic without numpy's
+        # per-call cost); F = k max(surface - y, 0) as ``virtual_environment_force``.
+        state_y, state_z, state_x = dmp.y.tolist(), dmp.z.tolist(), dmp.x
+        c, learned, free = memory.c, feedforward.tolist(), np.broadcast_to(
+            free_errors, (n_steps,)).tolist()
+        no_acceleration = [0.0]
         for k in range(first, n_steps):
-            y[k] = dmp.y[0]
-            force[k] = virtual_environment_force(y[k], BOX_SURFACE_M, BOX_STIFFNESS_N_PER_M)
-            errors[k] = force[k] + free_errors[k]
-            dmp.step(dt, memory.c * errors[k] + feedforward[k])
+            y_k = state_y[0]
+            force_k = BOX_STIFFNESS_N_PER_M * max(BOX_SURFACE_M - y_k, 0.0)
+            error_k = force_k + free[k]
+            y[k], force[k], errors[k] = y_k, force_k, error_k
+            state_y, state_z, state_x, _ = dmp.advance(
+                dt, state_y, state_z, state_x, [c * error_k + learned[k]], no_acceleration)
         if first < n_steps:
-            y[-1] = dmp.y[0]
+            y[-1] = state_y[0]
             force[-1] = virtual_environment_force(y[-1], BOX_SURFACE_M, BOX_STIFFNESS_N_PER_M)
         memory.update(phases, errors, times)
     return {"t": dt * np.arange(n_steps + 1), "y": positions, "force": forces}

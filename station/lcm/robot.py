@@ -18,9 +18,19 @@ sensor publishing ``lcmt_force_torque``:
     reading, the environment's wrench on the tool about its ``tool_tip``, expressed in the
     ``tool_tip`` frame T, as a real sensor reports in its own frame (N, N m; ``timestamp`` in us
     of simulated time, the status's clock).
-- ``COUPLED_DMP_RESET`` (any payload, in): put the free objects (boxes and bars no arm holds by a
-  weld) back at the scenario's poses, at rest, at the end of the status period it arrives in.
-  The arms are not moved: a controller brings them back itself, as on a real robot.
+- ``COUPLED_DMP_RESET`` (any payload, in): at the end of the status period it arrives in, what
+  ``reset`` says (a controller sends it before each epoch, with its arms back at their start):
+  - ``"objects"`` (the default): the free objects (boxes and bars no arm holds by a weld) back at
+    the scenario's poses, at rest. The arms are not moved: a controller brings them back itself,
+    as on a real robot. An object held by both arms stays in whatever stress the return move left
+    it in, as it would on a real pair.
+  - ``"station"``: the whole station back at the scenario's initial state, as the in-process
+    harness starts every epoch: the arms at their initial joints at rest, the joint servos'
+    integrals at zero, every object (a held bar too) at its pose, the wrist sensors' noise
+    seeded as the in-process epoch of the same number (``sensor.seed`` + resets - 1). Like an
+    operator re-seating a held bar between trials; a real robot offers nothing of the kind. Only
+    when every arm is within ``RESET_TOLERANCE_RAD`` of its initial joints (a controller's return
+    move puts it there); otherwise the objects alone, with a line on stderr.
 
 :func:`run_sim_hardware` runs it in one of two modes:
 
@@ -51,6 +61,7 @@ command as in the in-process runs.
 from __future__ import annotations
 
 import math
+import sys
 import time
 from dataclasses import dataclass, field
 
@@ -86,6 +97,11 @@ ANSWER_TIMEOUT_S = 0.25
 STAMP_TOLERANCE_US = 500
 #: Joints of one iiwa.
 NUM_JOINTS = 7
+#: What a reset message puts back (``run_sim_hardware``'s ``reset``; see the module docstring).
+RESETS = ("objects", "station")
+#: A ``reset="station"`` moves the arms to their initial joints only from this near (rad, each
+#: joint): the controller's own start check (``controller.START_TOLERANCE_RAD``) allows as much.
+RESET_TOLERANCE_RAD = 0.1
 
 
 @dataclass(frozen=True)
@@ -186,6 +202,32 @@ class LcmStation:
         place_objects(self.station, plant.GetMyMutableContextFromRoot(context), self.scenario)
         self.resets += 1
 
+    def reset_station(self, context: Context) -> bool:
+        """The whole station at the scenario's initial state (``reset="station"`` of the module
+        docstring), the sensors' noise seeded ``sensor.seed`` + the resets before this one.
+        Only when every arm's measured joints are within ``RESET_TOLERANCE_RAD`` of its initial
+        ones; else :meth:`reset_objects`. Returns whether the station was reset."""
+        plant = self.station.plant
+        plant_context = plant.GetMyContextFromRoot(context)
+        for arm_name, arm in self.scenario.arms.items():
+            instance = self.station.arms[arm_name].model_instance
+            gap = np.abs(plant.GetPositions(plant_context, instance)
+                         - np.asarray(arm.initial_positions_rad, dtype=float))
+            if gap.max() > RESET_TOLERANCE_RAD:
+                joint = int(np.argmax(gap))
+                print(f"sim-hardware: reset of the objects only: the {arm_name} arm's joint "
+                      f"{joint + 1} is {gap[joint]:.3f} rad from its initial position, more "
+                      f"than {RESET_TOLERANCE_RAD} rad", file=sys.stderr, flush=True)
+                self.reset_objects(context)
+                return False
+        seed = int(self.scenario.sensor.seed) + self.resets
+        set_initial_state(self.station.diagram, context, self.scenario, sensor_seed=seed)
+        for arm_name, command_filter in self.command_filters.items():
+            q0 = np.asarray(self.scenario.arms[arm_name].initial_positions_rad, dtype=float)
+            command_filter.set_initial_value(context, q0)
+        self.resets += 1
+        return True
+
 
 def publish(builder: DiagramBuilder, name: str, source: OutputPort, channel: str, lcm_type,
             interface: LcmInterfaceSystem, use_cpp_serializer: bool,
@@ -265,12 +307,14 @@ def build_lcm_station(scenario: Scenario, lcm: DrakeLcm, meshcat=None) -> LcmSta
 def run_sim_hardware(scenario: Scenario, lcm_url: str, duration_s: float = math.inf,
                      realtime_rate: float = 1.0, meshcat=None, lcm: DrakeLcm | None = None,
                      lock_step: bool = False,
-                     wrench_stops_after_s: float | None = None) -> LcmStation:
+                     wrench_stops_after_s: float | None = None,
+                     reset: str = "objects") -> LcmStation:
     """Run the station of ``scenario`` behind its LCM interface on ``lcm_url`` (or on ``lcm``)
     for ``duration_s`` of simulated time (until interrupted when infinite), paced at
     ``realtime_rate`` against the wall clock (0: as fast as it goes); free objects are put back
-    on a reset message. Free-running by default, in lock-step with a controller with
-    ``lock_step`` (for deterministic tests; see the module docstring).
+    on a reset message (``reset="station"``: the whole station, see the module docstring).
+    Free-running by default, in lock-step with a controller with ``lock_step`` (for
+    deterministic tests; see the module docstring).
 
     ``wrench_stops_after_s`` (fault injection, for tests): the wrist readings stop this many
     seconds of simulated time after the first command arrives (the statuses go on).
@@ -280,8 +324,9 @@ def run_sim_hardware(scenario: Scenario, lcm_url: str, duration_s: float = math.
     the same way, with ``interrupted`` set.
 
     Raises ``ValueError`` naming the argument for a duration or rate that is not a number >= 0
-    (a duration must be > 0), a ``lock_step`` that is not a bool or a ``wrench_stops_after_s``
-    that is not None or a number >= 0, before anything is built."""
+    (a duration must be > 0), a ``lock_step`` that is not a bool, a ``wrench_stops_after_s``
+    that is not None or a number >= 0 or a ``reset`` not in ``RESETS``, before anything is
+    built."""
     if not (isinstance(duration_s, (int, float)) and duration_s > 0.0):
         raise ValueError(f"duration_s must be a number > 0 (s), got {duration_s!r}")
     if not (isinstance(realtime_rate, (int, float)) and math.isfinite(realtime_rate)
@@ -294,6 +339,8 @@ def run_sim_hardware(scenario: Scenario, lcm_url: str, duration_s: float = math.
             and wrench_stops_after_s >= 0.0):
         raise ValueError(f"wrench_stops_after_s must be None or a number >= 0 (s), got "
                          f"{wrench_stops_after_s!r}")
+    if reset not in RESETS:
+        raise ValueError(f"reset must be one of {', '.join(RESETS)}, got {reset!r}")
     lcm = DrakeLcm(lcm_url) if lcm is None else lcm
     robot = build_lcm_station(scenario, lcm, meshcat)
     robot.lock_step = lock_step
@@ -323,7 +370,10 @@ def run_sim_hardware(scenario: Scenario, lcm_url: str, duration_s: float = math.
                 commands.wait_for_answer(int(round(now_s * 1e6)))
             if requested:
                 requested.clear()
-                robot.reset_objects(context)
+                if reset == "station":
+                    robot.reset_station(context)
+                else:
+                    robot.reset_objects(context)
                 # The controller sends the reset with its arms at rest, before its tare.
                 collect_at_rest()
             if first_command_s is None and commands.heard_any:

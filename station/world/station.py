@@ -215,14 +215,27 @@ def arm_directives(arm_name: str, arm: ArmConfig) -> list[ModelDirective]:
     ]
 
 
+#: Parsed controller plants by (arm name, tool, base pose): ``make_controller_plant`` clones
+#: these instead of parsing the models again (a parse takes about 75 ms, a clone about 3 ms).
+_CONTROLLER_PLANTS: dict[tuple[str, str, bytes], MultibodyPlant] = {}
+
+
 def make_controller_plant(arm_name: str, arm: ArmConfig) -> MultibodyPlant:
     """A finalized continuous plant with only this arm (base welded as in the scenario, so gravity
-    acts the same way) and its tool, for the arm's InverseDynamicsController."""
-    plant = MultibodyPlant(time_step=0.0)
-    ProcessModelDirectives(ModelDirectives(directives=arm_directives(arm_name, arm)), plant,
-                           model_parser(plant))
-    plant.Finalize()
-    return plant
+    acts the same way) and its tool, for the arm's InverseDynamicsController.
+
+    Each call returns a new plant of its own, a ``Clone`` of the one parsed at the first call for
+    the same arm name, tool and base pose (the models in ``models/`` do not change while a
+    process runs)."""
+    key = (arm_name, arm.tool, pose_to_rigid_transform(arm.base).GetAsMatrix34().tobytes())
+    prototype = _CONTROLLER_PLANTS.get(key)
+    if prototype is None:
+        prototype = MultibodyPlant(time_step=0.0)
+        ProcessModelDirectives(ModelDirectives(directives=arm_directives(arm_name, arm)),
+                               prototype, model_parser(prototype))
+        prototype.Finalize()
+        _CONTROLLER_PLANTS[key] = prototype
+    return prototype.Clone()
 
 
 def _add_pedestal(plant: MultibodyPlant, arm_name: str, arm: ArmConfig) -> None:

@@ -94,6 +94,56 @@ def test_a_reset_message_puts_a_free_box_back_and_leaves_the_arms():
     np.testing.assert_array_equal(plant.GetPositions(plant_context, arm), q_before)
 
 
+def test_a_station_reset_puts_arms_servos_and_a_held_bar_back_as_an_epoch_start(capsys):
+    # The carry's bar is held by both grips: after some motion the station reset gives the state
+    # the in-process harness starts every epoch from, bit for bit, the noise seeded per reset.
+    scenario = load_scenario("bimanual-carry", overrides_text="sensor: {seed: 5}")
+    lcm = DrakeLcm("memq://")
+    robot = build_lcm_station(scenario, lcm)
+    simulator = Simulator(robot.diagram)
+    context = simulator.get_mutable_context()
+    robot.set_initial_state(context)
+    start = context.Clone()
+    simulator.Initialize()
+    # Both arms 0.05 rad off their start on joint 1: the bar is strained between the grips.
+    for arm_name in scenario.arms:
+        q0 = np.asarray(scenario.arms[arm_name].initial_positions_rad)
+        lcm.Publish(arm_channels(arm_name).command, command_bytes(q0 + np.eye(7)[0] * 0.05, 0))
+    simulator.AdvanceTo(0.5)
+    plant = robot.station.plant
+    plant_context = plant.GetMyContextFromRoot(context)
+    moved = plant.GetPositionsAndVelocities(plant_context).copy()
+    assert robot.reset_station(context) is True and robot.resets == 1
+    np.testing.assert_array_equal(plant.GetPositionsAndVelocities(plant_context),
+                                  plant.GetPositionsAndVelocities(
+                                      plant.GetMyContextFromRoot(start)))
+    assert not np.array_equal(moved, plant.GetPositionsAndVelocities(plant_context))
+    for arm_name in scenario.arms:
+        servo = robot.station.arms[arm_name].controller
+        integrals = servo.GetMyContextFromRoot(context).get_continuous_state_vector()
+        assert not np.any(integrals.CopyToVector())
+    # The reset numbered r draws the noise of in-process epoch r: seed + r - 1.
+    sensors = robot.station.sensors
+
+    def seed() -> float:
+        return sensors.GetMyContextFromRoot(context).get_numeric_parameter(
+            sensors._seed_index).GetAtIndex(0)
+
+    assert seed() == 5.0
+    robot.reset_station(context)
+    assert seed() == 6.0
+    # An arm far from its start is not moved: the objects alone, and a line says why.
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(context),
+                       robot.station.arms["left"].model_instance,
+                       np.asarray(scenario.arms["left"].initial_positions_rad)
+                       + np.eye(7)[1] * 0.3)
+    assert robot.reset_station(context) is False and robot.resets == 3
+    assert "the left arm's joint 2 is 0.300 rad from its initial position" in (
+        capsys.readouterr().err)
+    with pytest.raises(ValueError, match="reset must be one of objects, station, got 'all'"):
+        run_sim_hardware(scenario, "memq://", reset="all")
+
+
 def test_run_sim_hardware_resets_on_a_message_from_another_sender_and_refuses_bad_arguments():
     scenario = load_scenario("contact-short")
     url = "udpm://239.255.76.67:7681?ttl=0"
