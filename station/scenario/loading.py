@@ -44,16 +44,44 @@ class MalformedYAMLError(ValueError):
         super().__init__(f"malformed YAML in {source}{', ' + where if where else ''}: {problem}")
 
 
+#: Parsed YAML documents, and the named scenarios typed from them, by file (``_file_key``): a
+#: file is parsed once per process while it stays the same (the named scenarios' file takes about
+#: 0.1 s to parse, twice per ``load_scenario`` without these). Callers get deep copies.
+_DOCUMENTS: dict[tuple[str, int, int], object] = {}
+_TYPED: dict[tuple[tuple[str, int, int], str], Scenario] = {}
+
+
+def _file_key(path: Path) -> tuple[str, int, int]:
+    """What identifies the file's content here: its resolved path, modification time (ns) and
+    size (bytes)."""
+    status = path.stat()
+    return str(path.resolve()), status.st_mtime_ns, status.st_size
+
+
 def _read_yaml_file(filename: str | Path) -> object:
-    """The YAML document of ``filename``; ``FileNotFoundError`` naming a missing file and
-    :class:`MalformedYAMLError` naming the line of a malformed one."""
+    """The YAML document of ``filename`` (a copy of the one parsed before, if the file has not
+    changed since); ``FileNotFoundError`` naming a missing file and :class:`MalformedYAMLError`
+    naming the line of a malformed one."""
     path = Path(filename)
     if not path.is_file():
         raise FileNotFoundError(f"no scenario file {str(path)!r}")
-    try:
-        return yaml_load_file(str(path))
-    except yaml.YAMLError as error:
-        raise MalformedYAMLError(str(path), error) from None
+    key = _file_key(path)
+    if key not in _DOCUMENTS:
+        try:
+            _DOCUMENTS[key] = yaml_load_file(str(path))
+        except yaml.YAMLError as error:
+            raise MalformedYAMLError(str(path), error) from None
+    return copy.deepcopy(_DOCUMENTS[key])
+
+
+def _load_named(filename: Path, name: str) -> Scenario:
+    """The scenario ``name`` of the file ``filename`` typed by Drake's ``yaml_load_typed`` (a
+    copy of the one typed before, if the file has not changed since)."""
+    key = (_file_key(filename), name)
+    if key not in _TYPED:
+        _TYPED[key] = _load_typed(name, dict(filename=str(filename), child_name=name,
+                                             schema=Scenario))
+    return copy.deepcopy(_TYPED[key])
 
 
 def scenario_names(filename: str | Path | None = None) -> list[str]:
@@ -93,7 +121,7 @@ def load_scenario(
         known = ", ".join(sorted(document.keys()))
         raise KeyError(f"unknown scenario {name!r} in {filename.name}; known scenarios: {known}")
     check_yaml_against_schema(document[name], Scenario, name)
-    scenario = _load_typed(name, dict(filename=str(filename), child_name=name, schema=Scenario))
+    scenario = _load_named(filename, name)
     _read_deprecated_keys(scenario, name)
     if overrides_file is not None:
         overrides = _read_yaml_file(overrides_file)
