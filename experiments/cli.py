@@ -749,7 +749,9 @@ def _run_sim_hardware(arguments: argparse.Namespace) -> int:
             "tests)" if arguments.lock_step else
             "free-running: does not wait for commands, uses the newest")
     print(f"mode: {mode}", flush=True)
-    print(f"reset: {arguments.reset}", flush=True)
+    print("on a reset message: " + ("the whole station back at the scenario's start"
+                                    if arguments.reset == "station" else
+                                    "the free objects back"), flush=True)
     duration = math.inf if arguments.duration is None else arguments.duration
 
     def interrupt(signum: int, frame: Any) -> None:

@@ -202,11 +202,24 @@ def test_sim_hardware_runs_for_its_duration(capsys):
                      "as fast as it goes\\)", out), out
 
 
-def test_sim_hardware_in_lock_step_says_so(capsys):
+def test_sim_hardware_in_lock_step_says_so(capsys, monkeypatch):
+    from coupled_dmp.station.lcm import robot
+
+    given = {}
+    real = robot.run_sim_hardware
+
+    def recorded(*arguments, **keywords):
+        given.update(keywords)
+        return real(*arguments, **keywords)
+
+    monkeypatch.setattr(robot, "run_sim_hardware", recorded)
     code = main(["sim-hardware", "contact-short", "--lcm-url", "memq://", "--duration", "0.02",
-                 "--realtime-rate", "0", "--lock-step"])
+                 "--realtime-rate", "0", "--lock-step", "--reset", "station"])
     assert code == 0
-    assert "mode: lock-step: waits for the controller's answer" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "mode: lock-step: waits for the controller's answer" in out
+    assert "on a reset message: the whole station back at the scenario's start" in out
+    assert given["lock_step"] is True and given["reset"] == "station"
 
 
 def test_sim_hardware_without_a_url_uses_the_scenarios_bus(capsys):
