@@ -499,3 +499,47 @@ def test_arm_with_pad_and_box_on_table_simulates():
     assert contact_results.num_hydroelastic_contacts() == 1
     force = contact_results.hydroelastic_contact_info(0).F_Ac_W().translational()
     assert abs(force[2]) == pytest.approx(9.81, rel=0.05)
+
+
+def test_a_controller_plant_is_a_clone_of_its_own_with_the_parsed_dynamics():
+    from pydrake.multibody.parsing import ModelDirectives, ProcessModelDirectives
+
+    from coupled_dmp.station.scenario import load_scenario
+    from coupled_dmp.station.world.station import (
+        arm_directives,
+        make_controller_plant,
+        model_parser,
+    )
+
+    arm = load_scenario("bimanual-carry").arms["right"]
+    parsed = MultibodyPlant(time_step=0.0)
+    ProcessModelDirectives(ModelDirectives(directives=arm_directives("right", arm)), parsed,
+                           model_parser(parsed))
+    parsed.Finalize()
+    first, second = make_controller_plant("right", arm), make_controller_plant("right", arm)
+    assert first is not second and first.is_finalized()
+    q = np.random.default_rng(3).uniform(-1.0, 1.0, 7)
+    v = np.random.default_rng(4).uniform(-1.0, 1.0, 7)
+    results = []
+    for plant in (parsed, first, second):
+        context = plant.CreateDefaultContext()
+        plant.SetPositions(context, q)
+        plant.SetVelocities(context, v)
+        tip = plant.GetFrameByName("tool_tip")
+        results.append((plant.CalcMassMatrix(context), plant.CalcGravityGeneralizedForces(context),
+                        plant.CalcBiasTerm(context),
+                        plant.CalcRelativeTransform(context, plant.world_frame(), tip)
+                        .GetAsMatrix34()))
+    # The same model to the bit: the mass matrix, gravity, the bias term and the tool's pose.
+    for clone in results[1:]:
+        for expected, got in zip(results[0], clone, strict=True):
+            np.testing.assert_array_equal(got, expected)
+    # Another base pose is another plant, not the cached one.
+    moved = load_scenario("bimanual-carry", overrides_text="{arms: {right: {base: {xyz_m: "
+                          "[0.0, -0.5, 0.9]}}}}").arms["right"]
+    other = make_controller_plant("right", moved)
+    context = other.CreateDefaultContext()
+    other.SetPositions(context, q)
+    pose = other.CalcRelativeTransform(context, other.world_frame(),
+                                       other.GetFrameByName("tool_tip")).GetAsMatrix34()
+    assert not np.allclose(pose, results[0][3])
