@@ -21,6 +21,11 @@ from coupled_dmp.station.lcm.robot import arm_channels
 from coupled_dmp.station.runs.harness import run_epochs
 from coupled_dmp.station.scenario import load_scenario
 
+#: ``--max-missed-periods`` of the lock-step runs: there the sim waits for every answer, so a late
+#: one changes nothing, and the controller is not to stop because the other test worker slowed
+#: it (a periodic run did so in a fresh-clone CI run, 2026-12-25: "latest latency 12.7 ms,
+#: computation 8.3 ms").
+MISSED_PERIODS_OK = "100000"
 #: The peak wrist force (N) of each epoch of contact-short over LCM, in lock-step, with the tare
 #: before each epoch (its 0.5 s hold at the start) and the sim's sensor offset, as measured in
 #: three fresh two-process runs (80.47445187501334, 80.47445187501346, 80.47445187503483;
@@ -57,8 +62,11 @@ def test_two_processes_learn_as_the_in_process_run(tmp_path):
     sim = _sim(url, 120.0, "--lock-step", "--scenario-text", SENSOR_OFFSET)
     try:
         controller = subprocess.run(
+            # Late answers change nothing in lock-step; a controller slowed by the other test
+            # worker is not stopped for them (MISSED_PERIODS_OK).
             _cli("run", "contact-short", "--lcm-url", url, "--epochs", str(len(LCM_PEAKS_N)),
-                 "--out", str(tmp_path / "lcm"), "--quiet"),
+                 "--out", str(tmp_path / "lcm"), "--quiet", "--max-missed-periods",
+                 MISSED_PERIODS_OK),
             capture_output=True, text=True, timeout=240)
     finally:
         sim_out = _stop(sim)
@@ -97,13 +105,14 @@ def test_two_processes_learn_as_the_in_process_run(tmp_path):
 def test_a_dropped_link_stops_the_controller_and_keeps_the_saved_epochs(tmp_path):
     url = "udpm://239.255.76.67:7684?ttl=0"
     out = tmp_path / "run"
-    # In lock-step, so that only the dropped link stops the run: free-running, a controller
-    # slowed by the other test worker can miss its periods first and stop on those (it did once
-    # in a fresh-clone CI run, 2026-12-24: "latest latency 13.3 ms, computation 7.8 ms").
+    # In lock-step and with MISSED_PERIODS_OK, so that only the dropped link stops the run: a
+    # controller slowed by the other test worker can miss its periods first and stop on those
+    # (it did once in a fresh-clone CI run, 2026-12-24: "latest latency 13.3 ms, computation
+    # 7.8 ms").
     sim = _sim(url, 120.0, "--lock-step")
     controller = subprocess.Popen(
         _cli("run", "contact-short", "--lcm-url", url, "--epochs", "6", "--out", str(out),
-             "--quiet"),
+             "--quiet", "--max-missed-periods", MISSED_PERIODS_OK),
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 120.0

@@ -94,6 +94,10 @@ def test_a_periodic_run_resumed_after_epoch_1_equals_an_uninterrupted_one(uninte
 
 # ---------------------------------------------------------------------- over LCM
 LCM_URL = "udpm://239.255.76.67:7764?ttl=0"
+#: ``--max-missed-periods`` of the lock-step run: the sim waits for every answer, so a late one
+#: changes nothing, and the controller is not to stop because the other test worker slowed it
+#: (it did in a fresh-clone CI run, 2026-12-25: "latest latency 12.7 ms, computation 8.3 ms").
+MISSED_PERIODS_OK = "100000"
 
 
 def _two_process_run(out) -> list[dict]:
@@ -109,7 +113,8 @@ def _two_process_run(out) -> list[dict]:
     try:
         controller = subprocess.run(
             [*cli, "run", NAME, "--lcm-url", LCM_URL, "--scenario-text", RESUME_TEXT,
-             "--epochs", "2", "--out", str(out), "--quiet"],
+             "--epochs", "2", "--out", str(out), "--quiet", "--max-missed-periods",
+             MISSED_PERIODS_OK],
             capture_output=True, text=True, timeout=180)
     finally:
         if sim.poll() is None:
