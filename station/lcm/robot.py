@@ -188,10 +188,11 @@ class LcmStation:
         """Simulated over wall time of the run (1: real time; NaN before it ran)."""
         return self.sim_time_s / self.wall_time_s if self.wall_time_s > 0.0 else math.nan
 
-    def set_initial_state(self, context: Context) -> None:
-        """The scenario's initial state (``station.set_initial_state``), each arm's command
-        filter at rest at its initial joints."""
-        set_initial_state(self.station.diagram, context, self.scenario)
+    def set_initial_state(self, context: Context, sensor_seed: int | None = None) -> None:
+        """The scenario's initial state (``station.set_initial_state``, the noise seeded
+        ``sensor_seed``, default ``sensor.seed``), each arm's command filter at rest at its
+        initial joints."""
+        set_initial_state(self.station.diagram, context, self.scenario, sensor_seed)
         for arm_name, command_filter in self.command_filters.items():
             q0 = np.asarray(self.scenario.arms[arm_name].initial_positions_rad, dtype=float)
             command_filter.set_initial_value(context, q0)
@@ -220,11 +221,7 @@ class LcmStation:
                       f"than {RESET_TOLERANCE_RAD} rad", file=sys.stderr, flush=True)
                 self.reset_objects(context)
                 return False
-        seed = int(self.scenario.sensor.seed) + self.resets
-        set_initial_state(self.station.diagram, context, self.scenario, sensor_seed=seed)
-        for arm_name, command_filter in self.command_filters.items():
-            q0 = np.asarray(self.scenario.arms[arm_name].initial_positions_rad, dtype=float)
-            command_filter.set_initial_value(context, q0)
+        self.set_initial_state(context, int(self.scenario.sensor.seed) + self.resets)
         self.resets += 1
         return True
 
