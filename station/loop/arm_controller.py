@@ -283,15 +283,28 @@ class HeldInputs:
             root_context,
             self._pose_at(np.asarray(q_measured, dtype=float)).rotation().matrix())
 
-    def _tare_offset(self, root_context: Context, readings: np.ndarray,
-                     q_measured: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Tare from ``readings`` (n x 6, ``[torque_T, force_T]``) taken at rest at
-        ``q_measured`` (rad), the held reading put at rest too: (the offset (6), R_WT there)."""
+    def tare(self, root_context: Context, readings: np.ndarray, q_measured: np.ndarray
+             ) -> np.ndarray:
+        """Tare the wrist reading (:class:`WristOffset`) from ``readings`` (n x 6, ``[torque_T,
+        force_T]``, N m, N) taken at rest at the measured joints ``q_measured`` (rad), the held
+        reading put at rest too; set the ILCs' noise gain from their spread; returns the offset
+        (6) now taken out of every reading. Needs the form's ``plan`` and its ILC systems
+        ``ilc``, ``second_ilc`` and ``torque_ilc`` (None where absent)."""
         R_WT = self._pose_at(np.asarray(q_measured, dtype=float)).rotation().matrix()
         wrist = self._wrist()
         offset = wrist.tare(wrist.GetMyMutableContextFromRoot(root_context), readings, R_WT)
         self._hold_reading_at_rest(root_context, R_WT)
-        return offset, R_WT
+        # The readings' spread at rest is the sensor's noise: the noise gain of the ILCs that
+        # learn a force or a torque (per world axis, as their errors are).
+        noise = noise_std_world(readings, R_WT)
+        for ilc, coupling in ((self.ilc, self.plan.task.coupling),
+                              (self.second_ilc, self.plan.task.second_coupling)):
+            if (ilc is not None and coupling.mode in FORCE_MODES
+                    and isinstance(ilc.memory, ILCMemory)):
+                ilc.memory.set_noise_std(noise[3:])
+        if self.torque_ilc is not None:
+            self.torque_ilc.memory.set_noise_std(noise[:3])
+        return offset
 
 
 class ArmController(HeldInputs, Diagram):
@@ -509,24 +522,6 @@ class ArmController(HeldInputs, Diagram):
 
     def _pose_at(self, q: np.ndarray) -> RigidTransform:
         return self.tool_pose.pose(q)
-
-    def tare(self, root_context: Context, readings: np.ndarray, q_measured: np.ndarray
-             ) -> np.ndarray:
-        """Tare the wrist reading (:class:`WristTare`) from ``readings`` (n x 6, ``[torque_T,
-        force_T]``, N m, N) taken at rest at the measured joints ``q_measured`` (rad); returns
-        the offset (6) now taken out of every reading."""
-        offset, R_WT = self._tare_offset(root_context, readings, q_measured)
-        # The readings' spread at rest is the sensor's noise: the noise gain of the ILCs that
-        # learn a force or a torque (per world axis, as their errors are).
-        noise = noise_std_world(readings, R_WT)
-        for ilc, coupling in ((self.ilc, self.plan.task.coupling),
-                              (self.second_ilc, self.plan.task.second_coupling)):
-            if (ilc is not None and coupling.mode in FORCE_MODES
-                    and isinstance(ilc.memory, ILCMemory)):
-                ilc.memory.set_noise_std(noise[3:])
-        if self.torque_ilc is not None:
-            self.torque_ilc.memory.set_noise_std(noise[:3])
-        return offset
 
     def start_epoch(self, root_context: Context, q_measured: np.ndarray,
                     q_other_measured: np.ndarray | None = None) -> None:

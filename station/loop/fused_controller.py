@@ -57,14 +57,12 @@ from coupled_dmp.controllers.systems.ilc_memory_system import ILCMemorySystem
 from coupled_dmp.models import NUM_ARM_JOINTS
 from coupled_dmp.station.loop.arm_controller import (
     CONTROLLER_SIGNALS,
-    FORCE_MODES,
     HeldInputs,
     ToolPose,
     WristOffset,
     _add_ilc_memory,
     _coupling_system,
     ilc_memory,
-    noise_std_world,
     start_held_joints,
     tool_inertia,
 )
@@ -444,19 +442,6 @@ class FusedArmController(HeldInputs, Diagram):
 
     def _pose_at(self, q: np.ndarray) -> RigidTransform:
         return self.step.pose_at(q)
-
-    def tare(self, root_context: Context, readings: np.ndarray, q_measured: np.ndarray
-             ) -> np.ndarray:
-        """Tare the wrist reading from ``readings`` (n x 6, ``[torque_T, force_T]``, N m, N)
-        taken at rest at ``q_measured`` (rad): their mean less the tool's weight there; sets the
-        ILCs' noise gain from their spread; returns the offset (6)."""
-        offset, R_WT = self._tare_offset(root_context, readings, q_measured)
-        noise = noise_std_world(readings, R_WT)
-        for ilc, coupling in ((self.ilc, self.plan.task.coupling),
-                              (self.second_ilc, self.plan.task.second_coupling)):
-            if ilc is not None and coupling.mode in FORCE_MODES:
-                ilc.memory.set_noise_std(noise[3:])
-        return offset
 
     def start_epoch(self, root_context: Context, q_measured: np.ndarray,
                     q_other_measured: np.ndarray | None = None) -> None:
