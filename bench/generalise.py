@@ -205,19 +205,40 @@ def study(item: Study, out: Path, workers: int) -> dict[str, Any]:
             "wall_s": time.perf_counter() - started}
 
 
+#: On the figure's log axis, a figure below this fraction of its panel's largest is drawn on a
+#: floor at that fraction (a contact epoch that does not touch at all has a peak of ~1e-15 N).
+FLOOR_FRACTION = 1e-3
+
+
 def draw(results: list[dict[str, Any]], path: Path) -> Path:
+    """One panel per experiment: the judged figure per epoch of each query, from an empty memory
+    and from the skill, on a log axis (figures below ``FLOOR_FRACTION`` of the panel's largest
+    on that floor), the target's threshold dotted."""
     figure = Figure(figsize=(6.0 * len(results), 4.5), layout="constrained")
     axes_list = np.atleast_1d(figure.subplots(1, len(results)))
     for axes, result in zip(axes_list, results):
+        largest = max(max(max(query["without"]), max(query["with"]))
+                      for query in result["queries"])
+        floor = FLOOR_FRACTION * largest
+        floored = False
         for query in result["queries"]:
             epochs = np.arange(1, len(query["without"]) + 1)
-            line = axes.plot(epochs, query["without"], "o--",
+            without, with_skill = (np.maximum(np.asarray(query[key], dtype=float), floor)
+                                   for key in ("without", "with"))
+            floored |= bool(min(min(query["without"]), min(query["with"])) < floor)
+            line = axes.plot(epochs, without, "o--",
                              label=f"query {_label(query['query'])}, empty memory")[0]
-            axes.plot(epochs, query["with"], "s-", color=line.get_color(),
+            axes.plot(epochs, with_skill, "s-", color=line.get_color(),
                       label=f"query {_label(query['query'])}, from the skill")
             axes.axhline(query["threshold"], color=line.get_color(), ls=":", lw=1.0)
+        if floored:
+            axes.axhline(floor, color="0.5", lw=0.8)
+            axes.annotate(f"below {floor:.2g} {result['unit']} (e.g. no touch)", (1.0, floor),
+                          xytext=(2, 3), textcoords="offset points", fontsize=7, color="0.4")
         axes.set(xlabel="epoch", ylabel=f"judged figure ({result['unit']})", yscale="log",
                  title=f"{result['scenario']} over {result['key'].split('.')[-1]}")
+        if floored:
+            axes.set_ylim(bottom=0.5 * floor)
         axes.legend(fontsize=7)
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(path, dpi=110)

@@ -1,7 +1,8 @@
 """The free-running LCM link against the in-process run: forces per epoch and the link's timing.
 
 Run: ``python bench/lcm_link.py [--only NAME ...] [--json] [--port 7740]
-[--max-missed-periods N] [--reset objects|station]`` (after ``pip install -e .``). For each
+[--max-missed-periods N] [--reset objects|station] [--keep DIR]`` (after ``pip install -e .``).
+For each
 case (``contact-short``, 3 epochs; ``bimanual-carry``, 7 epochs) it runs the epochs in-process
 (``coupled_dmp.experiments.registry.run_experiment``: the harness with the scenario's analysis),
 then against ``coupled-dmp sim-hardware`` (free-running, the default) in a subprocess on its own
@@ -16,8 +17,10 @@ UDP port on loopback, with ``run_lcm_epochs`` in this process, and prints per ep
   ``late_ticks``, ``latency_p99_ms``, ``latency_worst_ms``, ``compute_mean_ms``,
   ``compute_p99_ms``, ``compute_worst_ms``; and sim-hardware's real-time factor.
 
-``--json`` prints one JSON document instead. The simulated robot keeps the wall clock's pace, so
-the figures depend on the machine and on what else runs on it: say so with them.
+``--json`` prints one JSON document instead. ``--keep DIR`` keeps both runs' result folders
+(``DIR/<name>-in-process``, ``DIR/<name>-lcm``) for ``coupled-dmp plot`` or a look at the
+samples; by default they go to a temporary folder. The simulated robot keeps the wall clock's
+pace, so the figures depend on the machine and on what else runs on it: say so with them.
 """
 
 from __future__ import annotations
@@ -147,12 +150,20 @@ def main() -> None:
     parser.add_argument("--reset", choices=("objects", "station"), default="objects",
                         help="sim-hardware's --reset: what its reset message before each epoch "
                         "puts back (default: the free objects, as on a real robot)")
+    parser.add_argument("--keep", type=Path, default=None, metavar="DIR",
+                        help="keep the result folders in DIR (which must not hold them yet)")
     arguments = parser.parse_args()
     names = arguments.only or list(CASES)
+    if arguments.keep is not None:
+        taken = [arguments.keep / f"{name}-{way}" for name in names
+                 for way in ("in-process", "lcm") if (arguments.keep / f"{name}-{way}").exists()]
+        if taken:
+            parser.error(f"--keep {arguments.keep}: already holds {taken[0]}")
     results = []
-    with tempfile.TemporaryDirectory() as folder:
+    with tempfile.TemporaryDirectory() as scratch:
+        folder = Path(scratch) if arguments.keep is None else arguments.keep
         for offset, name in enumerate(names):
-            result = compare(name, CASES[name], arguments.port + offset, Path(folder),
+            result = compare(name, CASES[name], arguments.port + offset, folder,
                              arguments.max_missed_periods, arguments.reset)
             results.append(result)
             if not arguments.json:

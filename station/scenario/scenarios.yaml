@@ -407,7 +407,8 @@ bimanual-carry-two-obstacles-torque:
 # The press-box station with the paper's motion: the left pad, pointing down, on a minimum-jerk
 # path from 1.35 m to 1.0 m in 15 s; uncoupled, it reaches the box's top face (1.08 m) at 9.81 s
 # at 3.6 cm/s. The DMP is coupled to the measured wrist force on z from the first epoch on, at the
-# velocity level (Eq. 9), with the paper's gains c = 0.5 m/N, Q = 0.99, L = 1, at 200 Hz.
+# velocity level (Eq. 9), with the paper's gains c = 0.5 m/N, Q = 0.99, L = 1, at 200 Hz
+# (contact-box learns with Q = 1 and a 1 Hz Q filter instead, for the sensor's noise).
 # Changes from the paper's set-up, and why:
 # - The box is softer than press-box's: modulus 2.27e4 Pa instead of 1e6 Pa, about 1.0e3 N/m at
 #   the pad instead of 4.25e4 N/m (same size, top face still at 1.08 m), a soft cardboard box like
@@ -448,10 +449,24 @@ _contact_coupling: &contact_coupling
   stiffness_n_per_m: 1000
 
 # Fig. 3: F_d = 0, 10 epochs; target: the epoch-10 peak force at most 25 % of epoch 1's.
+# Two changes from the paper's set-up, both for the sensor's noise (docs/results.md, "Sensor
+# noise over ten seeds"); the paper's Q = 0.99 and SAP contact are one --set away:
+# - Q = 1 with a zero-phase Q filter at 1 Hz instead of the scalar Q = 0.99. With F_d = 0 what
+#   the ILC must learn is a slow retreat of the pad from the box over the 6 s contact phase, well
+#   below 1 Hz. The sensor's noise is white up to the 100 Hz Nyquist rate, and the filter (run
+#   forwards and backwards: a noise bandwidth of 0.83 Hz) lets 9 % of its standard deviation into
+#   each update. The scalar Q = 0.99 forgets 1 % of the retreat each epoch, so the pad creeps back
+#   onto the box and each epoch relearns it from a reading mostly of noise. At 0.5 N of noise 3
+#   of 10 seeds met the target with the paper's learning, 9 of 10 with this (a 0.5 Hz filter: 7).
+# - Hunt-Crossley contact ("similar"), as contact-force: with SAP's and the same learning 7 of 10
+#   seeds met it. SAP's linear dissipation puts a force of relaxation time x stiffness x speed on
+#   the pad the moment it touches (0.04 N per mm/s), so a wobble of the learned approach shows at
+#   the touch; Hunt-Crossley's force starts from zero there.
 contact-box:
   <<: *press_box
-  description: "Sec. IV-A / Fig. 3: pad 1.35 -> 1.0 m in 15 s onto a soft box (top 1.08 m), F_d = 0, c = 0.5, ILC Q 0.99 L 1"
+  description: "Sec. IV-A / Fig. 3: pad 1.35 -> 1.0 m in 15 s onto a soft box (top 1.08 m), F_d = 0, c = 0.5, ILC Q 1 (1 Hz Q filter) L 1"
   controller_rate_hz: 200
+  plant_config: {discrete_contact_approximation: similar}
   boxes: {box: *soft_box}
   task:
     analysis: contact
@@ -460,7 +475,7 @@ contact-box:
       left:
         motion: *contact_motion
         coupling: *contact_coupling
-        ilc: {enabled: true, q: 0.99, l: 1.0}
+        ilc: {enabled: true, q: 1.0, q_filter_hz: 1.0, l: 1.0}
 
 # As contact-box on press-box's stiff box (modulus 1e6 Pa, 4.25e4 N/m under the pad), F_d = 0,
 # 10 epochs; target as contact-box. The check with the arm in the loop (station/loop/force_loop.py)

@@ -38,10 +38,12 @@ def _crossing_fraction() -> float:
 
 
 SHORT_CROSSING_S = round(_crossing_fraction() * SHORT_DURATION_S, 3)
+#: contact-box's 1 Hz Q filter on the 5x faster motion.
+SHORT_Q_FILTER_HZ = 1.0 * 15.0 / SHORT_DURATION_S
 SHORT = {
     "contact-box": (
         f"task: {{settle_time_s: 0.3, arms: {{left: {{motion: {{duration_s: {SHORT_DURATION_S}}},"
-        " coupling: {c: 0.1}}}}"),
+        f" coupling: {{c: 0.1}}, ilc: {{q_filter_hz: {SHORT_Q_FILTER_HZ}}}}}}}}}"),
     "contact-force": (
         f"task: {{settle_time_s: 0.3, arms: {{left: {{motion: {{duration_s: {SHORT_DURATION_S}}},"
         f" coupling: {{c: 0.1, desired_force: {{breaks: [0.0, {SHORT_CROSSING_S}]}}}}}}}}}}"),
@@ -49,13 +51,20 @@ SHORT = {
 
 
 # ---------------------------------------------------------------------- the named scenarios
+#: Each scenario's ILC (Q, L, Q filter in Hz): contact-box's Q filter at 1 Hz with Q = 1 in place
+#: of the paper's scalar Q = 0.99, for the sensor's noise (scenarios.yaml says why).
+ILC_GAINS = {"contact-box": (1.0, 1.0, 1.0), "contact-force": (0.99, 1.0, 15.0)}
+
+
 @pytest.mark.parametrize("name", ["contact-box", "contact-force"])
 def test_scenarios_keep_the_papers_motion_and_gains_and_pass_the_gain_check(name):
     scenario = load_scenario(name)
     task = scenario.task.arms["left"]
     assert scenario.task.analysis == "contact"
+    assert scenario.plant_config.discrete_contact_approximation == "similar"
     assert task.motion.duration_s == 15.0 and task.motion.displacement_m == [0.0, 0.0, -0.35]
-    assert (task.coupling.c, task.ilc.q, task.ilc.l) == (0.5, 0.99, 1.0)
+    assert task.coupling.c == 0.5
+    assert (task.ilc.q, task.ilc.l, task.ilc.q_filter_hz) == ILC_GAINS[name]
     assert task.coupling.coupled_axes == [False, False, True] and task.ilc.enabled
     plan = plan_task(scenario, name, check_reachability=False)["left"]
     np.testing.assert_allclose(plan.start_m[2], START_Z_M, atol=1e-4)
@@ -302,7 +311,7 @@ def test_short_epoch_rms_error_is_that_of_the_measured_force(short_run):
     desired = 4.0 if name == "contact-force" else 0.0
     expected = np.sqrt(np.mean((force[in_phase] - desired) ** 2))
     assert record["contact_rms_force_error_N"] == pytest.approx(expected, rel=1e-9)
-    # Unlearned, the feedback alone leaves a large error: measured 7.90 N (contact-box) and
+    # Unlearned, the feedback alone leaves a large error: measured 7.77 N (contact-box) and
     # 7.27 N (contact-force), far above contact-force's 0.5 N target.
     assert record["contact_rms_force_error_N"] > 2.0
 
@@ -312,8 +321,8 @@ def test_short_epoch_records_the_true_contact_force_beside_the_sensors(short_run
     with np.load(out / "epoch_001.npz") as data:
         true_force = data["left.true_force_n"][:, 2]
     assert record["contact_true_peak_force_N"] == pytest.approx(np.abs(true_force).max())
-    # Without sensor noise the two agree over the contact phase (mean measured 7.80 against
-    # 7.75 N on contact-box); their peaks differ by the tool's inertia, which the sensor reads.
+    # Without sensor noise the two agree over the contact phase (mean measured 7.65 against
+    # 7.70 N on contact-box); their peaks differ by the tool's inertia, which the sensor reads.
     assert record["contact_true_mean_force_N"] == pytest.approx(record["contact_mean_force_N"],
                                                                 rel=0.05)
     assert record["contact_true_rms_force_error_N"] > 2.0
@@ -328,7 +337,7 @@ def test_with_sensor_noise_the_true_force_shows_the_learning_the_sensor_hides(tm
                              scenario_name="contact-box")
     sensor = [record["contact_rms_force_error_N"] for record in records]
     true = [record["contact_true_rms_force_error_N"] for record in records]
-    # Measured RMS errors over the contact phase, true 7.82, 1.27, 0.54, 0.54 N: the learning
+    # Measured RMS errors over the contact phase, true 7.81, 1.23, 0.47, 0.48 N: the learning
     # takes the force down by over an order of magnitude in two epochs; after that it sits at
     # the noise's floor (the feedback of the noise and each epoch's tare, which no learning can
     # repeat), where the sensor's figure is mostly its own 0.5 N noise and the true one below.
@@ -356,12 +365,13 @@ def test_short_epoch_figures_are_drawn_from_the_result_folder(short_run, capsys,
 def test_contact_box_peak_force_falls_every_epoch(short_runs):
     out, records = short_runs("contact-box")
     peaks = [record["contact_peak_force_N"] for record in records]
-    # Measured 10.01, 5.26, 4.04, 3.75 N: the ILC lowers the peak in every epoch (an ILC that
-    # learned nothing would repeat epoch 1's 10.01 N).
+    # Measured 8.58, 2.76, 1.72, 1.40 N: the ILC lowers the peak in every epoch (an ILC that
+    # learned nothing would repeat epoch 1's 8.58 N).
     assert all(later < earlier for earlier, later in pairwise(peaks)), peaks
-    # Epoch 4 / epoch 1 measured 0.375 (the full run, 15 s: 0.20 after 4 epochs): at most 0.5.
-    assert peaks[-1] <= 0.5 * peaks[0], peaks
-    # The pad stays on the box top: the deepest point of epoch 4 measured 1.5 mm below it, less
+    # Epoch 4 / epoch 1 measured 0.163; with the paper's scalar Q = 0.99, no Q filter and SAP
+    # contact it was 0.375: at most 0.3.
+    assert peaks[-1] <= 0.3 * peaks[0], peaks
+    # The pad stays on the box top: the deepest point of epoch 4 measured 2.4 mm below it, less
     # than epoch 1's 8.6 mm.
     assert records[-1]["contact_penetration_m"] < 0.5 * records[0]["contact_penetration_m"]
     summary, _ = results.read_results(out)

@@ -44,7 +44,9 @@ def _contact_force_loop(rate_hz: float = 200.0) -> ForceLoop:
 
 
 @pytest.mark.parametrize("name, overrides, damping_n_s_per_m", [
-    ("contact-box", "{}", 0.04 * 1000.0),  # SAP: relaxation time x stiffness
+    ("contact-box", "plant_config: {discrete_contact_approximation: sap}",
+     0.04 * 1000.0),  # SAP: relaxation time x stiffness
+    ("contact-box", "{}", 0.0),  # Hunt-Crossley at F_d = 0
     ("contact-force", "{}", 5.0 * 4.0),  # Hunt-Crossley: dissipation x the desired 4 N
     ("contact-force", "task: {arms: {left: {coupling: {desired_force: {values_n: [[0, 0, 0], "
                       "[0, 0, 7.0]]}}}}}", 5.0 * 7.0),
