@@ -14,7 +14,8 @@ the sensor's reading turned by it. ``<arm>.true_force`` is the sensor's force (w
 robot has no other, so the "true" figures of an LCM run are the sensor's. Each arm runs the same
 controller Diagram as in-process (``coupled_dmp.station.loop.arm_controller``: DMP, coupling, ILC,
 differential IK on the measured joints and the tool-frame reading, sampled just before each
-tick). The sim side's moving average takes the place of the in-process command filter.
+tick). The in-process command filter's part is played by the ramp below and the robot's own
+smoothing (the simulated robot's moving average over one status period).
 
 The robot runs on its own clock, as the real driver does (200 Hz; it uses the newest command it
 has, a late one is simply late), and the controller measures itself against the period.
@@ -44,7 +45,16 @@ has, a late one is simply late), and the controller measures itself against the 
    periods later (to within half a status period). Each tick waits for the newest status (and,
    when the wrist readings carry the robot's clock, as the simulated robot's do, for the reading
    of its time) and answers it: the controller's Simulator advances to the tick of that status
-   and its command, stamped with the status's ``utime``, is published at once. When the
+   and its command, stamped with the status's ``utime``, is published at once. With a
+   controller period of n > 1 status periods (``ramp_steps``: the carries' 100 Hz against the
+   robot's 200 Hz) the command is spread over the period as the in-process command filter
+   spreads it: the tick sends the first of n equal steps from the command sent before, and the
+   next n - 1 statuses are answered with the others (stamped with theirs), so that the robot
+   follows the same straight ramp between controller samples. Without it the robot would take
+   each command within one of its cycles and hold it through the next: a velocity square wave
+   at the controller's rate, which the carry's wrists read as a 100 Hz ripple of about 2 N
+   (measured on the sim's wrench messages, 2026-12-25). A ramp step not sent before the next
+   tick's status is dropped, and the next ramp starts from the command last sent. When the
    controller has fallen behind, the statuses it did not get to are skipped, not answered: the
    Simulator still runs their ticks (the DMP, the ILC and the logs stay on the robot's clock)
    with the newest measurements, but only the newest tick's command is sent, so the latency
@@ -514,6 +524,26 @@ def _tare_window(link: _Link, plans: dict[str, ArmPlan], tare_s: float
     return {name: np.array(values) for name, values in readings.items()}
 
 
+def ramp_steps(period_s: float) -> int:
+    """The status periods in a controller period of ``period_s`` (s) when it is a whole number
+    of at least 2 of them (the LCM loop then ramps each command over the period), else 1."""
+    ratio = period_s / STATUS_PERIOD_S
+    steps = round(ratio)
+    return steps if steps >= 2 and abs(ratio - steps) < 1e-6 else 1
+
+
+@dataclass
+class _Ramp:
+    """A tick's commands spread over its controller period: from ``starts`` (the commands sent
+    before) to ``targets`` in equal steps, the first answering the status stamped ``tick_us``
+    (us), ``step`` of them sent so far."""
+
+    starts: dict[str, np.ndarray]
+    targets: dict[str, np.ndarray]
+    tick_us: int
+    step: int = 1
+
+
 @dataclass
 class _Loop:
     diagram: Diagram
@@ -582,6 +612,10 @@ class _RemoteLoop:
         # The first tare's offset of each arm that holds an object, by arm name.
         self._held_offsets: dict[str, np.ndarray] = {}
         self._timing: dict[int, _EpochTiming] = {}
+        self.ramp_steps = ramp_steps(self.period)
+        # The command last sent to each arm, and the ramp of the newest tick (see _publish).
+        self._sent: dict[str, np.ndarray] = {}
+        self._ramp: _Ramp | None = None
 
     def connect(self) -> None:
         """Steps 1 and 2 of the module docstring: the first statuses, the robot's clock, the
@@ -672,6 +706,9 @@ class _RemoteLoop:
         self.simulator.Initialize()
         link.pump(0.0)
         self._base_us = link.utime()
+        # The holds before the epoch commanded the initial joints: the first ramp starts there.
+        self._sent = {name: np.asarray(plan.q0, dtype=float) for name, plan in self.plans.items()}
+        self._ramp = None
 
     def run_epoch(self, epoch: int) -> None:
         """The epoch's ticks (step 4 of the module docstring), the safety limits checked every
@@ -704,6 +741,7 @@ class _RemoteLoop:
             # The newest status of a later tick than the last one answered.
             since = time.monotonic()
             while self._tick_of(link.utime()) <= last:
+                self._continue_ramp()
                 link.check()
                 link.check_stalled(since, f"no {arm_channels(link.arms[0]).status} of tick "
                                           f"{last + 1} or later (newest utime {link.utime()})")
@@ -722,9 +760,8 @@ class _RemoteLoop:
             answered = {name: link.utime(name) for name in link.arms}
             started = time.monotonic()
             self._advance(tick)
-            for name in link.arms:
-                link.lcm.Publish(arm_channels(name).command, command_bytes(
-                    self.loop.remote.command(name, self.context), answered[name]))
+            self._start_ramp({name: np.array(self.loop.remote.command(name, self.context),
+                                             dtype=float) for name in link.arms}, answered)
             published = time.monotonic()
             compute, latency = published - started, published - arrived
             skipped = tick - last - 1
@@ -755,6 +792,36 @@ class _RemoteLoop:
             if tick - last_check >= check_every or tick == ticks:
                 last_check = tick
                 check(self.context)
+
+    def _publish(self, values: dict[str, np.ndarray], stamps: dict[str, int]) -> None:
+        for name, value in values.items():
+            self.link.lcm.Publish(arm_channels(name).command, command_bytes(value, stamps[name]))
+            self._sent[name] = value
+
+    def _start_ramp(self, targets: dict[str, np.ndarray], answered: dict[str, int]) -> None:
+        """Tick's commands ``targets``, answering the statuses stamped ``answered``: with
+        ``ramp_steps`` n > 1 (a controller period of n status periods) the first of n equal steps
+        from the command last sent to them, the rest answering the next n - 1 statuses
+        (:meth:`_continue_ramp`); else the targets themselves."""
+        steps = self.ramp_steps
+        starts = dict(self._sent)
+        self._ramp = _Ramp(starts, targets, answered[self.link.arms[0]]) if steps > 1 else None
+        self._publish({name: starts[name] + (target - starts[name]) / steps
+                       for name, target in targets.items()}, answered)
+
+    def _continue_ramp(self) -> None:
+        """The ramp's next step, once every arm's status of its time has come."""
+        ramp, link = self._ramp, self.link
+        if ramp is None or ramp.step >= self.ramp_steps:
+            return
+        due_us = ramp.tick_us + ramp.step * STATUS_PERIOD_S * 1e6
+        if any(link.utime(name) < due_us - STAMP_TOLERANCE_US for name in link.arms):
+            return
+        ramp.step += 1
+        fraction = ramp.step / self.ramp_steps
+        self._publish({name: start + (ramp.targets[name] - start) * fraction
+                       for name, start in ramp.starts.items()},
+                      {name: link.utime(name) for name in link.arms})
 
     def _advance(self, tick: int) -> None:
         """The controller's Simulator to the command of tick ``tick``."""

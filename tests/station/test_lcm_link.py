@@ -349,3 +349,66 @@ def test_max_missed_periods_must_be_an_integer_of_at_least_one(tmp_path, value):
         run_lcm_epochs(load_scenario("contact-short"), 1, tmp_path / "out", "memq://",
                        max_missed_periods=value)
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.filterwarnings("ignore::coupled_dmp.station.lcm.controller.ControllerTimingWarning")
+def test_a_slower_controller_ramps_each_command_over_its_period(tmp_path, monkeypatch):
+    # At 100 Hz against the driver's 200 Hz, each tick's command is spread over its two status
+    # periods, as the in-process command filter spreads it: half the step answering the tick's
+    # status, the rest the next status. Else the robot would take the whole step in one cycle
+    # and hold it in the next.
+    url = "udpm://239.255.76.67:7689?ttl=0"
+    scenario = load_scenario(
+        "contact-short",
+        overrides_text="{controller_rate_hz: 100, task: {arms: {left: {coupling: {c: 0.003}}}}}")
+    assert lcm_controller.ramp_steps(0.01) == 2 and lcm_controller.ramp_steps(0.005) == 1
+    assert lcm_controller.ramp_steps(1.0 / 30.0) == 1
+    emulator = _Emulator(url, tmp_path / "record.json", _q0(), "--unsynced", "0")
+    sent, epoch_commands = [], []
+
+    def recorded(q: np.ndarray, utime: int) -> bytes:
+        sent.append((int(utime), np.array(q, dtype=float)))
+        return command_bytes(q, utime)
+
+    remote = lcm_controller._RemoteLoop
+    connect, run_epoch = remote.connect, remote.run_epoch
+
+    def connect_to_the_starting_driver(self) -> None:
+        emulator.go()
+        connect(self)
+
+    def run_epoch_noting_its_commands(self, epoch: int) -> None:
+        epoch_commands.append(len(sent))
+        run_epoch(self, epoch)
+        epoch_commands.append(len(sent))
+
+    monkeypatch.setattr(lcm_controller, "command_bytes", recorded)
+    monkeypatch.setattr(remote, "connect", connect_to_the_starting_driver)
+    monkeypatch.setattr(remote, "run_epoch", run_epoch_noting_its_commands)
+    try:
+        (epoch,) = run_lcm_epochs(scenario, 1, tmp_path / "run", url, quiet=True,
+                                  max_missed_periods=1000)
+    finally:
+        record = emulator.finish()
+    first, after = epoch_commands
+    # Each command's status, counted from the epoch's first (a tick's): ticks at even counts,
+    # the ramps' second steps at odd ones.
+    index = {stamp: i for i, stamp in enumerate(record["stamps"])}
+    counts = [index[utime] - index[sent[first][0]] for utime, _ in sent[first:after]]
+    commands = [q for _, q in sent[first:after]]
+    ramps = [i for i, count in enumerate(counts) if count % 2 == 1]
+    answered = epoch["ticks"] - epoch["skipped_ticks"]
+    # Most ticks' ramps went out: one not sent before the next tick's status is dropped, and
+    # the emulator's statuses bunch up when the machine is loaded (measured: 308 of 351 beside
+    # the other test worker). Without the ramp none would answer an odd status.
+    assert len(ramps) >= 0.5 * answered, (len(ramps), answered)
+    # Each ramp's second step repeats its first: q(tick) - q(before) = q(ramp) - q(tick).
+    equal = 0
+    for i in ramps:
+        if i >= 2 and counts[i - 1] == counts[i] - 1 and counts[i - 2] == counts[i] - 2:
+            step = commands[i - 1] - commands[i - 2]
+            np.testing.assert_allclose(commands[i] - commands[i - 1], step, rtol=0, atol=1e-12)
+            equal += 1
+    assert equal >= 0.5 * answered, (equal, answered)
+    # The arm moves: the steps are not all zero.
+    assert np.abs(np.diff(np.array(commands), axis=0)).max() > 1e-5
