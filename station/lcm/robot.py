@@ -36,13 +36,9 @@ sensor publishing ``lcmt_force_torque``:
 
 - free-running (the default), as the real driver runs: the plant advances at the wall clock's
   pace (``realtime_rate``, 1 by default), a status and a wrist reading go out every
-  ``STATUS_PERIOD_S`` whether or not a controller answers, and each status period uses the
-  newest command received before it began (after each status the run loop takes every arm's
-  newest command into its :class:`CommandHold`; the last one is held when none came). So does
-  drake-iiwa-driver: at each of the robot's cycles it hands the robot the newest command it has,
-  then sends the status, and an answer to that status, which comes milliseconds later, acts from
-  the next cycle. Both arms' answers to one status, sent microseconds apart, act from the same
-  cycle. A late controller is simply late.
+  ``STATUS_PERIOD_S`` whether or not a controller answers, and every plant step uses the newest
+  command received by then (Drake's ``LcmInterfaceSystem`` hands the subscribers what has come
+  before each step; the last command is held when none came). A late controller is simply late.
   A machine too slow to keep the pace runs as fast as it can, and a period it fell behind in is
   not made up later (the pacing starts again from there: no burst of statuses faster than real
   time); the achieved real-time factor is reported on exit (:class:`LcmStation`). Python's
@@ -170,22 +166,6 @@ class WrenchPublisher(LeafSystem):
             self._lcm.Publish(self._channel, message.encode())
 
 
-class CommandHold(LeafSystem):
-    """A joint command (rad) held as state until :meth:`set`: the command a driver hands its
-    robot at each cycle (``run_sim_hardware`` sets it once per status period). Output
-    ``position``."""
-
-    def __init__(self, size: int) -> None:
-        super().__init__()
-        state = self.DeclareDiscreteState(size)
-        self.DeclareStateOutputPort("position", state)
-
-    def set(self, root_context: Context, value: np.ndarray) -> None:
-        """Hold ``value`` from now on."""
-        self.GetMyMutableContextFromRoot(
-            root_context).get_mutable_discrete_state_vector().SetFromVector(value)
-
-
 @dataclass
 class LcmStation:
     """The station behind its LCM interface (built by :func:`build_lcm_station`)."""
@@ -194,9 +174,6 @@ class LcmStation:
     station: StationParts
     scenario: Scenario
     command_filters: dict[str, CommandFilter] = field(default_factory=dict)
-    #: Each arm's command as its driver hands it over once a cycle (free-running only; see the
-    #: module docstring): set by :meth:`take_commands`.
-    command_holds: dict[str, CommandHold] = field(default_factory=dict)
     wrench_publishers: dict[str, WrenchPublisher] = field(default_factory=dict)
     resets: int = 0
     #: Filled in by :func:`run_sim_hardware` when it returns: simulated and wall time (s) of the
@@ -213,24 +190,12 @@ class LcmStation:
 
     def set_initial_state(self, context: Context, sensor_seed: int | None = None) -> None:
         """The scenario's initial state (``station.set_initial_state``, the noise seeded
-        ``sensor_seed``, default ``sensor.seed``), each arm's command latch and filter at rest
-        at its initial joints."""
+        ``sensor_seed``, default ``sensor.seed``), each arm's command filter at rest at its
+        initial joints."""
         set_initial_state(self.station.diagram, context, self.scenario, sensor_seed)
         for arm_name, command_filter in self.command_filters.items():
             q0 = np.asarray(self.scenario.arms[arm_name].initial_positions_rad, dtype=float)
             command_filter.set_initial_value(context, q0)
-        for arm_name, hold in self.command_holds.items():
-            hold.set(context, np.asarray(self.scenario.arms[arm_name].initial_positions_rad,
-                                         dtype=float))
-
-    def start_cycle(self, context: Context, lcm: DrakeLcm, commands: _CommandWatch) -> None:
-        """A driver cycle's start (free-running, after each status): every arm's newest
-        command received on ``lcm`` by now (``commands``) held from now on; an arm with none
-        new keeps the one it holds. The statuses of now went out at the end of the advance
-        before: their answers, which come later, act from a later cycle."""
-        lcm.HandleSubscriptions(0)
-        for arm_name, q in commands.take_newest().items():
-            self.command_holds[arm_name].set(context, q)
 
     def reset_objects(self, context: Context) -> None:
         """The free objects back at the scenario's poses, at rest; the arms as they are."""
@@ -294,15 +259,10 @@ def receive(builder: DiagramBuilder, arm_name: str, kind: str, channel: str, lcm
     return decoder
 
 
-def build_lcm_station(scenario: Scenario, lcm: DrakeLcm, meshcat=None,
-                      latch_commands: bool = False) -> LcmStation:
+def build_lcm_station(scenario: Scenario, lcm: DrakeLcm, meshcat=None) -> LcmStation:
     """The station of ``scenario`` with every arm's driver interface on ``lcm`` (see the module
     docstring). ``scenario`` must be valid (``load_scenario`` validates it); its arms are iiwas
-    of 7 joints. With ``latch_commands`` (free-running) each arm's command is a
-    :class:`CommandHold` that the run loop sets once a status period
-    (:meth:`LcmStation.take_commands`), as the real driver hands its robot the newest command
-    once a cycle; without it (lock-step) Drake's ``IiwaCommandReceiver`` takes each command from
-    the first plant step after it came. The returned Diagram has no free input ports."""
+    of 7 joints. The returned Diagram has no free input ports."""
     builder = DiagramBuilder()
     interface = builder.AddNamedSystem("lcm", LcmInterfaceSystem(lcm))
     parts = make_station_parts(scenario, meshcat)
@@ -312,16 +272,11 @@ def build_lcm_station(scenario: Scenario, lcm: DrakeLcm, meshcat=None,
     robot = LcmStation(None, parts, scenario)
     for arm_name in scenario.arms:
         channels = arm_channels(arm_name)
-        if latch_commands:
-            hold = builder.AddNamedSystem(f"{arm_name}.command_hold", CommandHold(NUM_JOINTS))
-            robot.command_holds[arm_name] = hold
-            position = hold.get_output_port()
-        else:
-            receiver = receive(builder, arm_name, "command", channels.command,
-                               lcmt_iiwa_command, IiwaCommandReceiver(NUM_JOINTS), interface)
-            builder.Connect(station.GetOutputPort(f"{arm_name}.position_measured"),
-                            receiver.GetInputPort("position_measured"))
-            position = receiver.GetOutputPort("position")
+        receiver = receive(builder, arm_name, "command", channels.command, lcmt_iiwa_command,
+                           IiwaCommandReceiver(NUM_JOINTS), interface)
+        builder.Connect(station.GetOutputPort(f"{arm_name}.position_measured"),
+                        receiver.GetInputPort("position_measured"))
+        position = receiver.GetOutputPort("position")
         if taps > 1:
             command_filter = add_command_filter(builder, position, taps, plant_step,
                                                 f"{arm_name}.command_filter")
@@ -384,7 +339,7 @@ def run_sim_hardware(scenario: Scenario, lcm_url: str, duration_s: float = math.
     if reset not in RESETS:
         raise ValueError(f"reset must be one of {', '.join(RESETS)}, got {reset!r}")
     lcm = DrakeLcm(lcm_url) if lcm is None else lcm
-    robot = build_lcm_station(scenario, lcm, meshcat, latch_commands=not lock_step)
+    robot = build_lcm_station(scenario, lcm, meshcat)
     robot.lock_step = lock_step
     requested = []
     subscriptions = [lcm.Subscribe(RESET_CHANNEL, lambda payload: requested.append(time.time()))]
@@ -410,8 +365,6 @@ def run_sim_hardware(scenario: Scenario, lcm_url: str, duration_s: float = math.
             now_s = context.get_time()
             if lock_step:
                 commands.wait_for_answer(int(round(now_s * 1e6)))
-            else:
-                robot.start_cycle(context, lcm, commands)
             if requested:
                 requested.clear()
                 if reset == "station":
@@ -452,7 +405,6 @@ class _CommandWatch:
     def __init__(self, lcm: DrakeLcm, arms: list[str], subscriptions: list) -> None:
         self._lcm = lcm
         self._stamps = dict.fromkeys(arms, -1)
-        self._newest: dict[str, np.ndarray] = {}
         self._heard = -math.inf
         self.heard_any = False
         for arm in arms:
@@ -460,21 +412,9 @@ class _CommandWatch:
                                                lambda payload, arm=arm: self._note(arm, payload)))
 
     def _note(self, arm: str, payload: bytes) -> None:
-        message = lcmt_iiwa_command.decode(payload)
-        if message.num_joints != NUM_JOINTS or len(message.joint_position) != NUM_JOINTS:
-            print(f"sim-hardware: a command on {arm_channels(arm).command} with "
-                  f"{message.num_joints} joints ignored (the iiwa has {NUM_JOINTS})",
-                  file=sys.stderr, flush=True)
-            return
-        self._stamps[arm] = message.utime
-        self._newest[arm] = np.asarray(message.joint_position, dtype=float)
+        self._stamps[arm] = lcmt_iiwa_command.decode(payload).utime
         self._heard = time.monotonic()
         self.heard_any = True
-
-    def take_newest(self) -> dict[str, np.ndarray]:
-        """Each arm's newest command (rad) received since the last call, by arm."""
-        newest, self._newest = self._newest, {}
-        return newest
 
     def wait_for_answer(self, status_utime: int) -> None:
         """Wait for the answers to the status stamped ``status_utime`` (us)."""

@@ -16,7 +16,6 @@ from pydrake.systems.analysis import Simulator
 
 from coupled_dmp.station.lcm.robot import (
     RESET_CHANNEL,
-    _CommandWatch,
     arm_channels,
     build_lcm_station,
     command_bytes,
@@ -207,44 +206,3 @@ def test_sim_hardware_in_another_process_is_driven_over_udp_multicast():
     finally:
         process.terminate()
         process.communicate(timeout=30)
-
-
-def test_a_free_running_station_takes_commands_once_a_status_period_as_the_driver():
-    # drake-iiwa-driver hands the robot the newest command at each of its 5 ms cycles, so an
-    # answer that comes within a cycle acts from the next one, and two arms' answers that come
-    # a few plant steps apart act together. (Lock-step takes each command from the first plant
-    # step after it came instead, through Drake's IiwaCommandReceiver.)
-    scenario = load_scenario("bimanual-carry")
-    lcm = DrakeLcm("memq://")
-    robot = build_lcm_station(scenario, lcm, latch_commands=True)
-    watch = _CommandWatch(lcm, ["left", "right"], [])
-    simulator = Simulator(robot.diagram)
-    context = simulator.get_mutable_context()
-    robot.set_initial_state(context)
-    simulator.Initialize()
-    simulator.AdvanceTo(0.1)
-    robot.start_cycle(context, lcm, watch)
-    q0 = {arm: np.asarray(scenario.arms[arm].initial_positions_rad) for arm in ("left", "right")}
-    shift = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.01])
-
-    def held(arm: str) -> np.ndarray:
-        hold = robot.command_holds[arm]
-        return hold.get_output_port().Eval(hold.GetMyContextFromRoot(context))
-
-    # The answers come 2 and 3 ms into the cycle (the station's LCM handling delivers them
-    # during the plant's steps); neither acts within it.
-    simulator.AdvanceTo(0.102)
-    lcm.Publish(arm_channels("left").command, command_bytes(q0["left"] + shift, 100_000))
-    simulator.AdvanceTo(0.103)
-    lcm.Publish(arm_channels("right").command, command_bytes(q0["right"] + shift, 100_000))
-    simulator.AdvanceTo(0.1049)
-    for arm in ("left", "right"):
-        np.testing.assert_array_equal(held(arm), q0[arm])
-    simulator.AdvanceTo(0.105)
-    robot.start_cycle(context, lcm, watch)
-    for arm in ("left", "right"):
-        np.testing.assert_array_equal(held(arm), q0[arm] + shift)
-    # A cycle with no new command keeps the last.
-    simulator.AdvanceTo(0.110)
-    robot.start_cycle(context, lcm, watch)
-    np.testing.assert_array_equal(held("left"), q0["left"] + shift)
