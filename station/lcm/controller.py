@@ -49,8 +49,9 @@ has, a late one is simply late), and the controller measures itself against the 
    controller period of n > 1 status periods (``ramp_steps``: the carries' 100 Hz against the
    robot's 200 Hz) the command is spread over the period as the in-process command filter
    spreads it: the tick sends the first of n equal steps from the command sent before, and the
-   next n - 1 statuses are answered with the others (stamped with theirs), so that the robot
-   follows the same straight ramp between controller samples. Without it the robot would take
+   next n - 1 statuses are answered with the others (stamped with theirs), each a status period
+   of the wall clock after the one before, so that the robot follows the same straight ramp
+   between controller samples. Without it the robot would take
    each command within one of its cycles and hold it through the next: a velocity square wave
    at the controller's rate, which the carry's wrists read as a 100 Hz ripple of about 2 N
    (measured on the sim's wrench messages, 2026-12-25). A ramp step not sent before the next
@@ -536,11 +537,12 @@ def ramp_steps(period_s: float) -> int:
 class _Ramp:
     """A tick's commands spread over its controller period: from ``starts`` (the commands sent
     before) to ``targets`` in equal steps, the first answering the status stamped ``tick_us``
-    (us), ``step`` of them sent so far."""
+    (us) and sent at ``published_at`` (``time.monotonic()``), ``step`` of them sent so far."""
 
     starts: dict[str, np.ndarray]
     targets: dict[str, np.ndarray]
     tick_us: int
+    published_at: float
     step: int = 1
 
 
@@ -805,14 +807,20 @@ class _RemoteLoop:
         (:meth:`_continue_ramp`); else the targets themselves."""
         steps = self.ramp_steps
         starts = dict(self._sent)
-        self._ramp = _Ramp(starts, targets, answered[self.link.arms[0]]) if steps > 1 else None
         self._publish({name: starts[name] + (target - starts[name]) / steps
                        for name, target in targets.items()}, answered)
+        self._ramp = (_Ramp(starts, targets, answered[self.link.arms[0]], time.monotonic())
+                      if steps > 1 else None)
 
     def _continue_ramp(self) -> None:
-        """The ramp's next step, once every arm's status of its time has come."""
+        """The ramp's next step, once every arm's status of its time has come and a status
+        period of the wall clock has passed since the step before went out: so that the steps
+        act one robot cycle apart however long the tick's own computation took (answered at
+        once, the step after a slow tick would act only a fraction of a cycle after it)."""
         ramp, link = self._ramp, self.link
         if ramp is None or ramp.step >= self.ramp_steps:
+            return
+        if time.monotonic() < ramp.published_at + ramp.step * STATUS_PERIOD_S:
             return
         due_us = ramp.tick_us + ramp.step * STATUS_PERIOD_S * 1e6
         if any(link.utime(name) < due_us - STAMP_TOLERANCE_US for name in link.arms):
