@@ -54,8 +54,9 @@ has, a late one is simply late), and the controller measures itself against the 
    between controller samples. Without it the robot would take
    each command within one of its cycles and hold it through the next: a velocity square wave
    at the controller's rate, which the carry's wrists read as a 100 Hz ripple of about 2 N
-   (measured on the sim's wrench messages, 2026-12-25). A ramp step not sent before the next
-   tick's status is dropped, and the next ramp starts from the command last sent. When the
+   (measured on the sim's wrench messages, 2026-12-25). When the next tick's status comes
+   before a ramp's last steps went out, its target goes out at once, before the next tick is
+   computed. When the
    controller has fallen behind, the statuses it did not get to are skipped, not answered: the
    Simulator still runs their ticks (the DMP, the ILC and the logs stay on the robot's clock)
    with the newest measurements, but only the newest tick's command is sent, so the latency
@@ -758,6 +759,7 @@ class _RemoteLoop:
                 if newest == tick:
                     break
                 tick = newest
+            self._finish_ramp()
             arrived = link.received_at[link.arms[0]]
             answered = {name: link.utime(name) for name in link.arms}
             started = time.monotonic()
@@ -830,6 +832,17 @@ class _RemoteLoop:
         self._publish({name: start + (ramp.targets[name] - start) * fraction
                        for name, start in ramp.starts.items()},
                       {name: link.utime(name) for name in link.arms})
+
+    def _finish_ramp(self) -> None:
+        """The rest of the ramp at once, when the next tick's status came before its last
+        steps went out (a tick that computed for more than a status period): its target, so
+        that the next ramp starts from there and takes no bigger step than its own. Stamped
+        with the ramp's own tick, not the newest status (which the next tick answers)."""
+        ramp = self._ramp
+        if ramp is None or ramp.step >= self.ramp_steps:
+            return
+        ramp.step = self.ramp_steps
+        self._publish(dict(ramp.targets), dict.fromkeys(ramp.targets, ramp.tick_us))
 
     def _advance(self, tick: int) -> None:
         """The controller's Simulator to the command of tick ``tick``."""

@@ -398,7 +398,8 @@ def test_a_slower_controller_ramps_each_command_over_its_period(tmp_path, monkey
     commands = [q for _, q in sent[first:after]]
     ramps = [i for i, count in enumerate(counts) if count % 2 == 1]
     answered = epoch["ticks"] - epoch["skipped_ticks"]
-    # Most ticks' ramps went out: one not sent before the next tick's status is dropped, and
+    # Most ticks' ramps answered the status after the tick: one whose tick computed for more
+    # than a status period goes out just before the next tick instead, stamped as its tick, and
     # the emulator's statuses bunch up when the machine is loaded (measured: 308 of 351 beside
     # the other test worker). Without the ramp none would answer an odd status.
     assert len(ramps) >= 0.5 * answered, (len(ramps), answered)
