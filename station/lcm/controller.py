@@ -156,6 +156,10 @@ WRENCH_TIMEOUT_STATUSES = 5
 #: The controller periods in a row without a timely answer after which the run stops (the
 #: default of ``run_lcm_epochs(max_missed_periods=...)`` and ``run --max-missed-periods``).
 MAX_MISSED_PERIODS = 20
+#: A ramp's later step goes out a status period after the one before, but at most this long
+#: (s) after its status period's start as the tick's status arrival counts it (so that it does
+#: not race the next tick's status; see ``_RemoteLoop._continue_ramp``).
+RAMP_SLACK_S = 0.6 * STATUS_PERIOD_S
 #: The moves' time runs at most this many status periods ahead of the wall clock (the start of
 #: a move is counted from its first command, which answers a status that came a little earlier).
 MOVE_LEAD_PERIODS = 2
@@ -538,12 +542,14 @@ def ramp_steps(period_s: float) -> int:
 class _Ramp:
     """A tick's commands spread over its controller period: from ``starts`` (the commands sent
     before) to ``targets`` in equal steps, the first answering the status stamped ``tick_us``
-    (us) and sent at ``published_at`` (``time.monotonic()``), ``step`` of them sent so far."""
+    (us), which came at ``arrived_at``, and sent at ``published_at`` (both
+    ``time.monotonic()``), ``step`` of them sent so far."""
 
     starts: dict[str, np.ndarray]
     targets: dict[str, np.ndarray]
     tick_us: int
     published_at: float
+    arrived_at: float
     step: int = 1
 
 
@@ -811,8 +817,8 @@ class _RemoteLoop:
         starts = dict(self._sent)
         self._publish({name: starts[name] + (target - starts[name]) / steps
                        for name, target in targets.items()}, answered)
-        self._ramp = (_Ramp(starts, targets, answered[self.link.arms[0]], time.monotonic())
-                      if steps > 1 else None)
+        self._ramp = (_Ramp(starts, targets, answered[self.link.arms[0]], time.monotonic(),
+                            self.link.received_at[self.link.arms[0]]) if steps > 1 else None)
 
     def _continue_ramp(self) -> None:
         """The ramp's next step, once every arm's status of its time has come and a status
@@ -822,7 +828,11 @@ class _RemoteLoop:
         ramp, link = self._ramp, self.link
         if ramp is None or ramp.step >= self.ramp_steps:
             return
-        if time.monotonic() < ramp.published_at + ramp.step * STATUS_PERIOD_S:
+        # A status period after the step before, but early enough in the controller period
+        # not to race the next tick's status (which comes a period after the tick's).
+        due = min(ramp.published_at + ramp.step * STATUS_PERIOD_S,
+                  ramp.arrived_at + ramp.step * STATUS_PERIOD_S + RAMP_SLACK_S)
+        if time.monotonic() < due:
             return
         due_us = ramp.tick_us + ramp.step * STATUS_PERIOD_S * 1e6
         if any(link.utime(name) < due_us - STAMP_TOLERANCE_US for name in link.arms):
