@@ -50,13 +50,13 @@ has, a late one is simply late), and the controller measures itself against the 
    robot's 200 Hz) the command is spread over the period as the in-process command filter
    spreads it: the tick sends the first of n equal steps from the command sent before, and the
    next n - 1 statuses are answered with the others (stamped with theirs), each a status period
-   of the wall clock after the one before, so that the robot follows the same straight ramp
-   between controller samples. Without it the robot would take
-   each command within one of its cycles and hold it through the next: a velocity square wave
-   at the controller's rate, which the carry's wrists read as a 100 Hz ripple of about 2 N
-   (measured on the sim's wrench messages, 2026-12-25). When the next tick's status comes
-   before a ramp's last steps went out, its target goes out at once, before the next tick is
-   computed. When the
+   of the wall clock after the one before but at most ``RAMP_SLACK_S`` into its status period,
+   so that the robot follows the same straight ramp between controller samples. Without it the
+   robot would take each command within one of its cycles and hold it through the next: a
+   velocity square wave at the controller's rate, which the carry's wrists read as a 100 Hz
+   ripple of about 2 N (measured on the sim's wrench messages, 2026-12-25). When the next
+   tick's status comes before a ramp's last steps went out, its target goes out at once, before
+   the next tick is computed. When the
    controller has fallen behind, the statuses it did not get to are skipped, not answered: the
    Simulator still runs their ticks (the DMP, the ILC and the logs stay on the robot's clock)
    with the newest measurements, but only the newest tick's command is sent, so the latency
