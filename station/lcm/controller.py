@@ -552,6 +552,13 @@ class _Ramp:
     arrived_at: float
     step: int = 1
 
+    def at(self, step: int, steps: int) -> dict[str, np.ndarray]:
+        """The commands of step ``step`` of ``steps`` (the targets themselves at the last)."""
+        if step >= steps:
+            return dict(self.targets)
+        return {name: start + (self.targets[name] - start) * (step / steps)
+                for name, start in self.starts.items()}
+
 
 @dataclass
 class _Loop:
@@ -813,12 +820,11 @@ class _RemoteLoop:
         ``ramp_steps`` n > 1 (a controller period of n status periods) the first of n equal steps
         from the command last sent to them, the rest answering the next n - 1 statuses
         (:meth:`_continue_ramp`); else the targets themselves."""
-        steps = self.ramp_steps
-        starts = dict(self._sent)
-        self._publish({name: starts[name] + (target - starts[name]) / steps
-                       for name, target in targets.items()}, answered)
-        self._ramp = (_Ramp(starts, targets, answered[self.link.arms[0]], time.monotonic(),
-                            self.link.received_at[self.link.arms[0]]) if steps > 1 else None)
+        ramp = _Ramp(dict(self._sent), targets, answered[self.link.arms[0]], 0.0,
+                     self.link.received_at[self.link.arms[0]])
+        self._publish(ramp.at(1, self.ramp_steps), answered)
+        ramp.published_at = time.monotonic()
+        self._ramp = ramp if self.ramp_steps > 1 else None
 
     def _continue_ramp(self) -> None:
         """The ramp's next step, once every arm's status of its time has come and a status
@@ -838,9 +844,7 @@ class _RemoteLoop:
         if any(link.utime(name) < due_us - STAMP_TOLERANCE_US for name in link.arms):
             return
         ramp.step += 1
-        fraction = ramp.step / self.ramp_steps
-        self._publish({name: start + (ramp.targets[name] - start) * fraction
-                       for name, start in ramp.starts.items()},
+        self._publish(ramp.at(ramp.step, self.ramp_steps),
                       {name: link.utime(name) for name in link.arms})
 
     def _finish_ramp(self) -> None:
@@ -852,7 +856,8 @@ class _RemoteLoop:
         if ramp is None or ramp.step >= self.ramp_steps:
             return
         ramp.step = self.ramp_steps
-        self._publish(dict(ramp.targets), dict.fromkeys(ramp.targets, ramp.tick_us))
+        self._publish(ramp.at(ramp.step, self.ramp_steps),
+                      dict.fromkeys(ramp.targets, ramp.tick_us))
 
     def _advance(self, tick: int) -> None:
         """The controller's Simulator to the command of tick ``tick``."""
