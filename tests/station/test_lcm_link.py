@@ -391,25 +391,26 @@ def test_a_slower_controller_ramps_each_command_over_its_period(tmp_path, monkey
     finally:
         record = emulator.finish()
     first, after = epoch_commands
-    # Each command's status, counted from the epoch's first (a tick's): ticks at even counts,
-    # the ramps' second steps at odd ones.
-    index = {stamp: i for i, stamp in enumerate(record["stamps"])}
-    counts = [index[utime] - index[sent[first][0]] for utime, _ in sent[first:after]]
+    # Each command's tick, by the controller's own rule (the last tick due by its stamp, to
+    # within half a status period; tick 0 answers the epoch's first status). A ramp's second step
+    # answers a later status of its tick than the tick's own command before it. (Counting
+    # statuses instead fails when a tick answers the status after its own on a loaded machine.)
+    stamps = np.array([utime for utime, _ in sent[first:after]], dtype=np.int64)
+    assert set(stamps.tolist()) <= set(record["stamps"]), "a command answered no status sent"
     commands = [q for _, q in sent[first:after]]
-    ramps = [i for i, count in enumerate(counts) if count % 2 == 1]
+    period_us, half_us = 1e6 / scenario.controller_rate_hz, STATUS_PERIOD_S * 1e6 / 2
+    ticks = np.floor((stamps - stamps[0] + half_us) / period_us)
+    ramps = [i for i in range(1, len(stamps))
+             if ticks[i] == ticks[i - 1] and stamps[i] > stamps[i - 1]]
     answered = epoch["ticks"] - epoch["skipped_ticks"]
-    # Most ticks' ramps answered the status after the tick: one whose tick computed for more
-    # than a status period goes out just before the next tick instead, stamped as its tick, and
-    # the emulator's statuses bunch up when the machine is loaded (measured: 308 of 351 beside
-    # the other test worker). Without the ramp none would answer an odd status.
+    # Most ticks' ramps answered a status after the tick's: one whose tick computed for more
+    # than a status period goes out just before the next tick instead, stamped as its tick
+    # (measured: 308 of 351 answered a later status beside the other test worker). Without the
+    # ramp no command would.
     assert len(ramps) >= 0.5 * answered, (len(ramps), answered)
     # Each ramp's second step repeats its first: q(tick) - q(before) = q(ramp) - q(tick).
-    equal = 0
-    for i in ramps:
-        if i >= 2 and counts[i - 1] == counts[i] - 1 and counts[i - 2] == counts[i] - 2:
-            step = commands[i - 1] - commands[i - 2]
-            np.testing.assert_allclose(commands[i] - commands[i - 1], step, rtol=0, atol=1e-12)
-            equal += 1
-    assert equal >= 0.5 * answered, (equal, answered)
+    for i in (i for i in ramps if i >= 2):
+        step = commands[i - 1] - commands[i - 2]
+        np.testing.assert_allclose(commands[i] - commands[i - 1], step, rtol=0, atol=1e-12)
     # The arm moves: the steps are not all zero.
     assert np.abs(np.diff(np.array(commands), axis=0)).max() > 1e-5
