@@ -1,12 +1,14 @@
 """The free-running LCM link against the in-process run: forces per epoch and the link's timing.
 
 Run: ``python bench/lcm_link.py [--only NAME ...] [--json] [--port 7740]
-[--max-missed-periods N] [--reset objects|station] [--keep DIR]`` (after ``pip install -e .``).
-For each
-case (``contact-short``, 3 epochs; ``bimanual-carry``, 7 epochs) it runs the epochs in-process
+[--max-missed-periods N] [--reset objects|station] [--driver per-arm|shared] [--keep DIR]``
+(after ``pip install -e .``). For each case (``contact-short``, 3 epochs; ``bimanual-carry``,
+7 epochs) it runs the epochs in-process
 (``coupled_dmp.experiments.registry.run_experiment``: the harness with the scenario's analysis),
 then against ``coupled-dmp sim-hardware`` (free-running, the default) in a subprocess on its own
-UDP port on loopback, with ``run_lcm_epochs`` in this process, and prints per epoch:
+UDP port on loopback, with ``run_lcm_epochs`` in this process, both sides on the channels of
+``--driver`` (one driver per arm, or one shared by the carry's two arms:
+``coupled_dmp.station.lcm.channels``), and prints per epoch:
 
 - the sensor's peak force (``peak_force_N``) of both runs and their ratio (LCM / in-process;
   target: within 20 %);
@@ -48,19 +50,20 @@ TIMING = ("ticks", "skipped_ticks", "late_ticks", "latency_p99_ms", "latency_wor
 
 
 def run_over_lcm(name: str, epochs: int, port: int, out: Path,
-                 max_missed_periods: int, reset: str = "objects"
+                 max_missed_periods: int, reset: str = "objects", driver: str = "per-arm"
                  ) -> tuple[list[dict[str, Any]], str]:
     """The LCM run's epoch records (with the analysis' figures added from the saved arrays) and
-    sim-hardware's output, against a fresh sim-hardware (``--reset reset``) on ``port``."""
+    sim-hardware's output, against a fresh sim-hardware (``--reset reset``, ``--driver
+    driver``) on ``port``."""
     url = f"udpm://239.255.76.67:{port}?ttl=0"
     scenario = load_scenario(name)
     sim = subprocess.Popen(
         [sys.executable, "-m", "coupled_dmp.experiments.cli", "sim-hardware", name,
-         "--lcm-url", url, "--duration", "3600", "--reset", reset],
+         "--lcm-url", url, "--duration", "3600", "--reset", reset, "--driver", driver],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         records = run_lcm_epochs(scenario, epochs, out, url, scenario_name=name, quiet=True,
-                                 max_missed_periods=max_missed_periods)
+                                 max_missed_periods=max_missed_periods, driver=driver)
     finally:
         sim.terminate()
         sim_output, _ = sim.communicate(timeout=60)
@@ -84,13 +87,14 @@ def _verdict(name: str, records: list[dict[str, Any]]) -> dict[str, Any] | None:
 
 
 def compare(name: str, epochs: int, port: int, root: Path,
-            max_missed_periods: int, reset: str = "objects") -> dict[str, Any]:
-    """The case ``name`` both ways (sim-hardware's ``--reset reset``), as one JSON-able
-    document."""
+            max_missed_periods: int, reset: str = "objects", driver: str = "per-arm"
+            ) -> dict[str, Any]:
+    """The case ``name`` both ways (sim-hardware's ``--reset reset``, both sides' ``driver``),
+    as one JSON-able document."""
     own = run_experiment(load_scenario(name), epochs, root / f"{name}-in-process", quiet=True,
                          replays="none", scenario_name=name)
     lcm, sim_output = run_over_lcm(name, epochs, port, root / f"{name}-lcm", max_missed_periods,
-                                   reset)
+                                   reset, driver)
     rows = []
     for mine, remote in zip(own, lcm):
         row: dict[str, Any] = {
@@ -109,13 +113,13 @@ def compare(name: str, epochs: int, port: int, root: Path,
     return {"scenario": name, "epochs": rows,
             "target": {"in_process": _verdict(name, own), "lcm": _verdict(name, lcm)},
             "sim_hardware_realtime_factor": float(factor.group(1)) if factor else None,
-            "max_missed_periods": max_missed_periods, "reset": reset}
+            "max_missed_periods": max_missed_periods, "reset": reset, "driver": driver}
 
 
 def show(result: dict[str, Any]) -> None:
     """The case's lines, for people."""
-    print(f"{result['scenario']} (sim-hardware --reset {result['reset']}, real-time factor "
-          f"{result['sim_hardware_realtime_factor']})")
+    print(f"{result['scenario']} (sim-hardware --reset {result['reset']} --driver "
+          f"{result['driver']}, real-time factor {result['sim_hardware_realtime_factor']})")
     for row in result["epochs"]:
         peaks = row["peak_force_N"]
         line = (f"  epoch {row['epoch']}: peak force {peaks['in_process']:.3f} N in-process, "
@@ -150,6 +154,9 @@ def main() -> None:
     parser.add_argument("--reset", choices=("objects", "station"), default="objects",
                         help="sim-hardware's --reset: what its reset message before each epoch "
                         "puts back (default: the free objects, as on a real robot)")
+    parser.add_argument("--driver", choices=("per-arm", "shared"), default="per-arm",
+                        help="both sides' channels: one driver per arm (default) or one shared "
+                        "by the arms (kuka_driver --num_robots 2; one 14-joint command)")
     parser.add_argument("--keep", type=Path, default=None, metavar="DIR",
                         help="keep the result folders in DIR (which must not hold them yet)")
     arguments = parser.parse_args()
@@ -164,7 +171,8 @@ def main() -> None:
         folder = Path(scratch) if arguments.keep is None else arguments.keep
         for offset, name in enumerate(names):
             result = compare(name, CASES[name], arguments.port + offset, folder,
-                             arguments.max_missed_periods, arguments.reset)
+                             arguments.max_missed_periods, arguments.reset,
+                             arguments.driver)
             results.append(result)
             if not arguments.json:
                 show(result)

@@ -297,6 +297,8 @@ def _add_run(subparsers: argparse._SubParsersAction) -> None:
                         help="with --lcm-url or --lcm: hold the arms and stop (exit 1) after N "
                         "controller periods in a row whose command was skipped or late "
                         "(default 20)")
+    _add_driver_argument(parser, "with --lcm-url or --lcm: the robot's channels, as its driver "
+                         "runs: ")
     parser.add_argument("--skill", default=None, metavar="FILE",
                         help="start epoch 1 from the coupling a skill (coupled-dmp generalise) "
                         "predicts for this scenario's values of its swept keys")
@@ -404,6 +406,15 @@ def _report_files(arguments: argparse.Namespace, records: list[dict[str, Any]]) 
               + ", ".join(str(path) for path in replays))
 
 
+def _add_driver_argument(parser: argparse.ArgumentParser, lead: str) -> None:
+    parser.add_argument("--driver", choices=("per-arm", "shared"), default=None,
+                        help=lead + "'per-arm' (default), one drake-iiwa-driver per arm on "
+                        "IIWA_COMMAND_<ARM> / IIWA_STATUS_<ARM>; 'shared', one driver for all "
+                        "arms (kuka_driver --num_robots 2) on IIWA_COMMAND / IIWA_STATUS of 14 "
+                        "joints, the scenario's first arm at joints 1-7, so that both arms take "
+                        "each command together")
+
+
 def _run_over_lcm(arguments: argparse.Namespace) -> int:
     """``run --lcm-url`` / ``run --lcm``: the epochs against a robot over LCM."""
     if arguments.lcm and arguments.lcm_url is not None:
@@ -445,7 +456,8 @@ def _run_over_lcm(arguments: argparse.Namespace) -> int:
         records = run_lcm_epochs(scenario, arguments.epochs, arguments.out, lcm_url,
                                  scenario_name=arguments.scenario, quiet=arguments.quiet,
                                  max_missed_periods=missed, start_weights=start_weights,
-                                 start_record=start_record)
+                                 start_record=start_record,
+                                 driver=arguments.driver or "per-arm")
 
     def show(record: dict[str, Any]) -> dict[str, str]:
         return {**headline(record),
@@ -465,8 +477,10 @@ def _run_epochs(arguments: argparse.Namespace) -> int:
         return _run_over_lcm(arguments)
     if arguments.port is not None and not arguments.meshcat:
         raise ValueError("--port needs --meshcat")
-    if arguments.max_missed_periods is not None:
-        raise ValueError("--max-missed-periods goes with --lcm-url or --lcm")
+    for flag, given in (("--max-missed-periods", arguments.max_missed_periods),
+                        ("--driver", arguments.driver)):
+        if given is not None:
+            raise ValueError(f"{flag} goes with --lcm-url or --lcm")
     scenario = _load_scenario(arguments, arguments.scenario)
     meshcat = _start_meshcat(arguments) if arguments.meshcat else None
     records = _run_task(arguments, arguments.scenario, scenario, meshcat)
@@ -678,7 +692,8 @@ def _add_sim_hardware(subparsers: argparse._SubParsersAction) -> None:
         help="run a scenario's station as a robot behind the iiwa driver's LCM interface",
         description="Simulate the scenario's station behind the iiwa driver's LCM interface: "
         "per arm IIWA_COMMAND_<ARM> in, IIWA_STATUS_<ARM> and WRIST_FT_<ARM> "
-        "(lcmt_force_torque, tool frame) out every 5 ms; a message on COUPLED_DMP_RESET puts "
+        "(lcmt_force_torque, tool frame) out every 5 ms (--driver shared: IIWA_COMMAND and "
+        "IIWA_STATUS for all arms); a message on COUPLED_DMP_RESET puts "
         "the free objects back (--reset station: the whole station). Free-running by "
         "default, as the real driver is: the plant advances at the wall clock's pace whether "
         "or not a controller answers, and each plant "
@@ -707,6 +722,7 @@ def _add_sim_hardware(subparsers: argparse._SubParsersAction) -> None:
                         "real robot; 'station', the whole station at the scenario's start (arms "
                         "within 0.1 rad of their initial joints moved there, servo integrals "
                         "zeroed, a held bar re-seated), as the in-process harness starts an epoch")
+    _add_driver_argument(parser, "the channels, as a real robot's driver runs them: ")
     parser.add_argument("--meshcat", action="store_true", help="live view in Meshcat")
     parser.add_argument("--port", type=int, default=None,
                         help="Meshcat's port (default: the first free one from 7000)")
@@ -737,13 +753,18 @@ def _run_sim_hardware(arguments: argparse.Namespace) -> int:
     if not scenario.arms:
         raise ValueError(f"scenario {arguments.scenario!r} has no arms to drive")
     lcm_url = _lcm_url(arguments, scenario)
-    from coupled_dmp.station.lcm.robot import RESET_CHANNEL, arm_channels, run_sim_hardware
+    from coupled_dmp.station.lcm.robot import RESET_CHANNEL, DriverLayout, run_sim_hardware
 
+    driver = arguments.driver or "per-arm"
+    layout = DriverLayout(tuple(scenario.arms), driver)
     meshcat = _start_meshcat(arguments) if arguments.meshcat else None
+    print(f"driver: {layout.describe()}", flush=True)
     for arm_name in scenario.arms:
-        channels = arm_channels(arm_name)
-        print(f"{arm_name}: command {channels.command}, status {channels.status}, wrench "
-              f"{channels.wrench}", flush=True)
+        joints = layout.joint_slice(arm_name)
+        part = f" (joints {joints.start + 1}-{joints.stop})" if layout.shared else ""
+        print(f"{arm_name}: command {layout.command_channel(arm_name)}, status "
+              f"{layout.status_channel(arm_name)}{part}, wrench "
+              f"{layout.wrench_channel(arm_name)}", flush=True)
     print(f"reset: {RESET_CHANNEL}; bus {lcm_url}", flush=True)
     mode = ("lock-step: waits for the controller's answer to each status (for deterministic "
             "tests)" if arguments.lock_step else
@@ -762,7 +783,8 @@ def _run_sim_hardware(arguments: argparse.Namespace) -> int:
     try:
         robot = run_sim_hardware(scenario, lcm_url, duration, arguments.realtime_rate,
                                  meshcat, lock_step=arguments.lock_step,
-                                 wrench_stops_after_s=stops, reset=arguments.reset)
+                                 wrench_stops_after_s=stops, reset=arguments.reset,
+                                 driver=driver)
     except KeyboardInterrupt:  # before the simulation started
         print("stopped", flush=True)
         return EXIT_OK

@@ -56,6 +56,7 @@ SLOWEST_FILES = (
     "tests/experiments/test_cli.py",
     "tests/station/test_faults.py",
     "tests/station/test_taught.py",
+    "tests/station/test_lcm_shared_driver.py",
 )
 
 

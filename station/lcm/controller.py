@@ -2,7 +2,9 @@
 
 The robot is ``coupled-dmp sim-hardware`` in another process or, with the same channels, a real
 iiwa pair behind ``drake-iiwa-driver`` and a wrist sensor's own driver
-(``coupled_dmp.station.lcm.robot`` lists the channels). This side sees only what a real arm
+(``coupled_dmp.station.lcm.robot`` lists the channels: one driver per arm, or with
+``driver="shared"`` one for both, whose one command carries both arms' joints so that they act
+together; ``coupled_dmp.station.lcm.channels``). This side sees only what a real arm
 gives: the measured joints and velocities (``lcmt_iiwa_status``; its torques are not read) and
 the wrist wrench (``lcmt_force_torque``, tool frame).
 
@@ -106,12 +108,18 @@ from pydrake.systems.framework import BasicVector, Context, Diagram, DiagramBuil
 from pydrake.systems.lcm import LcmInterfaceSystem
 from pydrake.systems.primitives import Demultiplexer, Multiplexer, PassThrough
 
+from coupled_dmp.station.lcm.channels import (
+    NUM_JOINTS,
+    RESET_CHANNEL,
+    SHARED_STATUS_CHANNEL,
+    DriverLayout,
+    arm_channels,
+    check_driver,
+)
 from coupled_dmp.station.lcm.pauses import collect_at_rest
 from coupled_dmp.station.lcm.robot import (
-    RESET_CHANNEL,
     STAMP_TOLERANCE_US,
     STATUS_PERIOD_S,
-    arm_channels,
     command_bytes,
     receive,
     subscribe,
@@ -171,7 +179,6 @@ CHECK_S = 0.05
 #: itself the state before the tick's update would be read, one period old).
 HOLD_PHASE = 0.98
 PUBLISH_PHASE = 0.5
-NUM_JOINTS = 7
 
 
 class LinkLostError(RuntimeError):
@@ -219,33 +226,54 @@ class _ToolFrameReading(LeafSystem):
 class RemoteStation(Diagram):
     """A Diagram named "station" with the simulated station's controller-facing ports, made from
     the robot's LCM messages (see the module docstring), for the arms of ``plans`` (each gives
-    its arm's controller plant and tool frame). Its ``<arm>.position`` inputs are the joint
-    commands (rad); the epoch loop publishes them (:meth:`command`), the Diagram does not."""
+    its arm's controller plant and tool frame), their statuses on the channels of ``layout``
+    (default: one driver per arm). Its ``<arm>.position`` inputs are the joint commands (rad);
+    the epoch loop publishes them (:meth:`command`), the Diagram does not."""
 
     def __init__(self, plans: dict[str, ArmPlan], lcm: DrakeLcm,
-                 reads_tool_weight: bool = True) -> None:
+                 reads_tool_weight: bool = True, layout: DriverLayout | None = None) -> None:
         super().__init__()
+        layout = DriverLayout(tuple(plans)) if layout is None else layout
         builder = DiagramBuilder()
         interface = builder.AddNamedSystem("lcm", LcmInterfaceSystem(lcm))
         self._commands: dict[str, PassThrough] = {}
         #: Per arm the tare of the reading behind ``<arm>.wrench`` and ``<arm>.true_force``
         #: (set with the controllers', :meth:`tare`).
         self.tares: dict[str, WristTare] = {}
-        # Each arm's status receiver (measured joints, velocities; the torques are not read)
-        # and forward kinematics.
+        # Each arm's measured joints and velocities (the torques are not read): its status
+        # receiver's, or its part of the shared driver's status.
+        joints: dict[str, tuple[Any, Any]] = {}
+        if layout.shared:
+            receiver = receive(builder, "arms", "status", SHARED_STATUS_CHANNEL,
+                               lcmt_iiwa_status, IiwaStatusReceiver(layout.joints), interface)
+            split = {}
+            for port_name in ("position_measured", "velocity_estimated"):
+                split[port_name] = builder.AddNamedSystem(
+                    f"arms.{port_name}", Demultiplexer([NUM_JOINTS] * len(layout.arms)))
+                builder.Connect(receiver.GetOutputPort(port_name),
+                                split[port_name].get_input_port())
+            for arm_name in plans:
+                i = layout.arms.index(arm_name)
+                joints[arm_name] = (split["position_measured"].get_output_port(i),
+                                    split["velocity_estimated"].get_output_port(i))
+        else:
+            for arm_name in plans:
+                receiver = receive(builder, arm_name, "status", arm_channels(arm_name).status,
+                                   lcmt_iiwa_status, IiwaStatusReceiver(NUM_JOINTS), interface)
+                joints[arm_name] = (receiver.GetOutputPort("position_measured"),
+                                    receiver.GetOutputPort("velocity_estimated"))
+        # Each arm's state and forward kinematics.
         for arm_name, plan in plans.items():
             channels = arm_channels(arm_name)
-            receiver = receive(builder, arm_name, "status", channels.status, lcmt_iiwa_status,
-                               IiwaStatusReceiver(NUM_JOINTS), interface)
+            position_measured, velocity_estimated = joints[arm_name]
             state = builder.AddNamedSystem(f"{arm_name}.state", Multiplexer([NUM_JOINTS] * 2))
-            builder.Connect(receiver.GetOutputPort("position_measured"), state.get_input_port(0))
-            builder.Connect(receiver.GetOutputPort("velocity_estimated"), state.get_input_port(1))
+            builder.Connect(position_measured, state.get_input_port(0))
+            builder.Connect(velocity_estimated, state.get_input_port(1))
             builder.ExportOutput(state.get_output_port(0), f"{arm_name}.state")
-            builder.ExportOutput(receiver.GetOutputPort("position_measured"),
-                                 f"{arm_name}.position_measured")
+            builder.ExportOutput(position_measured, f"{arm_name}.position_measured")
             pose = builder.AddNamedSystem(f"{arm_name}.tool_pose",
                                           ToolPose(plan.controller_plant, plan.tool_frame))
-            builder.Connect(receiver.GetOutputPort("position_measured"), pose.get_input_port())
+            builder.Connect(position_measured, pose.get_input_port())
             builder.ExportOutput(pose.GetOutputPort("tool_pose"), f"{arm_name}.tool_pose")
             # lcmt_force_torque is made in Python on the sim side (and by a sensor's driver
             # in general): the Python serializer.
@@ -289,6 +317,19 @@ class RemoteStation(Diagram):
         return command.get_output_port().Eval(command.GetMyContextFromRoot(root_context))
 
 
+@dataclass(frozen=True)
+class _ArmStatus:
+    """What the loop reads of one arm's status: its stamp (us) and measured joints (rad)."""
+
+    utime: int
+    joint_position_measured: tuple[float, ...]
+
+    @classmethod
+    def of(cls, message: lcmt_iiwa_status, joints: slice) -> _ArmStatus:
+        """The arm's part ``joints`` of status ``message``."""
+        return cls(int(message.utime), tuple(message.joint_position_measured[joints]))
+
+
 @dataclass
 class _Link:
     """The newest status of every arm, with when it came (``time.monotonic()``) and how many came,
@@ -301,11 +342,16 @@ class _Link:
     previous one (the two messages of a period arrive microseconds apart).
     ``watch_wrench``: whether :meth:`check` stops on a wrist reading that stopped.
     ``answered``: each arm's status count when a command last answered its newest status
-    (``_stream``): a status counted after it has not been answered yet."""
+    (``_stream``): a status counted after it has not been answered yet.
+    ``layout``: the channels (default: one driver per arm); with a shared driver every arm's
+    status is its part of the one status message, and :meth:`publish` sends one command for
+    all. ``layout_error``: a status whose size does not fit the layout (raised by
+    :meth:`check`)."""
 
     lcm: DrakeLcm
     arms: list[str]
     url: str
+    layout: DriverLayout | None = None
     latest: dict[str, Any] = field(default_factory=dict)
     received_at: dict[str, float] = field(default_factory=dict)
     count: dict[str, int] = field(default_factory=dict)
@@ -319,20 +365,38 @@ class _Link:
     same_clock: bool = False
     watch_wrench: bool = False
     subscriptions: list[Any] = field(default_factory=list)
+    layout_error: str | None = None
 
     def __post_init__(self) -> None:
+        if self.layout is None:
+            self.layout = DriverLayout(tuple(self.arms))
+        layout = self.layout
+        # Every status channel, with the arms whose joints it carries.
+        carried: dict[str, list[str]] = {}
+        for arm in self.arms:
+            carried.setdefault(layout.status_channel(arm), []).append(arm)
+        for channel, arms in carried.items():
+
+            def on_status(data: bytes, channel: str = channel, arms: list[str] = arms) -> None:
+                now = time.monotonic()
+                message = lcmt_iiwa_status.decode(data)
+                if message.num_joints != layout.joints:
+                    self.layout_error = (
+                        f"a status on {channel} of {message.num_joints} joints, where the "
+                        f"driver layout {layout.driver!r} has {layout.joints} ({layout.describe()}"
+                        f"): start the controller and the robot with the same --driver")
+                    return
+                for arm in arms:
+                    self.latest[arm] = _ArmStatus.of(message, layout.joint_slice(arm))
+                    self.received_at[arm] = now
+                    self.count[arm] += 1
+                    self.since_wrench[arm] += 1
+                if math.isnan(self.first_status_at):
+                    self.first_status_at = now
+            self.subscriptions.append(self.lcm.Subscribe(channel, on_status))
         for arm in self.arms:
             self.count[arm] = 0
             self.since_wrench[arm] = 0
-
-            def on_status(data: bytes, arm: str = arm) -> None:
-                now = time.monotonic()
-                self.latest[arm] = lcmt_iiwa_status.decode(data)
-                self.received_at[arm] = now
-                self.count[arm] += 1
-                self.since_wrench[arm] += 1
-                if math.isnan(self.first_status_at):
-                    self.first_status_at = now
 
             def on_wrench(data: bytes, arm: str = arm) -> None:
                 message = lcmt_force_torque.decode(data)
@@ -342,9 +406,23 @@ class _Link:
                 self.wrench_stamp[arm] = int(message.timestamp)
                 self.wrench_at[arm] = time.monotonic()
                 self.since_wrench[arm] = 0
-            channels = arm_channels(arm)
-            self.subscriptions.append(self.lcm.Subscribe(channels.status, on_status))
-            self.subscriptions.append(self.lcm.Subscribe(channels.wrench, on_wrench))
+            self.subscriptions.append(self.lcm.Subscribe(layout.wrench_channel(arm), on_wrench))
+
+    def publish(self, commands: dict[str, np.ndarray], stamps: dict[str, int]) -> None:
+        """Send every arm's joint command ``commands[arm]`` (rad), stamped ``stamps[arm]``
+        (us): one message per arm, or with a shared driver one for all (every arm of the
+        layout must have a command; stamped with the first arm's stamp)."""
+        if self.layout.shared:
+            q = np.concatenate([commands[arm] for arm in self.layout.arms])
+            self.lcm.Publish(self.layout.command_channel(self.arms[0]),
+                             command_bytes(q, stamps[self.layout.arms[0]]))
+            return
+        for arm, q in commands.items():
+            self.lcm.Publish(self.layout.command_channel(arm), command_bytes(q, stamps[arm]))
+
+    def status_channels(self, arms: list[str]) -> str:
+        """The status channels of ``arms``, for messages."""
+        return ", ".join(self.layout.status_channels(arms))
 
     def pump(self, timeout_s: float = 0.0) -> None:
         self.lcm.HandleSubscriptions(int(round(timeout_s * 1000)))
@@ -361,12 +439,14 @@ class _Link:
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline and len(self.latest) < len(self.arms):
             self.pump(0.05)
+        if self.layout_error is not None:
+            raise ValueError(self.layout_error + "; nothing was commanded")
         missing = [arm for arm in self.arms if arm not in self.latest]
         if missing:
             raise LinkLostError(
-                f"no status on {', '.join(arm_channels(a).status for a in missing)} within "
-                f"{timeout_s:g} s on {self.url}: is `coupled-dmp sim-hardware` (or the driver) "
-                f"running on that bus?")
+                f"no status on {self.status_channels(missing)} within {timeout_s:g} s on "
+                f"{self.url}: is `coupled-dmp sim-hardware` (or the driver) running on that "
+                f"bus, with the same --driver ({self.layout.describe()})?")
 
     def wait_synced(self, timeout_s: float) -> None:
         """Every arm's newest status stamped > 0 within ``timeout_s`` (``LinkLostError`` if
@@ -376,7 +456,7 @@ class _Link:
             if time.monotonic() > deadline:
                 unsynced = [arm for arm in self.arms if self.utime(arm) <= 0]
                 raise LinkLostError(
-                    f"{', '.join(arm_channels(a).status for a in unsynced)} still stamped "
+                    f"{self.status_channels(unsynced)} still stamped "
                     f"utime = {self.utime(unsynced[0])} (<= 0) {timeout_s:g} s after the first "
                     f"status on {self.url}: the robot's clock has not synced (drake-iiwa-driver "
                     f"stamps -1 until it has); nothing was commanded")
@@ -410,8 +490,8 @@ class _Link:
             if not behind and not behind_readings:
                 return
             self.check()
-            channels = ([arm_channels(arm).status for arm in behind]
-                        + [arm_channels(arm).wrench for arm in behind_readings])
+            channels = (self.layout.status_channels(behind)
+                        + [self.layout.wrench_channel(arm) for arm in behind_readings])
             self.check_stalled(since, f"nothing stamped {utime} us or later on "
                                       f"{', '.join(channels)}")
             self.pump(0.001)
@@ -419,12 +499,15 @@ class _Link:
     def check(self) -> None:
         """``LinkLostError`` when an arm's status is older than ``LINK_TIMEOUT_S``;
         :class:`WristReadingLostError` when watching the readings and one stopped."""
+        if self.layout_error is not None:
+            raise LinkLostError(f"the link to the robot is lost: {self.layout_error}; the "
+                                f"saved epochs are kept")
         now = time.monotonic()
         for arm in self.arms:
             age = now - self.received_at[arm]
             if age > LINK_TIMEOUT_S:
                 raise LinkLostError(
-                    f"the link to the robot is lost: no {arm_channels(arm).status} for "
+                    f"the link to the robot is lost: no {self.layout.status_channel(arm)} for "
                     f"{age:.2f} s on {self.url} (the sim process or the driver stopped); the "
                     f"saved epochs are kept")
         if self.watch_wrench:
@@ -432,8 +515,9 @@ class _Link:
                 age = now - self.wrench_at[arm]
                 if age > WRENCH_TIMEOUT_S and self.since_wrench[arm] >= WRENCH_TIMEOUT_STATUSES:
                     raise WristReadingLostError(
-                        f"no wrist reading on {arm_channels(arm).wrench} for {age:.3f} s while "
-                        f"{arm_channels(arm).status} still comes, on {self.url} (the sensor's "
+                        f"no wrist reading on {self.layout.wrench_channel(arm)} for {age:.3f} s "
+                        f"while {self.layout.status_channel(arm)} still comes, on {self.url} "
+                        f"(the sensor's "
                         f"driver stopped?): the arms hold their position; the saved epochs "
                         f"are kept")
 
@@ -461,8 +545,8 @@ def _stream(link: _Link, targets: dict[str, Any], duration_s: float) -> None:
     while True:
         s = min(1.0, elapsed_us / (1e6 * duration_s)) if duration_s > 0.0 else 1.0
         answered = dict(link.count)
-        for arm, target in targets.items():
-            link.lcm.Publish(arm_channels(arm).command, command_bytes(target(s), link.utime(arm)))
+        link.publish({arm: target(s) for arm, target in targets.items()},
+                     {arm: link.utime(arm) for arm in targets})
         link.answered = answered
         if s >= 1.0:
             return
@@ -522,7 +606,8 @@ def _tare_window(link: _Link, plans: dict[str, ArmPlan], tare_s: float
         readings = link.tare_readings
     finally:
         link.tare_readings = None
-    silent = [arm_channels(name).wrench for name, values in readings.items() if not values]
+    silent = [link.layout.wrench_channel(name) for name, values in readings.items()
+              if not values]
     if silent:
         raise WristReadingLostError(
             f"no wrist reading on {', '.join(silent)} for {tare_s:g} s (the tare's window): "
@@ -567,10 +652,12 @@ class _Loop:
     arms: dict[str, ArmLoop]
 
 
-def _build(scenario: Scenario, plans: dict[str, ArmPlan], lcm: DrakeLcm) -> _Loop:
+def _build(scenario: Scenario, plans: dict[str, ArmPlan], lcm: DrakeLcm,
+           layout: DriverLayout) -> _Loop:
     period = 1.0 / float(scenario.controller_rate_hz)
     builder = DiagramBuilder()
-    remote = builder.AddSystem(RemoteStation(plans, lcm, scenario.sensor.reads_tool_weight))
+    remote = builder.AddSystem(RemoteStation(plans, lcm, scenario.sensor.reads_tool_weight,
+                                             layout))
     samples = StationSamples(builder, remote, period, HOLD_PHASE * period)
     # The same controller Diagrams as in-process; no command filter (the robot smooths).
     arms = {name: add_arm_loop(builder, remote, samples, scenario, plan,
@@ -578,6 +665,20 @@ def _build(scenario: Scenario, plans: dict[str, ArmPlan], lcm: DrakeLcm) -> _Loo
             for name, plan in plans.items()}
     diagram = builder.Build()
     return _Loop(diagram, remote, arms)
+
+
+def driver_layout(scenario: Scenario, driver: str) -> DriverLayout:
+    """The channels of ``scenario``'s arms behind ``driver`` drivers
+    (``coupled_dmp.station.lcm.channels``); ``ValueError`` naming the value for a ``driver`` not
+    in ``DRIVERS``, and for a shared driver when an arm of the station has no task (the shared
+    driver's one command carries every arm's joints)."""
+    layout = DriverLayout(tuple(scenario.arms), check_driver(driver))
+    idle = [arm for arm in scenario.arms if arm not in scenario.task.arms]
+    if layout.shared and idle:
+        raise ValueError(
+            f"driver 'shared' sends one command for every arm of the station, but arms "
+            f"{', '.join(idle)} have no task (task.arms.<arm>): run them with driver 'per-arm'")
+    return layout
 
 
 def _percentile_ms(values: list[float], q: float) -> float:
@@ -613,11 +714,12 @@ class _RemoteLoop:
 
     def __init__(self, scenario: Scenario, plans: dict[str, ArmPlan], lcm: DrakeLcm,
                  lcm_url: str, max_missed_periods: int = MAX_MISSED_PERIODS,
-                 quiet: bool = True) -> None:
+                 quiet: bool = True, driver: str = "per-arm") -> None:
         self.scenario, self.plans, self.lcm, self.lcm_url = scenario, plans, lcm, lcm_url
         self.max_missed_periods, self.quiet = max_missed_periods, quiet
-        self.loop = _build(scenario, plans, lcm)
-        self.link = _Link(lcm, list(plans), lcm_url)
+        self.layout = driver_layout(scenario, driver)
+        self.loop = _build(scenario, plans, lcm, self.layout)
+        self.link = _Link(lcm, list(plans), lcm_url, self.layout)
         self.period = 1.0 / float(scenario.controller_rate_hz)
         self.duration = max(float(plan.task.motion.duration_s) for plan in plans.values()) + (
             float(scenario.task.settle_time_s))
@@ -639,8 +741,9 @@ class _RemoteLoop:
         commanded."""
         link, url = self.link, self.lcm_url
         if not self.quiet:
-            channels = ", ".join(arm_channels(name).status for name in self.plans)
-            print(f"waiting for the robot: {channels} on {url}", file=sys.stderr, flush=True)
+            channels = link.status_channels(list(self.plans))
+            print(f"waiting for the robot: {channels} on {url} ({self.layout.describe()})",
+                  file=sys.stderr, flush=True)
         link.wait_first(FIRST_STATUS_TIMEOUT_S)
         link.wait_synced(CLOCK_SYNC_TIMEOUT_S)
         # drake-iiwa-driver aborts on a command that comes within 0.25 s of its first status.
@@ -656,7 +759,7 @@ class _RemoteLoop:
                     f"scenario's initial position (arms.{name}.initial_positions_rad), more "
                     f"than {START_TOLERANCE_RAD} rad: move the arm near it first; nothing was "
                     f"commanded")
-        silent = [arm_channels(name).wrench for name in self.plans
+        silent = [self.layout.wrench_channel(name) for name in self.plans
                   if name not in link.wrench_stamp]
         if silent:
             raise LinkLostError(
@@ -671,7 +774,7 @@ class _RemoteLoop:
             {arm: {"start_m": plan.start_m.tolist(), "goal_m": plan.goal_m.tolist(),
                    "initial_positions_rad": plan.q0.tolist(),
                    "controller_rate_hz": float(self.scenario.controller_rate_hz),
-                   "lcm_url": self.lcm_url,
+                   "lcm_url": self.lcm_url, "driver": self.layout.driver,
                    "max_missed_periods": self.max_missed_periods}
              for arm, plan in self.plans.items()}, self.plans)
 
@@ -759,7 +862,7 @@ class _RemoteLoop:
             while self._tick_of(link.utime()) <= last:
                 self._continue_ramp()
                 link.check()
-                link.check_stalled(since, f"no {arm_channels(link.arms[0]).status} of tick "
+                link.check_stalled(since, f"no {self.layout.status_channel(link.arms[0])} of tick "
                                           f"{last + 1} or later (newest utime {link.utime()})")
                 link.pump(0.001)
             # The other arms' statuses (and readings on the robot's clock) of that time; when a
@@ -811,9 +914,8 @@ class _RemoteLoop:
                 check(self.context)
 
     def _publish(self, values: dict[str, np.ndarray], stamps: dict[str, int]) -> None:
-        for name, value in values.items():
-            self.link.lcm.Publish(arm_channels(name).command, command_bytes(value, stamps[name]))
-            self._sent[name] = value
+        self.link.publish(values, stamps)
+        self._sent.update(values)
 
     def _start_ramp(self, targets: dict[str, np.ndarray], answered: dict[str, int]) -> None:
         """Tick's commands ``targets``, answering the statuses stamped ``answered``: with
@@ -880,19 +982,23 @@ def run_lcm_epochs(scenario: Scenario, epochs: int, out_dir: str | Path, lcm_url
                    lcm: DrakeLcm | None = None,
                    max_missed_periods: int = MAX_MISSED_PERIODS,
                    start_weights: dict[str, np.ndarray] | None = None,
-                   start_record: dict[str, Any] | None = None) -> list[dict[str, Any]]:
+                   start_record: dict[str, Any] | None = None,
+                   driver: str = "per-arm") -> list[dict[str, Any]]:
     """Run ``scenario``'s task for ``epochs`` epochs against the robot on ``lcm_url`` (see the
     module docstring) through the shared runner (``coupled_dmp.station.runs.epochs``); returns
     the epoch records (as ``summary.json`` holds them, with the timing figures). ``quiet``: no
     progress bar and no line while waiting for the robot; ``max_missed_periods``: the controller
     periods in a row without a timely answer after which the run stops; ``start_weights`` and
     ``start_record``: the ILC memories' weights for epoch 1 (a skill's) and what the summary
-    saves of them (``coupled_dmp.station.runs.epochs.RunOptions``).
+    saves of them (``coupled_dmp.station.runs.epochs.RunOptions``); ``driver``: the robot's
+    channels, one driver per arm (``"per-arm"``) or one shared by every arm (``"shared"``,
+    ``coupled_dmp.station.lcm.channels``), as the robot runs them.
 
     Raises:
-        ValueError: a bad epoch count or ``max_missed_periods`` (an integer >= 1), a folder that
-            already holds results, gains or paths the task's checks refuse, a measured start
-            pose far from the scenario's; before anything is commanded.
+        ValueError: a bad epoch count, ``max_missed_periods`` (an integer >= 1) or ``driver``
+            (see :func:`driver_layout`), a folder that already holds results, gains or paths
+            the task's checks refuse, a measured start pose far from the scenario's, statuses
+            that do not fit the driver's layout; before anything is commanded.
         LinkLostError: no status at the start, a robot clock that does not sync, no wrist
             reading at the start, or the status stopped; :class:`WristReadingLostError`: a wrist
             reading stopped while the statuses came (the arms were told to hold).
@@ -901,6 +1007,7 @@ def run_lcm_epochs(scenario: Scenario, epochs: int, out_dir: str | Path, lcm_url
         BlowUpError: a safety limit was passed (the arms were told to hold).
     """
     check_max_missed_periods(max_missed_periods)
+    driver_layout(scenario, driver)
     options = RunOptions(epochs=epochs, out_dir=Path(out_dir), quiet=quiet,
                          scenario_name=scenario_name, replays="none",
                          start_weights=start_weights, start_record=start_record)
@@ -917,7 +1024,7 @@ def run_lcm_epochs(scenario: Scenario, epochs: int, out_dir: str | Path, lcm_url
         # not model.
         plans = plan_task(scenario, options.label)
         remote = _RemoteLoop(scenario, plans, DrakeLcm(lcm_url) if lcm is None else lcm,
-                             lcm_url, max_missed_periods, quiet)
+                             lcm_url, max_missed_periods, quiet, driver)
         remote.connect()
         return remote
 
@@ -926,4 +1033,4 @@ def run_lcm_epochs(scenario: Scenario, epochs: int, out_dir: str | Path, lcm_url
 
 __all__ = ["ControllerTimingWarning", "ControllerTooSlowError", "LinkLostError",
            "MAX_MISSED_PERIODS", "RemoteStation", "WristReadingLostError",
-           "check_max_missed_periods", "run_lcm_epochs"]
+           "check_max_missed_periods", "driver_layout", "run_lcm_epochs"]

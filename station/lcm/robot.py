@@ -2,7 +2,10 @@
 
 What a controller process sees of it is what it would see of a real iiwa pair run by
 ``drake-iiwa-driver`` with one command/status channel pair per arm, plus a wrist force/torque
-sensor publishing ``lcmt_force_torque``:
+sensor publishing ``lcmt_force_torque``; or, with ``driver="shared"``, of one driver run for
+both arms (``kuka_driver --num_robots 2``): one command and one status of 14 joints on
+``IIWA_COMMAND`` and ``IIWA_STATUS``, the scenario's first arm at joints 1-7, otherwise the same
+(``coupled_dmp.station.lcm.channels``). Both arms then take each command at the same plant step.
 
 - per arm ``<ARM>`` (the arm's name in upper case), on the one LCM bus given:
   - ``IIWA_COMMAND_<ARM>`` (``lcmt_iiwa_command``, in): joint positions (rad), decoded by Drake's
@@ -72,8 +75,19 @@ from pydrake.manipulation import IiwaCommandReceiver, IiwaStatusSender
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder, LeafSystem, OutputPort
 from pydrake.systems.lcm import LcmInterfaceSystem, LcmPublisherSystem, LcmSubscriberSystem
+from pydrake.systems.primitives import Demultiplexer, Multiplexer
 
 from coupled_dmp.controllers.wrench import FORCE_T, TORQUE_T
+from coupled_dmp.station.lcm.channels import (
+    NUM_JOINTS,
+    RESET_CHANNEL,
+    SHARED_COMMAND_CHANNEL,
+    SHARED_STATUS_CHANNEL,
+    ArmChannels,
+    DriverLayout,
+    arm_channels,
+    check_driver,
+)
 from coupled_dmp.station.lcm.pauses import collect_at_rest
 from coupled_dmp.station.loop.control_loop import CommandFilter, add_command_filter
 from coupled_dmp.station.scenario import Scenario
@@ -87,36 +101,17 @@ from coupled_dmp.station.world.station import (
 #: Period of the status and wrench messages (s): the ``IiwaDriver`` default ``lcm_status_period``
 #: and the real driver's 200 Hz.
 STATUS_PERIOD_S = 0.005
-#: Channel of the reset message.
-RESET_CHANNEL = "COUPLED_DMP_RESET"
 #: Lock-step mode: wait for answers while a controller was heard within this long (s of wall
 #: time), at most ``ANSWER_TIMEOUT_S`` (s of wall time) for each answer.
 COMMANDED_WINDOW_S = 0.5
 ANSWER_TIMEOUT_S = 0.25
 #: Stamps within this many microseconds count as the same time.
 STAMP_TOLERANCE_US = 500
-#: Joints of one iiwa.
-NUM_JOINTS = 7
 #: What a reset message puts back (``run_sim_hardware``'s ``reset``; see the module docstring).
 RESETS = ("objects", "station")
 #: A ``reset="station"`` moves the arms to their initial joints only from this near (rad, each
 #: joint): the controller's own start check (``controller.START_TOLERANCE_RAD``) allows as much.
 RESET_TOLERANCE_RAD = 0.1
-
-
-@dataclass(frozen=True)
-class ArmChannels:
-    """The LCM channels of one arm."""
-
-    command: str
-    status: str
-    wrench: str
-
-
-def arm_channels(arm_name: str) -> ArmChannels:
-    """The channels of arm ``arm_name`` (see the module docstring)."""
-    suffix = arm_name.upper()
-    return ArmChannels(f"IIWA_COMMAND_{suffix}", f"IIWA_STATUS_{suffix}", f"WRIST_FT_{suffix}")
 
 
 def command_bytes(q: np.ndarray, utime: int) -> bytes:
@@ -175,6 +170,8 @@ class LcmStation:
     scenario: Scenario
     command_filters: dict[str, CommandFilter] = field(default_factory=dict)
     wrench_publishers: dict[str, WrenchPublisher] = field(default_factory=dict)
+    #: The channels of its arms (``coupled_dmp.station.lcm.channels``).
+    layout: DriverLayout | None = None
     resets: int = 0
     #: Filled in by :func:`run_sim_hardware` when it returns: simulated and wall time (s) of the
     #: run, whether it was stopped by an interrupt, and whether it ran in lock-step.
@@ -259,41 +256,73 @@ def receive(builder: DiagramBuilder, arm_name: str, kind: str, channel: str, lcm
     return decoder
 
 
-def build_lcm_station(scenario: Scenario, lcm: DrakeLcm, meshcat=None) -> LcmStation:
+def build_lcm_station(scenario: Scenario, lcm: DrakeLcm, meshcat=None,
+                      driver: str = "per-arm") -> LcmStation:
     """The station of ``scenario`` with every arm's driver interface on ``lcm`` (see the module
-    docstring). ``scenario`` must be valid (``load_scenario`` validates it); its arms are iiwas
-    of 7 joints. The returned Diagram has no free input ports."""
+    docstring), its commands and statuses laid out as ``driver`` says
+    (``coupled_dmp.station.lcm.channels``: one driver per arm, or one ``"shared"`` by every
+    arm). ``scenario`` must be valid (``load_scenario`` validates it); its arms are iiwas of 7
+    joints. The returned Diagram has no free input ports."""
+    layout = DriverLayout(tuple(scenario.arms), check_driver(driver))
     builder = DiagramBuilder()
     interface = builder.AddNamedSystem("lcm", LcmInterfaceSystem(lcm))
     parts = make_station_parts(scenario, meshcat)
     station = builder.AddSystem(parts.diagram)
     plant_step = float(scenario.plant_config.time_step)
     taps = round(STATUS_PERIOD_S / plant_step)
-    robot = LcmStation(None, parts, scenario)
+    robot = LcmStation(None, parts, scenario, layout=layout)
+    status_ports = ("position_commanded", "position_measured", "velocity_estimated",
+                    "torque_commanded", "torque_measured", "torque_external")
+    if layout.shared:
+        # One receiver and one sender of 7 N joints; the arms' parts in the scenario's order.
+        names = list(layout.arms)
+        receiver = receive(builder, "arms", "command", SHARED_COMMAND_CHANNEL, lcmt_iiwa_command,
+                           IiwaCommandReceiver(layout.joints), interface)
+        measured = builder.AddNamedSystem("arms.held_position",
+                                          Multiplexer([NUM_JOINTS] * len(names)))
+        for i, arm_name in enumerate(names):
+            builder.Connect(station.GetOutputPort(f"{arm_name}.position_measured"),
+                            measured.get_input_port(i))
+        builder.Connect(measured.get_output_port(), receiver.GetInputPort("position_measured"))
+        split = builder.AddNamedSystem("arms.position", Demultiplexer([NUM_JOINTS] * len(names)))
+        builder.Connect(receiver.GetOutputPort("position"), split.get_input_port())
+        commands = {arm_name: split.get_output_port(i) for i, arm_name in enumerate(names)}
+        status = builder.AddNamedSystem("arms.status_sender", IiwaStatusSender(layout.joints))
+        for port_name in status_ports:
+            joined = builder.AddNamedSystem(f"arms.{port_name}",
+                                            Multiplexer([NUM_JOINTS] * len(names)))
+            for i, arm_name in enumerate(names):
+                builder.Connect(station.GetOutputPort(f"{arm_name}.{port_name}"),
+                                joined.get_input_port(i))
+            builder.Connect(joined.get_output_port(), status.GetInputPort(port_name))
+        publish(builder, "arms.status_publisher", status.get_output_port(),
+                SHARED_STATUS_CHANNEL, lcmt_iiwa_status, interface, use_cpp_serializer=True)
+    else:
+        commands = {}
+        for arm_name in scenario.arms:
+            channels = arm_channels(arm_name)
+            receiver = receive(builder, arm_name, "command", channels.command,
+                               lcmt_iiwa_command, IiwaCommandReceiver(NUM_JOINTS), interface)
+            builder.Connect(station.GetOutputPort(f"{arm_name}.position_measured"),
+                            receiver.GetInputPort("position_measured"))
+            commands[arm_name] = receiver.GetOutputPort("position")
+            status = builder.AddNamedSystem(f"{arm_name}.status_sender",
+                                            IiwaStatusSender(NUM_JOINTS))
+            for port_name in status_ports:
+                builder.Connect(station.GetOutputPort(f"{arm_name}.{port_name}"),
+                                status.GetInputPort(port_name))
+            publish(builder, f"{arm_name}.status_publisher", status.get_output_port(),
+                    channels.status, lcmt_iiwa_status, interface, use_cpp_serializer=True)
     for arm_name in scenario.arms:
-        channels = arm_channels(arm_name)
-        receiver = receive(builder, arm_name, "command", channels.command, lcmt_iiwa_command,
-                           IiwaCommandReceiver(NUM_JOINTS), interface)
-        builder.Connect(station.GetOutputPort(f"{arm_name}.position_measured"),
-                        receiver.GetInputPort("position_measured"))
-        position = receiver.GetOutputPort("position")
+        position = commands[arm_name]
         if taps > 1:
             command_filter = add_command_filter(builder, position, taps, plant_step,
                                                 f"{arm_name}.command_filter")
             robot.command_filters[arm_name] = command_filter
             position = command_filter.output
         builder.Connect(position, station.GetInputPort(f"{arm_name}.position"))
-
-        status = builder.AddNamedSystem(f"{arm_name}.status_sender", IiwaStatusSender(NUM_JOINTS))
-        for port_name in ("position_commanded", "position_measured", "velocity_estimated",
-                          "torque_commanded", "torque_measured", "torque_external"):
-            builder.Connect(station.GetOutputPort(f"{arm_name}.{port_name}"),
-                            status.GetInputPort(port_name))
-        publish(builder, f"{arm_name}.status_publisher", status.get_output_port(),
-                 channels.status, lcmt_iiwa_status, interface, use_cpp_serializer=True)
-
         wrench = builder.AddNamedSystem(f"{arm_name}.wrench_publisher",
-                                        WrenchPublisher(lcm, channels.wrench))
+                                        WrenchPublisher(lcm, layout.wrench_channel(arm_name)))
         builder.Connect(station.GetOutputPort(f"{arm_name}.wrench"), wrench.get_input_port())
         robot.wrench_publishers[arm_name] = wrench
     robot.diagram = builder.Build()
@@ -305,13 +334,15 @@ def run_sim_hardware(scenario: Scenario, lcm_url: str, duration_s: float = math.
                      realtime_rate: float = 1.0, meshcat=None, lcm: DrakeLcm | None = None,
                      lock_step: bool = False,
                      wrench_stops_after_s: float | None = None,
-                     reset: str = "objects") -> LcmStation:
+                     reset: str = "objects", driver: str = "per-arm") -> LcmStation:
     """Run the station of ``scenario`` behind its LCM interface on ``lcm_url`` (or on ``lcm``)
     for ``duration_s`` of simulated time (until interrupted when infinite), paced at
     ``realtime_rate`` against the wall clock (0: as fast as it goes); free objects are put back
     on a reset message (``reset="station"``: the whole station, see the module docstring).
     Free-running by default, in lock-step with a controller with ``lock_step`` (for
-    deterministic tests; see the module docstring).
+    deterministic tests; see the module docstring). ``driver``: the channels' layout, one
+    driver per arm (``"per-arm"``) or one for all (``"shared"``;
+    ``coupled_dmp.station.lcm.channels``).
 
     ``wrench_stops_after_s`` (fault injection, for tests): the wrist readings stop this many
     seconds of simulated time after the first command arrives (the statuses go on).
@@ -322,8 +353,8 @@ def run_sim_hardware(scenario: Scenario, lcm_url: str, duration_s: float = math.
 
     Raises ``ValueError`` naming the argument for a duration or rate that is not a number >= 0
     (a duration must be > 0), a ``lock_step`` that is not a bool, a ``wrench_stops_after_s``
-    that is not None or a number >= 0 or a ``reset`` not in ``RESETS``, before anything is
-    built."""
+    that is not None or a number >= 0, a ``reset`` not in ``RESETS`` or a ``driver`` not in
+    ``DRIVERS``, before anything is built."""
     if not (isinstance(duration_s, (int, float)) and duration_s > 0.0):
         raise ValueError(f"duration_s must be a number > 0 (s), got {duration_s!r}")
     if not (isinstance(realtime_rate, (int, float)) and math.isfinite(realtime_rate)
@@ -338,12 +369,13 @@ def run_sim_hardware(scenario: Scenario, lcm_url: str, duration_s: float = math.
                          f"{wrench_stops_after_s!r}")
     if reset not in RESETS:
         raise ValueError(f"reset must be one of {', '.join(RESETS)}, got {reset!r}")
+    check_driver(driver)
     lcm = DrakeLcm(lcm_url) if lcm is None else lcm
-    robot = build_lcm_station(scenario, lcm, meshcat)
+    robot = build_lcm_station(scenario, lcm, meshcat, driver)
     robot.lock_step = lock_step
     requested = []
     subscriptions = [lcm.Subscribe(RESET_CHANNEL, lambda payload: requested.append(time.time()))]
-    commands = _CommandWatch(lcm, list(scenario.arms), subscriptions)
+    commands = _CommandWatch(lcm, robot.layout, subscriptions)
     simulator = Simulator(robot.diagram)
     context = simulator.get_mutable_context()
     robot.set_initial_state(context)
@@ -397,22 +429,25 @@ def run_sim_hardware(scenario: Scenario, lcm_url: str, duration_s: float = math.
 
 class _CommandWatch:
     """The commands heard, and in lock-step mode the wait for them: after the status stamped
-    ``t``, wait up to ``ANSWER_TIMEOUT_S`` of wall time until every arm's newest command is
-    stamped ``t`` or later (``coupled-dmp run --lcm-url`` stamps each command with the status
-    it answers), while commands are coming (one heard within the last ``COMMANDED_WINDOW_S``);
-    without a controller the station runs on, holding the last command."""
+    ``t``, wait up to ``ANSWER_TIMEOUT_S`` of wall time until every command channel's newest
+    command is stamped ``t`` or later (``coupled-dmp run --lcm-url`` stamps each command with
+    the status it answers), while commands are coming (one heard within the last
+    ``COMMANDED_WINDOW_S``); without a controller the station runs on, holding the last
+    command."""
 
-    def __init__(self, lcm: DrakeLcm, arms: list[str], subscriptions: list) -> None:
+    def __init__(self, lcm: DrakeLcm, layout: DriverLayout, subscriptions: list) -> None:
         self._lcm = lcm
-        self._stamps = dict.fromkeys(arms, -1)
+        # By command channel: one per arm, or the shared driver's one.
+        channels = list(dict.fromkeys(layout.command_channel(arm) for arm in layout.arms))
+        self._stamps = dict.fromkeys(channels, -1)
         self._heard = -math.inf
         self.heard_any = False
-        for arm in arms:
-            subscriptions.append(lcm.Subscribe(arm_channels(arm).command,
-                                               lambda payload, arm=arm: self._note(arm, payload)))
+        for channel in channels:
+            subscriptions.append(lcm.Subscribe(
+                channel, lambda payload, channel=channel: self._note(channel, payload)))
 
-    def _note(self, arm: str, payload: bytes) -> None:
-        self._stamps[arm] = lcmt_iiwa_command.decode(payload).utime
+    def _note(self, channel: str, payload: bytes) -> None:
+        self._stamps[channel] = lcmt_iiwa_command.decode(payload).utime
         self._heard = time.monotonic()
         self.heard_any = True
 
@@ -427,3 +462,8 @@ class _CommandWatch:
             if remaining <= 0.0:
                 return
             self._lcm.HandleSubscriptions(max(1, int(remaining * 1000)))
+
+
+__all__ = ["ArmChannels", "DriverLayout", "LcmStation", "NUM_JOINTS", "RESETS", "RESET_CHANNEL",
+           "STATUS_PERIOD_S", "WrenchPublisher", "arm_channels", "build_lcm_station",
+           "command_bytes", "run_sim_hardware", "wrench_message"]

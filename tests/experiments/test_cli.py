@@ -238,6 +238,7 @@ def test_sim_hardware_without_a_url_uses_the_scenarios_bus(capsys):
     (["--lcm-url", "memq://", "--max-missed-periods", "0"],
      "--max-missed-periods must be an integer >= 1, got 0"),
     (["--max-missed-periods", "5"], "--max-missed-periods goes with --lcm-url or --lcm"),
+    (["--driver", "shared"], "--driver goes with --lcm-url or --lcm"),
 ])
 def test_run_over_lcm_bad_arguments_exit_two_naming_them(capsys, tmp_path, arguments, message):
     code = main(["run", "contact-short", "--epochs", "1", "--out", str(tmp_path / "lcm"),

@@ -147,22 +147,22 @@ def test_no_robot_on_the_bus_is_a_clear_error_before_anything_is_written(tmp_pat
 
 
 @contextlib.contextmanager
-def _status_only_robot(url: str, q: np.ndarray):
-    """A robot on ``url`` that sends the left arm's status at ``q`` (rad) every 5 ms and no
-    wrist reading, until the block ends."""
+def _status_only_robot(url: str, q: np.ndarray, channel: str = arm_channels("left").status):
+    """A robot on ``url`` that sends a status of the joints ``q`` (rad; the left arm's by
+    default) on ``channel`` every 5 ms and no wrist reading, until the block ends."""
     status = lcmt_iiwa_status()
-    status.num_joints = 7
+    status.num_joints = len(q)
     for name in ("joint_position_measured", "joint_position_commanded",
                  "joint_position_ipo", "joint_velocity_estimated", "joint_torque_measured",
                  "joint_torque_commanded", "joint_torque_external"):
-        setattr(status, name, [float(v) for v in (q if "position" in name else np.zeros(7))])
+        setattr(status, name, [float(v) for v in (q if "position" in name else np.zeros(len(q)))])
     robot = DrakeLcm(url)
     stop = threading.Event()
 
     def publish() -> None:
         while not stop.is_set():
             status.utime = int(time.monotonic() * 1e6)
-            robot.Publish(arm_channels("left").status, status.encode())
+            robot.Publish(channel, status.encode())
             time.sleep(0.005)
 
     thread = threading.Thread(target=publish)
@@ -172,6 +172,32 @@ def _status_only_robot(url: str, q: np.ndarray):
     finally:
         stop.set()
         thread.join()
+
+
+def test_a_controller_on_the_other_layout_than_the_robot_says_so(tmp_path, monkeypatch):
+    # Two arms behind one shared driver (coupled_dmp.station.lcm.channels).
+    from coupled_dmp.station.lcm import controller as lcm_controller
+
+    scenario = load_scenario("bimanual-spring-short")
+    monkeypatch.setattr(lcm_controller, "FIRST_STATUS_TIMEOUT_S", 0.5)
+    with pytest.raises(LinkLostError, match="no status on IIWA_STATUS within 0.5 s on memq://: "
+                                            ".* with the same --driver \\(one driver for the "
+                                            "arms \\(kuka_driver --num_robots 2\\)"):
+        run_lcm_epochs(scenario, 1, tmp_path / "a", "memq://", driver="shared")
+    # One arm's 7 joints on IIWA_STATUS where the shared layout of two arms has 14.
+    url = "udpm://239.255.76.67:7696?ttl=0"
+    lcm = DrakeLcm(url)
+    commands = []
+    lcm.Subscribe("IIWA_COMMAND", commands.append)
+    q0 = np.asarray(scenario.arms["left"].initial_positions_rad)
+    with _status_only_robot(url, q0, "IIWA_STATUS"):
+        with pytest.raises(ValueError, match="a status on IIWA_STATUS of 7 joints, where the "
+                                             "driver layout 'shared' has 14 .*nothing was "
+                                             "commanded"):
+            run_lcm_epochs(scenario, 1, tmp_path / "b", url, lcm=lcm, driver="shared")
+    lcm.HandleSubscriptions(0)
+    assert commands == []
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
 
 
 def test_the_gain_start_pose_and_wrist_reading_checks_refuse_before_commanding(tmp_path):
