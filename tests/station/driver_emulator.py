@@ -17,6 +17,14 @@ SIGTERM, as the real driver does:
   (``time.monotonic()`` in us, far from the host time), until ``--wrench-stops-after`` s after the
   first command.
 
+With ``--arms left,right`` it stands for one driver of both arms, as ``kuka_driver --num_robots
+2`` runs them (read in its kuka_driver.cc): one command of 14 joints on ``IIWA_COMMAND``, arm i
+at joints 7 i to 7 i + 6, ``--q-start`` of 14 joints. Its robots' cycles are half a period
+apart: at robot i's, that arm's measured joints become its part of the newest command, and a
+status of 14 joints goes out on ``IIWA_STATUS``, stamped with robot 0's clock (updated only at
+robot 0's cycle), so two statuses a period with the same stamp; each arm's wrist reading goes
+out once a period.
+
 On SIGTERM it writes ``--record`` (JSON): every command received as ``[wall_s, utime, q]``
 (``wall_s``: ``time.monotonic()`` when handled), the wall times of the first status, of the first
 one stamped > 0 and of every reset message, the number of statuses sent, and the stamps of
@@ -48,6 +56,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--url", required=True)
     parser.add_argument("--arm", default="left")
+    parser.add_argument("--arms", default=None,
+                        help="comma-separated arms behind one driver (its --num_robots)")
     parser.add_argument("--q-start", required=True, help="comma-separated joints (rad)")
     parser.add_argument("--record", required=True)
     parser.add_argument("--unsynced", type=int, default=200)
@@ -59,8 +69,15 @@ def main() -> None:
     from drake import lcmt_force_torque, lcmt_iiwa_command, lcmt_iiwa_status
     from pydrake.lcm import DrakeLcm
 
-    suffix = arguments.arm.upper()
+    arms = arguments.arms.split(",") if arguments.arms else [arguments.arm]
+    shared = arguments.arms is not None
+    joints = 7 * len(arms)
+    command_channel = "IIWA_COMMAND" if shared else f"IIWA_COMMAND_{arms[0].upper()}"
+    status_channel = "IIWA_STATUS" if shared else f"IIWA_STATUS_{arms[0].upper()}"
+    # The robots' cycles within a period: one per arm, evenly apart.
+    cycles = len(arms) if shared else 1
     q = [float(v) for v in arguments.q_start.split(",")]
+    assert len(q) == joints, f"--q-start has {len(q)} joints, the arms {joints}"
     lcm = DrakeLcm(arguments.url)
     commands: list[list] = []
     resets: list[float] = []
@@ -69,7 +86,7 @@ def main() -> None:
         message = lcmt_iiwa_command.decode(data)
         commands.append([time.monotonic(), int(message.utime), list(message.joint_position)])
 
-    lcm.Subscribe(f"IIWA_COMMAND_{suffix}", on_command)
+    lcm.Subscribe(command_channel, on_command)
     lcm.Subscribe("COUPLED_DMP_RESET", lambda data: resets.append(time.monotonic()))
     stop = threading.Event()
     signal.signal(signal.SIGTERM, lambda signum, frame: stop.set())
@@ -78,42 +95,51 @@ def main() -> None:
         return
 
     status = lcmt_iiwa_status()
-    status.num_joints = 7
+    status.num_joints = joints
+    status.utime = -1
     wrench = lcmt_force_torque()
     sent, first_status, first_synced = 0, None, None
     stamps = []
     deadline = time.monotonic()
+    cycle = 0
     while not stop.is_set():
         lcm.HandleSubscriptions(0)
         now = time.monotonic()
         since_command = now - commands[0][0] if commands else None
+        robot = cycle % cycles
         if commands:
-            q = commands[-1][2]
-        if sent < arguments.unsynced:
-            status.utime = -1
-        else:
-            host = time.time()
-            if (arguments.clock_step_after is not None and since_command is not None
-                    and since_command >= arguments.clock_step_after):
-                host += arguments.clock_step
-            status.utime = int(host * 1e6)
+            # This robot's cycle: its joints become its part of the newest command.
+            part = slice(7 * robot, 7 * robot + 7) if shared else slice(0, joints)
+            q[part] = commands[-1][2][part]
+        if robot == 0:
+            if sent < arguments.unsynced:
+                status.utime = -1
+            else:
+                host = time.time()
+                if (arguments.clock_step_after is not None and since_command is not None
+                        and since_command >= arguments.clock_step_after):
+                    host += arguments.clock_step
+                status.utime = int(host * 1e6)
+                if first_synced is None:
+                    first_synced = now
+        if status.utime > 0:
             stamps.append(status.utime)
-            if first_synced is None:
-                first_synced = now
         for name in ("joint_position_measured", "joint_position_commanded", "joint_position_ipo"):
             setattr(status, name, list(q))
         for name in ("joint_velocity_estimated", "joint_torque_measured",
                      "joint_torque_commanded", "joint_torque_external"):
-            setattr(status, name, [0.0] * 7)
-        lcm.Publish(f"IIWA_STATUS_{suffix}", status.encode())
+            setattr(status, name, [0.0] * joints)
+        lcm.Publish(status_channel, status.encode())
         sent += 1
         if first_status is None:
             first_status = now
-        if (arguments.wrench_stops_after is None or since_command is None
-                or since_command < arguments.wrench_stops_after):
+        if robot == 0 and (arguments.wrench_stops_after is None or since_command is None
+                           or since_command < arguments.wrench_stops_after):
             wrench.timestamp = int(time.monotonic() * 1e6)
-            lcm.Publish(f"WRIST_FT_{suffix}", wrench.encode())
-        deadline += PERIOD_S
+            for arm in arms:
+                lcm.Publish(f"WRIST_FT_{arm.upper()}", wrench.encode())
+        cycle += 1
+        deadline += PERIOD_S / cycles
         if deadline < time.monotonic():
             deadline = time.monotonic()  # late: go on from now, as a robot's clock does
         # Until the next period, every command as it comes (DrakeLcm keeps only the newest of

@@ -152,6 +152,39 @@ def _stderr(lines: queue.Queue) -> str:
     return "".join(text)
 
 
+def _record_commands(monkeypatch, emulator: _Emulator, on_epoch=None
+                     ) -> tuple[list, list[int]]:
+    """Every command the controller (run in this process) sends, as ``(time.monotonic(), utime,
+    q)`` when it is made (the driver keeps only the newest of each of its periods), and how many
+    were sent when each epoch began and ended; ``emulator`` starts when the controller begins to
+    wait for it, so that the controller sees its first statuses. ``on_epoch()`` is called as
+    each epoch begins."""
+    sent, epoch_commands = [], []
+
+    def recorded(q: np.ndarray, utime: int) -> bytes:
+        sent.append((time.monotonic(), int(utime), np.array(q, dtype=float)))
+        return command_bytes(q, utime)
+
+    remote = lcm_controller._RemoteLoop
+    connect, run_epoch = remote.connect, remote.run_epoch
+
+    def connect_to_the_starting_driver(self) -> None:
+        emulator.go()
+        connect(self)
+
+    def run_epoch_noting_its_commands(self, epoch: int) -> None:
+        epoch_commands.append(len(sent))
+        if on_epoch is not None:
+            on_epoch()
+        run_epoch(self, epoch)
+        epoch_commands.append(len(sent))
+
+    monkeypatch.setattr(lcm_controller, "command_bytes", recorded)
+    monkeypatch.setattr(remote, "connect", connect_to_the_starting_driver)
+    monkeypatch.setattr(remote, "run_epoch", run_epoch_noting_its_commands)
+    return sent, epoch_commands
+
+
 @pytest.mark.filterwarnings("ignore::coupled_dmp.station.lcm.controller.ControllerTimingWarning")
 def test_start_up_waits_out_the_drivers_clock_and_moves_by_the_wall_clock(tmp_path,
                                                                          monkeypatch):
@@ -161,29 +194,7 @@ def test_start_up_waits_out_the_drivers_clock_and_moves_by_the_wall_clock(tmp_pa
     # forward 0.3 s into the first move (as an NTP correction would).
     emulator = _Emulator(url, tmp_path / "record.json", q_start, "--unsynced", "200",
                          "--clock-step", "1.0", "--clock-step-after", "0.3")
-    # The controller runs here: every command it sends is recorded as it is made (the driver
-    # keeps only the newest of each of its periods), and the driver starts when the controller
-    # begins to wait for it, so that the controller sees its first statuses.
-    sent = []
-
-    def recorded(q: np.ndarray, utime: int) -> bytes:
-        sent.append((time.monotonic(), int(utime), np.array(q, dtype=float)))
-        return command_bytes(q, utime)
-
-    remote = lcm_controller._RemoteLoop
-    connect, run_epoch = remote.connect, remote.run_epoch
-    epoch_commands = []
-
-    def connect_to_the_starting_driver(self) -> None:
-        emulator.go()
-        connect(self)
-
-    def run_epoch_noting_its_commands(self, epoch: int) -> None:
-        epoch_commands.append(len(sent))
-        frozen_in_epoch.append(gc.get_freeze_count())
-        run_epoch(self, epoch)
-        epoch_commands.append(len(sent))
-
+    # The controller runs here, every command it sends recorded.
     # The garbage collector's pass at rest (collect_at_rest): when it runs, and what it froze.
     collect_at_rest, collections, frozen_in_epoch = lcm_controller.collect_at_rest, [], []
 
@@ -192,9 +203,8 @@ def test_start_up_waits_out_the_drivers_clock_and_moves_by_the_wall_clock(tmp_pa
         collections.append((time.monotonic(), gc.get_freeze_count()))
 
     monkeypatch.setattr(lcm_controller, "collect_at_rest", collect_at_rest_noted)
-    monkeypatch.setattr(lcm_controller, "command_bytes", recorded)
-    monkeypatch.setattr(remote, "connect", connect_to_the_starting_driver)
-    monkeypatch.setattr(remote, "run_epoch", run_epoch_noting_its_commands)
+    sent, epoch_commands = _record_commands(
+        monkeypatch, emulator, lambda: frozen_in_epoch.append(gc.get_freeze_count()))
     out = tmp_path / "run"
     try:
         (epoch,) = run_lcm_epochs(load_scenario("contact-short"), 1, out, url, quiet=True,
@@ -241,6 +251,63 @@ def test_start_up_waits_out_the_drivers_clock_and_moves_by_the_wall_clock(tmp_pa
     # (Frozen objects that die leave the frozen set: it may shrink a little by then.)
     (frozen_at_ticks,) = frozen_in_epoch
     assert frozen > 10_000 and frozen_at_ticks > 0.99 * frozen
+
+
+@pytest.mark.filterwarnings("ignore::coupled_dmp.station.lcm.controller.ControllerTimingWarning")
+def test_a_pair_behind_one_driver_that_reports_each_robots_cycle_runs_by_the_wall_clock(
+        tmp_path, monkeypatch):
+    # One driver for both arms as kuka_driver --num_robots 2 runs them: a 14-joint status after
+    # each robot's cycle, half a period apart, the second with robot 0's stamp again (two
+    # statuses a period); -1 stamps first. The spring task, 1 s of motion.
+    url = "udpm://239.255.76.67:7698?ttl=0"
+    scenario = load_scenario("bimanual-spring-short", overrides_text=(
+        "task: {settle_time_s: 0.1, arms: {left: {motion: {duration_s: 1.0}}, "
+        "right: {motion: {duration_s: 1.0}}}}"))
+    q0 = np.concatenate([scenario.arms[arm].initial_positions_rad for arm in ("left", "right")])
+    # The two arms start off their (equal) initial joints by different amounts.
+    q_start = q0 + np.repeat([0.05, -0.04], 7)
+    emulator = _Emulator(url, tmp_path / "record.json", q_start, "--unsynced", "200",
+                         "--arms", "left,right")
+    sent, epoch_commands = _record_commands(monkeypatch, emulator)
+    out = tmp_path / "run"
+    try:
+        (epoch,) = run_lcm_epochs(scenario, 1, out, url, quiet=True, max_missed_periods=1000,
+                                  driver="shared")
+    finally:
+        record = emulator.finish()
+    stamps = np.array(record["stamps"])
+    assert 0.4 < np.mean(np.diff(stamps) == 0) < 0.6, "not two statuses a stamp"
+    assert all(q.shape == (14,) for _, _, q in sent)
+    assert sent[0][0] > record["first_synced"] and all(utime > 1e15 for _, utime, _ in sent)
+    # The first command holds each arm where its own part of the status put it.
+    np.testing.assert_array_equal(sent[0][2], q_start)
+    # Every tick of the epoch ran, on the stamps: one command per answered tick (a status
+    # repeating a stamp is not a tick), each answering a stamp the driver sent, none twice.
+    # (Ticks the 200 Hz two-arm controller fell behind in beside the driver's process are
+    # skipped, not answered: 12 of 221 in one run here.)
+    first, after = epoch_commands
+    assert epoch["ticks"] == 221
+    epoch_stamps = [utime for _, utime, _ in sent[first:after]]
+    assert after - first == 221 - epoch["skipped_ticks"]
+    assert np.all(np.diff(epoch_stamps) > 0) and set(epoch_stamps) <= set(record["stamps"])
+    # The first move (0.05 and 0.04 rad on every joint back to the start, 1 s at the least) answers
+    # about two statuses a period but is timed by the wall clock: it takes its second, less
+    # the moves' lead of two periods (and the millisecond at most between the move's clock
+    # starting and its first command being sent), where counting statuses would take half of
+    # it; and no command steps more than a period at the bound.
+    arrived = next(i for i, (_, _, q) in enumerate(sent) if np.allclose(q, q0, atol=1e-12))
+    assert sent[arrived][0] - sent[0][0] >= (
+        lcm_controller.RETURN_MIN_S - 2 * STATUS_PERIOD_S - 1e-3)
+    moves = np.array([q for _, _, q in sent[:first]])
+    steps = np.abs(np.diff(moves, axis=0)).max(axis=1) / STATUS_PERIOD_S
+    assert steps.max() <= 1.001 * RETURN_SPEED_RAD_S, steps.max()
+    assert arrived > 1.6 * lcm_controller.RETURN_MIN_S / STATUS_PERIOD_S, arrived
+    # Each arm took its own part of the commands: the pads' motions rise 12 and 4 cm, the
+    # spring pulling them towards one height (9.5 and 6.5 cm measured).
+    with np.load(out / "epoch_001.npz") as arrays:
+        rises = {arm: arrays[f"{arm}.measured_position_m"][-1, 2]
+                 - arrays[f"{arm}.measured_position_m"][0, 2] for arm in ("left", "right")}
+    assert rises["left"] > rises["right"] + 0.02 and rises["right"] > 0.04, rises
 
 
 def test_a_wrist_reading_on_its_own_clock_that_stops_holds_the_arm_and_stops(tmp_path):
