@@ -821,7 +821,7 @@ def _add_record(subparsers: argparse._SubParsersAction) -> None:
                         help="LCM bus of the robot, e.g. 'udpm://239.255.76.67:7667?ttl=0'")
     parser.add_argument("--arm", required=True,
                         help="the arm (an arm of --scenario, e.g. left): its channel is "
-                        "IIWA_STATUS_<ARM>")
+                        "IIWA_STATUS_<ARM> (--driver shared: its joints in IIWA_STATUS)")
     parser.add_argument("--duration", type=float, required=True, metavar="S",
                         help="seconds to record (of the statuses' clock)")
     parser.add_argument("--out", required=True,
@@ -834,6 +834,7 @@ def _add_record(subparsers: argparse._SubParsersAction) -> None:
     _add_scenario_arguments(parser)
     parser.add_argument("--status-timeout", type=float, default=10.0, metavar="S",
                         help="how long to wait for the first status (s; default 10)")
+    _add_driver_argument(parser, "the robot's channels, as its driver runs: ")
     parser.add_argument("--quiet", action="store_true", help="no lines on stderr")
     parser.set_defaults(handler=_run_record)
 
@@ -876,7 +877,7 @@ def _run_record(arguments: argparse.Namespace) -> int:
             scenario, arguments.arm, arguments.lcm_url, arguments.duration, out,
             scenario_name=arguments.scenario, overwrite=arguments.force,
             status_timeout_s=arguments.status_timeout, should_stop=stop.is_set,
-            quiet=arguments.quiet)
+            quiet=arguments.quiet, driver=arguments.driver or "per-arm")
     finally:
         for number, handler in previous.items():
             signal.signal(number, handler)

@@ -1,9 +1,11 @@
 """A demonstration recorded from a robot over LCM: ``coupled-dmp record``.
 
 For a teach-in on a real iiwa in hand-guiding mode (or ``coupled-dmp sim-hardware``): listen to an
-arm's status channel (``IIWA_STATUS_<ARM>``, ``lcmt_iiwa_status``), and write the tool pose of
-every status as a demonstration CSV (``coupled_dmp.controllers.demonstration``: header
-``t,x,y,z,qw,qx,qy,qz``). Nothing is commanded: the recorder only listens.
+arm's status channel (``IIWA_STATUS_<ARM>``, ``lcmt_iiwa_status``; with ``driver="shared"``, its
+part of the one status of every arm on ``IIWA_STATUS``, ``coupled_dmp.station.lcm.channels``),
+and write the tool pose of every status as a demonstration CSV
+(``coupled_dmp.controllers.demonstration``: header ``t,x,y,z,qw,qx,qy,qz``). Nothing is
+commanded: the recorder only listens.
 
 What is recorded, per status:
 
@@ -30,9 +32,9 @@ temporary file in the same folder, so that a partial file never lies at ``out_pa
 - no status within ``status_timeout_s`` (s of wall time), statuses stamped <= 0 for
   ``clock_sync_timeout_s``, or no new status for ``link_timeout_s`` during the recording:
   :class:`RecordingError` naming the channel and the URL;
-- a status with a joint count other than the arm's 7 (e.g. ``drake-iiwa-driver --num_robots 2``
-  sends both arms in one 14-joint message) or with a joint value that is not finite:
-  :class:`RecordingError`;
+- a status with a joint count other than the layout's (7 for one driver per arm; 7 per arm of
+  the scenario for a shared one: ``drake-iiwa-driver --num_robots 2`` sends both arms in one
+  14-joint message) or with a joint value that is not finite: :class:`RecordingError`;
 - fewer than ``MIN_FILE_SAMPLES`` statuses recorded (an interrupt right after the start):
   :class:`RecordingError`.
 
@@ -62,7 +64,8 @@ from drake import lcmt_iiwa_status
 from pydrake.lcm import DrakeLcm
 
 from coupled_dmp.controllers.demonstration import MIN_FILE_SAMPLES, write_demonstration_csv
-from coupled_dmp.station.lcm.robot import NUM_JOINTS, STATUS_PERIOD_S, arm_channels
+from coupled_dmp.station.lcm.channels import NUM_JOINTS, DriverLayout
+from coupled_dmp.station.lcm.robot import STATUS_PERIOD_S
 from coupled_dmp.station.scenario import Scenario
 from coupled_dmp.station.world.station import make_controller_plant, tool_model_name
 
@@ -183,6 +186,7 @@ def record_demonstration(
     lcm: DrakeLcm | None = None,
     should_stop: Callable[[], bool] | None = None,
     quiet: bool = False,
+    driver: str = "per-arm",
 ) -> RecordingSummary:
     """Record arm ``arm_name``'s tool pose from its status on ``lcm_url`` (or on ``lcm``) for
     ``duration_s`` s of status time into the demonstration CSV ``out_path`` (see the module
@@ -191,7 +195,9 @@ def record_demonstration(
     Args:
         scenario: gives the arm's base pose and tool (its controller plant): it must match the
             robot's mounting, or the poses are in a wrong world frame.
-        arm_name: an arm of ``scenario``; its channel is ``IIWA_STATUS_<ARM>``.
+        arm_name: an arm of ``scenario``; its channel is ``IIWA_STATUS_<ARM>`` (with a
+            shared driver, ``IIWA_STATUS``, the arm's joints at its place among the scenario's
+            arms).
         lcm_url: the LCM bus (named in errors and in the file's comment).
         duration_s: how long to record (s of status time, > 0).
         out_path: the CSV to write (a ``.csv`` in an existing folder; an existing file only
@@ -203,18 +209,21 @@ def record_demonstration(
         lcm: an LCM instance to use instead of one made from ``lcm_url`` (tests).
         should_stop: polled between statuses; True ends the recording as an interrupt does.
         quiet: no lines on stderr (waiting, clock sync, done).
+        driver: the robot's channels, ``"per-arm"`` or ``"shared"``
+            (``coupled_dmp.station.lcm.channels``).
 
     Returns:
         The :class:`RecordingSummary`.
 
     Raises:
-        ValueError: a bad argument (an unknown arm, a duration or timeout that is not > 0, an
-            ``out_path`` that may not be written), before anything is listened to.
+        ValueError: a bad argument (an unknown arm or driver, a duration or timeout that is
+            not > 0, an ``out_path`` that may not be written), before anything is listened to.
         RecordingError: see the module docstring; nothing written.
     """
     if arm_name not in scenario.arms:
         raise ValueError(f"arm_name {arm_name!r} is not an arm of the scenario (its arms: "
                          f"{', '.join(scenario.arms)})")
+    layout = DriverLayout(tuple(scenario.arms), driver)
     duration_s = _check_seconds("duration_s", duration_s)
     status_timeout_s = _check_seconds("status_timeout_s", status_timeout_s)
     clock_sync_timeout_s = _check_seconds("clock_sync_timeout_s", clock_sync_timeout_s)
@@ -229,7 +238,8 @@ def record_demonstration(
     if kinematics.plant.num_positions() != NUM_JOINTS:
         raise ValueError(f"the controller plant of arm {arm_name!r} has "
                          f"{kinematics.plant.num_positions()} positions, expected {NUM_JOINTS}")
-    channel = arm_channels(arm_name).status
+    channel = layout.status_channel(arm_name)
+    joints = layout.joint_slice(arm_name)
     lcm = DrakeLcm(lcm_url) if lcm is None else lcm
     stop = should_stop or (lambda: False)
     where = f"{channel} on {lcm_url}"
@@ -275,7 +285,7 @@ def record_demonstration(
             for message in messages:
                 if math.isnan(first_status_at):
                     first_status_at = now
-                _check_joints(message, where)
+                _check_joints(message, where, layout)
                 if message.utime <= 0:
                     if utimes:
                         skipped += 1  # the clock lost once it had synced: not a new status
@@ -295,7 +305,8 @@ def record_demonstration(
                     break
                 if not utimes:
                     say(f"recording {channel} for {duration_s:g} s")
-                position, orientation = kinematics.pose(message.joint_position_measured)
+                position, orientation = kinematics.pose(
+                    message.joint_position_measured[joints])
                 utimes.append(int(message.utime))
                 positions.append(position)
                 orientations.append(continuous_quaternion(
@@ -338,15 +349,19 @@ def record_demonstration(
                             waited_for_clock, interrupted, channel, lcm_url)
 
 
-def _check_joints(message: lcmt_iiwa_status, where: str) -> None:
-    """``RecordingError`` for a status that is not of one 7-joint arm or not finite."""
+def _check_joints(message: lcmt_iiwa_status, where: str, layout: DriverLayout) -> None:
+    """``RecordingError`` for a status whose size does not fit ``layout`` or that is not
+    finite."""
     count = len(message.joint_position_measured)
-    if message.num_joints != NUM_JOINTS or count != NUM_JOINTS:
+    if message.num_joints != layout.joints or count != layout.joints:
+        expected = (f"expected {layout.joints} for the {len(layout.arms)} arms behind one "
+                    f"driver (--driver shared)" if layout.shared else
+                    f"expected {NUM_JOINTS} for one iiwa (a drake-iiwa-driver run with "
+                    f"--num_robots 2 sends both arms in one message: record it with --driver "
+                    f"shared)")
         raise RecordingError(
             f"a status on {where} with num_joints = {message.num_joints} "
-            f"({count} measured joint positions), expected {NUM_JOINTS} for one iiwa (a "
-            f"drake-iiwa-driver run with --num_robots 2 sends both arms in one message: give "
-            f"each arm its own status channel); nothing written")
+            f"({count} measured joint positions), {expected}; nothing written")
     if not all(math.isfinite(value) for value in message.joint_position_measured):
         raise RecordingError(f"a status on {where} stamped {message.utime} with a measured "
                              f"joint position that is not finite "

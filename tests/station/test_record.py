@@ -56,13 +56,13 @@ def _path(q0: np.ndarray, s: float) -> np.ndarray:
 
 
 class _Kinematics:
-    """The left tool_tip's pose in world on the controller plant, built here (not the
-    recorder's)."""
+    """The tool_tip's pose in world of ``arm`` (the left by default) on its controller plant,
+    built here (not the recorder's)."""
 
-    def __init__(self) -> None:
-        self.plant = make_controller_plant("left", load_scenario(SCENARIO).arms["left"])
+    def __init__(self, arm: str = "left") -> None:
+        self.plant = make_controller_plant(arm, load_scenario(SCENARIO).arms[arm])
         self.frame = self.plant.GetFrameByName("tool_tip", self.plant.GetModelInstanceByName(
-            tool_model_name("left")))
+            tool_model_name(arm)))
         self.context = self.plant.CreateDefaultContext()
 
     def __call__(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -221,19 +221,22 @@ def test_records_the_measured_tool_pose_from_sim_hardware_and_fits_it_back(tmp_p
 
 
 class _Driver(threading.Thread):
-    """Publishes ``IIWA_STATUS_LEFT`` every 5 ms from :meth:`go` on: ``unsynced`` statuses
-    stamped -1 (as drake-iiwa-driver before its clock syncs), then ``synced`` stamped from
-    ``FIRST_UTIME`` on, each sent twice when ``repeat`` (the same stamp again 1 ms later), with
-    joints turning slowly; then nothing. ``num_joints`` joints per status."""
+    """Publishes ``IIWA_STATUS_LEFT`` (or ``channel``) every 5 ms from :meth:`go` on:
+    ``unsynced`` statuses stamped -1 (as drake-iiwa-driver before its clock syncs), then
+    ``synced`` stamped from ``FIRST_UTIME`` on, each sent twice when ``repeat`` (the same stamp
+    again 1 ms later), with joints turning slowly; then nothing. ``num_joints`` joints per
+    status: the left arm's first, then zeros, or with ``pair`` a second arm's turning the other
+    way (one driver for both, joints 8-14)."""
 
     FIRST_UTIME = 1_700_000_000_000_000  # host time in us, as the real driver's
 
     def __init__(self, url: str, unsynced: int = 0, synced: int = 400, repeat: bool = False,
-                 num_joints: int = 7) -> None:
+                 num_joints: int = 7, channel: str = arm_channels("left").status,
+                 pair: bool = False) -> None:
         super().__init__(daemon=True)
         self.lcm = DrakeLcm(url)
         self.unsynced, self.synced, self.repeat = unsynced, synced, repeat
-        self.num_joints = num_joints
+        self.num_joints, self.channel, self.pair = num_joints, channel, pair
         self.started = threading.Event()
         self.finished = threading.Event()
         self.sent: dict[int, list[float]] = {}
@@ -247,7 +250,10 @@ class _Driver(threading.Thread):
         return False
 
     def joints(self, k: int) -> list[float]:
-        q = self.q0 + 0.2 * math.sin(k * STATUS_PERIOD_S) * np.ones(7)
+        turn = 0.2 * math.sin(k * STATUS_PERIOD_S) * np.ones(7)
+        if self.pair:
+            return list(self.q0 + turn) + list(_q0("right") - turn)
+        q = self.q0 + turn
         return list(q[:self.num_joints]) + [0.0] * max(0, self.num_joints - 7)
 
     def run(self) -> None:
@@ -262,31 +268,31 @@ class _Driver(threading.Thread):
                          "joint_velocity_estimated", "joint_torque_measured",
                          "joint_torque_commanded", "joint_torque_external"):
                 setattr(status, name, [0.0] * self.num_joints)
-            self.lcm.Publish(arm_channels("left").status, status.encode())
+            self.lcm.Publish(self.channel, status.encode())
             if synced:
                 self.sent[status.utime] = q
             if self.repeat and synced:
                 time.sleep(0.001)
-                self.lcm.Publish(arm_channels("left").status, status.encode())
+                self.lcm.Publish(self.channel, status.encode())
                 time.sleep(0.004)
             else:
                 time.sleep(0.005)
         self.finished.set()
 
 
-def _record(url: str, out: Path, driver: _Driver | None, duration_s: float = 1.0,
-            **options) -> object:
-    """``record_demonstration`` of the left arm; ``driver`` starts once the recorder listens
-    (its first poll of ``should_stop``). A guard stops it after 20 s (a wait that never ends
-    would otherwise hang the test)."""
+def _record(url: str, out: Path, stand_in: _Driver | None, duration_s: float = 1.0,
+            arm: str = "left", **options) -> object:
+    """``record_demonstration`` of ``arm``; the ``stand_in`` driver starts once the recorder
+    listens (its first poll of ``should_stop``). A guard stops it after 20 s (a wait that never
+    ends would otherwise hang the test)."""
     guard = time.monotonic() + 20.0
 
     def should_stop() -> bool:
-        if driver is not None:
-            driver.go()
+        if stand_in is not None:
+            stand_in.go()
         return time.monotonic() > guard
 
-    return record_demonstration(load_scenario(SCENARIO), "left", url, duration_s, out,
+    return record_demonstration(load_scenario(SCENARIO), arm, url, duration_s, out,
                                 scenario_name=SCENARIO, should_stop=should_stop, **options)
 
 
@@ -340,6 +346,30 @@ def test_a_lost_link_and_a_status_of_the_wrong_joint_count_write_nothing(tmp_pat
                        "expected 7 for one iiwa"):
         _record(url, out, _Driver(url, num_joints=14), quiet=True)
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("arm, part, port", [("left", slice(0, 7), 7743),
+                                             ("right", slice(7, 14), 7744)])
+def test_behind_one_driver_each_arm_is_recorded_from_its_own_joints(tmp_path, arm, part, port):
+    # One status of both arms on IIWA_STATUS (kuka_driver --num_robots 2), the two arms turning
+    # opposite ways: each arm's poses are those of its own seven joints.
+    url = f"udpm://239.255.76.67:{port}?ttl=0"
+    out = tmp_path / "demo.csv"
+    driver = _Driver(url, synced=300, num_joints=14, channel="IIWA_STATUS", pair=True)
+    summary = _record(url, out, driver, arm=arm, driver="shared", quiet=True)
+    demo = load_demonstration(out)
+    assert demo.t.size == summary.samples >= 0.9 * 201
+    utimes = _Driver.FIRST_UTIME + np.round(demo.t * 1e6).astype(np.int64)
+    kinematics = _Kinematics(arm)
+    expected = np.array([kinematics(np.array(driver.sent[u])[part])[0] for u in utimes])
+    np.testing.assert_allclose(demo.position, expected, rtol=0.0, atol=2e-9)
+    assert "joint_position_measured of IIWA_STATUS on" in out.read_text()
+    # One arm's 7 joints on that channel: refused, nothing written.
+    with pytest.raises(RecordingError, match="num_joints = 7 \\(7 measured joint positions\\), "
+                       "expected 14 for the 2 arms behind one driver \\(--driver shared\\)"):
+        _record(url, tmp_path / "other.csv", _Driver(url, channel="IIWA_STATUS"), arm=arm,
+                driver="shared", quiet=True)
+    assert not (tmp_path / "other.csv").exists()
 
 
 @pytest.mark.parametrize("number, port", [(signal.SIGINT, 7735), (signal.SIGTERM, 7737)])
