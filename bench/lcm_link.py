@@ -38,7 +38,6 @@ from typing import Any
 
 from coupled_dmp.experiments.registry import analysis_for, run_experiment
 from coupled_dmp.station.lcm.controller import MAX_MISSED_PERIODS, run_lcm_epochs
-from coupled_dmp.station.runs.results import read_results
 from coupled_dmp.station.scenario import load_scenario
 
 #: The cases: scenario -> epochs.
@@ -52,7 +51,7 @@ TIMING = ("ticks", "skipped_ticks", "late_ticks", "latency_p99_ms", "latency_wor
 def run_over_lcm(name: str, epochs: int, port: int, out: Path,
                  max_missed_periods: int, reset: str = "objects", driver: str = "per-arm"
                  ) -> tuple[list[dict[str, Any]], str]:
-    """The LCM run's epoch records (with the analysis' figures added from the saved arrays) and
+    """The LCM run's epoch records (with the analysis' figures) and
     sim-hardware's output, against a fresh sim-hardware (``--reset reset``, ``--driver
     driver``) on ``port``."""
     url = f"udpm://239.255.76.67:{port}?ttl=0"
@@ -63,15 +62,11 @@ def run_over_lcm(name: str, epochs: int, port: int, out: Path,
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         records = run_lcm_epochs(scenario, epochs, out, url, scenario_name=name, quiet=True,
-                                 max_missed_periods=max_missed_periods, driver=driver)
+                                 max_missed_periods=max_missed_periods, driver=driver,
+                                 analysis=analysis_for(scenario))
     finally:
         sim.terminate()
         sim_output, _ = sim.communicate(timeout=60)
-    analysis = analysis_for(scenario)
-    if analysis is not None:
-        _, arrays = read_results(out)
-        for record, epoch_arrays in zip(records, arrays):
-            record.update(analysis.epoch_metrics(scenario, epoch_arrays))
     return records, sim_output
 
 

@@ -428,6 +428,7 @@ def _run_over_lcm(arguments: argparse.Namespace) -> int:
         raise ValueError(f"--epochs must be at least 1, got {arguments.epochs}")
     import warnings
 
+    from coupled_dmp.experiments.registry import analysis_for
     from coupled_dmp.station.lcm.controller import (
         MAX_MISSED_PERIODS,
         ControllerTimingWarning,
@@ -439,6 +440,7 @@ def _run_over_lcm(arguments: argparse.Namespace) -> int:
     missed = MAX_MISSED_PERIODS if arguments.max_missed_periods is None else (
         check_max_missed_periods(arguments.max_missed_periods, "--max-missed-periods"))
     scenario = _load_scenario(arguments, arguments.scenario)
+    analysis = analysis_for(scenario)
     lcm_url = _lcm_url(arguments, scenario)
     start_weights, start_record = _skill_start(arguments, arguments.scenario, scenario)
     default_show = warnings.showwarning
@@ -457,10 +459,11 @@ def _run_over_lcm(arguments: argparse.Namespace) -> int:
                                  scenario_name=arguments.scenario, quiet=arguments.quiet,
                                  max_missed_periods=missed, start_weights=start_weights,
                                  start_record=start_record,
-                                 driver=arguments.driver or "per-arm")
+                                 driver=arguments.driver or "per-arm", analysis=analysis)
 
     def show(record: dict[str, Any]) -> dict[str, str]:
-        return {**headline(record),
+        figures = analysis.headline(record) if analysis is not None else headline(record)
+        return {**figures,
                 "latency p99": f"{record['latency_p99_ms']:.2f} ms",
                 "late": f"{record['late_ticks']}/{record['ticks']}",
                 "skipped": str(record["skipped_ticks"])}

@@ -134,7 +134,7 @@ from coupled_dmp.station.loop.control_loop import (
 from coupled_dmp.station.loop.task import ArmPlan, plan_task, with_demonstrations
 from coupled_dmp.station.runs import epochs as runner
 from coupled_dmp.station.runs import results
-from coupled_dmp.station.runs.epochs import BlowUpError, EpochCheck, RunOptions
+from coupled_dmp.station.runs.epochs import BlowUpError, EpochAnalysis, EpochCheck, RunOptions
 from coupled_dmp.station.scenario import Scenario
 
 #: Largest difference between a measured start joint and the scenario's (rad) before a run.
@@ -983,7 +983,8 @@ def run_lcm_epochs(scenario: Scenario, epochs: int, out_dir: str | Path, lcm_url
                    max_missed_periods: int = MAX_MISSED_PERIODS,
                    start_weights: dict[str, np.ndarray] | None = None,
                    start_record: dict[str, Any] | None = None,
-                   driver: str = "per-arm") -> list[dict[str, Any]]:
+                   driver: str = "per-arm",
+                   analysis: EpochAnalysis | None = None) -> list[dict[str, Any]]:
     """Run ``scenario``'s task for ``epochs`` epochs against the robot on ``lcm_url`` (see the
     module docstring) through the shared runner (``coupled_dmp.station.runs.epochs``); returns
     the epoch records (as ``summary.json`` holds them, with the timing figures). ``quiet``: no
@@ -992,7 +993,10 @@ def run_lcm_epochs(scenario: Scenario, epochs: int, out_dir: str | Path, lcm_url
     ``start_record``: the ILC memories' weights for epoch 1 (a skill's) and what the summary
     saves of them (``coupled_dmp.station.runs.epochs.RunOptions``); ``driver``: the robot's
     channels, one driver per arm (``"per-arm"``) or one shared by every arm (``"shared"``,
-    ``coupled_dmp.station.lcm.channels``), as the robot runs them.
+    ``coupled_dmp.station.lcm.channels``), as the robot runs them; ``analysis``: an
+    experiment's figures of each epoch from its saved arrays, merged into its record as
+    in-process (``coupled_dmp.experiments.registry.analysis_for``; over LCM the "true" forces
+    are the wrist sensors').
 
     Raises:
         ValueError: a bad epoch count, ``max_missed_periods`` (an integer >= 1) or ``driver``
@@ -1010,7 +1014,8 @@ def run_lcm_epochs(scenario: Scenario, epochs: int, out_dir: str | Path, lcm_url
     driver_layout(scenario, driver)
     options = RunOptions(epochs=epochs, out_dir=Path(out_dir), quiet=quiet,
                          scenario_name=scenario_name, replays="none",
-                         start_weights=start_weights, start_record=start_record)
+                         start_weights=start_weights, start_record=start_record,
+                         analysis=analysis)
     options.check()
     out = options.out_dir
     if out.exists() and results.saved_files(out):

@@ -231,6 +231,32 @@ def test_sim_hardware_without_a_url_uses_the_scenarios_bus(capsys):
     assert "reset: COUPLED_DMP_RESET; bus memq://" in capsys.readouterr().out
 
 
+def test_run_over_lcm_passes_the_experiments_analysis_and_the_driver(monkeypatch, tmp_path,
+                                                                     capsys):
+    # What `run --lcm-url` hands the LCM runner: the scenario's own analysis (as in-process)
+    # and the driver layout; the runner itself is stood in for.
+    from coupled_dmp.station.lcm import controller
+
+    calls = []
+
+    def runner(scenario, epochs, out, url, **options):
+        calls.append(options)
+        return [{"epoch": 1, "wall_time_s": 1.0, "latency_p99_ms": 1.0, "late_ticks": 0,
+                 "ticks": 1, "skipped_ticks": 0, "peak_bar_force_N": 2.0,
+                 "peak_torque_Nm": 1.5, "min_obstacle_clearance_m": 0.03}]
+
+    monkeypatch.setattr(controller, "run_lcm_epochs", runner)
+    code = main(["run", "bimanual-carry", "--epochs", "1", "--out", str(tmp_path / "lcm"),
+                 "--lcm-url", "memq://", "--driver", "shared"])
+    assert code == 0, capsys.readouterr().err
+    (options,) = calls
+    assert options["driver"] == "shared"
+    assert options["analysis"].__name__ == "coupled_dmp.experiments.carry"
+    # Its epoch line shows the carry's own figures beside the link's.
+    assert ("epoch 1: peak bar force 2.00 N, torque z 1.50 N m, clearance 30.0 mm, latency "
+            "p99 1.00 ms, late 0/1, skipped 0") in capsys.readouterr().out
+
+
 @pytest.mark.parametrize("arguments, message", [
     (["--lcm", "--lcm-url", "memq://"], "give --lcm-url or --lcm, not both"),
     (["--lcm-url", "tcp://robot"], "--lcm-url must start with one of"),

@@ -121,6 +121,19 @@ def test_sim_hardware_prints_each_arms_joints_in_the_shared_message(capsys):
     assert "right: command IIWA_COMMAND, status IIWA_STATUS (joints 8-14)" in out
 
 
+class _RiseAnalysis:
+    """An experiment's analysis standing in for the registry's: each pad's rise (m) in the
+    epoch, from its saved arrays."""
+
+    def epoch_metrics(self, scenario, arrays: dict[str, np.ndarray]) -> dict[str, float]:
+        return {f"{arm}_rise_m": float(arrays[f"{arm}.measured_position_m"][-1, 2]
+                                       - arrays[f"{arm}.measured_position_m"][0, 2])
+                for arm in scenario.task.arms}
+
+    def headline(self, record: dict) -> dict[str, str]:
+        return {"left rise": f"{record['left_rise_m']:.3f} m"}
+
+
 def test_a_bimanual_run_over_one_shared_driver_follows_the_in_process_run(tmp_path):
     # In lock-step the robot acts on each answer from the first plant step after its status,
     # as the in-process loop does: epoch 1 over the shared driver's messages is the in-process
@@ -136,7 +149,7 @@ def test_a_bimanual_run_over_one_shared_driver_follows_the_in_process_run(tmp_pa
         # the other test worker slowed it.
         (remote,) = run_lcm_epochs(load_scenario(SPRING, overrides_text=SHORT), 1,
                                    tmp_path / "lcm", url, quiet=True, driver="shared",
-                                   max_missed_periods=100_000)
+                                   max_missed_periods=100_000, analysis=_RiseAnalysis())
     finally:
         sim.terminate()
         out, err = sim.communicate(timeout=30)
@@ -146,6 +159,11 @@ def test_a_bimanual_run_over_one_shared_driver_follows_the_in_process_run(tmp_pa
     summary, (lcm_arrays,) = read_results(tmp_path / "lcm")
     _, (own_arrays,) = read_results(tmp_path / "own")
     assert summary["task"]["left"]["driver"] == "shared"
+    # The analysis' figures are in the epoch's record and its summary, as in-process.
+    for arm in ("left", "right"):
+        rise = lcm_arrays[f"{arm}.measured_position_m"][-1, 2] - (
+            lcm_arrays[f"{arm}.measured_position_m"][0, 2])
+        assert remote[f"{arm}_rise_m"] == summary["epochs"][0][f"{arm}_rise_m"] == float(rise)
     for arm in ("left", "right"):
         # Each arm's own move (12 cm up for the left pad, 4 cm for the right) and the spring's
         # coupling, which each arm computes from both arms' measured positions.
