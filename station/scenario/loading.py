@@ -76,11 +76,17 @@ def _read_yaml_file(filename: str | Path) -> object:
 
 def _load_named(filename: Path, name: str) -> Scenario:
     """The scenario ``name`` of the file ``filename`` typed by Drake's ``yaml_load_typed`` (a
-    copy of the one typed before, if the file has not changed since)."""
+    copy of the one typed before, if the file has not changed since).
+
+    It is typed from its own part of the file's parsed document, written back as YAML: Drake's
+    ``child_name`` would parse the whole file again for every scenario (0.17 s each with
+    PyYAML's pure-Python parser, against 0.01 s for one scenario's text). The parsed document
+    holds the anchors resolved and a tag as a ``_tag`` key, which is how Drake's typed loading
+    reads a tag, so the text types to the same scenario."""
     key = (_file_key(filename), name)
     if key not in _TYPED:
-        _TYPED[key] = _load_typed(name, dict(filename=str(filename), child_name=name,
-                                             schema=Scenario))
+        text = yaml.safe_dump(_read_yaml_file(filename)[name])
+        _TYPED[key] = _load_typed(name, dict(data=text, schema=Scenario))
     return copy.deepcopy(_TYPED[key])
 
 

@@ -54,3 +54,21 @@ def test_a_deprecated_key_is_warned_about_at_every_load(tmp_path):
             scenario = load_scenario("my-contact", path)
         assert scenario.task.arms["left"].ilc.lead_s == pytest.approx(0.03)
         assert scenario.task.arms["left"].ilc.lead_samples is None
+
+
+@pytest.mark.parametrize("filename", [None, EXAMPLE], ids=["package", "example"])
+def test_each_scenario_types_as_drakes_loader_types_it_from_the_whole_file(filename):
+    # A scenario is typed from its part of the parsed file written back as YAML (not by parsing
+    # the whole file again per scenario): the same scenario as Drake's own child_name loading,
+    # tags (the drivers' !IiwaDriver) and anchors included.
+    # (Compared as Drake writes them out: its bound configs have no == of their own.)
+    from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+
+    from coupled_dmp.station.scenario.loading import SCENARIOS_FILE, Scenario, _load_named
+
+    path = Path(filename or SCENARIOS_FILE)
+    names = scenario_names(filename)
+    assert names
+    for name in names:
+        whole = yaml_load_typed(schema=Scenario, filename=str(path), child_name=name)
+        assert yaml_dump_typed(_load_named(path, name)) == yaml_dump_typed(whole), name
