@@ -540,6 +540,10 @@ def _stream(link: _Link, targets: dict[str, Any], duration_s: float) -> None:
     ``MOVE_LEAD_PERIODS`` periods ahead of the wall-clock time since the first command."""
     step_us = round(STATUS_PERIOD_S * 1e6)
     lead_us = MOVE_LEAD_PERIODS * step_us
+    # What came while this process was busy elsewhere (an epoch's bookkeeping and analysis
+    # between its ticks and the next move take a second or more): the newest status, and no
+    # watchdog taking this process's own pause for a lost link.
+    link.pump(0.0)
     start = time.monotonic()
     elapsed_us = 0
     while True:

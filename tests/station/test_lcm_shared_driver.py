@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -13,6 +14,7 @@ from pydrake.lcm import DrakeLcm
 from pydrake.systems.analysis import Simulator
 
 from coupled_dmp.experiments.cli import main
+from coupled_dmp.station.lcm import controller as lcm_controller
 from coupled_dmp.station.lcm.channels import DriverLayout
 from coupled_dmp.station.lcm.controller import driver_layout, run_lcm_epochs
 from coupled_dmp.station.lcm.robot import (
@@ -123,9 +125,11 @@ def test_sim_hardware_prints_each_arms_joints_in_the_shared_message(capsys):
 
 class _RiseAnalysis:
     """An experiment's analysis standing in for the registry's: each pad's rise (m) in the
-    epoch, from its saved arrays."""
+    epoch, from its saved arrays; a slow one (a second, as the carry's clearances can take),
+    longer than the link's watchdog allows without a status."""
 
     def epoch_metrics(self, scenario, arrays: dict[str, np.ndarray]) -> dict[str, float]:
+        time.sleep(2 * lcm_controller.LINK_TIMEOUT_S)
         return {f"{arm}_rise_m": float(arrays[f"{arm}.measured_position_m"][-1, 2]
                                        - arrays[f"{arm}.measured_position_m"][0, 2])
                 for arm in scenario.task.arms}
