@@ -168,16 +168,21 @@ def test_records_the_measured_tool_pose_from_sim_hardware_and_fits_it_back(tmp_p
     missed = int(re.search(r"(\d+) status periods missed", out.read_text()).group(1))
     assert n + missed == round(demo.t[-1] / STATUS_PERIOD_S) + 1
     # Each row is the forward kinematics of the measured joints of the status of its time, to
-    # the file's rounding; the quaternions' signs never flip between rows.
+    # the file's rounding; the quaternions' signs never flip between rows. (This process's own
+    # listener keeps only the newest status between two handlings too: on a loaded machine it
+    # can miss one the recorder got, as it missed the second status in a fresh-clone CI run,
+    # 2026-12-25. The rows of the statuses it saw are checked, and it must have seen most.)
     first = _first_utime(out)
     kinematics = _Kinematics()
     utimes = first + np.round(demo.t * 1e6).astype(np.int64)
-    measured = np.array([statuses[u].joint_position_measured for u in utimes])
+    seen = np.array([u in statuses for u in utimes])
+    assert seen.mean() >= 0.95, seen.mean()
+    measured = np.array([statuses[u].joint_position_measured for u in utimes[seen]])
     commanded = np.array([_path(q_left, (u - start_utime) * 1e-6) for u in utimes])
     poses = [kinematics(q) for q in measured]
-    np.testing.assert_allclose(demo.position, [p for p, _ in poses], rtol=0.0, atol=2e-9)
-    np.testing.assert_allclose(_angle_deg(demo.orientation, np.array([q for _, q in poses])),
-                               0.0, atol=1e-5)
+    np.testing.assert_allclose(demo.position[seen], [p for p, _ in poses], rtol=0.0, atol=2e-9)
+    np.testing.assert_allclose(_angle_deg(demo.orientation[seen],
+                                          np.array([q for _, q in poses])), 0.0, atol=1e-5)
     assert np.all(np.sum(demo.orientation[1:] * demo.orientation[:-1], axis=1) > 0.0)
     canonical = np.array([q for _, q in poses])
     assert np.any(np.sum(canonical[1:] * canonical[:-1], axis=1) < 0.0), (
