@@ -37,6 +37,7 @@ from pathlib import Path
 from typing import Any
 
 from coupled_dmp.experiments.registry import analysis_for, run_experiment
+from coupled_dmp.station.lcm.channels import DEFAULT_DRIVER, DRIVERS
 from coupled_dmp.station.lcm.controller import MAX_MISSED_PERIODS, run_lcm_epochs
 from coupled_dmp.station.scenario import load_scenario
 
@@ -149,7 +150,7 @@ def main() -> None:
     parser.add_argument("--reset", choices=("objects", "station"), default="objects",
                         help="sim-hardware's --reset: what its reset message before each epoch "
                         "puts back (default: the free objects, as on a real robot)")
-    parser.add_argument("--driver", choices=("per-arm", "shared"), default="per-arm",
+    parser.add_argument("--driver", choices=DRIVERS, default=DEFAULT_DRIVER,
                         help="both sides' channels: one driver per arm (default) or one shared "
                         "by the arms (kuka_driver --num_robots 2; one 14-joint command)")
     parser.add_argument("--keep", type=Path, default=None, metavar="DIR",

@@ -407,12 +407,22 @@ def _report_files(arguments: argparse.Namespace, records: list[dict[str, Any]]) 
 
 
 def _add_driver_argument(parser: argparse.ArgumentParser, lead: str) -> None:
-    parser.add_argument("--driver", choices=("per-arm", "shared"), default=None,
+    from coupled_dmp.station.lcm.channels import DRIVERS
+
+    # No default here, so that a --driver given without an LCM run can be refused (_driver).
+    parser.add_argument("--driver", choices=DRIVERS, default=None,
                         help=lead + "'per-arm' (default), one drake-iiwa-driver per arm on "
                         "IIWA_COMMAND_<ARM> / IIWA_STATUS_<ARM>; 'shared', one driver for all "
                         "arms (kuka_driver --num_robots 2) on IIWA_COMMAND / IIWA_STATUS of 14 "
                         "joints, the scenario's first arm at joints 1-7, so that both arms take "
                         "each command together")
+
+
+def _driver(arguments: argparse.Namespace) -> str:
+    """``--driver``, or the default layout (one driver per arm) when it was not given."""
+    from coupled_dmp.station.lcm.channels import DEFAULT_DRIVER
+
+    return arguments.driver or DEFAULT_DRIVER
 
 
 def _run_over_lcm(arguments: argparse.Namespace) -> int:
@@ -459,7 +469,7 @@ def _run_over_lcm(arguments: argparse.Namespace) -> int:
                                  scenario_name=arguments.scenario, quiet=arguments.quiet,
                                  max_missed_periods=missed, start_weights=start_weights,
                                  start_record=start_record,
-                                 driver=arguments.driver or "per-arm", analysis=analysis)
+                                 driver=_driver(arguments), analysis=analysis)
 
     def show(record: dict[str, Any]) -> dict[str, str]:
         figures = analysis.headline(record) if analysis is not None else headline(record)
@@ -758,7 +768,7 @@ def _run_sim_hardware(arguments: argparse.Namespace) -> int:
     lcm_url = _lcm_url(arguments, scenario)
     from coupled_dmp.station.lcm.robot import RESET_CHANNEL, DriverLayout, run_sim_hardware
 
-    driver = arguments.driver or "per-arm"
+    driver = _driver(arguments)
     layout = DriverLayout(tuple(scenario.arms), driver)
     meshcat = _start_meshcat(arguments) if arguments.meshcat else None
     print(f"driver: {layout.describe()}", flush=True)
@@ -880,7 +890,7 @@ def _run_record(arguments: argparse.Namespace) -> int:
             scenario, arguments.arm, arguments.lcm_url, arguments.duration, out,
             scenario_name=arguments.scenario, overwrite=arguments.force,
             status_timeout_s=arguments.status_timeout, should_stop=stop.is_set,
-            quiet=arguments.quiet, driver=arguments.driver or "per-arm")
+            quiet=arguments.quiet, driver=_driver(arguments))
     finally:
         for number, handler in previous.items():
             signal.signal(number, handler)

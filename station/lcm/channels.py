@@ -25,6 +25,8 @@ from dataclasses import dataclass
 NUM_JOINTS = 7
 #: The drivers' layouts (see the module docstring).
 DRIVERS = ("per-arm", "shared")
+#: The layout when none is given.
+DEFAULT_DRIVER = "per-arm"
 #: Channel of the reset message (``coupled_dmp.station.lcm.robot``).
 RESET_CHANNEL = "COUPLED_DMP_RESET"
 #: The shared driver's channels (``kuka_driver``'s defaults).
@@ -59,7 +61,7 @@ class DriverLayout:
     """The channels of the arms ``arms`` (in the scenario's order) behind ``driver`` drivers."""
 
     arms: tuple[str, ...]
-    driver: str = "per-arm"
+    driver: str = DEFAULT_DRIVER
 
     def __post_init__(self) -> None:
         check_driver(self.driver)

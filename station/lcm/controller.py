@@ -111,6 +111,7 @@ from pydrake.systems.primitives import Demultiplexer, Multiplexer, PassThrough
 from coupled_dmp.station.lcm.channels import (
     NUM_JOINTS,
     RESET_CHANNEL,
+    SHARED_COMMAND_CHANNEL,
     SHARED_STATUS_CHANNEL,
     DriverLayout,
     arm_channels,
@@ -264,7 +265,6 @@ class RemoteStation(Diagram):
                                     receiver.GetOutputPort("velocity_estimated"))
         # Each arm's state and forward kinematics.
         for arm_name, plan in plans.items():
-            channels = arm_channels(arm_name)
             position_measured, velocity_estimated = joints[arm_name]
             state = builder.AddNamedSystem(f"{arm_name}.state", Multiplexer([NUM_JOINTS] * 2))
             builder.Connect(position_measured, state.get_input_port(0))
@@ -277,8 +277,9 @@ class RemoteStation(Diagram):
             builder.ExportOutput(pose.GetOutputPort("tool_pose"), f"{arm_name}.tool_pose")
             # lcmt_force_torque is made in Python on the sim side (and by a sensor's driver
             # in general): the Python serializer.
-            wrench_message = subscribe(builder, f"{arm_name}.wrench_subscriber", channels.wrench,
-                                       lcmt_force_torque, interface, use_cpp_serializer=False)
+            wrench_message = subscribe(builder, f"{arm_name}.wrench_subscriber",
+                                       layout.wrench_channel(arm_name), lcmt_force_torque,
+                                       interface, use_cpp_serializer=False)
             reading = builder.AddNamedSystem(f"{arm_name}.reading", _ToolFrameReading())
             builder.Connect(wrench_message, reading.get_input_port())
             # The raw reading, as the simulated station's <arm>.wrench (the controllers tare it).
@@ -414,8 +415,7 @@ class _Link:
         layout must have a command; stamped with the first arm's stamp)."""
         if self.layout.shared:
             q = np.concatenate([commands[arm] for arm in self.layout.arms])
-            self.lcm.Publish(self.layout.command_channel(self.arms[0]),
-                             command_bytes(q, stamps[self.layout.arms[0]]))
+            self.lcm.Publish(SHARED_COMMAND_CHANNEL, command_bytes(q, stamps[self.layout.arms[0]]))
             return
         for arm, q in commands.items():
             self.lcm.Publish(self.layout.command_channel(arm), command_bytes(q, stamps[arm]))

@@ -74,9 +74,10 @@ def _read_yaml_file(filename: str | Path) -> object:
     return copy.deepcopy(_DOCUMENTS[key])
 
 
-def _load_named(filename: Path, name: str) -> Scenario:
-    """The scenario ``name`` of the file ``filename`` typed by Drake's ``yaml_load_typed`` (a
-    copy of the one typed before, if the file has not changed since).
+def _load_named(filename: Path, name: str, node: object) -> Scenario:
+    """The scenario ``name`` of the file ``filename``, whose parsed YAML is ``node``, typed by
+    Drake's ``yaml_load_typed`` (a copy of the one typed before, if the file has not changed
+    since).
 
     It is typed from its own part of the file's parsed document, written back as YAML: Drake's
     ``child_name`` would parse the whole file again for every scenario (0.17 s each with
@@ -85,7 +86,7 @@ def _load_named(filename: Path, name: str) -> Scenario:
     reads a tag, so the text types to the same scenario."""
     key = (_file_key(filename), name)
     if key not in _TYPED:
-        text = yaml.safe_dump(_read_yaml_file(filename)[name])
+        text = yaml.safe_dump(node)
         _TYPED[key] = _load_typed(name, dict(data=text, schema=Scenario))
     return copy.deepcopy(_TYPED[key])
 
@@ -127,7 +128,7 @@ def load_scenario(
         known = ", ".join(sorted(document.keys()))
         raise KeyError(f"unknown scenario {name!r} in {filename.name}; known scenarios: {known}")
     check_yaml_against_schema(document[name], Scenario, name)
-    scenario = _load_named(filename, name)
+    scenario = _load_named(filename, name, document[name])
     _read_deprecated_keys(scenario, name)
     if overrides_file is not None:
         overrides = _read_yaml_file(overrides_file)

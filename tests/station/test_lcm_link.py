@@ -431,27 +431,7 @@ def test_a_slower_controller_ramps_each_command_over_its_period(tmp_path, monkey
     assert lcm_controller.ramp_steps(0.01) == 2 and lcm_controller.ramp_steps(0.005) == 1
     assert lcm_controller.ramp_steps(1.0 / 30.0) == 1
     emulator = _Emulator(url, tmp_path / "record.json", _q0(), "--unsynced", "0")
-    sent, epoch_commands = [], []
-
-    def recorded(q: np.ndarray, utime: int) -> bytes:
-        sent.append((int(utime), np.array(q, dtype=float)))
-        return command_bytes(q, utime)
-
-    remote = lcm_controller._RemoteLoop
-    connect, run_epoch = remote.connect, remote.run_epoch
-
-    def connect_to_the_starting_driver(self) -> None:
-        emulator.go()
-        connect(self)
-
-    def run_epoch_noting_its_commands(self, epoch: int) -> None:
-        epoch_commands.append(len(sent))
-        run_epoch(self, epoch)
-        epoch_commands.append(len(sent))
-
-    monkeypatch.setattr(lcm_controller, "command_bytes", recorded)
-    monkeypatch.setattr(remote, "connect", connect_to_the_starting_driver)
-    monkeypatch.setattr(remote, "run_epoch", run_epoch_noting_its_commands)
+    sent, epoch_commands = _record_commands(monkeypatch, emulator)
     try:
         (epoch,) = run_lcm_epochs(scenario, 1, tmp_path / "run", url, quiet=True,
                                   max_missed_periods=1000)
@@ -462,9 +442,9 @@ def test_a_slower_controller_ramps_each_command_over_its_period(tmp_path, monkey
     # within half a status period; tick 0 answers the epoch's first status). A ramp's second step
     # answers a later status of its tick than the tick's own command before it. (Counting
     # statuses instead fails when a tick answers the status after its own on a loaded machine.)
-    stamps = np.array([utime for utime, _ in sent[first:after]], dtype=np.int64)
+    stamps = np.array([utime for _, utime, _ in sent[first:after]], dtype=np.int64)
     assert set(stamps.tolist()) <= set(record["stamps"]), "a command answered no status sent"
-    commands = [q for _, q in sent[first:after]]
+    commands = [q for _, _, q in sent[first:after]]
     period_us, half_us = 1e6 / scenario.controller_rate_hz, STATUS_PERIOD_S * 1e6 / 2
     ticks = np.floor((stamps - stamps[0] + half_us) / period_us)
     ramps = [i for i in range(1, len(stamps))

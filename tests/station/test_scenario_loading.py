@@ -64,11 +64,17 @@ def test_each_scenario_types_as_drakes_loader_types_it_from_the_whole_file(filen
     # (Compared as Drake writes them out: its bound configs have no == of their own.)
     from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
-    from coupled_dmp.station.scenario.loading import SCENARIOS_FILE, Scenario, _load_named
+    from coupled_dmp.station.scenario.loading import (
+        SCENARIOS_FILE,
+        Scenario,
+        _load_named,
+        _read_yaml_file,
+    )
 
     path = Path(filename or SCENARIOS_FILE)
     names = scenario_names(filename)
     assert names
     for name in names:
         whole = yaml_load_typed(schema=Scenario, filename=str(path), child_name=name)
-        assert yaml_dump_typed(_load_named(path, name)) == yaml_dump_typed(whole), name
+        loaded = _load_named(path, name, _read_yaml_file(path)[name])
+        assert yaml_dump_typed(loaded) == yaml_dump_typed(whole), name
